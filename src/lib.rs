@@ -1,0 +1,14 @@
+//! seaice: the elastic-decohesive model of pack ice (Schreyer et al. 2006) at a material point and
+//! inside a 2D material-point method (Sulsky et al. 2005/2007), with the Schulkes et al. (1998)
+//! rectangle test as run by the seed paper. All quantities SI: stress in Pa (Cauchy stress of the ice
+//! cross-section), lengths in m, times in s.
+
+pub mod error;
+pub mod material;
+pub mod output;
+pub mod plot;
+pub mod tensor;
+
+pub use error::SpecError;
+pub use material::{Material, PointState};
+pub use tensor::Sym2;

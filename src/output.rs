@@ -1,0 +1,72 @@
+//! Output files that are never left half written: everything is written to a temporary name in the
+//! target directory and renamed into place (rename is atomic on one file system).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Writes `bytes` to `path` atomically (temporary file + fsync + rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = tmp_name(path);
+    let res = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if res.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    res.map_err(|e| std::io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display())))
+}
+
+/// Temporary sibling name of `path`: `.NAME.tmp-PID`.
+pub fn tmp_name(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// Creates the directory `dir` (and parents), with an error that names it.
+pub fn ensure_dir(dir: &Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| std::io::Error::new(e.kind(), format!("cannot create output directory {}: {e}", dir.display())))
+}
+
+/// Builds a CSV in memory from a header and rows, then writes it atomically. Values are written
+/// with Rust's shortest round-trip formatting, so a reader recovers the exact f64.
+pub fn write_csv(path: &Path, header: &[&str], rows: impl IntoIterator<Item = Vec<f64>>) -> std::io::Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(header).map_err(std::io::Error::other)?;
+    let mut buf = Vec::with_capacity(header.len());
+    for row in rows {
+        buf.clear();
+        buf.extend(row.iter().map(|v| fmt_f64(*v)));
+        w.write_record(&buf).map_err(std::io::Error::other)?;
+    }
+    let bytes = w.into_inner().map_err(|e| std::io::Error::other(e.to_string()))?;
+    write_atomic(path, &bytes)
+}
+
+/// Shortest round-trip text of `v`: plain notation for moderate magnitudes, exponent otherwise.
+pub fn fmt_f64(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || (1e-4..1e15).contains(&a) || !v.is_finite() { format!("{v}") } else { format!("{v:e}") }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_leaves_no_temporary() {
+        let dir = std::env::temp_dir().join(format!("seaice-out-{}", std::process::id()));
+        ensure_dir(&dir).unwrap();
+        let p = dir.join("a.csv");
+        write_csv(&p, &["x", "y"], vec![vec![1.0, 0.1], vec![2.0, 1e-300]]).unwrap();
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert_eq!(text, "x,y\n1,0.1\n2,1e-300\n");
+        assert!(!tmp_name(&p).exists());
+        let bad = dir.join("no/such/dir/b.csv");
+        let e = write_atomic(&bad, b"x").unwrap_err().to_string();
+        assert!(e.contains("b.csv"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
