@@ -3,6 +3,8 @@
 //! rectangle test as run by the seed paper. All quantities SI: stress in Pa (Cauchy stress of the ice
 //! cross-section), lengths in m, times in s.
 
+pub mod calibrate;
+pub mod envelope;
 pub mod error;
 pub mod material;
 pub mod output;

@@ -1,21 +1,112 @@
-//! `seaice` command line.
+//! `seaice` command line. Library errors are typed (thiserror); here they are reported with anyhow.
+
+mod cli;
 
 use clap::{Parser, Subcommand};
+use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "seaice", version, about = "Elastic-decohesive sea ice: single-point driver and MPM runs (SI units)")]
+#[command(
+    name = "seaice",
+    version,
+    about = "Elastic-decohesive sea ice: single-point driver, failure envelopes and MPM runs (SI units)"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Option<Cmd>,
 }
 
 #[derive(Subcommand)]
-enum Cmd {}
+enum Cmd {
+    /// Trace the decohesive failure surface F = 0 (f_n = 1) and Hibler's ellipse in principal stress space.
+    Envelope {
+        /// Material: a preset (table2, table3) or a material TOML file.
+        #[arg(long, default_value = "table3")]
+        material: String,
+        /// Ellipse parameters KEY=VALUE,... (p_star N/m2 [5e3], k [15], a [0.9], h m [2], e [2], keep_a [false]).
+        #[arg(long)]
+        ellipse: Option<String>,
+        /// Number of loading directions over the full circle.
+        #[arg(long, default_value_t = 720)]
+        directions: usize,
+        /// Output directory (default out/envelope/NAME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Fit tau_nf, tau_sf, f'_c (and s_m) to the ellipse, a CSV of failure stresses, or named strengths.
+    Calibrate {
+        /// `ellipse`, `strengths`, or the path of a CSV with columns sigma1,sigma2[,weight] (Pa).
+        target: String,
+        /// Parameters to fit, comma separated: tau_nf, tau_sf, fc, sm.
+        #[arg(long, default_value = "tau_nf,tau_sf,fc")]
+        fit: String,
+        /// Starting material (preset or file); parameters not fitted keep its values.
+        #[arg(long, default_value = "table3")]
+        material: String,
+        /// Ellipse parameters for the `ellipse` target (as for `envelope`).
+        #[arg(long)]
+        ellipse: Option<String>,
+        /// Arc of loading directions FROM:TO (deg) for the `ellipse` target; default the compressive quadrant.
+        #[arg(long, default_value = "180:270")]
+        arc: String,
+        /// Number of sample directions on the arc.
+        #[arg(long, default_value_t = 46)]
+        samples: usize,
+        /// Target uniaxial tensile strength (Pa), for the `strengths` target.
+        #[arg(long)]
+        uniaxial_tension: Option<f64>,
+        /// Target uniaxial compressive strength (Pa, positive).
+        #[arg(long)]
+        uniaxial_compression: Option<f64>,
+        /// Target pure-shear strength (Pa).
+        #[arg(long)]
+        pure_shear: Option<f64>,
+        /// Target equibiaxial tensile strength (Pa).
+        #[arg(long)]
+        equibiaxial_tension: Option<f64>,
+        /// Output directory (default out/calibrate).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
 
 fn main() {
     let cli = Cli::parse();
     let res: anyhow::Result<()> = match cli.cmd {
         None => Ok(()),
+        Some(Cmd::Envelope {
+            material,
+            ellipse,
+            directions,
+            out,
+        }) => cli::envelope::envelope(&material, ellipse.as_deref(), directions, out),
+        Some(Cmd::Calibrate {
+            target,
+            fit,
+            material,
+            ellipse,
+            arc,
+            samples,
+            uniaxial_tension,
+            uniaxial_compression,
+            pure_shear,
+            equibiaxial_tension,
+            out,
+        }) => cli::envelope::calibrate_cmd(
+            &target,
+            &fit,
+            &material,
+            ellipse.as_deref(),
+            &arc,
+            samples,
+            [
+                uniaxial_tension,
+                uniaxial_compression,
+                pure_shear,
+                equibiaxial_tension,
+            ],
+            out,
+        ),
     };
     if let Err(e) = res {
         eprintln!("error: {e:#}");

@@ -1,0 +1,300 @@
+//! `seaice envelope` and `seaice calibrate`.
+
+use anyhow::{Context, Result, anyhow, bail};
+use seaice::calibrate::{self, Param, Ray};
+use seaice::envelope::{Strengths, write_envelope};
+use seaice::material::spec::material_from_arg;
+use seaice::material::viscous_plastic::Ellipse;
+use seaice::material::{Material, MaterialSpec};
+use seaice::plot::{Chart, Series};
+use std::path::{Path, PathBuf};
+
+/// Parses `--ellipse p_star=5e3,k=15,a=0.9,h=2,e=2,keep_a=false`.
+pub fn parse_ellipse(arg: Option<&str>) -> Result<Ellipse> {
+    let mut el = Ellipse::default();
+    if let Some(arg) = arg {
+        for kv in arg.split(',').filter(|s| !s.trim().is_empty()) {
+            let (k, v) = kv.split_once('=').ok_or_else(|| {
+                anyhow!("--ellipse: {kv:?} is not KEY=VALUE (keys: p_star, k, a, h, e, keep_a)")
+            })?;
+            let (k, v) = (k.trim(), v.trim());
+            if k == "keep_a" {
+                el.keep_a = v
+                    .parse()
+                    .map_err(|_| anyhow!("--ellipse: keep_a = {v:?}: must be true or false"))?;
+                continue;
+            }
+            let x: f64 = v
+                .parse()
+                .map_err(|_| anyhow!("--ellipse: {k} = {v:?} is not a number"))?;
+            match k {
+                "p_star" => el.p_star = x,
+                "k" => el.k = x,
+                "a" => el.a = x,
+                "h" => el.h = x,
+                "e" => el.e = x,
+                _ => bail!(
+                    "--ellipse: unknown key {k:?}; allowed: p_star (N/m2), k, a, h (m), e, keep_a"
+                ),
+            }
+        }
+    }
+    el.validate().map_err(|e| anyhow!("--ellipse: {e}"))?;
+    Ok(el)
+}
+
+fn decohesive(material: &str) -> Result<seaice::material::DecohesiveParams> {
+    match material_from_arg(material)? {
+        Material::Decohesive { params, .. } => Ok(params),
+        Material::Elastic { .. } => bail!(
+            "--material {material}: an elastic material has no failure surface; give a decohesive one (e.g. table3)"
+        ),
+    }
+}
+
+pub fn envelope(
+    material: &str,
+    ellipse: Option<&str>,
+    n: usize,
+    out: Option<PathBuf>,
+) -> Result<()> {
+    if !(8..=100_000).contains(&n) {
+        bail!("--directions {n}: must lie in 8..=100000");
+    }
+    let params = decohesive(material)?;
+    let el = parse_ellipse(ellipse)?;
+    let name = Path::new(material)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| material.into());
+    let dir = out.unwrap_or_else(|| PathBuf::from("out/envelope").join(&name));
+    let t0 = std::time::Instant::now();
+    let rep = write_envelope(&dir, &name, &params, &el, n)?;
+    let fmt = |s: Option<f64>| {
+        s.map(|v| format!("{v:.2} Pa"))
+            .unwrap_or_else(|| "none (surface open)".into())
+    };
+    println!(
+        "failure envelope of {name} ({n} directions, {:.3} s)",
+        t0.elapsed().as_secs_f64()
+    );
+    for (k, s) in rep.strengths.as_array().iter().enumerate() {
+        println!("  {:<22} {}", Strengths::NAMES[k], fmt(*s));
+    }
+    println!(
+        "  ellipse uniaxial compressive strength 2P/(1+e^2) = {:.2} Pa ({}); decohesive/ellipse = {}",
+        rep.ellipse_ucs,
+        if el.keep_a {
+            "A kept"
+        } else {
+            "A dropped as in the seed's eq 11"
+        },
+        rep.strengths
+            .uniaxial_compression
+            .map(|c| format!("{:.3}", c / rep.ellipse_ucs))
+            .unwrap_or_else(|| "-".into())
+    );
+    let open = rep.points.iter().filter(|p| !p.in_range).count();
+    if open > 0 {
+        println!(
+            "  {open} directions reach no failure up to r_max = {:.3e} Pa (marked on the figures)",
+            rep.r_max
+        );
+    }
+    println!(
+        "wrote {}/{{envelope.csv, ellipse.csv, strengths.csv, envelope-seed-window.svg, envelope-full.svg, orientation.svg}}",
+        dir.display()
+    );
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn calibrate_cmd(
+    target: &str,
+    fit: &str,
+    material: &str,
+    ellipse: Option<&str>,
+    arc: &str,
+    samples: usize,
+    strengths: [Option<f64>; 4],
+    out: Option<PathBuf>,
+) -> Result<()> {
+    let fit: Vec<Param> = fit
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| {
+            Param::parse(s).ok_or_else(|| {
+                anyhow!("--fit: unknown parameter {s:?}; allowed: tau_nf, tau_sf, fc, sm")
+            })
+        })
+        .collect::<Result<_>>()?;
+    let start_material = material_from_arg(material)?;
+    let Material::Decohesive {
+        elastic,
+        params: start,
+    } = start_material
+    else {
+        bail!(
+            "--material {material}: calibration needs a decohesive starting material (e.g. table3)"
+        );
+    };
+    let el = parse_ellipse(ellipse)?;
+    let (rays, label): (Vec<Ray>, String) = match target {
+        "ellipse" => {
+            let (a, b) = arc.split_once(':').ok_or_else(|| {
+                anyhow!("--arc {arc:?}: expected FROM:TO in degrees, e.g. 180:270")
+            })?;
+            let a: f64 = a
+                .trim()
+                .parse()
+                .map_err(|_| anyhow!("--arc: {a:?} is not a number"))?;
+            let b: f64 = b
+                .trim()
+                .parse()
+                .map_err(|_| anyhow!("--arc: {b:?} is not a number"))?;
+            (
+                calibrate::ellipse_rays(&el, (a, b), samples)?,
+                format!("ellipse over loading directions {a}..{b} deg"),
+            )
+        }
+        "strengths" => (
+            calibrate::strength_rays(strengths)?,
+            "named strengths".into(),
+        ),
+        path => {
+            let p = Path::new(path);
+            if !p.exists() {
+                bail!(
+                    "calibration target {path:?}: not `ellipse`, not `strengths`, and no such file"
+                );
+            }
+            (
+                calibrate::csv_rays(p)?,
+                format!("failure stresses in {path}"),
+            )
+        }
+    };
+    let t0 = std::time::Instant::now();
+    let fitres = calibrate::calibrate(&start, &fit, &rays)?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("out/calibrate"));
+    seaice::output::ensure_dir(&dir)?;
+    println!(
+        "calibration to {label}: {} target points, {} parameters, {:.2} s",
+        rays.len(),
+        fit.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    println!("  {:<8} {:>14} {:>14}", "param", "start", "fitted");
+    for p in &fit {
+        let (a, b) = match p {
+            Param::TauNf => (start.tau_nf, fitres.params.tau_nf),
+            Param::TauSf => (start.tau_sf, fitres.params.tau_sf),
+            Param::Fc => (start.fc, fitres.params.fc),
+            Param::Sm => (start.s_m, fitres.params.s_m),
+        };
+        println!("  {:<8} {:>14.6} {:>14.6}", p.name(), a, b);
+    }
+    println!(
+        "  total squared residual {:.4e}, rms relative radial misfit {:.4e}; {} ({}, {} evaluations)",
+        fitres.total,
+        (fitres.total / rays.len() as f64).sqrt(),
+        if fitres.converged {
+            "converged"
+        } else {
+            "NOT converged"
+        },
+        fitres.termination,
+        fitres.evaluations
+    );
+    let fitted = Material::Decohesive {
+        elastic,
+        params: fitres.params,
+    };
+    let toml_text = format!(
+        "# fitted by `seaice calibrate {target}` to {label}\n# rms relative radial misfit {:.4e}; converged: {}\n{}",
+        (fitres.total / rays.len() as f64).sqrt(),
+        fitres.converged,
+        toml::to_string(&MaterialSpec::from_material(&fitted))
+            .context("serialising the fitted material")?
+    );
+    seaice::output::write_atomic(&dir.join("fitted.toml"), toml_text.as_bytes())?;
+    seaice::output::write_csv(
+        &dir.join("residuals.csv"),
+        &[
+            "beta_deg",
+            "sigma1_target",
+            "sigma2_target",
+            "radius_target",
+            "radius_model",
+            "residual",
+        ],
+        rays.iter()
+            .zip(&fitres.residuals)
+            .zip(&fitres.model_radii)
+            .map(|((r, res), m)| {
+                vec![
+                    r.beta.to_degrees(),
+                    r.radius * r.beta.cos(),
+                    r.radius * r.beta.sin(),
+                    r.radius,
+                    m.unwrap_or(f64::NAN),
+                    *res,
+                ]
+            }),
+    )?;
+    let trace = |p: &seaice::material::DecohesiveParams| -> Vec<(f64, f64)> {
+        let pts = seaice::envelope::trace(p, 360, seaice::envelope::default_r_max(p));
+        let mut v: Vec<(f64, f64)> = pts
+            .iter()
+            .filter(|q| q.in_range)
+            .map(|q| (q.sigma1, q.sigma2))
+            .collect();
+        if let Some(&f) = v.first() {
+            v.push(f);
+        }
+        v
+    };
+    let mut chart = Chart::new(
+        "Calibrated decohesive surface",
+        "sigma_1 (Pa)",
+        "sigma_2 (Pa)",
+    )
+    .with(Series::line("fitted F = 0", trace(&fitres.params)))
+    .with(Series::dashed("start F = 0", trace(&start)))
+    .with(Series::points(
+        "targets",
+        rays.iter()
+            .map(|r| (r.radius * r.beta.cos(), r.radius * r.beta.sin()))
+            .collect(),
+    ));
+    if target == "ellipse" {
+        chart = chart.with(Series::dashed(
+            "ellipse",
+            (0..=360)
+                .map(|i| el.point((i as f64).to_radians()))
+                .collect(),
+        ));
+    }
+    chart = chart
+        .note(format!(
+            "fitted: tau_nf {:.2} Pa, tau_sf {:.2} Pa, f'c {:.2} Pa, s_m {:.4}",
+            fitres.params.tau_nf, fitres.params.tau_sf, fitres.params.fc, fitres.params.s_m
+        ))
+        .note(format!(
+            "rms relative radial misfit {:.3e}",
+            (fitres.total / rays.len() as f64).sqrt()
+        ));
+    chart.equal_aspect = true;
+    chart.save(&dir.join("calibration.svg"))?;
+    println!(
+        "wrote {}/{{fitted.toml, residuals.csv, calibration.svg}}",
+        dir.display()
+    );
+    if !fitres.converged {
+        bail!(
+            "the optimiser did not converge ({}); the best parameters found were written",
+            fitres.termination
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,278 @@
+//! Envelope tracing against an independent evaluation, and calibration round trips.
+
+use seaice::calibrate::{self, Param, Ray};
+use seaice::envelope::{self, Strengths, default_r_max, ray_stress};
+use seaice::material::DecohesiveParams;
+use seaice::material::failure::f_n;
+use seaice::material::viscous_plastic::Ellipse;
+use seaice::tensor::Sym2;
+
+/// max_n F_n by a 0.01 deg scan over [-90, 90) deg, then golden-section refinement around the best
+/// sample: independent of the library's orientation search.
+fn brute_max(p: &DecohesiveParams, s: Sym2) -> f64 {
+    let n = 18_000;
+    let step = std::f64::consts::PI / n as f64;
+    let (mut best, mut arg) = (f64::NEG_INFINITY, 0.0);
+    for i in 0..n {
+        let a = -std::f64::consts::FRAC_PI_2 + i as f64 * step;
+        let f = f_n(p, s, a, 1.0);
+        if f > best {
+            best = f;
+            arg = a;
+        }
+    }
+    let (mut a, mut b) = (arg - step, arg + step);
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..80 {
+        let c = b - g * (b - a);
+        let d = a + g * (b - a);
+        if f_n(p, s, c, 1.0) > f_n(p, s, d, 1.0) {
+            b = d
+        } else {
+            a = c
+        }
+    }
+    best.max(f_n(p, s, 0.5 * (a + b), 1.0))
+}
+
+/// Bisection along the ray for the first sign change of the brute-force max (after a fine march).
+fn brute_radius(p: &DecohesiveParams, beta: f64) -> Option<f64> {
+    let r_max = default_r_max(p);
+    let mut a = 0.0;
+    let h = 0.01 * p.tau_nf.min(p.tau_sf);
+    let mut b = h;
+    while brute_max(p, ray_stress(beta, b)) < 0.0 {
+        a = b;
+        b += h * (1.0 + b / (10.0 * p.tau_nf));
+        if b > r_max {
+            return None;
+        }
+    }
+    for _ in 0..60 {
+        let m = 0.5 * (a + b);
+        if brute_max(p, ray_stress(beta, m)) < 0.0 {
+            a = m
+        } else {
+            b = m
+        }
+    }
+    Some(0.5 * (a + b))
+}
+
+#[test]
+fn traced_points_match_bisection_along_rays() {
+    for p in [DecohesiveParams::table3(), DecohesiveParams::table2()] {
+        for i in 0..12 {
+            let beta = 0.1 + 2.0 * std::f64::consts::PI * i as f64 / 12.0;
+            let e = envelope::point(&p, beta, default_r_max(&p));
+            let b = brute_radius(&p, beta);
+            match b {
+                Some(r) => {
+                    assert!(
+                        e.in_range,
+                        "beta {beta}: traced out of range, bisection found {r}"
+                    );
+                    assert!(
+                        (e.radius - r).abs() <= 1e-6 * r,
+                        "beta {beta}: traced {} vs bisection {r}",
+                        e.radius
+                    );
+                }
+                None => assert!(
+                    !e.in_range,
+                    "beta {beta}: traced {} but bisection found none",
+                    e.radius
+                ),
+            }
+        }
+    }
+}
+
+#[test]
+fn equibiaxial_tension_is_exactly_tau_nf_and_seed_ucs_claim() {
+    for p in [DecohesiveParams::table3(), DecohesiveParams::table2()] {
+        let s = Strengths::of(&p);
+        let t = s.equibiaxial_tension.unwrap();
+        assert!(
+            (t - p.tau_nf).abs() <= 1e-10 * p.tau_nf,
+            "equibiaxial {t} vs tau_nf {}",
+            p.tau_nf
+        );
+    }
+    // the seed: Table 3 approximates the ellipse's uniaxial compressive strength of "about 450 Pa"
+    let s = Strengths::of(&DecohesiveParams::table3());
+    let ucs = s.uniaxial_compression.unwrap();
+    let ell = Ellipse::default().uniaxial_compressive_strength();
+    assert!((ell - 446.26).abs() < 0.01);
+    assert!(
+        (ucs - ell).abs() / ell < 0.05,
+        "decohesive UCS {ucs} vs ellipse {ell}"
+    );
+}
+
+#[test]
+fn tracing_is_closed_for_the_seed_tables() {
+    let p = DecohesiveParams::table3();
+    let pts = envelope::trace(&p, 360, default_r_max(&p));
+    assert!(pts.iter().all(|q| q.in_range));
+    // the hydrostatic-compression tip: -X/tau_nf + X^2/fc^2 - 1 = 0 (tau_t = 0, sigma_tt = tau_n = -X)
+    let tip = pts
+        .iter()
+        .find(|q| (q.beta - 1.25 * std::f64::consts::PI).abs() < 1e-9)
+        .unwrap();
+    let x = tip.radius / 2f64.sqrt();
+    let (a, b) = (1.0 / (p.fc * p.fc), -1.0 / p.tau_nf);
+    let exact = (-b + (b * b + 4.0 * a).sqrt()) / (2.0 * a);
+    assert!((x - exact).abs() < 1e-8 * exact, "tip {x} vs {exact}");
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+#[test]
+fn calibration_recovers_parameters_from_envelope_points() {
+    let truth = DecohesiveParams::table3();
+    let rays: Vec<Ray> = (0..14)
+        .map(|i| {
+            let beta = 0.2 + 2.0 * std::f64::consts::PI * i as f64 / 14.0;
+            let e = envelope::point(&truth, beta, default_r_max(&truth));
+            assert!(e.in_range);
+            Ray::through(e.sigma1, e.sigma2, 1.0)
+        })
+        .collect();
+    let mut start = truth;
+    start.tau_nf *= 1.5;
+    start.tau_sf *= 0.5;
+    start.fc *= 1.5;
+    let fit =
+        calibrate::calibrate(&start, &[Param::TauNf, Param::TauSf, Param::Fc], &rays).unwrap();
+    assert!(fit.converged, "{}", fit.termination);
+    assert!(
+        rel(fit.params.tau_nf, truth.tau_nf) < 1e-4,
+        "{:?}",
+        fit.params
+    );
+    assert!(
+        rel(fit.params.tau_sf, truth.tau_sf) < 1e-4,
+        "{:?}",
+        fit.params
+    );
+    assert!(rel(fit.params.fc, truth.fc) < 1e-4, "{:?}", fit.params);
+}
+
+#[test]
+fn calibration_recovers_parameters_from_strengths() {
+    let truth = DecohesiveParams::table2();
+    let rays = calibrate::strength_rays(Strengths::of(&truth).as_array()).unwrap();
+    for factor in [0.5, 1.5] {
+        let mut start = truth;
+        start.tau_nf *= factor;
+        start.tau_sf *= 2.0 - factor;
+        start.fc *= factor;
+        let fit =
+            calibrate::calibrate(&start, &[Param::TauNf, Param::TauSf, Param::Fc], &rays).unwrap();
+        assert!(fit.converged, "{}", fit.termination);
+        for (a, b) in [
+            (fit.params.tau_nf, truth.tau_nf),
+            (fit.params.tau_sf, truth.tau_sf),
+            (fit.params.fc, truth.fc),
+        ] {
+            assert!(
+                rel(a, b) < 1e-4,
+                "start x{factor}: fitted {a} vs truth {b}: {:?}",
+                fit.params
+            );
+        }
+    }
+}
+
+#[test]
+fn calibration_recovers_sm_from_envelope_points() {
+    let mut truth = DecohesiveParams::table3();
+    truth.s_m = 3.0;
+    truth.kappa = DecohesiveParams::kappa_from_sm(3.0);
+    let rays: Vec<Ray> = (0..24)
+        .map(|i| {
+            let e = envelope::point(
+                &truth,
+                0.05 + 2.0 * std::f64::consts::PI * i as f64 / 24.0,
+                default_r_max(&truth),
+            );
+            Ray::through(e.sigma1, e.sigma2, 1.0)
+        })
+        .collect();
+    let mut start = truth;
+    start.tau_nf *= 1.5;
+    start.tau_sf *= 0.5;
+    start.fc *= 1.5;
+    start.s_m = 1.0 + (truth.s_m - 1.0) * 1.5;
+    let fit = calibrate::calibrate(
+        &start,
+        &[Param::TauNf, Param::TauSf, Param::Fc, Param::Sm],
+        &rays,
+    )
+    .unwrap();
+    assert!(fit.converged, "{}", fit.termination);
+    for (a, b) in [
+        (fit.params.tau_nf, truth.tau_nf),
+        (fit.params.tau_sf, truth.tau_sf),
+        (fit.params.fc, truth.fc),
+        (fit.params.s_m, truth.s_m),
+    ] {
+        assert!(
+            rel(a, b) < 1e-4,
+            "fitted {a} vs truth {b}: {:?}",
+            fit.params
+        );
+    }
+    assert!((fit.params.kappa - DecohesiveParams::kappa_from_sm(fit.params.s_m)).abs() < 1e-15);
+}
+
+#[test]
+fn bad_targets_give_clear_errors() {
+    let dir = std::env::temp_dir().join(format!("seaice-cal-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let e = calibrate::csv_rays(&write("empty.csv", ""))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("empty.csv") && e.contains("empty"), "{e}");
+    let e = calibrate::csv_rays(&write("nan.csv", "sigma1,sigma2\n-100,NaN\n"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("nan.csv") && e.contains("line 2") && e.contains("sigma2"),
+        "{e}"
+    );
+    let e = calibrate::csv_rays(&write("hdr.csv", "s1,s2\n1,2\n"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("header"), "{e}");
+    let e = calibrate::csv_rays(&write("w.csv", "sigma1,sigma2,weight\n-1,-2,-1\n"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("weight"), "{e}");
+    let e = calibrate::csv_rays(&dir.join("missing.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("missing.csv"), "{e}");
+    let e = calibrate::strength_rays([Some(-5.0), None, None, None])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("uniaxial_tension") && e.contains("-5"), "{e}");
+    let rays = calibrate::strength_rays([Some(250.0), Some(450.0), None, None]).unwrap();
+    let e = calibrate::calibrate(
+        &DecohesiveParams::table3(),
+        &[Param::TauNf, Param::TauSf, Param::Fc],
+        &rays,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("2 target point(s) for 3 parameter(s)"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
