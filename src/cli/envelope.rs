@@ -206,6 +206,12 @@ pub fn calibrate_cmd(
         fitres.termination,
         fitres.evaluations
     );
+    let start_rms = {
+        let radii = calibrate::model_radii(&start, &rays);
+        let ss: f64 = rays.iter().zip(&radii).map(|(r, m)| r.weight * ((m.unwrap_or(f64::INFINITY) - r.radius) / r.radius).powi(2)).sum();
+        (ss / rays.len() as f64).sqrt()
+    };
+    println!("  the starting material ({material}) misfits the same target by rms {start_rms:.4e}");
     let fitted = Material::Decohesive {
         elastic,
         params: fitres.params,
