@@ -5,8 +5,11 @@
 
 pub mod error;
 pub mod material;
+pub mod mpm;
 pub mod output;
 pub mod plot;
+pub mod reference;
+pub mod scene;
 pub mod tensor;
 
 pub use error::SpecError;

@@ -1,5 +1,7 @@
 //! `seaice` command line.
 
+mod cli;
+
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
@@ -10,12 +12,16 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Cmd {}
+enum Cmd {
+    /// Run an MPM scene (TOML); with no scene, the embedded seed calculation 1.
+    Run(cli::run::RunArgs),
+}
 
 fn main() {
     let cli = Cli::parse();
     let res: anyhow::Result<()> = match cli.cmd {
         None => Ok(()),
+        Some(Cmd::Run(a)) => cli::run::main(a),
     };
     if let Err(e) = res {
         eprintln!("error: {e:#}");

@@ -1,0 +1,3 @@
+//! Command-line glue (anyhow here; the library uses typed errors).
+
+pub mod run;

@@ -1,0 +1,22 @@
+//! 2D material-point method (Sulsky et al. 1995, 2005; the seed's "The material-point method").
+//!
+//! - [`grid`]: regular square background grid, nodal accumulators, boundary conditions;
+//! - [`shape`]: linear (the seed's) and quadratic B-spline shape functions;
+//! - [`particles`]: material points, struct-of-arrays;
+//! - [`forcing`]: wind, water drag, Coriolis, tilt, ocean current; implicit nodal integration;
+//! - [`solver`]: the step (USL / USF / MUSL), CFL step, parallel deterministic P2G;
+//! - [`run`]: time loop, snapshots, checkpoints, summary.
+
+pub mod forcing;
+pub mod grid;
+pub mod particles;
+pub mod run;
+pub mod shape;
+pub mod snapshot;
+pub mod solver;
+
+pub use forcing::{Forcing, WaterDrag};
+pub use grid::{Boundary, Grid, Node, Sides};
+pub use particles::{NewPoint, Particles};
+pub use shape::ShapeKind;
+pub use solver::{ExitPolicy, Mpm, MpmError, SolverConfig, UpdateOrder};

@@ -1,0 +1,206 @@
+//! Time loop of a scene: CFL steps landing exactly on the snapshot times, snapshots, in-memory
+//! checkpoints (written if a later step fails, so no output holds a NaN), progress bar, summary.
+
+use super::particles::Particles;
+use super::snapshot;
+use super::solver::{Mpm, MpmError};
+use crate::output::{ensure_dir, write_atomic};
+use crate::scene::Scene;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// How to run.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    pub out_dir: PathBuf,
+    /// Show a progress bar (only on a terminal).
+    pub progress: bool,
+    /// Write snapshots and the summary (off for tests and benchmarks).
+    pub write: bool,
+    /// Override of the scene's thread count.
+    pub threads: Option<usize>,
+}
+
+/// What a run reports (`summary.json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub scene: String,
+    pub particles: usize,
+    pub grid_cells: [usize; 2],
+    pub threads: usize,
+    pub shape: String,
+    pub update: String,
+    pub cfl: f64,
+    /// Largest plane-stress wave speed sqrt(E/((1-nu^2) rho)) (m/s).
+    pub wave_speed: f64,
+    pub steps: u64,
+    pub dt_min: f64,
+    pub dt_mean: f64,
+    pub dt_max: f64,
+    /// Simulated time (s).
+    pub simulated_time: f64,
+    /// Wall time of the whole run (s) and of the steps alone (s).
+    pub wall_seconds: f64,
+    pub step_seconds: f64,
+    pub particle_steps_per_second: f64,
+    /// At the end (J, J, m/s, kg).
+    pub kinetic_energy: f64,
+    pub elastic_energy: f64,
+    pub max_speed: f64,
+    pub total_mass: f64,
+    pub removed_particles: usize,
+    pub snapshots: Vec<String>,
+}
+
+/// A failed run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("{source}{}", match .last_good { Some(p) => format!("; last good state written to {p}"), None => String::new() })]
+    Mpm {
+        #[source]
+        source: MpmError,
+        last_good: Option<String>,
+    },
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
+
+/// Builds the model of a scene.
+pub fn build(scene: &Scene, threads: Option<usize>) -> Result<Mpm, MpmError> {
+    let mut cfg = scene.solver;
+    if let Some(t) = threads {
+        cfg.threads = t;
+    }
+    Mpm::new(scene.grid, scene.particles.clone(), scene.materials.clone(), &scene.densities, scene.forcing, cfg)
+}
+
+fn tag(t: f64) -> String {
+    format!("t{:010.0}s", t)
+}
+
+fn write_snapshot(dir: &Path, scene: &Scene, p: &Particles, time: f64, prefix: &str) -> std::io::Result<String> {
+    let tg = format!("{prefix}{}", tag(time));
+    let o = &scene.output;
+    if o.csv {
+        snapshot::write_particles_csv(&dir.join(format!("particles_{tg}.csv")), p)?;
+    }
+    if o.vtk {
+        snapshot::write_particles_vtk(&dir.join(format!("particles_{tg}.vtk")), p, &format!("{} t = {time} s", scene.name))?;
+    }
+    if o.figures {
+        let g = &scene.grid;
+        snapshot::write_figures(dir, &tg, p, time, (g.x0, g.x1(), g.y0, g.y1()))?;
+    }
+    Ok(tg)
+}
+
+/// Runs `scene` to its end time.
+pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError> {
+    let t_start = Instant::now();
+    let mut mpm = build(scene, opts.threads).map_err(|source| RunError::Mpm { source, last_good: None })?;
+    if opts.write {
+        ensure_dir(&opts.out_dir)?;
+    }
+    let times = &scene.output.times;
+    let mut next = 0;
+    let mut snaps = Vec::new();
+    while next < times.len() && times[next] <= 0.0 {
+        if opts.write {
+            snaps.push(write_snapshot(&opts.out_dir, scene, &mpm.particles, 0.0, "")?);
+        }
+        next += 1;
+    }
+    let mut ckpt = Particles::default();
+    ckpt.copy_from(&mpm.particles);
+    let mut ckpt_time = 0.0;
+    let bar = if opts.progress && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        let b = indicatif::ProgressBar::new(scene.end.ceil() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} s simulated, {msg}, ETA {eta}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let mut step_secs = 0.0;
+    let end = scene.end;
+    while mpm.time < end {
+        let target = if next < times.len() { times[next] } else { end };
+        let rem = target - mpm.time;
+        let mut dt = mpm.stable_dt();
+        let lands = dt >= rem;
+        if lands {
+            dt = rem;
+        }
+        let t0 = Instant::now();
+        let res = mpm.step(dt);
+        step_secs += t0.elapsed().as_secs_f64();
+        if let Err(source) = res {
+            if let Some(b) = &bar {
+                b.abandon();
+            }
+            let last_good = if opts.write {
+                let tg = write_snapshot(&opts.out_dir, scene, &ckpt, ckpt_time, "last_good_")?;
+                Some(opts.out_dir.join(format!("particles_{tg}.csv")).display().to_string())
+            } else {
+                None
+            };
+            return Err(RunError::Mpm { source, last_good });
+        }
+        if lands {
+            mpm.time = target;
+        }
+        let steps = mpm.counters.steps;
+        if steps % scene.output.checkpoint_every == 0 {
+            ckpt.copy_from(&mpm.particles);
+            ckpt_time = mpm.time;
+        }
+        if lands && next < times.len() {
+            if opts.write {
+                snaps.push(write_snapshot(&opts.out_dir, scene, &mpm.particles, mpm.time, "")?);
+            }
+            next += 1;
+        }
+        if let Some(b) = &bar
+            && (steps % 64 == 0 || mpm.time >= end)
+        {
+            b.set_position(mpm.time.min(end) as u64);
+            b.set_message(format!("step {steps}, dt {dt:.2} s"));
+        }
+    }
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let c = mpm.counters;
+    let summary = Summary {
+        scene: scene.name.clone(),
+        particles: mpm.particles.len(),
+        grid_cells: [scene.grid.nx, scene.grid.ny],
+        threads: mpm.threads(),
+        shape: scene.solver.shape.name().into(),
+        update: format!("{:?}", scene.solver.order).to_lowercase(),
+        cfl: scene.solver.cfl,
+        wave_speed: mpm.wave_speed,
+        steps: c.steps,
+        dt_min: c.dt_min,
+        dt_mean: if c.steps > 0 { c.dt_sum / c.steps as f64 } else { 0.0 },
+        dt_max: c.dt_max,
+        simulated_time: mpm.time,
+        wall_seconds: t_start.elapsed().as_secs_f64(),
+        step_seconds: step_secs,
+        particle_steps_per_second: if step_secs > 0.0 { c.particle_steps as f64 / step_secs } else { 0.0 },
+        kinetic_energy: mpm.kinetic_energy(),
+        elastic_energy: mpm.elastic_energy(),
+        max_speed: mpm.max_speed(),
+        total_mass: mpm.total_mass(),
+        removed_particles: c.removed,
+        snapshots: snaps,
+    };
+    if opts.write {
+        let js = serde_json::to_string_pretty(&summary).map_err(std::io::Error::other)?;
+        write_atomic(&opts.out_dir.join("summary.json"), js.as_bytes())?;
+    }
+    Ok((mpm, summary))
+}

@@ -1,0 +1,120 @@
+//! Shape functions of the background grid, as tensor products of 1D weights.
+//!
+//! Positions are taken in cell units relative to the grid origin, `X = (x - x0) / dx`. Each kind
+//! returns the first node index of its 1D stencil (`base`, may be -1: the grid has one ghost node
+//! layer on each side) and the weights `w[a]` and derivatives `dw[a]` (per cell: multiply by
+//! `1/dx` for 1/m) of the nodes `base + a`, `a < N`. Both kinds are partitions of unity
+//! (`sum_a w[a] = 1`, `sum_a dw[a] = 0`) and reproduce linear fields exactly
+//! (`sum_a (base + a) w[a] = X`, `sum_a (base + a) dw[a] = 1`).
+
+/// A 1D shape-function family (the 2D shape is `N_i(x) N_j(y)`).
+pub trait Shape: Copy + Send + Sync + 'static {
+    /// Nodes per dimension in the stencil.
+    const N: usize;
+    /// `(base, w, dw)` at `X` (cell units); entries `>= N` are zero.
+    fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]);
+}
+
+/// Linear hat functions (the seed's bilinear elements; Sulsky et al. 1995): `N(X) = 1 - |X - i|`
+/// on `|X - i| < 1`. C0: the gradient jumps when a point crosses a cell edge (cell-crossing error).
+#[derive(Copy, Clone, Debug)]
+pub struct Linear;
+
+impl Shape for Linear {
+    const N: usize = 2;
+    #[inline(always)]
+    fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
+        let i = x.floor();
+        let f = x - i;
+        (i as i32, [1.0 - f, f, 0.0], [-1.0, 1.0, 0.0])
+    }
+}
+
+/// Quadratic B-spline (C1; Steffen, Kirby & Berzins 2008): with `f = X - base` in [0.5, 1.5),
+/// `w = [(1.5 - f)^2 / 2, 3/4 - (f - 1)^2, (f - 0.5)^2 / 2]`. The gradient is continuous, which
+/// removes the cell-crossing error of [`Linear`].
+#[derive(Copy, Clone, Debug)]
+pub struct Bspline2;
+
+impl Shape for Bspline2 {
+    const N: usize = 3;
+    #[inline(always)]
+    fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
+        let b = (x - 0.5).floor();
+        let f = x - b;
+        let (a0, a1, a2) = (1.5 - f, f - 1.0, f - 0.5);
+        (b as i32, [0.5 * a0 * a0, 0.75 - a1 * a1, 0.5 * a2 * a2], [-a0, -2.0 * a1, a2])
+    }
+}
+
+/// The shape-function kind a scene selects.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShapeKind {
+    Linear,
+    Bspline2,
+}
+
+impl ShapeKind {
+    pub const NAMES: &'static [&'static str] = &["linear", "bspline2"];
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "linear" => Some(ShapeKind::Linear),
+            "bspline2" | "quadratic" => Some(ShapeKind::Bspline2),
+            _ => None,
+        }
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            ShapeKind::Linear => "linear",
+            ShapeKind::Bspline2 => "bspline2",
+        }
+    }
+    /// Nodes per dimension of the stencil.
+    pub fn width(&self) -> usize {
+        match self {
+            ShapeKind::Linear => Linear::N,
+            ShapeKind::Bspline2 => Bspline2::N,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn check<S: Shape>() {
+        for k in 0..1000 {
+            let x = 3.0 + k as f64 * 0.001_7;
+            let (b, w, dw) = S::eval(x);
+            let (mut sw, mut sdw, mut sx, mut sdx) = (0.0, 0.0, 0.0, 0.0);
+            for a in 0..S::N {
+                assert!(w[a] >= 0.0);
+                sw += w[a];
+                sdw += dw[a];
+                sx += (b + a as i32) as f64 * w[a];
+                sdx += (b + a as i32) as f64 * dw[a];
+            }
+            for a in S::N..3 {
+                assert_eq!(w[a], 0.0);
+            }
+            assert!((sw - 1.0).abs() < 1e-14 && sdw.abs() < 1e-14, "partition of unity at {x}");
+            assert!((sx - x).abs() < 1e-12 && (sdx - 1.0).abs() < 1e-12, "linear reproduction at {x}");
+            // derivative is the derivative of the weights (central difference)
+            let h = 1e-6;
+            let (bp, wp, _) = S::eval(x + h);
+            let (bm, wm, _) = S::eval(x - h);
+            if bp == b && bm == b {
+                for a in 0..S::N {
+                    assert!(((wp[a] - wm[a]) / (2.0 * h) - dw[a]).abs() < 1e-6);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn partition_of_unity_and_linear_reproduction() {
+        check::<Linear>();
+        check::<Bspline2>();
+    }
+}

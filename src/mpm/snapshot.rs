@@ -1,0 +1,105 @@
+//! Snapshot files of the material points: CSV with named columns, VTK legacy polydata (ParaView),
+//! SVG figures of sigma_yy (seed Figure 2 style) and of the velocity (Figure 4 style). All written
+//! atomically.
+
+use super::particles::Particles;
+use crate::material::MAX_CRACKS;
+use crate::output::{fmt_f64, write_atomic, write_csv};
+use crate::plot::MapPlot;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Column names of the particle CSV.
+pub fn csv_header() -> Vec<String> {
+    let mut h: Vec<String> = ["id", "x", "y", "vx", "vy", "sxx", "syy", "sxy", "mass", "area", "thickness", "n_cracks"].iter().map(|s| s.to_string()).collect();
+    for c in 1..=MAX_CRACKS {
+        h.push(format!("crack{c}_angle_deg"));
+        h.push(format!("crack{c}_un"));
+        h.push(format!("crack{c}_ut"));
+    }
+    h
+}
+
+fn row(p: &Particles, k: usize) -> Vec<f64> {
+    let s = p.stress[k];
+    let mut r = vec![p.id[k] as f64, p.x[k], p.y[k], p.vx[k], p.vy[k], s.xx, s.yy, s.xy, p.mass[k], p.area[k], p.thick[k], p.n_cracks[k] as f64];
+    for c in 0..MAX_CRACKS {
+        if c < p.n_cracks[k] as usize {
+            let cr = p.cracks[k][c];
+            r.extend([cr.angle.to_degrees(), cr.un, cr.ut]);
+        } else {
+            r.extend([0.0, 0.0, 0.0]);
+        }
+    }
+    r
+}
+
+/// Writes the points as CSV (m, m/s, Pa, kg, m2, m; crack angles in degrees from +x, jumps in m;
+/// columns of absent cracks are 0). Points in id order.
+pub fn write_particles_csv(path: &Path, p: &Particles) -> std::io::Result<()> {
+    let h = csv_header();
+    let hr: Vec<&str> = h.iter().map(|s| s.as_str()).collect();
+    let order = id_order(p);
+    write_csv(path, &hr, order.iter().map(|&k| row(p, k)))
+}
+
+fn id_order(p: &Particles) -> Vec<usize> {
+    let mut o: Vec<usize> = (0..p.len()).collect();
+    o.sort_by_key(|&k| p.id[k]);
+    o
+}
+
+/// Writes the points as a VTK legacy ASCII polydata file (vertices with point data).
+pub fn write_particles_vtk(path: &Path, p: &Particles, title: &str) -> std::io::Result<()> {
+    let order = id_order(p);
+    let n = order.len();
+    let mut s = String::with_capacity(n * 200);
+    let title: String = title.chars().filter(|c| *c != '\n').take(200).collect();
+    let _ = writeln!(s, "# vtk DataFile Version 3.0\n{title}\nASCII\nDATASET POLYDATA\nPOINTS {n} double");
+    for &k in &order {
+        let _ = writeln!(s, "{} {} 0", fmt_f64(p.x[k]), fmt_f64(p.y[k]));
+    }
+    let _ = writeln!(s, "VERTICES {n} {}", 2 * n);
+    for i in 0..n {
+        let _ = writeln!(s, "1 {i}");
+    }
+    let _ = writeln!(s, "POINT_DATA {n}");
+    let _ = writeln!(s, "VECTORS velocity double");
+    for &k in &order {
+        let _ = writeln!(s, "{} {} 0", fmt_f64(p.vx[k]), fmt_f64(p.vy[k]));
+    }
+    let scalars: [(&str, &dyn Fn(usize) -> f64); 8] = [
+        ("sxx", &|k| p.stress[k].xx),
+        ("syy", &|k| p.stress[k].yy),
+        ("sxy", &|k| p.stress[k].xy),
+        ("mass", &|k| p.mass[k]),
+        ("area", &|k| p.area[k]),
+        ("thickness", &|k| p.thick[k]),
+        ("n_cracks", &|k| p.n_cracks[k] as f64),
+        ("id", &|k| p.id[k] as f64),
+    ];
+    for (name, f) in scalars {
+        let _ = writeln!(s, "SCALARS {name} double 1\nLOOKUP_TABLE default");
+        for &k in &order {
+            let _ = writeln!(s, "{}", fmt_f64(f(k)));
+        }
+    }
+    write_atomic(path, s.as_bytes())
+}
+
+/// sigma_yy over the ice (seed Figure 2 style) and velocity arrows (Figure 4 style).
+pub fn write_figures(dir: &Path, tag: &str, p: &Particles, time: f64, view: (f64, f64, f64, f64)) -> std::io::Result<()> {
+    let days = time / 86400.0;
+    let mut m = MapPlot::new(format!("sigma_yy at t = {days:.3} d"));
+    m.markers = (0..p.len()).map(|k| (p.x[k], p.y[k], p.stress[k].yy)).collect();
+    m.value_label = "sigma_yy (Pa)".into();
+    m.view = Some(view);
+    m.save(&dir.join(format!("syy_{tag}.svg")))?;
+    let mut q = MapPlot::new(format!("ice velocity at t = {days:.3} d"));
+    // one arrow per ~4 points keeps the figure readable
+    let stride = if p.len() > 4000 { p.len() / 1000 } else { 1 };
+    q.arrows = (0..p.len()).step_by(stride).map(|k| (p.x[k], p.y[k], p.vx[k], p.vy[k])).collect();
+    q.arrow_unit = "m/s".into();
+    q.view = Some(view);
+    q.save(&dir.join(format!("velocity_{tag}.svg")))
+}

@@ -1,0 +1,1002 @@
+//! The explicit MPM step (seed "The material-point method", steps 1-4; Sulsky et al. 1995, 2005).
+//!
+//! Per step of length `dt` (USL order, the default):
+//! 1. P2G: `m_i = sum_p N_ip m_p`, `(m v)_i = sum_p N_ip m_p v_p`, `a_i = sum_p N_ip A_p`,
+//!    internal force `f_i = -sum_p sigma_p . gradN_ip A_p h_p` (N; the discrete `div(sigma h)` of
+//!    seed eq 1).
+//! 2. Nodes: `v_i^n = (m v)_i / m_i`; `m_i (v_i^{n+1} - v_i^n)/dt = f_i + t_a a_i + ...` with the
+//!    drag and Coriolis implicit ([`Forcing::solve_node`]); boundary conditions; nodes with less mass
+//!    than the guard `mass_guard * min_p m_p` get no internal force (a node that just received a
+//!    sliver of mass would otherwise get `f/m -> infinity`: the cell-crossing blow-up).
+//! 3. G2P: `v_p += sum_i N_ip (v_i^{n+1} - v_i^n)` (FLIP; blended with the PIC value
+//!    `sum_i N_ip v_i^{n+1}` by `1 - flip`), `x_p += dt sum_i N_ip v_i^{n+1}`,
+//!    velocity gradient `L_p = sum_i v_i^{n+1} (x) gradN_ip`, strain increment `de = dt sym(L_p)`,
+//!    spin increment `dtheta = dt (dvy/dx - dvx/dy) / 2`; the point's state is first rotated by
+//!    `dtheta` ([`PointState::rotate`]: stress `R sigma R^T`, crack normals turned) and then advanced
+//!    by [`Material::update`] (a Jaumann-type objective update with the exact rotation of the spin
+//!    increment); `A_p *= 1 + tr(de)`.
+//! 4. The same grid is kept (seed step 4).
+//!
+//! USF computes the stress from the nodal velocities of the mapped momentum before step 2; MUSL
+//! (Sulsky et al. 1995) re-maps the updated point momentum to the nodes after step 3 and takes the
+//! strain increment from that field.
+//!
+//! Parallel and deterministic: points are kept sorted by the node index of their stencil base, and
+//! grouped into bands of `band_rows` node rows. Two bands two apart never touch the same node, so
+//! P2G scatters the even bands in parallel, then the odd ones, straight into the one grid: every
+//! nodal sum is taken in the same order whatever the number of threads (bitwise identical results
+//! on 1 and N threads). G2P and the constitutive update run over bands in parallel (no writes to
+//! the grid). Hot loops allocate nothing.
+
+use super::forcing::Forcing;
+use super::grid::{Grid, Node};
+use super::particles::Particles;
+use super::shape::{Bspline2, Linear, Shape, ShapeKind};
+use crate::material::{Crack, MAX_CRACKS, Material, MaterialError, PointState};
+use crate::tensor::Sym2;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Order of the stress update in the step.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UpdateOrder {
+    /// Update stress last (the seed's cycle: stress from the nodal velocity after the momentum solve).
+    Usl,
+    /// Update stress first (from the velocity of the mapped momentum, before the forces).
+    Usf,
+    /// Modified USL: stress from the nodal velocity of the re-mapped, updated point momentum.
+    Musl,
+}
+
+impl UpdateOrder {
+    pub const NAMES: &'static [&'static str] = &["usl", "usf", "musl"];
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "usl" => Some(UpdateOrder::Usl),
+            "usf" => Some(UpdateOrder::Usf),
+            "musl" => Some(UpdateOrder::Musl),
+            _ => None,
+        }
+    }
+}
+
+/// What happens to a point that leaves the grid.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ExitPolicy {
+    /// Stop with an error naming the point, its position and the step.
+    Error,
+    /// Remove it and count it.
+    Remove,
+}
+
+/// Solver settings (validated).
+#[derive(Copy, Clone, Debug, PartialEq, Serialize)]
+pub struct SolverConfig {
+    pub shape: ShapeKind,
+    pub order: UpdateOrder,
+    /// FLIP fraction of the velocity update, in [0, 1] (1 = pure FLIP, 0 = PIC).
+    pub flip: f64,
+    /// Courant factor: `dt = cfl dx / (c + max|v_p|)`, `c` the largest plane-stress wave speed.
+    pub cfl: f64,
+    /// Upper bound of dt (s), if any.
+    pub dt_max: Option<f64>,
+    /// Nodes with `m_i < mass_guard * min_p m_p` get no internal force.
+    pub mass_guard: f64,
+    /// Rotate the state by the spin increment before the constitutive update.
+    pub objective: bool,
+    /// 0 = automatic (all cores; serial below 10,000 points), 1 = serial, n = n threads.
+    pub threads: usize,
+    pub on_exit: ExitPolicy,
+}
+
+impl Default for SolverConfig {
+    fn default() -> Self {
+        SolverConfig {
+            shape: ShapeKind::Linear,
+            order: UpdateOrder::Usl,
+            flip: 1.0,
+            cfl: 0.5,
+            dt_max: None,
+            mass_guard: 0.05,
+            objective: true,
+            threads: 0,
+            on_exit: ExitPolicy::Error,
+        }
+    }
+}
+
+/// A run that cannot continue.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum MpmError {
+    #[error(
+        "material point {id} left the grid at step {step} (t = {time:.6e} s): position ({x:.6e}, {y:.6e}) m outside [{gx0}, {gx1}] x [{gy0}, {gy1}] m (enlarge the grid or set solver.on_exit = \"remove\")"
+    )]
+    LeftGrid { id: u32, x: f64, y: f64, step: u64, time: f64, gx0: f64, gx1: f64, gy0: f64, gy1: f64 },
+    #[error("non-finite {quantity} of material point {id} at step {step} (t = {time:.6e} s)")]
+    NonFinite { id: u32, quantity: &'static str, step: u64, time: f64 },
+    #[error("constitutive update of material point {id} failed at step {step} (t = {time:.6e} s): {source}")]
+    Material {
+        id: u32,
+        step: u64,
+        time: f64,
+        #[source]
+        source: MaterialError,
+    },
+    #[error("invalid setup: {0}")]
+    Setup(String),
+}
+
+/// Per-band result of a pass that moves points.
+#[derive(Clone, Debug)]
+struct BandOut {
+    vmax: f64,
+    moved: bool,
+    n_out: usize,
+    err: Option<(usize, Fault)>,
+}
+
+#[derive(Clone, Debug)]
+enum Fault {
+    NonFinite(&'static str),
+    Left,
+    Material(MaterialError),
+}
+
+impl BandOut {
+    const ID: BandOut = BandOut { vmax: 0.0, moved: false, n_out: 0, err: None };
+    fn merge(a: BandOut, b: BandOut) -> BandOut {
+        let err = match (a.err, b.err) {
+            (Some(x), Some(y)) => Some(if x.0 <= y.0 { x } else { y }),
+            (x, None) => x,
+            (None, y) => y,
+        };
+        BandOut { vmax: a.vmax.max(b.vmax), moved: a.moved || b.moved, n_out: a.n_out + b.n_out, err }
+    }
+    fn fail(&mut self, p: usize, f: Fault) {
+        if self.err.is_none() {
+            self.err = Some((p, f));
+        }
+    }
+}
+
+#[derive(Copy, Clone)]
+struct Ptr<T>(*mut T);
+unsafe impl<T> Send for Ptr<T> {}
+unsafe impl<T> Sync for Ptr<T> {}
+impl<T> Ptr<T> {
+    #[inline(always)]
+    fn get(self) -> *mut T {
+        self.0
+    }
+}
+
+/// Raw views of the particle arrays, so that disjoint bands can be updated from several threads.
+#[derive(Copy, Clone)]
+struct PView {
+    x: Ptr<f64>,
+    y: Ptr<f64>,
+    vx: Ptr<f64>,
+    vy: Ptr<f64>,
+    mass: Ptr<f64>,
+    area: Ptr<f64>,
+    thick: Ptr<f64>,
+    len: Ptr<f64>,
+    stress: Ptr<Sym2>,
+    ncr: Ptr<u8>,
+    cracks: Ptr<[Crack; MAX_CRACKS]>,
+    mat: Ptr<u16>,
+    gvx: Ptr<f64>,
+    gvy: Ptr<f64>,
+}
+
+impl PView {
+    fn new(p: &mut Particles) -> Self {
+        PView {
+            x: Ptr(p.x.as_mut_ptr()),
+            y: Ptr(p.y.as_mut_ptr()),
+            vx: Ptr(p.vx.as_mut_ptr()),
+            vy: Ptr(p.vy.as_mut_ptr()),
+            mass: Ptr(p.mass.as_mut_ptr()),
+            area: Ptr(p.area.as_mut_ptr()),
+            thick: Ptr(p.thick.as_mut_ptr()),
+            len: Ptr(p.len.as_mut_ptr()),
+            stress: Ptr(p.stress.as_mut_ptr()),
+            ncr: Ptr(p.n_cracks.as_mut_ptr()),
+            cracks: Ptr(p.cracks.as_mut_ptr()),
+            mat: Ptr(p.mat.as_mut_ptr()),
+            gvx: Ptr(p.gvx.as_mut_ptr()),
+            gvy: Ptr(p.gvy.as_mut_ptr()),
+        }
+    }
+}
+
+/// Strain increment `de = dt sym(L)` (tensor components) and spin increment
+/// `dtheta = dt (dvy/dx - dvx/dy) / 2` (rad, counter-clockwise) from the velocity gradient
+/// `l = [dvx/dx, dvx/dy, dvy/dx, dvy/dy]` (1/s).
+#[inline(always)]
+pub fn strain_and_spin(l: [f64; 4], dt: f64) -> (Sym2, f64) {
+    (Sym2::new(dt * l[0], dt * l[3], 0.5 * dt * (l[1] + l[2])), 0.5 * dt * (l[2] - l[1]))
+}
+
+/// The constitutive step of one point: rotate by the spin increment (if `objective`), then
+/// [`Material::update`] with the strain increment. Only the live cracks are read and written.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn point_update(
+    mat: &Material,
+    stress: &mut Sym2,
+    ncr: &mut u8,
+    cracks: &mut [Crack; MAX_CRACKS],
+    len: f64,
+    l: [f64; 4],
+    dt: f64,
+    objective: bool,
+) -> Result<f64, MaterialError> {
+    let (de, dth) = strain_and_spin(l, dt);
+    let n0 = *ncr;
+    let mut st = PointState { stress: *stress, n_cracks: n0, cracks: if n0 > 0 { *cracks } else { Default::default() } };
+    if objective {
+        st.rotate(dth);
+    }
+    mat.update(&mut st, de, len)?;
+    *stress = st.stress;
+    *ncr = st.n_cracks;
+    if n0 > 0 || st.n_cracks > 0 {
+        *cracks = st.cracks;
+    }
+    Ok(de.trace())
+}
+
+/// One constitutive step of a state, as the MPM applies it (for tests and the single-point driver).
+pub fn advance_state(mat: &Material, st: &mut PointState, l: [f64; 4], dt: f64, len: f64, objective: bool) -> Result<(), MaterialError> {
+    let (mut s, mut n, mut c) = (st.stress, st.n_cracks, st.cracks);
+    point_update(mat, &mut s, &mut n, &mut c, len, l, dt, objective)?;
+    st.stress = s;
+    st.n_cracks = n;
+    st.cracks = c;
+    Ok(())
+}
+
+/// Counters of a run.
+#[derive(Copy, Clone, Debug, Default, Serialize)]
+pub struct Counters {
+    pub steps: u64,
+    pub particle_steps: u64,
+    pub dt_min: f64,
+    pub dt_max: f64,
+    pub dt_sum: f64,
+    pub removed: usize,
+    pub sorts: u64,
+}
+
+/// An MPM model ready to step.
+pub struct Mpm {
+    pub grid: Grid,
+    pub nodes: Vec<Node>,
+    /// Second nodal velocity field (USF, MUSL): `[vx, vy]` (m/s), or re-mapped momentum.
+    grid2: Vec<[f64; 2]>,
+    pub particles: Particles,
+    pub materials: Vec<Material>,
+    pub forcing: Forcing,
+    pub cfg: SolverConfig,
+    /// Largest plane-stress wave speed over the points' materials (m/s).
+    pub wave_speed: f64,
+    /// Simulated time (s) and step count.
+    pub time: f64,
+    pub counters: Counters,
+    band_rows: usize,
+    bands: Vec<usize>,
+    needs_sort: bool,
+    mtol: f64,
+    vmax: f64,
+    pool: Option<rayon::ThreadPool>,
+    keys: Vec<u32>,
+    perm: Vec<u32>,
+    scratch: Particles,
+    keep: Vec<bool>,
+}
+
+impl Mpm {
+    /// Builds the model. `densities[k]` is the density (kg/m3) paired with `materials[k]` for the
+    /// wave speed `sqrt(E/((1-nu^2) rho))` of the CFL condition.
+    pub fn new(grid: Grid, mut particles: Particles, materials: Vec<Material>, densities: &[f64], forcing: Forcing, cfg: SolverConfig) -> Result<Self, MpmError> {
+        if particles.is_empty() {
+            return Err(MpmError::Setup("no material points".into()));
+        }
+        for p in 0..particles.len() {
+            if !grid.contains(particles.x[p], particles.y[p]) {
+                return Err(MpmError::Setup(format!(
+                    "material point {} at ({}, {}) m lies outside the grid [{}, {}] x [{}, {}] m",
+                    particles.id[p],
+                    particles.x[p],
+                    particles.y[p],
+                    grid.x0,
+                    grid.x1(),
+                    grid.y0,
+                    grid.y1()
+                )));
+            }
+            if particles.mat[p] as usize >= materials.len() {
+                return Err(MpmError::Setup(format!("material point {} names material {} of {}", particles.id[p], particles.mat[p], materials.len())));
+            }
+        }
+        if grid.len() >= u32::MAX as usize {
+            return Err(MpmError::Setup("grid too large".into()));
+        }
+        let wave_speed = materials.iter().zip(densities).map(|(m, &rho)| m.elastic().wave_speed(rho)).fold(0.0, f64::max);
+        if !(wave_speed.is_finite() && wave_speed > 0.0) {
+            return Err(MpmError::Setup(format!("wave speed {wave_speed} m/s is not finite and positive")));
+        }
+        let n = particles.len();
+        if cfg.order == UpdateOrder::Musl {
+            particles.gvx.resize(n, 0.0);
+            particles.gvy.resize(n, 0.0);
+        }
+        let mmin = particles.mass.iter().cloned().fold(f64::INFINITY, f64::min);
+        let rows = grid.rows();
+        let band_rows = rows.div_ceil(64).max(2);
+        let nb = rows.div_ceil(band_rows);
+        let pool = match cfg.threads {
+            1 => None,
+            0 if n < 10_000 => None,
+            t => Some(rayon::ThreadPoolBuilder::new().num_threads(t).build().map_err(|e| MpmError::Setup(format!("thread pool: {e}")))?),
+        };
+        let vmax = (0..n).map(|p| particles.vx[p].hypot(particles.vy[p])).fold(0.0, f64::max);
+        let needs_grid2 = cfg.order != UpdateOrder::Usl;
+        Ok(Mpm {
+            nodes: vec![Node::default(); grid.len()],
+            grid2: if needs_grid2 { vec![[0.0; 2]; grid.len()] } else { Vec::new() },
+            grid,
+            particles,
+            materials,
+            forcing,
+            cfg,
+            wave_speed,
+            time: 0.0,
+            counters: Counters { dt_min: f64::INFINITY, ..Default::default() },
+            band_rows,
+            bands: vec![0; nb + 1],
+            needs_sort: true,
+            mtol: cfg.mass_guard * mmin,
+            vmax,
+            pool,
+            keys: Vec::with_capacity(n),
+            perm: Vec::with_capacity(n),
+            scratch: Particles::default(),
+            keep: Vec::new(),
+        })
+    }
+
+    /// Threads the model runs on.
+    pub fn threads(&self) -> usize {
+        self.pool.as_ref().map(|p| p.current_num_threads()).unwrap_or(1)
+    }
+
+    /// The CFL step `cfl dx / (c + max_p |v_p|)` (s), bounded by `dt_max`.
+    pub fn stable_dt(&self) -> f64 {
+        let dt = self.cfg.cfl * self.grid.dx / (self.wave_speed + self.vmax);
+        match self.cfg.dt_max {
+            Some(m) => dt.min(m),
+            None => dt,
+        }
+    }
+
+    /// Largest point speed after the last step (m/s).
+    pub fn max_speed(&self) -> f64 {
+        self.vmax
+    }
+
+    /// Total mass (kg).
+    pub fn total_mass(&self) -> f64 {
+        self.particles.mass.iter().sum()
+    }
+
+    /// Kinetic energy `sum_p m_p |v_p|^2 / 2` (J).
+    pub fn kinetic_energy(&self) -> f64 {
+        let p = &self.particles;
+        (0..p.len()).map(|k| 0.5 * p.mass[k] * (p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k])).sum()
+    }
+
+    /// Elastic energy `sum_p A_p h_p sigma_p : E^-1 : sigma_p / 2` (J).
+    pub fn elastic_energy(&self) -> f64 {
+        let p = &self.particles;
+        (0..p.len()).map(|k| p.area[k] * p.thick[k] * self.materials[p.mat[k] as usize].elastic().energy(p.stress[k])).sum()
+    }
+
+    fn stencil_key(&self, x: f64, y: f64) -> u32 {
+        let inv = 1.0 / self.grid.dx;
+        let (bx, by) = ((x - self.grid.x0) * inv, (y - self.grid.y0) * inv);
+        let (bi, bj) = match self.cfg.shape {
+            ShapeKind::Linear => (Linear::eval(bx).0, Linear::eval(by).0),
+            ShapeKind::Bspline2 => (Bspline2::eval(bx).0, Bspline2::eval(by).0),
+        };
+        self.grid.index(bi, bj) as u32
+    }
+
+    /// Sorts the points by stencil base node (stable) and recomputes the band offsets.
+    fn sort(&mut self) {
+        let n = self.particles.len();
+        self.keys.clear();
+        for p in 0..n {
+            let k = self.stencil_key(self.particles.x[p], self.particles.y[p]);
+            self.keys.push(k);
+        }
+        let sorted = self.keys.windows(2).all(|w| w[0] <= w[1]);
+        if !sorted {
+            self.perm.clear();
+            self.perm.extend(0..n as u32);
+            let keys = &self.keys;
+            self.perm.sort_by_key(|&k| keys[k as usize]);
+            self.particles.permute(&self.perm, &mut self.scratch);
+            self.keys.sort_unstable();
+            self.counters.sorts += 1;
+        }
+        let rl = self.grid.row_len();
+        let nb = self.bands.len() - 1;
+        let mut p = 0;
+        for b in 0..nb {
+            self.bands[b] = p;
+            let end_key = ((b + 1) * self.band_rows * rl) as u32;
+            while p < n && self.keys[p] < end_key {
+                p += 1;
+            }
+        }
+        self.bands[nb] = n;
+        if self.cfg.order == UpdateOrder::Musl {
+            self.particles.gvx.resize(n, 0.0);
+            self.particles.gvy.resize(n, 0.0);
+        }
+        self.needs_sort = false;
+    }
+
+    /// Runs `f` over bands `start, start + stride, ...` (in parallel if the model has a pool) and
+    /// merges the results (the merge is order independent).
+    fn over_bands<F>(pool: Option<&rayon::ThreadPool>, nb: usize, start: usize, stride: usize, f: F) -> BandOut
+    where
+        F: Fn(usize) -> BandOut + Sync + Send,
+    {
+        let count = if nb > start { (nb - start).div_ceil(stride) } else { 0 };
+        match pool {
+            Some(pool) => pool.install(|| (0..count).into_par_iter().map(|k| f(start + k * stride)).reduce(|| BandOut::ID, BandOut::merge)),
+            None => (0..count).map(|k| f(start + k * stride)).fold(BandOut::ID, BandOut::merge),
+        }
+    }
+
+    /// Advances the model by `dt` (s).
+    pub fn step(&mut self, dt: f64) -> Result<(), MpmError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(MpmError::Setup(format!("time step {dt} s must be finite and > 0")));
+        }
+        match self.cfg.shape {
+            ShapeKind::Linear => self.step_s::<Linear>(dt),
+            ShapeKind::Bspline2 => self.step_s::<Bspline2>(dt),
+        }
+    }
+
+    fn step_s<S: Shape>(&mut self, dt: f64) -> Result<(), MpmError> {
+        if self.needs_sort {
+            self.sort();
+        }
+        let nb = self.bands.len() - 1;
+        let Mpm { grid, nodes, grid2, particles, materials, forcing, cfg, mtol, band_rows, bands, pool, .. } = self;
+        let (grid, forcing, cfg, mtol, band_rows) = (*grid, *forcing, *cfg, *mtol, *band_rows);
+        let pool = pool.as_ref();
+        let inv_dx = 1.0 / grid.dx;
+        let bands = &bands[..];
+        let mats = &materials[..];
+        let pv = PView::new(particles);
+
+        // clear the grid
+        match pool {
+            Some(pool) => pool.install(|| nodes.par_chunks_mut(4096).for_each(|c| c.fill(Node::default()))),
+            None => nodes.fill(Node::default()),
+        }
+        let force_in_p2g = cfg.order != UpdateOrder::Usf;
+        // 1. P2G, coloured: even bands, then odd bands
+        let np = Ptr(nodes.as_mut_ptr());
+        for colour in 0..2 {
+            Self::over_bands(pool, nb, colour, 2, |b| {
+                // SAFETY: bands of one colour touch disjoint node rows (band_rows >= stencil width - 1)
+                // and every point lies in the domain, so its stencil is in storage.
+                unsafe {
+                    if force_in_p2g {
+                        p2g::<S, true, true>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
+                    } else {
+                        p2g::<S, true, false>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
+                    }
+                }
+                BandOut::ID
+            });
+        }
+
+        let mut out = match cfg.order {
+            UpdateOrder::Usl => {
+                grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                let np = Ptr(nodes.as_mut_ptr());
+                Self::over_bands(pool, nb, 0, 1, |b| unsafe { g2p_usl::<S>(&grid, np, pv, bands[b], bands[b + 1], b, band_rows, inv_dx, dt, &cfg, mats) })
+            }
+            UpdateOrder::Usf => {
+                grid_velocity(nodes, grid2, &grid, false, pool);
+                let gp = Ptr(grid2.as_mut_ptr());
+                let o1 = Self::over_bands(pool, nb, 0, 1, |b| unsafe { stress_pass::<S, false>(&grid, gp, pv, bands[b], bands[b + 1], b, band_rows, inv_dx, dt, &cfg, mats) });
+                if o1.err.is_some() {
+                    return Err(self.fault(o1));
+                }
+                let np = Ptr(nodes.as_mut_ptr());
+                for colour in 0..2 {
+                    Self::over_bands(pool, nb, colour, 2, |b| {
+                        unsafe { p2g::<S, false, true>(&grid, np, pv, bands[b], bands[b + 1], inv_dx) };
+                        BandOut::ID
+                    });
+                }
+                grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                let np = Ptr(nodes.as_mut_ptr());
+                Self::over_bands(pool, nb, 0, 1, |b| unsafe { g2p_move::<S>(&grid, np, pv, bands[b], bands[b + 1], b, band_rows, inv_dx, dt, cfg.flip) })
+            }
+            UpdateOrder::Musl => {
+                grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                match pool {
+                    Some(pool) => pool.install(|| grid2.par_chunks_mut(4096).for_each(|c| c.fill([0.0; 2]))),
+                    None => grid2.fill([0.0; 2]),
+                }
+                let np = Ptr(nodes.as_mut_ptr());
+                let gp = Ptr(grid2.as_mut_ptr());
+                for colour in 0..2 {
+                    Self::over_bands(pool, nb, colour, 2, |b| {
+                        unsafe { musl_remap::<S>(&grid, np, gp, pv, bands[b], bands[b + 1], inv_dx, cfg.flip) };
+                        BandOut::ID
+                    });
+                }
+                grid_velocity(nodes, grid2, &grid, true, pool);
+                let gp = Ptr(grid2.as_mut_ptr());
+                Self::over_bands(pool, nb, 0, 1, |b| unsafe { stress_pass::<S, true>(&grid, gp, pv, bands[b], bands[b + 1], b, band_rows, inv_dx, dt, &cfg, mats) })
+            }
+        };
+        if out.err.is_some() {
+            return Err(self.fault(out));
+        }
+        let n = self.particles.len();
+        self.time += dt;
+        self.counters.steps += 1;
+        self.counters.particle_steps += n as u64;
+        self.counters.dt_min = self.counters.dt_min.min(dt);
+        self.counters.dt_max = self.counters.dt_max.max(dt);
+        self.counters.dt_sum += dt;
+        if out.n_out > 0 {
+            self.remove_outside();
+            out.moved = true;
+            if self.particles.is_empty() {
+                return Err(MpmError::Setup(format!("every material point has left the grid by step {}", self.counters.steps)));
+            }
+        }
+        self.vmax = out.vmax;
+        if out.moved {
+            self.needs_sort = true;
+        }
+        Ok(())
+    }
+
+    fn remove_outside(&mut self) {
+        let p = &self.particles;
+        self.keep.clear();
+        self.keep.extend((0..p.len()).map(|k| self.grid.contains(p.x[k], p.y[k])));
+        let before = p.len();
+        self.particles.retain(&self.keep);
+        self.counters.removed += before - self.particles.len();
+    }
+
+    fn fault(&self, out: BandOut) -> MpmError {
+        let (p, f) = out.err.expect("fault without error");
+        let id = self.particles.id[p];
+        let step = self.counters.steps + 1;
+        let time = self.time;
+        match f {
+            Fault::NonFinite(quantity) => MpmError::NonFinite { id, quantity, step, time },
+            Fault::Material(source) => MpmError::Material { id, step, time, source },
+            Fault::Left => MpmError::LeftGrid {
+                id,
+                x: self.particles.x[p],
+                y: self.particles.y[p],
+                step,
+                time,
+                gx0: self.grid.x0,
+                gx1: self.grid.x1(),
+                gy0: self.grid.y0,
+                gy1: self.grid.y1(),
+            },
+        }
+    }
+
+}
+
+/// Step 2 on every node: momentum solve with the external terms and boundary conditions.
+/// Leaves `v^{n+1}` in `px, py` and `v^{n+1} - v^n` in `fx, fy`.
+fn grid_solve(nodes: &mut [Node], grid: &Grid, forcing: &Forcing, mtol: f64, dt: f64, pool: Option<&rayon::ThreadPool>) {
+    let rl = grid.row_len();
+    let row = |(j, r): (usize, &mut [Node])| {
+        for (i, nd) in r.iter_mut().enumerate() {
+            let m = nd.m;
+            if m > 0.0 {
+                let im = 1.0 / m;
+                let v = [nd.px * im, nd.py * im];
+                let f = if m > mtol { [nd.fx, nd.fy] } else { [0.0, 0.0] };
+                let w = forcing.solve_node(m, nd.a, v, f, dt, grid.fixed(i as i32 - 1, j as i32 - 1));
+                nd.px = w[0];
+                nd.py = w[1];
+                nd.fx = w[0] - v[0];
+                nd.fy = w[1] - v[1];
+            }
+        }
+    };
+    match pool {
+        Some(pool) => pool.install(|| nodes.par_chunks_mut(rl).enumerate().for_each(row)),
+        None => nodes.chunks_mut(rl).enumerate().for_each(row),
+    }
+}
+
+/// Nodal velocity from a mapped momentum, with the boundary conditions, into `grid2`: from the
+/// nodes' `px, py` (USF) or from `grid2` itself (MUSL re-map).
+fn grid_velocity(nodes: &[Node], grid2: &mut [[f64; 2]], grid: &Grid, from_grid2: bool, pool: Option<&rayon::ThreadPool>) {
+    let rl = grid.row_len();
+    let row = |(j, r): (usize, &mut [[f64; 2]])| {
+        for (i, g) in r.iter_mut().enumerate() {
+            let nd = &nodes[j * rl + i];
+            let (qx, qy) = if from_grid2 { (g[0], g[1]) } else { (nd.px, nd.py) };
+            if nd.m > 0.0 {
+                let (fx, fy) = grid.fixed(i as i32 - 1, j as i32 - 1);
+                *g = [if fx { 0.0 } else { qx / nd.m }, if fy { 0.0 } else { qy / nd.m }];
+            } else {
+                *g = [0.0, 0.0];
+            }
+        }
+    };
+    match pool {
+        Some(pool) => pool.install(|| grid2.par_chunks_mut(rl).enumerate().for_each(row)),
+        None => grid2.chunks_mut(rl).enumerate().for_each(row),
+    }
+}
+
+/// P2G of the points `lo..hi`: mass, momentum, area (`MOM`) and internal force (`FORCE`).
+///
+/// # Safety
+/// The caller guarantees that no other thread writes the nodes these points touch, that the
+/// points lie in the grid domain, and that the particle arrays are not resized meanwhile.
+#[inline(never)]
+unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(g: &Grid, nodes: Ptr<Node>, pv: PView, lo: usize, hi: usize, inv_dx: f64) {
+    let rl = g.row_len();
+    let nodes = nodes.get();
+    for p in lo..hi {
+        unsafe {
+            let (xs, ys) = ((*pv.x.get().add(p) - g.x0) * inv_dx, (*pv.y.get().add(p) - g.y0) * inv_dx);
+            let (bi, wx, dwx) = S::eval(xs);
+            let (bj, wy, dwy) = S::eval(ys);
+            let m = *pv.mass.get().add(p);
+            let (mvx, mvy) = (m * *pv.vx.get().add(p), m * *pv.vy.get().add(p));
+            let area = *pv.area.get().add(p);
+            let (a, b, c) = if FORCE {
+                let s = *pv.stress.get().add(p);
+                let v = area * *pv.thick.get().add(p) * inv_dx;
+                (s.xx * v, s.yy * v, s.xy * v)
+            } else {
+                (0.0, 0.0, 0.0)
+            };
+            let base = g.index(bi, bj);
+            for jb in 0..S::N {
+                let row = nodes.add(base + jb * rl);
+                for ia in 0..S::N {
+                    let nd = &mut *row.add(ia);
+                    if MOM {
+                        let w = wx[ia] * wy[jb];
+                        nd.m += w * m;
+                        nd.px += w * mvx;
+                        nd.py += w * mvy;
+                        nd.a += w * area;
+                    }
+                    if FORCE {
+                        let gx = dwx[ia] * wy[jb];
+                        let gy = wx[ia] * dwy[jb];
+                        nd.fx -= a * gx + c * gy;
+                        nd.fy -= c * gx + b * gy;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Checks a moved point: finite velocity, inside the domain, still in its band.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn check_moved<S: Shape>(g: &Grid, out: &mut BandOut, p: usize, x: f64, y: f64, vx: f64, vy: f64, band: usize, band_rows: usize, inv_dx: f64, remove: bool) {
+    let sp = vx * vx + vy * vy;
+    if !sp.is_finite() {
+        out.fail(p, Fault::NonFinite("velocity"));
+        return;
+    }
+    out.vmax = out.vmax.max(sp.sqrt());
+    if !g.contains(x, y) {
+        if !(x.is_finite() && y.is_finite()) {
+            out.fail(p, Fault::NonFinite("position"));
+        } else if remove {
+            out.n_out += 1;
+        } else {
+            out.fail(p, Fault::Left);
+        }
+        return;
+    }
+    let bj = S::eval((y - g.y0) * inv_dx).0;
+    if (bj + 1) as usize / band_rows != band {
+        out.moved = true;
+    }
+}
+
+#[inline(always)]
+fn stress_ok(s: &Sym2) -> bool {
+    s.is_finite()
+}
+
+/// USL G2P fused with the constitutive update, for the points `lo..hi` of band `band`.
+///
+/// # Safety
+/// As [`p2g`]; the points `lo..hi` are written by this call only.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn g2p_usl<S: Shape>(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    band: usize,
+    band_rows: usize,
+    inv_dx: f64,
+    dt: f64,
+    cfg: &SolverConfig,
+    mats: &[Material],
+) -> BandOut {
+    let rl = g.row_len();
+    let nodes = nodes.get() as *const Node;
+    let alpha = cfg.flip;
+    let remove = cfg.on_exit == ExitPolicy::Remove;
+    let mut out = BandOut::ID;
+    for p in lo..hi {
+        unsafe {
+            let px = &mut *pv.x.get().add(p);
+            let py = &mut *pv.y.get().add(p);
+            let (xs, ys) = ((*px - g.x0) * inv_dx, (*py - g.y0) * inv_dx);
+            let (bi, wx, dwx) = S::eval(xs);
+            let (bj, wy, dwy) = S::eval(ys);
+            let base = g.index(bi, bj);
+            let (mut ux, mut uy, mut dux, mut duy) = (0.0, 0.0, 0.0, 0.0);
+            let mut l = [0.0; 4];
+            for jb in 0..S::N {
+                let row = nodes.add(base + jb * rl);
+                for ia in 0..S::N {
+                    let nd = &*row.add(ia);
+                    let w = wx[ia] * wy[jb];
+                    let gx = dwx[ia] * wy[jb];
+                    let gy = wx[ia] * dwy[jb];
+                    ux += w * nd.px;
+                    uy += w * nd.py;
+                    dux += w * nd.fx;
+                    duy += w * nd.fy;
+                    l[0] += nd.px * gx;
+                    l[1] += nd.px * gy;
+                    l[2] += nd.py * gx;
+                    l[3] += nd.py * gy;
+                }
+            }
+            for v in &mut l {
+                *v *= inv_dx;
+            }
+            let vx = &mut *pv.vx.get().add(p);
+            let vy = &mut *pv.vy.get().add(p);
+            *vx = alpha * (*vx + dux) + (1.0 - alpha) * ux;
+            *vy = alpha * (*vy + duy) + (1.0 - alpha) * uy;
+            *px += dt * ux;
+            *py += dt * uy;
+            let s = &mut *pv.stress.get().add(p);
+            let mat = &mats[*pv.mat.get().add(p) as usize];
+            match point_update(mat, s, &mut *pv.ncr.get().add(p), &mut *pv.cracks.get().add(p), *pv.len.get().add(p), l, dt, cfg.objective) {
+                Ok(tr) => *pv.area.get().add(p) *= 1.0 + tr,
+                Err(e) => out.fail(p, Fault::Material(e)),
+            }
+            if !stress_ok(s) {
+                out.fail(p, Fault::NonFinite("stress"));
+            }
+            check_moved::<S>(g, &mut out, p, *px, *py, *vx, *vy, band, band_rows, inv_dx, remove);
+        }
+    }
+    out
+}
+
+/// Velocity and position update from the nodes (USF's last pass).
+///
+/// # Safety
+/// As [`g2p_usl`].
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn g2p_move<S: Shape>(g: &Grid, nodes: Ptr<Node>, pv: PView, lo: usize, hi: usize, band: usize, band_rows: usize, inv_dx: f64, dt: f64, alpha: f64) -> BandOut {
+    let rl = g.row_len();
+    let nodes = nodes.get() as *const Node;
+    let mut out = BandOut::ID;
+    for p in lo..hi {
+        unsafe {
+            let px = &mut *pv.x.get().add(p);
+            let py = &mut *pv.y.get().add(p);
+            let (bi, wx, _) = S::eval((*px - g.x0) * inv_dx);
+            let (bj, wy, _) = S::eval((*py - g.y0) * inv_dx);
+            let base = g.index(bi, bj);
+            let (mut ux, mut uy, mut dux, mut duy) = (0.0, 0.0, 0.0, 0.0);
+            for jb in 0..S::N {
+                let row = nodes.add(base + jb * rl);
+                for ia in 0..S::N {
+                    let nd = &*row.add(ia);
+                    let w = wx[ia] * wy[jb];
+                    ux += w * nd.px;
+                    uy += w * nd.py;
+                    dux += w * nd.fx;
+                    duy += w * nd.fy;
+                }
+            }
+            let vx = &mut *pv.vx.get().add(p);
+            let vy = &mut *pv.vy.get().add(p);
+            *vx = alpha * (*vx + dux) + (1.0 - alpha) * ux;
+            *vy = alpha * (*vy + duy) + (1.0 - alpha) * uy;
+            *px += dt * ux;
+            *py += dt * uy;
+            check_moved::<S>(g, &mut out, p, *px, *py, *vx, *vy, band, band_rows, inv_dx, false);
+        }
+    }
+    out
+}
+
+/// MUSL: velocity update from the solved nodes, the interpolated grid velocity kept for the
+/// position update, and the updated momentum re-mapped into `g2` (coloured like P2G).
+///
+/// # Safety
+/// As [`p2g`] for `g2`; as [`g2p_usl`] for the points.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn musl_remap<S: Shape>(g: &Grid, nodes: Ptr<Node>, g2: Ptr<[f64; 2]>, pv: PView, lo: usize, hi: usize, inv_dx: f64, alpha: f64) {
+    let rl = g.row_len();
+    let nodes = nodes.get() as *const Node;
+    let g2 = g2.get();
+    for p in lo..hi {
+        unsafe {
+            let (bi, wx, _) = S::eval((*pv.x.get().add(p) - g.x0) * inv_dx);
+            let (bj, wy, _) = S::eval((*pv.y.get().add(p) - g.y0) * inv_dx);
+            let base = g.index(bi, bj);
+            let (mut ux, mut uy, mut dux, mut duy) = (0.0, 0.0, 0.0, 0.0);
+            for jb in 0..S::N {
+                let row = nodes.add(base + jb * rl);
+                for ia in 0..S::N {
+                    let nd = &*row.add(ia);
+                    let w = wx[ia] * wy[jb];
+                    ux += w * nd.px;
+                    uy += w * nd.py;
+                    dux += w * nd.fx;
+                    duy += w * nd.fy;
+                }
+            }
+            let vx = &mut *pv.vx.get().add(p);
+            let vy = &mut *pv.vy.get().add(p);
+            *vx = alpha * (*vx + dux) + (1.0 - alpha) * ux;
+            *vy = alpha * (*vy + duy) + (1.0 - alpha) * uy;
+            *pv.gvx.get().add(p) = ux;
+            *pv.gvy.get().add(p) = uy;
+            let m = *pv.mass.get().add(p);
+            let (qx, qy) = (m * *vx, m * *vy);
+            for jb in 0..S::N {
+                let row = g2.add(base + jb * rl);
+                for ia in 0..S::N {
+                    let w = wx[ia] * wy[jb];
+                    let q = &mut *row.add(ia);
+                    q[0] += w * qx;
+                    q[1] += w * qy;
+                }
+            }
+        }
+    }
+}
+
+/// Constitutive update from the velocity field `g2` (USF before the forces; MUSL after the
+/// re-map, which then also moves the points by the kept grid velocity: `MOVE`).
+///
+/// # Safety
+/// As [`g2p_usl`].
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn stress_pass<S: Shape, const MOVE: bool>(
+    g: &Grid,
+    g2: Ptr<[f64; 2]>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    band: usize,
+    band_rows: usize,
+    inv_dx: f64,
+    dt: f64,
+    cfg: &SolverConfig,
+    mats: &[Material],
+) -> BandOut {
+    let rl = g.row_len();
+    let g2 = g2.get() as *const [f64; 2];
+    let remove = cfg.on_exit == ExitPolicy::Remove;
+    let mut out = BandOut::ID;
+    for p in lo..hi {
+        unsafe {
+            let px = &mut *pv.x.get().add(p);
+            let py = &mut *pv.y.get().add(p);
+            let (bi, wx, dwx) = S::eval((*px - g.x0) * inv_dx);
+            let (bj, wy, dwy) = S::eval((*py - g.y0) * inv_dx);
+            let base = g.index(bi, bj);
+            let mut l = [0.0; 4];
+            for jb in 0..S::N {
+                let row = g2.add(base + jb * rl);
+                for ia in 0..S::N {
+                    let v = &*row.add(ia);
+                    let gx = dwx[ia] * wy[jb] * inv_dx;
+                    let gy = wx[ia] * dwy[jb] * inv_dx;
+                    l[0] += v[0] * gx;
+                    l[1] += v[0] * gy;
+                    l[2] += v[1] * gx;
+                    l[3] += v[1] * gy;
+                }
+            }
+            let s = &mut *pv.stress.get().add(p);
+            let mat = &mats[*pv.mat.get().add(p) as usize];
+            match point_update(mat, s, &mut *pv.ncr.get().add(p), &mut *pv.cracks.get().add(p), *pv.len.get().add(p), l, dt, cfg.objective) {
+                Ok(tr) => *pv.area.get().add(p) *= 1.0 + tr,
+                Err(e) => out.fail(p, Fault::Material(e)),
+            }
+            if !stress_ok(s) {
+                out.fail(p, Fault::NonFinite("stress"));
+            }
+            if MOVE {
+                *px += dt * *pv.gvx.get().add(p);
+                *py += dt * *pv.gvy.get().add(p);
+                check_moved::<S>(g, &mut out, p, *px, *py, *pv.vx.get().add(p), *pv.vy.get().add(p), band, band_rows, inv_dx, remove);
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spin_rotates_a_prestressed_point_objectively() {
+        // rigid spin w (1/s): L = [[0, -w], [w, 0]]; after total angle theta the stress must be
+        // R(theta) sigma_0 R(theta)^T, with no change of invariants
+        let mat = Material::preset("elastic").unwrap();
+        let mut st = PointState { stress: Sym2::new(-1000.0, 0.0, 0.0), ..Default::default() };
+        let w = 1e-3;
+        let dt = 1.0;
+        let nsteps = (std::f64::consts::FRAC_PI_2 / (w * dt)).round() as usize;
+        for _ in 0..nsteps {
+            advance_state(&mat, &mut st, [0.0, -w, w, 0.0], dt, 1.0, true).unwrap();
+        }
+        let th = nsteps as f64 * w * dt;
+        let exact = Sym2::new(-1000.0, 0.0, 0.0).rotated(th);
+        assert!((st.stress - exact).norm() < 1e-9, "{:?} vs {:?}", st.stress, exact);
+        assert!((st.stress.yy + 1000.0).abs() < 1e-3);
+        // without the rotation the stress would not turn
+        let mut st2 = PointState { stress: Sym2::new(-1000.0, 0.0, 0.0), ..Default::default() };
+        for _ in 0..nsteps {
+            advance_state(&mat, &mut st2, [0.0, -w, w, 0.0], dt, 1.0, false).unwrap();
+        }
+        assert_eq!(st2.stress, Sym2::new(-1000.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn strain_increment_uses_tensor_shear() {
+        let (de, th) = strain_and_spin([1.0, 2.0, 4.0, 3.0], 0.5);
+        assert_eq!(de, Sym2::new(0.5, 1.5, 1.5));
+        assert_eq!(th, 0.5);
+    }
+}

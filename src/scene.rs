@@ -1,0 +1,484 @@
+//! Scene input layer: `*Spec` structs only parse (serde, unknown keys are errors); [`Scene::from_spec`]
+//! validates them into typed objects. Every key, its unit and default is listed in `mpm/README.md`.
+//! Errors name the file, the key, the value and what is allowed ([`SpecError`]).
+//!
+//! Overrides (`seaice run SCENE --set KEY=VALUE`) edit the parsed TOML tree before validation: the
+//! key is a dotted path (`grid.cell`, `ice.0.thickness`: an integer segment indexes an array), the
+//! value is parsed as TOML (falling back to a string).
+
+use crate::error::{SpecError, finite, non_negative, positive, read_text};
+use crate::material::{Material, resolve_material};
+use crate::mpm::forcing::{Forcing, WaterDrag};
+use crate::mpm::grid::{Boundary, Grid, Sides};
+use crate::mpm::particles::{NewPoint, Particles};
+use crate::mpm::shape::ShapeKind;
+use crate::mpm::solver::{ExitPolicy, SolverConfig, UpdateOrder};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// The embedded default scene (`seaice run` with no scene): the seed's calculation 1.
+pub const DEFAULT_SCENE: &str = include_str!("../mpm/schulkes-calc1.toml");
+/// Its name in messages.
+pub const DEFAULT_SCENE_NAME: &str = "<embedded mpm/schulkes-calc1.toml>";
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSpec {
+    pub name: Option<String>,
+    pub description: Option<String>,
+    pub grid: GridSpec,
+    pub time: TimeSpec,
+    #[serde(default)]
+    pub solver: SolverSpec,
+    #[serde(default)]
+    pub forcing: ForcingSpec,
+    pub ice: Vec<IceSpec>,
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSpec {
+    pub cell: f64,
+    pub x0: Option<f64>,
+    pub y0: Option<f64>,
+    pub width: f64,
+    pub height: f64,
+    #[serde(default)]
+    pub boundary: BoundarySpec,
+}
+
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundarySpec {
+    pub left: Option<String>,
+    pub right: Option<String>,
+    pub bottom: Option<String>,
+    pub top: Option<String>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    pub end: f64,
+    pub cfl: Option<f64>,
+    pub dt_max: Option<f64>,
+}
+
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSpec {
+    pub shape: Option<String>,
+    pub update: Option<String>,
+    pub flip: Option<f64>,
+    pub mass_guard: Option<f64>,
+    pub objective_rate: Option<bool>,
+    pub threads: Option<i64>,
+    pub on_exit: Option<String>,
+}
+
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForcingSpec {
+    pub wind: Option<WindSpec>,
+    pub water: Option<WaterSpec>,
+    pub coriolis: Option<CoriolisSpec>,
+    pub tilt: Option<TiltSpec>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindSpec {
+    pub velocity: [f64; 2],
+    pub air_density: Option<f64>,
+    pub drag_coefficient: Option<f64>,
+    pub turning_angle_deg: Option<f64>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaterSpec {
+    pub law: Option<String>,
+    pub density: Option<f64>,
+    pub drag_coefficient: Option<f64>,
+    pub turning_angle_deg: Option<f64>,
+    pub current: Option<[f64; 2]>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CoriolisSpec {
+    pub parameter: f64,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TiltSpec {
+    pub gradient: [f64; 2],
+    pub gravity: Option<f64>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IceSpec {
+    pub x0: f64,
+    pub x1: f64,
+    pub y0: f64,
+    pub y1: f64,
+    pub material: toml::Value,
+    pub thickness: f64,
+    pub density: f64,
+    pub points_per_cell: Option<i64>,
+    pub velocity: Option<[f64; 2]>,
+    pub angular_velocity: Option<f64>,
+}
+
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    pub times: Option<Vec<f64>>,
+    pub csv: Option<bool>,
+    pub vtk: Option<bool>,
+    pub figures: Option<bool>,
+    pub checkpoint_every: Option<i64>,
+}
+
+/// Output settings (validated).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct OutputConfig {
+    /// Snapshot times (s), increasing, in (0, end] (0 writes the initial state).
+    pub times: Vec<f64>,
+    pub csv: bool,
+    pub vtk: bool,
+    pub figures: bool,
+    /// Steps between in-memory checkpoints (the state written if a later step fails).
+    pub checkpoint_every: u64,
+}
+
+/// A validated scene.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub name: String,
+    pub file: String,
+    pub grid: Grid,
+    pub particles: Particles,
+    pub materials: Vec<Material>,
+    /// Density (kg/m3) paired with each entry of `materials`.
+    pub densities: Vec<f64>,
+    pub forcing: Forcing,
+    pub solver: SolverConfig,
+    /// End time (s).
+    pub end: f64,
+    pub output: OutputConfig,
+    /// Ice regions as given (m): `(x0, x1, y0, y1)`.
+    pub regions: Vec<[f64; 4]>,
+}
+
+/// Sets `key` (dotted path) in `root` to `raw` parsed as TOML (or a string).
+pub fn apply_override(root: &mut toml::Value, key: &str, raw: &str, file: &str) -> Result<(), SpecError> {
+    let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
+        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(raw.to_string())),
+        Err(_) => toml::Value::String(raw.to_string()),
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(SpecError::value(file, "--set", format!("{key}={raw}"), "KEY=VALUE with KEY a dotted path such as grid.cell or ice.0.thickness"));
+    }
+    let mut cur = root;
+    for (k, part) in parts.iter().enumerate() {
+        let last = k + 1 == parts.len();
+        let here = parts[..=k].join(".");
+        cur = match cur {
+            toml::Value::Table(t) => {
+                if last {
+                    t.insert(part.to_string(), value);
+                    return Ok(());
+                }
+                t.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            }
+            toml::Value::Array(a) => {
+                let i: usize = part.parse().map_err(|_| SpecError::value(file, &here, part, "an array index (0, 1, ...)"))?;
+                let n = a.len();
+                let slot = a.get_mut(i).ok_or_else(|| SpecError::value(file, &here, i, format!("an index below the array length {n}")))?;
+                if last {
+                    *slot = value;
+                    return Ok(());
+                }
+                slot
+            }
+            other => {
+                return Err(SpecError::value(file, &parts[..k].join("."), other.to_string(), format!("a table or array to hold `{part}`")));
+            }
+        };
+    }
+    Ok(())
+}
+
+/// Parses scene text (with overrides `KEY=VALUE` applied) and validates it. `file` names the source
+/// in errors and anchors relative material paths.
+pub fn load_scene_text(text: &str, file: &Path, overrides: &[String]) -> Result<Scene, SpecError> {
+    let fname = file.display().to_string();
+    let mut root: toml::Value = toml::from_str::<toml::Table>(text).map(toml::Value::Table).map_err(|e| SpecError::parse(&fname, e))?;
+    for o in overrides {
+        let (k, v) = o.split_once('=').ok_or_else(|| SpecError::value(&fname, "--set", o, "KEY=VALUE"))?;
+        apply_override(&mut root, k.trim(), v.trim(), &fname)?;
+    }
+    let spec: SceneSpec = root.try_into().map_err(|e: toml::de::Error| SpecError::parse(&fname, e))?;
+    Scene::from_spec(&spec, file)
+}
+
+/// Loads a scene file.
+pub fn load_scene(path: &Path, overrides: &[String]) -> Result<Scene, SpecError> {
+    let text = read_text(path)?;
+    load_scene_text(&text, path, overrides)
+}
+
+fn choose<T: Copy>(file: &str, key: &str, v: &Option<String>, default: T, parse: impl Fn(&str) -> Option<T>, names: &[&str]) -> Result<T, SpecError> {
+    match v {
+        None => Ok(default),
+        Some(s) => parse(s).ok_or_else(|| SpecError::value(file, key, format!("{s:?}"), format!("one of {names:?}"))),
+    }
+}
+
+impl Scene {
+    /// Validates a parsed scene.
+    pub fn from_spec(s: &SceneSpec, file: &Path) -> Result<Scene, SpecError> {
+        let f = file.display().to_string();
+        let f = f.as_str();
+        // grid
+        let g = &s.grid;
+        let dx = positive(f, "grid.cell", g.cell)?;
+        let x0 = finite(f, "grid.x0", g.x0.unwrap_or(0.0))?;
+        let y0 = finite(f, "grid.y0", g.y0.unwrap_or(0.0))?;
+        let width = positive(f, "grid.width", g.width)?;
+        let height = positive(f, "grid.height", g.height)?;
+        let nx = (width / dx - 1e-9).ceil().max(1.0);
+        let ny = (height / dx - 1e-9).ceil().max(1.0);
+        if nx * ny > 5.0e7 {
+            return Err(SpecError::value(f, "grid.cell", dx, format!("gives {nx} x {ny} cells; at most 5e7 cells are allowed")));
+        }
+        let b = &g.boundary;
+        let side = |k: &str, v: &Option<String>| choose(f, &format!("grid.boundary.{k}"), v, Boundary::Open, Boundary::parse, Boundary::NAMES);
+        let sides = Sides { left: side("left", &b.left)?, right: side("right", &b.right)?, bottom: side("bottom", &b.bottom)?, top: side("top", &b.top)? };
+        let grid = Grid { x0, y0, dx, nx: nx as usize, ny: ny as usize, sides };
+
+        // time
+        let end = positive(f, "time.end", s.time.end)?;
+        let cfl = s.time.cfl.unwrap_or(0.5);
+        if !(cfl.is_finite() && cfl > 0.0 && cfl <= 1.0) {
+            return Err(SpecError::value(f, "time.cfl", cfl, "must lie in (0, 1]"));
+        }
+        let dt_max = match s.time.dt_max {
+            Some(v) => Some(positive(f, "time.dt_max", v)?),
+            None => None,
+        };
+
+        // solver
+        let sv = &s.solver;
+        let d = SolverConfig::default();
+        let shape = choose(f, "solver.shape", &sv.shape, d.shape, ShapeKind::parse, ShapeKind::NAMES)?;
+        let order = choose(f, "solver.update", &sv.update, d.order, UpdateOrder::parse, UpdateOrder::NAMES)?;
+        let on_exit = choose(
+            f,
+            "solver.on_exit",
+            &sv.on_exit,
+            d.on_exit,
+            |s| match s {
+                "error" => Some(ExitPolicy::Error),
+                "remove" => Some(ExitPolicy::Remove),
+                _ => None,
+            },
+            &["error", "remove"],
+        )?;
+        let flip = sv.flip.unwrap_or(d.flip);
+        if !(flip.is_finite() && (0.0..=1.0).contains(&flip)) {
+            return Err(SpecError::value(f, "solver.flip", flip, "must lie in [0, 1]"));
+        }
+        let mass_guard = non_negative(f, "solver.mass_guard", sv.mass_guard.unwrap_or(d.mass_guard))?;
+        if mass_guard >= 1.0 {
+            return Err(SpecError::value(f, "solver.mass_guard", mass_guard, "must lie in [0, 1) (fraction of the smallest point mass)"));
+        }
+        let threads = sv.threads.unwrap_or(0);
+        if !(0..=1024).contains(&threads) {
+            return Err(SpecError::value(f, "solver.threads", threads, "0 (automatic) or a thread count 1..=1024"));
+        }
+        let solver = SolverConfig { shape, order, flip, cfl, dt_max, mass_guard, objective: sv.objective_rate.unwrap_or(true), threads: threads as usize, on_exit };
+
+        // forcing
+        let mut forcing = Forcing::NONE;
+        if let Some(w) = &s.forcing.wind {
+            let v = [finite(f, "forcing.wind.velocity[0]", w.velocity[0])?, finite(f, "forcing.wind.velocity[1]", w.velocity[1])?];
+            let rho_a = non_negative(f, "forcing.wind.air_density", w.air_density.unwrap_or(1.2))?;
+            let c_a = non_negative(f, "forcing.wind.drag_coefficient", w.drag_coefficient.unwrap_or(0.0012))?;
+            let alpha = finite(f, "forcing.wind.turning_angle_deg", w.turning_angle_deg.unwrap_or(0.0))?.to_radians();
+            forcing.wind_stress = Forcing::wind_stress(c_a, rho_a, v, alpha);
+        }
+        if let Some(w) = &s.forcing.water {
+            let rho_w = non_negative(f, "forcing.water.density", w.density.unwrap_or(1026.0))?;
+            let c_w = non_negative(f, "forcing.water.drag_coefficient", w.drag_coefficient.unwrap_or(0.00536))?;
+            let turning = finite(f, "forcing.water.turning_angle_deg", w.turning_angle_deg.unwrap_or(0.0))?.to_radians();
+            let k = c_w * rho_w;
+            forcing.water = Some(match w.law.as_deref().unwrap_or("linear") {
+                "linear" => {
+                    if turning != 0.0 {
+                        return Err(SpecError::value(f, "forcing.water.turning_angle_deg", w.turning_angle_deg.unwrap_or(0.0), "must be 0 with law = \"linear\" (the turning angle applies to the quadratic law)"));
+                    }
+                    WaterDrag::Linear { k }
+                }
+                "quadratic" => WaterDrag::Quadratic { k, turning },
+                other => return Err(SpecError::value(f, "forcing.water.law", format!("{other:?}"), "\"linear\" or \"quadratic\"")),
+            });
+            if let Some(c) = w.current {
+                forcing.current = [finite(f, "forcing.water.current[0]", c[0])?, finite(f, "forcing.water.current[1]", c[1])?];
+            }
+        }
+        if let Some(c) = &s.forcing.coriolis {
+            forcing.coriolis = finite(f, "forcing.coriolis.parameter", c.parameter)?;
+        }
+        if let Some(t) = &s.forcing.tilt {
+            let gr = non_negative(f, "forcing.tilt.gravity", t.gravity.unwrap_or(9.81))?;
+            let gx = finite(f, "forcing.tilt.gradient[0]", t.gradient[0])?;
+            let gy = finite(f, "forcing.tilt.gradient[1]", t.gradient[1])?;
+            forcing.tilt_accel = [-gr * gx, -gr * gy];
+        }
+
+        // ice
+        if s.ice.is_empty() {
+            return Err(SpecError::invalid(f, "the scene has no [[ice]] region"));
+        }
+        let mut particles = Particles::default();
+        let mut materials: Vec<Material> = Vec::new();
+        let mut densities: Vec<f64> = Vec::new();
+        let mut regions: Vec<[f64; 4]> = Vec::new();
+        for (r, ice) in s.ice.iter().enumerate() {
+            let k = |n: &str| format!("ice.{r}.{n}");
+            let rx0 = finite(f, &k("x0"), ice.x0)?;
+            let rx1 = finite(f, &k("x1"), ice.x1)?;
+            let ry0 = finite(f, &k("y0"), ice.y0)?;
+            let ry1 = finite(f, &k("y1"), ice.y1)?;
+            if rx1 <= rx0 {
+                return Err(SpecError::value(f, &k("x1"), rx1, format!("must exceed ice.{r}.x0 = {rx0}")));
+            }
+            if ry1 <= ry0 {
+                return Err(SpecError::value(f, &k("y1"), ry1, format!("must exceed ice.{r}.y0 = {ry0}")));
+            }
+            let (gx1, gy1) = (grid.x1(), grid.y1());
+            for (name, v, lo, hi) in [("x0", rx0, x0, gx1), ("x1", rx1, x0, gx1), ("y0", ry0, y0, gy1), ("y1", ry1, y0, gy1)] {
+                if v < lo || v > hi {
+                    return Err(SpecError::value(f, &k(name), v, format!("the ice must lie inside the grid [{lo}, {hi}] m")));
+                }
+            }
+            for (q, o) in regions.iter().enumerate() {
+                let ox = rx0.max(o[0]) < rx1.min(o[1]);
+                let oy = ry0.max(o[2]) < ry1.min(o[3]);
+                if ox && oy {
+                    return Err(SpecError::invalid(
+                        f,
+                        format!("ice regions {q} ([{}, {}] x [{}, {}] m) and {r} ([{rx0}, {rx1}] x [{ry0}, {ry1}] m) overlap", o[0], o[1], o[2], o[3]),
+                    ));
+                }
+            }
+            let thick = positive(f, &k("thickness"), ice.thickness)?;
+            let rho = positive(f, &k("density"), ice.density)?;
+            let ppc = ice.points_per_cell.unwrap_or(4);
+            let side = (ppc as f64).sqrt().round() as i64;
+            if ppc < 1 || side * side != ppc || side > 10 {
+                return Err(SpecError::value(f, &k("points_per_cell"), ppc, "a square number of points per cell: 1, 4, 9, ..., 100"));
+            }
+            let mat = resolve_material(&ice.material, file, &k("material"))?;
+            let mi = match materials.iter().zip(&densities).position(|(m, d)| *m == mat && *d == rho) {
+                Some(i) => i,
+                None => {
+                    materials.push(mat);
+                    densities.push(rho);
+                    materials.len() - 1
+                }
+            };
+            if materials.len() > u16::MAX as usize {
+                return Err(SpecError::invalid(f, "too many distinct materials"));
+            }
+            let v0 = ice.velocity.unwrap_or([0.0, 0.0]);
+            let v0 = [finite(f, &k("velocity[0]"), v0[0])?, finite(f, &k("velocity[1]"), v0[1])?];
+            let w0 = finite(f, &k("angular_velocity"), ice.angular_velocity.unwrap_or(0.0))?;
+            let sp = dx / side as f64;
+            let npx = ((rx1 - rx0) / sp).round().max(1.0) as usize;
+            let npy = ((ry1 - ry0) / sp).round().max(1.0) as usize;
+            if (npx * npy) as f64 + particles.len() as f64 > 2.0e8 {
+                return Err(SpecError::value(f, &k("points_per_cell"), ppc, "gives more than 2e8 material points"));
+            }
+            let (hx, hy) = ((rx1 - rx0) / npx as f64, (ry1 - ry0) / npy as f64);
+            let (cx, cy) = (0.5 * (rx0 + rx1), 0.5 * (ry0 + ry1));
+            particles.reserve(npx * npy);
+            // seeded cell row by cell row so the points start nearly sorted
+            for j in 0..npy {
+                for i in 0..npx {
+                    let x = rx0 + (i as f64 + 0.5) * hx;
+                    let y = ry0 + (j as f64 + 0.5) * hy;
+                    particles.push(NewPoint { x, y, area: hx * hy, thick, density: rho, mat: mi as u16 });
+                    let p = particles.len() - 1;
+                    particles.vx[p] = v0[0] - w0 * (y - cy);
+                    particles.vy[p] = v0[1] + w0 * (x - cx);
+                }
+            }
+            regions.push([rx0, rx1, ry0, ry1]);
+        }
+
+        // output
+        let o = &s.output;
+        let mut times = o.times.clone().unwrap_or_else(|| vec![end]);
+        for (i, t) in times.iter().enumerate() {
+            if !(t.is_finite() && *t >= 0.0 && *t <= end) {
+                return Err(SpecError::value(f, &format!("output.times[{i}]"), t, format!("must lie in [0, time.end = {end}] s")));
+            }
+        }
+        times.sort_by(f64::total_cmp);
+        times.dedup();
+        let ce = o.checkpoint_every.unwrap_or(500);
+        if ce < 1 {
+            return Err(SpecError::value(f, "output.checkpoint_every", ce, "must be >= 1 step"));
+        }
+        let output = OutputConfig { times, csv: o.csv.unwrap_or(true), vtk: o.vtk.unwrap_or(true), figures: o.figures.unwrap_or(true), checkpoint_every: ce as u64 };
+        let name = s
+            .name
+            .clone()
+            .unwrap_or_else(|| file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into()));
+        if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
+            return Err(SpecError::value(f, "name", format!("{name:?}"), "a non-empty name without path separators (it names the output directory)"));
+        }
+        Ok(Scene { name, file: f.to_string(), grid, particles, materials, densities, forcing, solver, end, output, regions })
+    }
+
+    /// Default output directory `out/<name>`.
+    pub fn default_out_dir(&self) -> PathBuf {
+        PathBuf::from("out").join(&self.name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn embedded_default_scene_is_calc1() {
+        let s = load_scene_text(DEFAULT_SCENE, Path::new(DEFAULT_SCENE_NAME), &[]).unwrap();
+        assert_eq!(s.particles.len(), 800);
+        assert_eq!(s.grid.dx, 2500.0);
+        assert!((s.forcing.wind_stress[1] + 0.0012 * 1.2 * 5.98 * 5.98).abs() < 1e-15);
+        assert!(matches!(s.forcing.water, Some(WaterDrag::Linear { k }) if (k - 5.49936).abs() < 1e-9));
+        // mass = rho h A
+        let m: f64 = s.particles.mass.iter().sum();
+        assert!((m - 917.0 * 2.0 * 25e3 * 50e3).abs() < 1e-6 * m);
+    }
+
+    #[test]
+    fn overrides_edit_nested_keys_and_arrays() {
+        let s = load_scene_text(DEFAULT_SCENE, Path::new("x.toml"), &["grid.cell=1250".into(), "ice.0.thickness=3".into(), "solver.shape=bspline2".into()]).unwrap();
+        assert_eq!(s.grid.dx, 1250.0);
+        assert_eq!(s.particles.len(), 3200);
+        assert_eq!(s.particles.thick[0], 3.0);
+        assert_eq!(s.solver.shape, ShapeKind::Bspline2);
+        let e = load_scene_text(DEFAULT_SCENE, Path::new("x.toml"), &["ice.5.thickness=3".into()]).unwrap_err().to_string();
+        assert!(e.contains("ice.5"), "{e}");
+    }
+}
