@@ -8,7 +8,12 @@ use std::path::Path;
 pub enum SpecError {
     /// A value out of range or of the wrong kind.
     #[error("{file}: key `{key}` = {value}: {allowed}")]
-    Value { file: String, key: String, value: String, allowed: String },
+    Value {
+        file: String,
+        key: String,
+        value: String,
+        allowed: String,
+    },
     /// Any other problem with the file's content.
     #[error("{file}: {message}")]
     Invalid { file: String, message: String },
@@ -25,35 +30,66 @@ pub enum SpecError {
 }
 
 impl SpecError {
-    pub fn value(file: &str, key: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> Self {
-        SpecError::Value { file: file.to_string(), key: key.to_string(), value: value.to_string(), allowed: allowed.into() }
+    pub fn value(
+        file: &str,
+        key: &str,
+        value: impl std::fmt::Display,
+        allowed: impl Into<String>,
+    ) -> Self {
+        SpecError::Value {
+            file: file.to_string(),
+            key: key.to_string(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
     }
     pub fn invalid(file: &str, message: impl Into<String>) -> Self {
-        SpecError::Invalid { file: file.to_string(), message: message.into() }
+        SpecError::Invalid {
+            file: file.to_string(),
+            message: message.into(),
+        }
     }
     pub fn parse(file: &str, err: impl std::fmt::Display) -> Self {
         // toml's messages span several lines (a caret under the offending text): keep them but
         // start on the file name.
-        SpecError::Parse { file: file.to_string(), message: err.to_string().trim_end().to_string() }
+        SpecError::Parse {
+            file: file.to_string(),
+            message: err.to_string().trim_end().to_string(),
+        }
     }
 }
 
 /// Reads a whole text file, mapping the error to [`SpecError::Io`].
 pub fn read_text(path: &Path) -> Result<String, SpecError> {
-    std::fs::read_to_string(path).map_err(|source| SpecError::Io { file: path.display().to_string(), source })
+    std::fs::read_to_string(path).map_err(|source| SpecError::Io {
+        file: path.display().to_string(),
+        source,
+    })
 }
 
 /// Checks that `v` is finite and > 0, naming `file` and `key` if not.
 pub fn positive(file: &str, key: &str, v: f64) -> Result<f64, SpecError> {
-    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(SpecError::value(file, key, v, "must be finite and > 0")) }
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(SpecError::value(file, key, v, "must be finite and > 0"))
+    }
 }
 
 /// Checks that `v` is finite and >= 0.
 pub fn non_negative(file: &str, key: &str, v: f64) -> Result<f64, SpecError> {
-    if v.is_finite() && v >= 0.0 { Ok(v) } else { Err(SpecError::value(file, key, v, "must be finite and >= 0")) }
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(SpecError::value(file, key, v, "must be finite and >= 0"))
+    }
 }
 
 /// Checks that `v` is finite.
 pub fn finite(file: &str, key: &str, v: f64) -> Result<f64, SpecError> {
-    if v.is_finite() { Ok(v) } else { Err(SpecError::value(file, key, v, "must be finite")) }
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(SpecError::value(file, key, v, "must be finite"))
+    }
 }

@@ -5,7 +5,11 @@ mod cli;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "seaice", version, about = "Elastic-decohesive sea ice: single-point driver and MPM runs (SI units)")]
+#[command(
+    name = "seaice",
+    version,
+    about = "Elastic-decohesive sea ice: single-point driver and MPM runs (SI units)"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Option<Cmd>,

@@ -26,16 +26,32 @@ pub struct Series {
 
 impl Series {
     pub fn line(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
-        Series { label: label.into(), points, style: Style::Line }
+        Series {
+            label: label.into(),
+            points,
+            style: Style::Line,
+        }
     }
     pub fn dashed(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
-        Series { label: label.into(), points, style: Style::Dashed }
+        Series {
+            label: label.into(),
+            points,
+            style: Style::Dashed,
+        }
     }
     pub fn points(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
-        Series { label: label.into(), points, style: Style::Points }
+        Series {
+            label: label.into(),
+            points,
+            style: Style::Points,
+        }
     }
     pub fn line_points(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
-        Series { label: label.into(), points, style: Style::LinePoints }
+        Series {
+            label: label.into(),
+            points,
+            style: Style::LinePoints,
+        }
     }
 }
 
@@ -89,13 +105,27 @@ fn data_range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
         return (10f64.powf(a - m), 10f64.powf(b + m));
     }
     let span = hi - lo;
-    let m = if span > 0.0 { 0.05 * span } else { 0.5 * lo.abs().max(1.0) };
+    let m = if span > 0.0 {
+        0.05 * span
+    } else {
+        0.5 * lo.abs().max(1.0)
+    };
     (lo - m, hi + m)
 }
 
 impl Chart {
-    pub fn new(title: impl Into<String>, xlabel: impl Into<String>, ylabel: impl Into<String>) -> Self {
-        Chart { title: title.into(), xlabel: xlabel.into(), ylabel: ylabel.into(), size: (800, 600), ..Default::default() }
+    pub fn new(
+        title: impl Into<String>,
+        xlabel: impl Into<String>,
+        ylabel: impl Into<String>,
+    ) -> Self {
+        Chart {
+            title: title.into(),
+            xlabel: xlabel.into(),
+            ylabel: ylabel.into(),
+            size: (800, 600),
+            ..Default::default()
+        }
     }
 
     pub fn with(mut self, s: Series) -> Self {
@@ -114,8 +144,22 @@ impl Chart {
         {
             let root = SVGBackend::with_string(&mut buf, self.size).into_drawing_area();
             root.fill(&WHITE).map_err(err)?;
-            let xr = self.x_range.unwrap_or_else(|| data_range(self.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)), self.log_x));
-            let mut yr = self.y_range.unwrap_or_else(|| data_range(self.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)), self.log_y));
+            let xr = self.x_range.unwrap_or_else(|| {
+                data_range(
+                    self.series
+                        .iter()
+                        .flat_map(|s| s.points.iter().map(|p| p.0)),
+                    self.log_x,
+                )
+            });
+            let mut yr = self.y_range.unwrap_or_else(|| {
+                data_range(
+                    self.series
+                        .iter()
+                        .flat_map(|s| s.points.iter().map(|p| p.1)),
+                    self.log_y,
+                )
+            });
             if self.equal_aspect && !self.log_x && !self.log_y {
                 // widen y so that one unit is as long on both axes (plot area ~ size minus margins)
                 let (w, h) = (self.size.0 as f64 - 110.0, self.size.1 as f64 - 100.0);
@@ -129,7 +173,9 @@ impl Chart {
                 (false, false) => self.draw(&root, xr.0..xr.1, yr.0..yr.1)?,
                 (true, false) => self.draw(&root, (xr.0..xr.1).log_scale(), yr.0..yr.1)?,
                 (false, true) => self.draw(&root, xr.0..xr.1, (yr.0..yr.1).log_scale())?,
-                (true, true) => self.draw(&root, (xr.0..xr.1).log_scale(), (yr.0..yr.1).log_scale())?,
+                (true, true) => {
+                    self.draw(&root, (xr.0..xr.1).log_scale(), (yr.0..yr.1).log_scale())?
+                }
             }
             root.present().map_err(err)?;
         }
@@ -150,31 +196,55 @@ impl Chart {
             .y_label_area_size(70)
             .build_cartesian_2d(xr, yr)
             .map_err(err)?;
-        chart.configure_mesh().x_desc(&self.xlabel).y_desc(&self.ylabel).label_style(("sans-serif", 13)).draw().map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(&self.xlabel)
+            .y_desc(&self.ylabel)
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(err)?;
         for (k, s) in self.series.iter().enumerate() {
             let color = PALETTE[k % PALETTE.len()];
-            let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+            let pts: Vec<(f64, f64)> = s
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
             let legend_style = color.stroke_width(2);
             match s.style {
                 Style::Line | Style::LinePoints => {
-                    let a = chart.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2))).map_err(err)?;
+                    let a = chart
+                        .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                        .map_err(err)?;
                     if !s.label.is_empty() {
-                        a.label(&s.label).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], legend_style));
+                        a.label(&s.label).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], legend_style)
+                        });
                     }
                     if s.style == Style::LinePoints {
-                        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled()))).map_err(err)?;
+                        chart
+                            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                            .map_err(err)?;
                     }
                 }
                 Style::Dashed => {
-                    let a = chart.draw_series(DashedLineSeries::new(pts, 8, 5, color.stroke_width(2))).map_err(err)?;
+                    let a = chart
+                        .draw_series(DashedLineSeries::new(pts, 8, 5, color.stroke_width(2)))
+                        .map_err(err)?;
                     if !s.label.is_empty() {
-                        a.label(&s.label).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], legend_style));
+                        a.label(&s.label).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], legend_style)
+                        });
                     }
                 }
                 Style::Points => {
-                    let a = chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled()))).map_err(err)?;
+                    let a = chart
+                        .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                        .map_err(err)?;
                     if !s.label.is_empty() {
-                        a.label(&s.label).legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
+                        a.label(&s.label)
+                            .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
                     }
                 }
             }
@@ -191,7 +261,12 @@ impl Chart {
         }
         for (i, n) in self.notes.iter().enumerate() {
             let base = chart.plotting_area().get_base_pixel();
-            root.draw(&Text::new(n.clone(), (base.0 + 8, base.1 + 8 + 16 * i as i32), ("sans-serif", 13).into_font())).map_err(err)?;
+            root.draw(&Text::new(
+                n.clone(),
+                (base.0 + 8, base.1 + 8 + 16 * i as i32),
+                ("sans-serif", 13).into_font(),
+            ))
+            .map_err(err)?;
         }
         Ok(())
     }
@@ -203,7 +278,13 @@ impl Chart {
 }
 
 /// A quick line chart of several series.
-pub fn lines(path: &Path, title: &str, xlabel: &str, ylabel: &str, series: &[Series]) -> std::io::Result<()> {
+pub fn lines(
+    path: &Path,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[Series],
+) -> std::io::Result<()> {
     let mut c = Chart::new(title, xlabel, ylabel);
     c.series = series.to_vec();
     c.save(path)
@@ -222,12 +303,20 @@ pub fn viridis(t: f64) -> RGBColor {
         (170, 220, 50),
         (253, 231, 37),
     ];
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let x = t * (V.len() - 1) as f64;
     let i = (x.floor() as usize).min(V.len() - 2);
     let f = x - i as f64;
     let l = |a: u8, b: u8| (a as f64 + f * (b as f64 - a as f64)).round() as u8;
-    RGBColor(l(V[i].0, V[i + 1].0), l(V[i].1, V[i + 1].1), l(V[i].2, V[i + 1].2))
+    RGBColor(
+        l(V[i].0, V[i + 1].0),
+        l(V[i].1, V[i + 1].1),
+        l(V[i].2, V[i + 1].2),
+    )
 }
 
 /// A map of the ice: markers, segments or arrows over the (x, y) plane, in km, equal aspect.
@@ -255,14 +344,28 @@ pub struct MapPlot {
 
 impl MapPlot {
     pub fn new(title: impl Into<String>) -> Self {
-        MapPlot { title: title.into(), marker_px: 3, ..Default::default() }
+        MapPlot {
+            title: title.into(),
+            marker_px: 3,
+            ..Default::default()
+        }
     }
 
     pub fn render(&self) -> std::io::Result<String> {
         let km = 1e-3;
         let (x0, x1, y0, y1) = self.view.unwrap_or_else(|| {
-            let xs = self.markers.iter().map(|m| m.0).chain(self.arrows.iter().map(|a| a.0)).chain(self.segments.iter().flat_map(|s| [s.0.0, s.1.0]));
-            let ys = self.markers.iter().map(|m| m.1).chain(self.arrows.iter().map(|a| a.1)).chain(self.segments.iter().flat_map(|s| [s.0.1, s.1.1]));
+            let xs = self
+                .markers
+                .iter()
+                .map(|m| m.0)
+                .chain(self.arrows.iter().map(|a| a.0))
+                .chain(self.segments.iter().flat_map(|s| [s.0.0, s.1.0]));
+            let ys = self
+                .markers
+                .iter()
+                .map(|m| m.1)
+                .chain(self.arrows.iter().map(|a| a.1))
+                .chain(self.segments.iter().flat_map(|s| [s.0.1, s.1.1]));
             let (a, b) = data_range(xs, false);
             let (c, d) = data_range(ys, false);
             (a, b, c, d)
@@ -270,9 +373,18 @@ impl MapPlot {
         let (x0, x1, y0, y1) = (x0 * km, x1 * km, y0 * km, y1 * km);
         let plot_h = 640.0;
         let plot_w = (plot_h * (x1 - x0) / (y1 - y0)).clamp(200.0, 1400.0);
-        let bar = if self.markers.is_empty() && self.segments.is_empty() { 0 } else { 110 };
+        let bar = if self.markers.is_empty() && self.segments.is_empty() {
+            0
+        } else {
+            110
+        };
         let size = ((plot_w + 90.0) as u32 + bar, (plot_h + 90.0) as u32);
-        let vals: Vec<f64> = self.markers.iter().map(|m| m.2).chain(self.segments.iter().map(|s| s.2)).collect();
+        let vals: Vec<f64> = self
+            .markers
+            .iter()
+            .map(|m| m.2)
+            .chain(self.segments.iter().map(|s| s.2))
+            .collect();
         let (vlo, vhi) = self.value_range.unwrap_or_else(|| {
             let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
             for &v in vals.iter().filter(|v| v.is_finite()) {
@@ -300,18 +412,37 @@ impl MapPlot {
                 .y_label_area_size(50)
                 .build_cartesian_2d(x0..x1, y0..y1)
                 .map_err(err)?;
-            chart.configure_mesh().x_desc("x (km)").y_desc("y (km)").label_style(("sans-serif", 12)).draw().map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_desc("x (km)")
+                .y_desc("y (km)")
+                .label_style(("sans-serif", 12))
+                .draw()
+                .map_err(err)?;
             let r = self.marker_px;
             chart
-                .draw_series(self.markers.iter().filter(|m| m.2.is_finite()).map(|m| Circle::new((m.0 * km, m.1 * km), r, viridis(norm(m.2)).filled())))
+                .draw_series(
+                    self.markers
+                        .iter()
+                        .filter(|m| m.2.is_finite())
+                        .map(|m| Circle::new((m.0 * km, m.1 * km), r, viridis(norm(m.2)).filled())),
+                )
                 .map_err(err)?;
             chart
                 .draw_series(self.segments.iter().map(|s| {
-                    PathElement::new(vec![(s.0.0 * km, s.0.1 * km), (s.1.0 * km, s.1.1 * km)], viridis(norm(s.2)).stroke_width(2))
+                    PathElement::new(
+                        vec![(s.0.0 * km, s.0.1 * km), (s.1.0 * km, s.1.1 * km)],
+                        viridis(norm(s.2)).stroke_width(2),
+                    )
                 }))
                 .map_err(err)?;
             if !self.arrows.is_empty() {
-                let vmax = self.arrows.iter().map(|a| a.2.hypot(a.3)).filter(|v| v.is_finite()).fold(0.0, f64::max);
+                let vmax = self
+                    .arrows
+                    .iter()
+                    .map(|a| a.2.hypot(a.3))
+                    .filter(|v| v.is_finite())
+                    .fold(0.0, f64::max);
                 // the longest arrow spans 1/25 of the view's larger side
                 let len = (x1 - x0).max(y1 - y0) / 25.0;
                 let s = if vmax > 0.0 { len / vmax } else { 0.0 };
@@ -327,22 +458,43 @@ impl MapPlot {
                     if l > 0.0 {
                         let (ux, uy) = (dx / l, dy / l);
                         let h = 0.3 * l;
-                        pts.push((ex - h * (ux * 0.94 - uy * 0.34), ey - h * (uy * 0.94 + ux * 0.34)));
+                        pts.push((
+                            ex - h * (ux * 0.94 - uy * 0.34),
+                            ey - h * (uy * 0.94 + ux * 0.34),
+                        ));
                         pts.push((ex, ey));
-                        pts.push((ex - h * (ux * 0.94 + uy * 0.34), ey - h * (uy * 0.94 - ux * 0.34)));
+                        pts.push((
+                            ex - h * (ux * 0.94 + uy * 0.34),
+                            ey - h * (uy * 0.94 - ux * 0.34),
+                        ));
                     }
-                    chart.draw_series(std::iter::once(PathElement::new(pts, BLACK.stroke_width(1)))).map_err(err)?;
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            pts,
+                            BLACK.stroke_width(1),
+                        )))
+                        .map_err(err)?;
                 }
                 let mut notes = vec![format!("longest arrow: {:.3e} {}", vmax, self.arrow_unit)];
                 notes.extend(self.notes.iter().cloned());
                 let base = chart.plotting_area().get_base_pixel();
                 for (i, n) in notes.iter().enumerate() {
-                    main.draw(&Text::new(n.clone(), (base.0 + 6, base.1 + 6 + 15 * i as i32), ("sans-serif", 12).into_font())).map_err(err)?;
+                    main.draw(&Text::new(
+                        n.clone(),
+                        (base.0 + 6, base.1 + 6 + 15 * i as i32),
+                        ("sans-serif", 12).into_font(),
+                    ))
+                    .map_err(err)?;
                 }
             } else {
                 let base = chart.plotting_area().get_base_pixel();
                 for (i, n) in self.notes.iter().enumerate() {
-                    main.draw(&Text::new(n.clone(), (base.0 + 6, base.1 + 6 + 15 * i as i32), ("sans-serif", 12).into_font())).map_err(err)?;
+                    main.draw(&Text::new(
+                        n.clone(),
+                        (base.0 + 6, base.1 + 6 + 15 * i as i32),
+                        ("sans-serif", 12).into_font(),
+                    ))
+                    .map_err(err)?;
                 }
             }
             if bar > 0 {
@@ -364,7 +516,10 @@ impl MapPlot {
                 cb.draw_series((0..n).map(|k| {
                     let a = vlo + (vhi - vlo) * k as f64 / n as f64;
                     let b = vlo + (vhi - vlo) * (k + 1) as f64 / n as f64;
-                    Rectangle::new([(0.0, a), (1.0, b)], viridis((k as f64 + 0.5) / n as f64).filled())
+                    Rectangle::new(
+                        [(0.0, a), (1.0, b)],
+                        viridis((k as f64 + 0.5) / n as f64).filled(),
+                    )
                 }))
                 .map_err(err)?;
             }
@@ -379,7 +534,12 @@ impl MapPlot {
 }
 
 /// Markers at `(x, y)` (m) coloured by `value`, with a colour bar labelled `value_label`.
-pub fn scatter_field(path: &Path, title: &str, pts: &[(f64, f64, f64)], value_label: &str) -> std::io::Result<()> {
+pub fn scatter_field(
+    path: &Path,
+    title: &str,
+    pts: &[(f64, f64, f64)],
+    value_label: &str,
+) -> std::io::Result<()> {
     let mut m = MapPlot::new(title);
     m.markers = pts.to_vec();
     m.value_label = value_label.to_string();
@@ -387,7 +547,12 @@ pub fn scatter_field(path: &Path, title: &str, pts: &[(f64, f64, f64)], value_la
 }
 
 /// Velocity arrows at `(x, y)` (m) with components `(vx, vy)` in `unit`.
-pub fn quiver(path: &Path, title: &str, arrows: &[(f64, f64, f64, f64)], unit: &str) -> std::io::Result<()> {
+pub fn quiver(
+    path: &Path,
+    title: &str,
+    arrows: &[(f64, f64, f64, f64)],
+    unit: &str,
+) -> std::io::Result<()> {
     let mut m = MapPlot::new(title);
     m.arrows = arrows.to_vec();
     m.arrow_unit = unit.to_string();

@@ -176,14 +176,26 @@ pub struct Scene {
 }
 
 /// Sets `key` (dotted path) in `root` to `raw` parsed as TOML (or a string).
-pub fn apply_override(root: &mut toml::Value, key: &str, raw: &str, file: &str) -> Result<(), SpecError> {
+pub fn apply_override(
+    root: &mut toml::Value,
+    key: &str,
+    raw: &str,
+    file: &str,
+) -> Result<(), SpecError> {
     let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
-        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(raw.to_string())),
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or_else(|| toml::Value::String(raw.to_string())),
         Err(_) => toml::Value::String(raw.to_string()),
     };
     let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
-        return Err(SpecError::value(file, "--set", format!("{key}={raw}"), "KEY=VALUE with KEY a dotted path such as grid.cell or ice.0.thickness"));
+        return Err(SpecError::value(
+            file,
+            "--set",
+            format!("{key}={raw}"),
+            "KEY=VALUE with KEY a dotted path such as grid.cell or ice.0.thickness",
+        ));
     }
     let mut cur = root;
     for (k, part) in parts.iter().enumerate() {
@@ -195,12 +207,22 @@ pub fn apply_override(root: &mut toml::Value, key: &str, raw: &str, file: &str) 
                     t.insert(part.to_string(), value);
                     return Ok(());
                 }
-                t.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                t.entry(part.to_string())
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
             }
             toml::Value::Array(a) => {
-                let i: usize = part.parse().map_err(|_| SpecError::value(file, &here, part, "an array index (0, 1, ...)"))?;
+                let i: usize = part.parse().map_err(|_| {
+                    SpecError::value(file, &here, part, "an array index (0, 1, ...)")
+                })?;
                 let n = a.len();
-                let slot = a.get_mut(i).ok_or_else(|| SpecError::value(file, &here, i, format!("an index below the array length {n}")))?;
+                let slot = a.get_mut(i).ok_or_else(|| {
+                    SpecError::value(
+                        file,
+                        &here,
+                        i,
+                        format!("an index below the array length {n}"),
+                    )
+                })?;
                 if last {
                     *slot = value;
                     return Ok(());
@@ -208,7 +230,12 @@ pub fn apply_override(root: &mut toml::Value, key: &str, raw: &str, file: &str) 
                 slot
             }
             other => {
-                return Err(SpecError::value(file, &parts[..k].join("."), other.to_string(), format!("a table or array to hold `{part}`")));
+                return Err(SpecError::value(
+                    file,
+                    &parts[..k].join("."),
+                    other.to_string(),
+                    format!("a table or array to hold `{part}`"),
+                ));
             }
         };
     }
@@ -219,12 +246,18 @@ pub fn apply_override(root: &mut toml::Value, key: &str, raw: &str, file: &str) 
 /// in errors and anchors relative material paths.
 pub fn load_scene_text(text: &str, file: &Path, overrides: &[String]) -> Result<Scene, SpecError> {
     let fname = file.display().to_string();
-    let mut root: toml::Value = toml::from_str::<toml::Table>(text).map(toml::Value::Table).map_err(|e| SpecError::parse(&fname, e))?;
+    let mut root: toml::Value = toml::from_str::<toml::Table>(text)
+        .map(toml::Value::Table)
+        .map_err(|e| SpecError::parse(&fname, e))?;
     for o in overrides {
-        let (k, v) = o.split_once('=').ok_or_else(|| SpecError::value(&fname, "--set", o, "KEY=VALUE"))?;
+        let (k, v) = o
+            .split_once('=')
+            .ok_or_else(|| SpecError::value(&fname, "--set", o, "KEY=VALUE"))?;
         apply_override(&mut root, k.trim(), v.trim(), &fname)?;
     }
-    let spec: SceneSpec = root.try_into().map_err(|e: toml::de::Error| SpecError::parse(&fname, e))?;
+    let spec: SceneSpec = root
+        .try_into()
+        .map_err(|e: toml::de::Error| SpecError::parse(&fname, e))?;
     Scene::from_spec(&spec, file)
 }
 
@@ -234,10 +267,19 @@ pub fn load_scene(path: &Path, overrides: &[String]) -> Result<Scene, SpecError>
     load_scene_text(&text, path, overrides)
 }
 
-fn choose<T: Copy>(file: &str, key: &str, v: &Option<String>, default: T, parse: impl Fn(&str) -> Option<T>, names: &[&str]) -> Result<T, SpecError> {
+fn choose<T: Copy>(
+    file: &str,
+    key: &str,
+    v: &Option<String>,
+    default: T,
+    parse: impl Fn(&str) -> Option<T>,
+    names: &[&str],
+) -> Result<T, SpecError> {
     match v {
         None => Ok(default),
-        Some(s) => parse(s).ok_or_else(|| SpecError::value(file, key, format!("{s:?}"), format!("one of {names:?}"))),
+        Some(s) => parse(s).ok_or_else(|| {
+            SpecError::value(file, key, format!("{s:?}"), format!("one of {names:?}"))
+        }),
     }
 }
 
@@ -256,12 +298,38 @@ impl Scene {
         let nx = (width / dx - 1e-9).ceil().max(1.0);
         let ny = (height / dx - 1e-9).ceil().max(1.0);
         if nx * ny > 5.0e7 {
-            return Err(SpecError::value(f, "grid.cell", dx, format!("gives {nx} x {ny} cells; at most 5e7 cells are allowed")));
+            return Err(SpecError::value(
+                f,
+                "grid.cell",
+                dx,
+                format!("gives {nx} x {ny} cells; at most 5e7 cells are allowed"),
+            ));
         }
         let b = &g.boundary;
-        let side = |k: &str, v: &Option<String>| choose(f, &format!("grid.boundary.{k}"), v, Boundary::Open, Boundary::parse, Boundary::NAMES);
-        let sides = Sides { left: side("left", &b.left)?, right: side("right", &b.right)?, bottom: side("bottom", &b.bottom)?, top: side("top", &b.top)? };
-        let grid = Grid { x0, y0, dx, nx: nx as usize, ny: ny as usize, sides };
+        let side = |k: &str, v: &Option<String>| {
+            choose(
+                f,
+                &format!("grid.boundary.{k}"),
+                v,
+                Boundary::Open,
+                Boundary::parse,
+                Boundary::NAMES,
+            )
+        };
+        let sides = Sides {
+            left: side("left", &b.left)?,
+            right: side("right", &b.right)?,
+            bottom: side("bottom", &b.bottom)?,
+            top: side("top", &b.top)?,
+        };
+        let grid = Grid {
+            x0,
+            y0,
+            dx,
+            nx: nx as usize,
+            ny: ny as usize,
+            sides,
+        };
 
         // time
         let end = positive(f, "time.end", s.time.end)?;
@@ -277,8 +345,22 @@ impl Scene {
         // solver
         let sv = &s.solver;
         let d = SolverConfig::default();
-        let shape = choose(f, "solver.shape", &sv.shape, d.shape, ShapeKind::parse, ShapeKind::NAMES)?;
-        let order = choose(f, "solver.update", &sv.update, d.order, UpdateOrder::parse, UpdateOrder::NAMES)?;
+        let shape = choose(
+            f,
+            "solver.shape",
+            &sv.shape,
+            d.shape,
+            ShapeKind::parse,
+            ShapeKind::NAMES,
+        )?;
+        let order = choose(
+            f,
+            "solver.update",
+            &sv.update,
+            d.order,
+            UpdateOrder::parse,
+            UpdateOrder::NAMES,
+        )?;
         let on_exit = choose(
             f,
             "solver.on_exit",
@@ -293,44 +375,109 @@ impl Scene {
         )?;
         let flip = sv.flip.unwrap_or(d.flip);
         if !(flip.is_finite() && (0.0..=1.0).contains(&flip)) {
-            return Err(SpecError::value(f, "solver.flip", flip, "must lie in [0, 1]"));
+            return Err(SpecError::value(
+                f,
+                "solver.flip",
+                flip,
+                "must lie in [0, 1]",
+            ));
         }
-        let mass_guard = non_negative(f, "solver.mass_guard", sv.mass_guard.unwrap_or(d.mass_guard))?;
+        let mass_guard = non_negative(
+            f,
+            "solver.mass_guard",
+            sv.mass_guard.unwrap_or(d.mass_guard),
+        )?;
         if mass_guard >= 1.0 {
-            return Err(SpecError::value(f, "solver.mass_guard", mass_guard, "must lie in [0, 1) (fraction of the smallest point mass)"));
+            return Err(SpecError::value(
+                f,
+                "solver.mass_guard",
+                mass_guard,
+                "must lie in [0, 1) (fraction of the smallest point mass)",
+            ));
         }
         let threads = sv.threads.unwrap_or(0);
         if !(0..=1024).contains(&threads) {
-            return Err(SpecError::value(f, "solver.threads", threads, "0 (automatic) or a thread count 1..=1024"));
+            return Err(SpecError::value(
+                f,
+                "solver.threads",
+                threads,
+                "0 (automatic) or a thread count 1..=1024",
+            ));
         }
-        let solver = SolverConfig { shape, order, flip, cfl, dt_max, mass_guard, objective: sv.objective_rate.unwrap_or(true), threads: threads as usize, on_exit };
+        let solver = SolverConfig {
+            shape,
+            order,
+            flip,
+            cfl,
+            dt_max,
+            mass_guard,
+            objective: sv.objective_rate.unwrap_or(true),
+            threads: threads as usize,
+            on_exit,
+        };
 
         // forcing
         let mut forcing = Forcing::NONE;
         if let Some(w) = &s.forcing.wind {
-            let v = [finite(f, "forcing.wind.velocity[0]", w.velocity[0])?, finite(f, "forcing.wind.velocity[1]", w.velocity[1])?];
+            let v = [
+                finite(f, "forcing.wind.velocity[0]", w.velocity[0])?,
+                finite(f, "forcing.wind.velocity[1]", w.velocity[1])?,
+            ];
             let rho_a = non_negative(f, "forcing.wind.air_density", w.air_density.unwrap_or(1.2))?;
-            let c_a = non_negative(f, "forcing.wind.drag_coefficient", w.drag_coefficient.unwrap_or(0.0012))?;
-            let alpha = finite(f, "forcing.wind.turning_angle_deg", w.turning_angle_deg.unwrap_or(0.0))?.to_radians();
+            let c_a = non_negative(
+                f,
+                "forcing.wind.drag_coefficient",
+                w.drag_coefficient.unwrap_or(0.0012),
+            )?;
+            let alpha = finite(
+                f,
+                "forcing.wind.turning_angle_deg",
+                w.turning_angle_deg.unwrap_or(0.0),
+            )?
+            .to_radians();
             forcing.wind_stress = Forcing::wind_stress(c_a, rho_a, v, alpha);
         }
         if let Some(w) = &s.forcing.water {
             let rho_w = non_negative(f, "forcing.water.density", w.density.unwrap_or(1026.0))?;
-            let c_w = non_negative(f, "forcing.water.drag_coefficient", w.drag_coefficient.unwrap_or(0.00536))?;
-            let turning = finite(f, "forcing.water.turning_angle_deg", w.turning_angle_deg.unwrap_or(0.0))?.to_radians();
+            let c_w = non_negative(
+                f,
+                "forcing.water.drag_coefficient",
+                w.drag_coefficient.unwrap_or(0.00536),
+            )?;
+            let turning = finite(
+                f,
+                "forcing.water.turning_angle_deg",
+                w.turning_angle_deg.unwrap_or(0.0),
+            )?
+            .to_radians();
             let k = c_w * rho_w;
             forcing.water = Some(match w.law.as_deref().unwrap_or("linear") {
                 "linear" => {
                     if turning != 0.0 {
-                        return Err(SpecError::value(f, "forcing.water.turning_angle_deg", w.turning_angle_deg.unwrap_or(0.0), "must be 0 with law = \"linear\" (the turning angle applies to the quadratic law)"));
+                        return Err(SpecError::value(
+                            f,
+                            "forcing.water.turning_angle_deg",
+                            w.turning_angle_deg.unwrap_or(0.0),
+                            "must be 0 with law = \"linear\" (the turning angle applies to the quadratic law)",
+                        ));
                     }
                     WaterDrag::Linear { k }
                 }
                 "quadratic" => WaterDrag::Quadratic { k, turning },
-                other => return Err(SpecError::value(f, "forcing.water.law", format!("{other:?}"), "\"linear\" or \"quadratic\"")),
+                other => {
+                    return Err(SpecError::value(
+                        f,
+                        "forcing.water.law",
+                        format!("{other:?}"),
+                        "\"linear\" or \"quadratic\"",
+                    ));
+                }
             });
             if let Some(c) = w.current {
-                forcing.current = [finite(f, "forcing.water.current[0]", c[0])?, finite(f, "forcing.water.current[1]", c[1])?];
+                forcing.current = [
+                    finite(f, "forcing.water.current[0]", c[0])?,
+                    finite(f, "forcing.water.current[1]", c[1])?,
+                ];
             }
         }
         if let Some(c) = &s.forcing.coriolis {
@@ -358,15 +505,35 @@ impl Scene {
             let ry0 = finite(f, &k("y0"), ice.y0)?;
             let ry1 = finite(f, &k("y1"), ice.y1)?;
             if rx1 <= rx0 {
-                return Err(SpecError::value(f, &k("x1"), rx1, format!("must exceed ice.{r}.x0 = {rx0}")));
+                return Err(SpecError::value(
+                    f,
+                    &k("x1"),
+                    rx1,
+                    format!("must exceed ice.{r}.x0 = {rx0}"),
+                ));
             }
             if ry1 <= ry0 {
-                return Err(SpecError::value(f, &k("y1"), ry1, format!("must exceed ice.{r}.y0 = {ry0}")));
+                return Err(SpecError::value(
+                    f,
+                    &k("y1"),
+                    ry1,
+                    format!("must exceed ice.{r}.y0 = {ry0}"),
+                ));
             }
             let (gx1, gy1) = (grid.x1(), grid.y1());
-            for (name, v, lo, hi) in [("x0", rx0, x0, gx1), ("x1", rx1, x0, gx1), ("y0", ry0, y0, gy1), ("y1", ry1, y0, gy1)] {
+            for (name, v, lo, hi) in [
+                ("x0", rx0, x0, gx1),
+                ("x1", rx1, x0, gx1),
+                ("y0", ry0, y0, gy1),
+                ("y1", ry1, y0, gy1),
+            ] {
                 if v < lo || v > hi {
-                    return Err(SpecError::value(f, &k(name), v, format!("the ice must lie inside the grid [{lo}, {hi}] m")));
+                    return Err(SpecError::value(
+                        f,
+                        &k(name),
+                        v,
+                        format!("the ice must lie inside the grid [{lo}, {hi}] m"),
+                    ));
                 }
             }
             for (q, o) in regions.iter().enumerate() {
@@ -375,7 +542,10 @@ impl Scene {
                 if ox && oy {
                     return Err(SpecError::invalid(
                         f,
-                        format!("ice regions {q} ([{}, {}] x [{}, {}] m) and {r} ([{rx0}, {rx1}] x [{ry0}, {ry1}] m) overlap", o[0], o[1], o[2], o[3]),
+                        format!(
+                            "ice regions {q} ([{}, {}] x [{}, {}] m) and {r} ([{rx0}, {rx1}] x [{ry0}, {ry1}] m) overlap",
+                            o[0], o[1], o[2], o[3]
+                        ),
                     ));
                 }
             }
@@ -384,10 +554,19 @@ impl Scene {
             let ppc = ice.points_per_cell.unwrap_or(4);
             let side = (ppc as f64).sqrt().round() as i64;
             if ppc < 1 || side * side != ppc || side > 10 {
-                return Err(SpecError::value(f, &k("points_per_cell"), ppc, "a square number of points per cell: 1, 4, 9, ..., 100"));
+                return Err(SpecError::value(
+                    f,
+                    &k("points_per_cell"),
+                    ppc,
+                    "a square number of points per cell: 1, 4, 9, ..., 100",
+                ));
             }
             let mat = resolve_material(&ice.material, file, &k("material"))?;
-            let mi = match materials.iter().zip(&densities).position(|(m, d)| *m == mat && *d == rho) {
+            let mi = match materials
+                .iter()
+                .zip(&densities)
+                .position(|(m, d)| *m == mat && *d == rho)
+            {
                 Some(i) => i,
                 None => {
                     materials.push(mat);
@@ -399,13 +578,25 @@ impl Scene {
                 return Err(SpecError::invalid(f, "too many distinct materials"));
             }
             let v0 = ice.velocity.unwrap_or([0.0, 0.0]);
-            let v0 = [finite(f, &k("velocity[0]"), v0[0])?, finite(f, &k("velocity[1]"), v0[1])?];
-            let w0 = finite(f, &k("angular_velocity"), ice.angular_velocity.unwrap_or(0.0))?;
+            let v0 = [
+                finite(f, &k("velocity[0]"), v0[0])?,
+                finite(f, &k("velocity[1]"), v0[1])?,
+            ];
+            let w0 = finite(
+                f,
+                &k("angular_velocity"),
+                ice.angular_velocity.unwrap_or(0.0),
+            )?;
             let sp = dx / side as f64;
             let npx = ((rx1 - rx0) / sp).round().max(1.0) as usize;
             let npy = ((ry1 - ry0) / sp).round().max(1.0) as usize;
             if (npx * npy) as f64 + particles.len() as f64 > 2.0e8 {
-                return Err(SpecError::value(f, &k("points_per_cell"), ppc, "gives more than 2e8 material points"));
+                return Err(SpecError::value(
+                    f,
+                    &k("points_per_cell"),
+                    ppc,
+                    "gives more than 2e8 material points",
+                ));
             }
             let (hx, hy) = ((rx1 - rx0) / npx as f64, (ry1 - ry0) / npy as f64);
             let (cx, cy) = (0.5 * (rx0 + rx1), 0.5 * (ry0 + ry1));
@@ -415,7 +606,14 @@ impl Scene {
                 for i in 0..npx {
                     let x = rx0 + (i as f64 + 0.5) * hx;
                     let y = ry0 + (j as f64 + 0.5) * hy;
-                    particles.push(NewPoint { x, y, area: hx * hy, thick, density: rho, mat: mi as u16 });
+                    particles.push(NewPoint {
+                        x,
+                        y,
+                        area: hx * hy,
+                        thick,
+                        density: rho,
+                        mat: mi as u16,
+                    });
                     let p = particles.len() - 1;
                     particles.vx[p] = v0[0] - w0 * (y - cy);
                     particles.vy[p] = v0[1] + w0 * (x - cx);
@@ -429,24 +627,58 @@ impl Scene {
         let mut times = o.times.clone().unwrap_or_else(|| vec![end]);
         for (i, t) in times.iter().enumerate() {
             if !(t.is_finite() && *t >= 0.0 && *t <= end) {
-                return Err(SpecError::value(f, &format!("output.times[{i}]"), t, format!("must lie in [0, time.end = {end}] s")));
+                return Err(SpecError::value(
+                    f,
+                    &format!("output.times[{i}]"),
+                    t,
+                    format!("must lie in [0, time.end = {end}] s"),
+                ));
             }
         }
         times.sort_by(f64::total_cmp);
         times.dedup();
         let ce = o.checkpoint_every.unwrap_or(500);
         if ce < 1 {
-            return Err(SpecError::value(f, "output.checkpoint_every", ce, "must be >= 1 step"));
+            return Err(SpecError::value(
+                f,
+                "output.checkpoint_every",
+                ce,
+                "must be >= 1 step",
+            ));
         }
-        let output = OutputConfig { times, csv: o.csv.unwrap_or(true), vtk: o.vtk.unwrap_or(true), figures: o.figures.unwrap_or(true), checkpoint_every: ce as u64 };
-        let name = s
-            .name
-            .clone()
-            .unwrap_or_else(|| file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into()));
+        let output = OutputConfig {
+            times,
+            csv: o.csv.unwrap_or(true),
+            vtk: o.vtk.unwrap_or(true),
+            figures: o.figures.unwrap_or(true),
+            checkpoint_every: ce as u64,
+        };
+        let name = s.name.clone().unwrap_or_else(|| {
+            file.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "scene".into())
+        });
         if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
-            return Err(SpecError::value(f, "name", format!("{name:?}"), "a non-empty name without path separators (it names the output directory)"));
+            return Err(SpecError::value(
+                f,
+                "name",
+                format!("{name:?}"),
+                "a non-empty name without path separators (it names the output directory)",
+            ));
         }
-        Ok(Scene { name, file: f.to_string(), grid, particles, materials, densities, forcing, solver, end, output, regions })
+        Ok(Scene {
+            name,
+            file: f.to_string(),
+            grid,
+            particles,
+            materials,
+            densities,
+            forcing,
+            solver,
+            end,
+            output,
+            regions,
+        })
     }
 
     /// Default output directory `out/<name>`.
@@ -465,7 +697,9 @@ mod tests {
         assert_eq!(s.particles.len(), 800);
         assert_eq!(s.grid.dx, 2500.0);
         assert!((s.forcing.wind_stress[1] + 0.0012 * 1.2 * 5.98 * 5.98).abs() < 1e-15);
-        assert!(matches!(s.forcing.water, Some(WaterDrag::Linear { k }) if (k - 5.49936).abs() < 1e-9));
+        assert!(
+            matches!(s.forcing.water, Some(WaterDrag::Linear { k }) if (k - 5.49936).abs() < 1e-9)
+        );
         // mass = rho h A
         let m: f64 = s.particles.mass.iter().sum();
         assert!((m - 917.0 * 2.0 * 25e3 * 50e3).abs() < 1e-6 * m);
@@ -473,12 +707,27 @@ mod tests {
 
     #[test]
     fn overrides_edit_nested_keys_and_arrays() {
-        let s = load_scene_text(DEFAULT_SCENE, Path::new("x.toml"), &["grid.cell=1250".into(), "ice.0.thickness=3".into(), "solver.shape=bspline2".into()]).unwrap();
+        let s = load_scene_text(
+            DEFAULT_SCENE,
+            Path::new("x.toml"),
+            &[
+                "grid.cell=1250".into(),
+                "ice.0.thickness=3".into(),
+                "solver.shape=bspline2".into(),
+            ],
+        )
+        .unwrap();
         assert_eq!(s.grid.dx, 1250.0);
         assert_eq!(s.particles.len(), 3200);
         assert_eq!(s.particles.thick[0], 3.0);
         assert_eq!(s.solver.shape, ShapeKind::Bspline2);
-        let e = load_scene_text(DEFAULT_SCENE, Path::new("x.toml"), &["ice.5.thickness=3".into()]).unwrap_err().to_string();
+        let e = load_scene_text(
+            DEFAULT_SCENE,
+            Path::new("x.toml"),
+            &["ice.5.thickness=3".into()],
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("ice.5"), "{e}");
     }
 }

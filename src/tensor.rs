@@ -23,7 +23,11 @@ pub struct Principal {
 }
 
 impl Sym2 {
-    pub const ZERO: Sym2 = Sym2 { xx: 0.0, yy: 0.0, xy: 0.0 };
+    pub const ZERO: Sym2 = Sym2 {
+        xx: 0.0,
+        yy: 0.0,
+        xy: 0.0,
+    };
 
     #[inline]
     pub const fn new(xx: f64, yy: f64, xy: f64) -> Self {
@@ -33,7 +37,11 @@ impl Sym2 {
     /// `s * I`.
     #[inline]
     pub const fn iso(s: f64) -> Self {
-        Sym2 { xx: s, yy: s, xy: 0.0 }
+        Sym2 {
+            xx: s,
+            yy: s,
+            xy: 0.0,
+        }
     }
 
     #[inline]
@@ -72,7 +80,10 @@ impl Sym2 {
     /// `S . a`.
     #[inline]
     pub fn apply(&self, a: [f64; 2]) -> [f64; 2] {
-        [self.xx * a[0] + self.xy * a[1], self.xy * a[0] + self.yy * a[1]]
+        [
+            self.xx * a[0] + self.xy * a[1],
+            self.xy * a[0] + self.yy * a[1],
+        ]
     }
 
     /// `R(theta) S R(theta)^T`: the tensor rotated counter-clockwise by `theta` (rad).
@@ -98,8 +109,16 @@ impl Sym2 {
         let p = 0.5 * (self.xx + self.yy);
         let d = 0.5 * (self.xx - self.yy);
         let q = d.hypot(self.xy);
-        let angle = if q == 0.0 { 0.0 } else { 0.5 * self.xy.atan2(d) };
-        Principal { s1: p + q, s2: p - q, angle }
+        let angle = if q == 0.0 {
+            0.0
+        } else {
+            0.5 * self.xy.atan2(d)
+        };
+        Principal {
+            s1: p + q,
+            s2: p - q,
+            angle,
+        }
     }
 
     /// Tensor with principal values `s1`, `s2`, the `s1` direction at `angle` (rad).

@@ -26,11 +26,21 @@ pub struct RunArgs {
 pub fn main(a: RunArgs) -> anyhow::Result<()> {
     let scene = match &a.scene {
         Some(p) => load_scene(p, &a.set)?,
-        None => load_scene_text(DEFAULT_SCENE, std::path::Path::new(DEFAULT_SCENE_NAME), &a.set)?,
+        None => load_scene_text(
+            DEFAULT_SCENE,
+            std::path::Path::new(DEFAULT_SCENE_NAME),
+            &a.set,
+        )?,
     };
     let out_dir = a.out.clone().unwrap_or_else(|| scene.default_out_dir());
-    let opts = RunOptions { out_dir: out_dir.clone(), progress: !a.quiet, write: true, threads: a.threads };
-    let (_, s) = run(&scene, &opts).with_context(|| format!("run of scene {} ({})", scene.name, scene.file))?;
+    let opts = RunOptions {
+        out_dir: out_dir.clone(),
+        progress: !a.quiet,
+        write: true,
+        threads: a.threads,
+    };
+    let (_, s) = run(&scene, &opts)
+        .with_context(|| format!("run of scene {} ({})", scene.name, scene.file))?;
     if !a.quiet {
         println!(
             "{}: {} points, {} steps (dt {:.3}..{:.3} s, mean {:.3} s), {:.0} s simulated in {:.3} s wall ({:.3e} particle-steps/s on {} thread(s)); max |v| {:.3e} m/s; outputs in {}",

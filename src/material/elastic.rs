@@ -41,10 +41,16 @@ impl Elastic {
     /// 3D bulk modulus, and `nu = 0.5` is allowed). Returns a message naming what is wrong.
     pub fn validate(&self) -> Result<(), String> {
         if !(self.e.is_finite() && self.e > 0.0) {
-            return Err(format!("Young's modulus E = {} Pa: must be finite and > 0", self.e));
+            return Err(format!(
+                "Young's modulus E = {} Pa: must be finite and > 0",
+                self.e
+            ));
         }
         if !(self.nu.is_finite() && self.nu > -1.0 && self.nu <= 0.5) {
-            return Err(format!("Poisson's ratio nu = {}: must lie in (-1, 0.5]", self.nu));
+            return Err(format!(
+                "Poisson's ratio nu = {}: must lie in (-1, 0.5]",
+                self.nu
+            ));
         }
         Ok(())
     }
@@ -80,7 +86,11 @@ impl Elastic {
         let d = self.plate_modulus();
         let tr = e.xx + e.yy;
         let a = d * (1.0 - self.nu);
-        Sym2::new(a * e.xx + d * self.nu * tr, a * e.yy + d * self.nu * tr, a * e.xy)
+        Sym2::new(
+            a * e.xx + d * self.nu * tr,
+            a * e.yy + d * self.nu * tr,
+            a * e.xy,
+        )
     }
 
     /// Strain from stress (the compliance): `e = [(1+nu) sigma - nu tr(sigma) I] / E`.
@@ -102,7 +112,11 @@ impl Elastic {
     /// `[s_xx, s_yy, s_xy]`.
     pub fn matrix(&self) -> [[f64; 3]; 3] {
         let d = self.plate_modulus();
-        [[d, d * self.nu, 0.0], [d * self.nu, d, 0.0], [0.0, 0.0, d * (1.0 - self.nu)]]
+        [
+            [d, d * self.nu, 0.0],
+            [d * self.nu, d, 0.0],
+            [0.0, 0.0, d * (1.0 - self.nu)],
+        ]
     }
 }
 
@@ -136,8 +150,18 @@ mod tests {
 
     #[test]
     fn validation_messages() {
-        assert!(Elastic::new(-1.0, 0.3).validate().unwrap_err().contains("E = -1"));
-        assert!(Elastic::new(1.0, 0.7).validate().unwrap_err().contains("nu = 0.7"));
+        assert!(
+            Elastic::new(-1.0, 0.3)
+                .validate()
+                .unwrap_err()
+                .contains("E = -1")
+        );
+        assert!(
+            Elastic::new(1.0, 0.7)
+                .validate()
+                .unwrap_err()
+                .contains("nu = 0.7")
+        );
         assert!(Elastic::seed().validate().is_ok());
     }
 }

@@ -43,8 +43,14 @@ impl PointState {
 /// Errors of a constitutive update.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MaterialError {
-    #[error("return mapping did not converge in {iterations} iterations (|F| = {residual:e}, tolerance {tol:e})")]
-    NoConvergence { iterations: usize, residual: f64, tol: f64 },
+    #[error(
+        "return mapping did not converge in {iterations} iterations (|F| = {residual:e}, tolerance {tol:e})"
+    )]
+    NoConvergence {
+        iterations: usize,
+        residual: f64,
+        tol: f64,
+    },
     #[error("non-finite {what} in the constitutive update")]
     NonFinite { what: &'static str },
 }
@@ -56,7 +62,10 @@ pub enum Material {
     /// Linear elastic, never fails.
     Elastic { elastic: Elastic },
     /// Elastic-decohesive (seed eqs 5-9).
-    Decohesive { elastic: Elastic, params: DecohesiveParams },
+    Decohesive {
+        elastic: Elastic,
+        params: DecohesiveParams,
+    },
 }
 
 impl Material {
@@ -73,10 +82,20 @@ impl Material {
     /// `elastic-nu0` (E = 1e6 Pa, nu = 0: the variant for which the 1D calc-1 solution is exact).
     pub fn preset(name: &str) -> Option<Material> {
         Some(match name {
-            "table2" => Material::Decohesive { elastic: Elastic::seed(), params: DecohesiveParams::table2() },
-            "table3" => Material::Decohesive { elastic: Elastic::seed(), params: DecohesiveParams::table3() },
-            "elastic" => Material::Elastic { elastic: Elastic::seed() },
-            "elastic-nu0" => Material::Elastic { elastic: Elastic::new(1.0e6, 0.0) },
+            "table2" => Material::Decohesive {
+                elastic: Elastic::seed(),
+                params: DecohesiveParams::table2(),
+            },
+            "table3" => Material::Decohesive {
+                elastic: Elastic::seed(),
+                params: DecohesiveParams::table3(),
+            },
+            "elastic" => Material::Elastic {
+                elastic: Elastic::seed(),
+            },
+            "elastic-nu0" => Material::Elastic {
+                elastic: Elastic::new(1.0e6, 0.0),
+            },
             _ => return None,
         })
     }
@@ -87,14 +106,20 @@ impl Material {
     /// Advances `state` by the strain increment `de` (tensor components) at a point whose
     /// regularisation length is `length` (m).
     #[inline]
-    pub fn update(&self, state: &mut PointState, de: Sym2, _length: f64) -> Result<(), MaterialError> {
+    pub fn update(
+        &self,
+        state: &mut PointState,
+        de: Sym2,
+        _length: f64,
+    ) -> Result<(), MaterialError> {
         match self {
             Material::Elastic { elastic } => {
                 state.stress += elastic.stress(de);
                 Ok(())
             }
             Material::Decohesive { elastic, .. } => {
-                state.stress = decohesive::update_stress_placeholder(state.stress, elastic.stress(de));
+                state.stress =
+                    decohesive::update_stress_placeholder(state.stress, elastic.stress(de));
                 Ok(())
             }
         }

@@ -60,10 +60,21 @@ impl MaterialSpec {
     /// Validates into a [`Material`]; `file` and `key` (the key path of this table, e.g. `material`)
     /// name the place in errors.
     pub fn validate(&self, file: &str, key: &str) -> Result<Material, SpecError> {
-        let k = |name: &str| if key.is_empty() { name.to_string() } else { format!("{key}.{name}") };
+        let k = |name: &str| {
+            if key.is_empty() {
+                name.to_string()
+            } else {
+                format!("{key}.{name}")
+            }
+        };
         let base = match &self.preset {
             Some(name) => Some(Material::preset(name).ok_or_else(|| {
-                SpecError::value(file, &k("preset"), format!("{name:?}"), format!("one of {:?}", Material::PRESETS))
+                SpecError::value(
+                    file,
+                    &k("preset"),
+                    format!("{name:?}"),
+                    format!("one of {:?}", Material::PRESETS),
+                )
             })?),
             None => None,
         };
@@ -78,14 +89,22 @@ impl MaterialSpec {
                 if has_strength {
                     return Err(SpecError::invalid(
                         file,
-                        format!("`{}` = \"elastic\" takes no strength keys (tau_nf, tau_sf, u0, s_m, kappa, fc)", k("model")),
+                        format!(
+                            "`{}` = \"elastic\" takes no strength keys (tau_nf, tau_sf, u0, s_m, kappa, fc)",
+                            k("model")
+                        ),
                     ));
                 }
                 false
             }
             Some("decohesive") => true,
             Some(other) => {
-                return Err(SpecError::value(file, &k("model"), format!("{other:?}"), "\"elastic\" or \"decohesive\""));
+                return Err(SpecError::value(
+                    file,
+                    &k("model"),
+                    format!("{other:?}"),
+                    "\"elastic\" or \"decohesive\"",
+                ));
             }
             None => match base {
                 Some(Material::Elastic { .. }) => has_strength,
@@ -96,7 +115,12 @@ impl MaterialSpec {
 
         // elasticity
         let mut el = base.map(|b| *b.elastic()).unwrap_or_else(Elastic::seed);
-        match (self.youngs_modulus, self.poisson_ratio, self.bulk_modulus, self.shear_modulus) {
+        match (
+            self.youngs_modulus,
+            self.poisson_ratio,
+            self.bulk_modulus,
+            self.shear_modulus,
+        ) {
             (None, None, None, None) => {}
             (e, nu, None, None) => {
                 if let Some(e) = e {
@@ -112,7 +136,14 @@ impl MaterialSpec {
                 el = Elastic::from_bulk_shear(b, g);
             }
             (None, None, _, _) => {
-                return Err(SpecError::invalid(file, format!("give both `{}` and `{}`", k("bulk_modulus"), k("shear_modulus"))));
+                return Err(SpecError::invalid(
+                    file,
+                    format!(
+                        "give both `{}` and `{}`",
+                        k("bulk_modulus"),
+                        k("shear_modulus")
+                    ),
+                ));
             }
             _ => {
                 return Err(SpecError::invalid(
@@ -129,7 +160,12 @@ impl MaterialSpec {
         }
         positive(file, &k("youngs_modulus"), el.e)?;
         if !(el.nu.is_finite() && el.nu > -1.0 && el.nu <= 0.5) {
-            return Err(SpecError::value(file, &k("poisson_ratio"), el.nu, "must lie in (-1, 0.5]"));
+            return Err(SpecError::value(
+                file,
+                &k("poisson_ratio"),
+                el.nu,
+                "must lie in (-1, 0.5]",
+            ));
         }
         if !decohesive {
             return Ok(Material::Elastic { elastic: el });
@@ -152,7 +188,11 @@ impl MaterialSpec {
                 if !missing.is_empty() {
                     return Err(SpecError::invalid(
                         file,
-                        format!("decohesive material {} is missing {:?} (or name a `preset` to start from)", if key.is_empty() { "" } else { key }, missing),
+                        format!(
+                            "decohesive material {} is missing {:?} (or name a `preset` to start from)",
+                            if key.is_empty() { "" } else { key },
+                            missing
+                        ),
                     ));
                 }
                 DecohesiveParams::table3()
@@ -172,7 +212,12 @@ impl MaterialSpec {
         }
         if let Some(v) = self.s_m {
             if !(v.is_finite() && v > 1.0) {
-                return Err(SpecError::value(file, &k("s_m"), v, "must be finite and > 1 (s_m^2 (1 - exp(-kappa)) = 1 has no kappa > 0 otherwise)"));
+                return Err(SpecError::value(
+                    file,
+                    &k("s_m"),
+                    v,
+                    "must be finite and > 1 (s_m^2 (1 - exp(-kappa)) = 1 has no kappa > 0 otherwise)",
+                ));
             }
             p.s_m = v;
             p.kappa = DecohesiveParams::kappa_from_sm(v);
@@ -196,13 +241,20 @@ impl MaterialSpec {
             }
             p.kappa = derived;
         }
-        Ok(Material::Decohesive { elastic: el, params: p })
+        Ok(Material::Decohesive {
+            elastic: el,
+            params: p,
+        })
     }
 }
 
 /// Resolves a material given as a TOML value (preset name, file path or inline table) in `file`
 /// (whose directory anchors relative paths) under key `key`.
-pub fn resolve_material(value: &toml::Value, file: &Path, key: &str) -> Result<Material, SpecError> {
+pub fn resolve_material(
+    value: &toml::Value,
+    file: &Path,
+    key: &str,
+) -> Result<Material, SpecError> {
     let fname = file.display().to_string();
     match value {
         toml::Value::String(s) => {
@@ -217,17 +269,28 @@ pub fn resolve_material(value: &toml::Value, file: &Path, key: &str) -> Result<M
                     &fname,
                     key,
                     format!("{s:?}"),
-                    format!("a preset ({}) or the path of a material .toml file", Material::PRESETS.join(", ")),
+                    format!(
+                        "a preset ({}) or the path of a material .toml file",
+                        Material::PRESETS.join(", ")
+                    ),
                 ))
             }
         }
         toml::Value::Table(t) => {
-            let spec: MaterialSpec = toml::Value::Table(t.clone())
-                .try_into()
-                .map_err(|e: toml::de::Error| SpecError::parse(&fname, format!("in `{key}`: {e}")))?;
+            let spec: MaterialSpec =
+                toml::Value::Table(t.clone())
+                    .try_into()
+                    .map_err(|e: toml::de::Error| {
+                        SpecError::parse(&fname, format!("in `{key}`: {e}"))
+                    })?;
             spec.validate(&fname, key)
         }
-        other => Err(SpecError::value(&fname, key, other.to_string(), "a preset name, a material file path, or a table")),
+        other => Err(SpecError::value(
+            &fname,
+            key,
+            other.to_string(),
+            "a preset name, a material file path, or a table",
+        )),
     }
 }
 
@@ -252,7 +315,10 @@ pub fn material_from_arg(arg: &str) -> Result<Material, SpecError> {
         "command line",
         "--material",
         format!("{arg:?}"),
-        format!("a preset ({}) or the path of a material .toml file", Material::PRESETS.join(", ")),
+        format!(
+            "a preset ({}) or the path of a material .toml file",
+            Material::PRESETS.join(", ")
+        ),
     ))
 }
 
@@ -267,7 +333,10 @@ mod tests {
 
     #[test]
     fn presets_and_overrides() {
-        assert_eq!(parse("preset = \"table3\"").unwrap(), Material::preset("table3").unwrap());
+        assert_eq!(
+            parse("preset = \"table3\"").unwrap(),
+            Material::preset("table3").unwrap()
+        );
         let m = parse("preset = \"table3\"\ntau_nf = 250.0").unwrap();
         match m {
             Material::Decohesive { params, .. } => assert_eq!(params.tau_nf, 250.0),
@@ -279,23 +348,34 @@ mod tests {
 
     #[test]
     fn kappa_mismatch_says_by_how_much() {
-        let e = parse("preset = \"table3\"\nkappa = 0.07").unwrap_err().to_string();
-        assert!(e.contains("kappa") && e.contains("0.064538521") && e.contains("relative"), "{e}");
+        let e = parse("preset = \"table3\"\nkappa = 0.07")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("kappa") && e.contains("0.064538521") && e.contains("relative"),
+            "{e}"
+        );
         // the seed's printed value agrees
         assert!(parse("preset = \"table3\"\nkappa = 0.064538521").is_ok());
     }
 
     #[test]
     fn bad_values_are_named() {
-        let e = parse("preset = \"table3\"\ntau_nf = -3.0").unwrap_err().to_string();
+        let e = parse("preset = \"table3\"\ntau_nf = -3.0")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("tau_nf") && e.contains("-3"), "{e}");
-        let e = parse("youngs_modulus = 1e6\npoisson_ratio = 0.6").unwrap_err().to_string();
+        let e = parse("youngs_modulus = 1e6\npoisson_ratio = 0.6")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("poisson_ratio") && e.contains("0.6"), "{e}");
         let e = parse("preset = \"table9\"").unwrap_err().to_string();
         assert!(e.contains("table9") && e.contains("table2"), "{e}");
         let e = parse("tau_nff = 1.0").unwrap_err().to_string();
         assert!(e.contains("tau_nff"), "{e}");
-        let e = parse("model = \"decohesive\"\ntau_nf = 1.0").unwrap_err().to_string();
+        let e = parse("model = \"decohesive\"\ntau_nf = 1.0")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("missing"), "{e}");
     }
 }

@@ -44,21 +44,35 @@ pub struct Forcing {
 
 impl Forcing {
     /// No external terms.
-    pub const NONE: Forcing = Forcing { wind_stress: [0.0; 2], water: None, current: [0.0; 2], coriolis: 0.0, tilt_accel: [0.0; 2] };
+    pub const NONE: Forcing = Forcing {
+        wind_stress: [0.0; 2],
+        water: None,
+        current: [0.0; 2],
+        coriolis: 0.0,
+        tilt_accel: [0.0; 2],
+    };
 
     /// Seed eqs 2-3: `t_a = c_a rho_a |v_a| R_a v_a` (N/m2) for air density `rho_a` (kg/m3), drag
     /// coefficient `c_a` (-), wind `v_a` (m/s) and turning angle `alpha` (rad).
     pub fn wind_stress(c_a: f64, rho_a: f64, v_a: [f64; 2], alpha: f64) -> [f64; 2] {
         let s = c_a * rho_a * v_a[0].hypot(v_a[1]);
         let (sn, cs) = alpha.sin_cos();
-        [s * (cs * v_a[0] - sn * v_a[1]), s * (sn * v_a[0] + cs * v_a[1])]
+        [
+            s * (cs * v_a[0] - sn * v_a[1]),
+            s * (sn * v_a[0] + cs * v_a[1]),
+        ]
     }
 
     /// Terminal free-drift velocity with linear drag, no Coriolis: `v = v_w + t_a / (c_w rho_w)` (m/s).
     pub fn free_drift_linear(&self) -> Option<[f64; 2]> {
         match self.water {
-            Some(WaterDrag::Linear { k }) if self.coriolis == 0.0 && self.tilt_accel == [0.0; 2] => {
-                Some([self.current[0] + self.wind_stress[0] / k, self.current[1] + self.wind_stress[1] / k])
+            Some(WaterDrag::Linear { k })
+                if self.coriolis == 0.0 && self.tilt_accel == [0.0; 2] =>
+            {
+                Some([
+                    self.current[0] + self.wind_stress[0] / k,
+                    self.current[1] + self.wind_stress[1] / k,
+                ])
             }
             _ => None,
         }
@@ -71,7 +85,15 @@ impl Forcing {
     /// `[[m/dt + D c, -(D s + m f_c)], [D s + m f_c, m/dt + D c]] v' = (m/dt) v + F + D R_w v_w`.
     /// `fixed` zeroes a component and solves the other row alone.
     #[inline(always)]
-    pub fn solve_node(&self, m: f64, a: f64, v: [f64; 2], f: [f64; 2], dt: f64, fixed: (bool, bool)) -> [f64; 2] {
+    pub fn solve_node(
+        &self,
+        m: f64,
+        a: f64,
+        v: [f64; 2],
+        f: [f64; 2],
+        dt: f64,
+        fixed: (bool, bool),
+    ) -> [f64; 2] {
         let mdt = m / dt;
         let mut rx = mdt * v[0] + f[0] + self.wind_stress[0] * a + m * self.tilt_accel[0];
         let mut ry = mdt * v[1] + f[1] + self.wind_stress[1] * a + m * self.tilt_accel[1];
@@ -98,7 +120,10 @@ impl Forcing {
         match fixed {
             (false, false) => {
                 let det = alpha * alpha + beta * beta;
-                [(alpha * rx + beta * ry) / det, (alpha * ry - beta * rx) / det]
+                [
+                    (alpha * rx + beta * ry) / det,
+                    (alpha * ry - beta * rx) / det,
+                ]
             }
             (true, false) => [0.0, ry / alpha],
             (false, true) => [rx / alpha, 0.0],
@@ -123,14 +148,24 @@ mod tests {
 
     #[test]
     fn implicit_node_reaches_the_drag_balance_and_rotates_under_coriolis() {
-        let f = Forcing { wind_stress: [0.0, -0.05], water: Some(WaterDrag::Linear { k: 5.5 }), ..Forcing::NONE };
+        let f = Forcing {
+            wind_stress: [0.0, -0.05],
+            water: Some(WaterDrag::Linear { k: 5.5 }),
+            ..Forcing::NONE
+        };
         // huge step: the implicit drag lands on the balance t_a = k v
         let v = f.solve_node(1834.0, 1.0, [0.0, 0.0], [0.0, 0.0], 1e12, (false, false));
         assert!((v[1] + 0.05 / 5.5).abs() < 1e-12 && v[0].abs() < 1e-15);
         // pure Coriolis: |v| decays only by the implicit (A-stable) factor, direction turns clockwise for f > 0
-        let c = Forcing { coriolis: 1.46e-4, ..Forcing::NONE };
+        let c = Forcing {
+            coriolis: 1.46e-4,
+            ..Forcing::NONE
+        };
         let v = c.solve_node(1.0, 1.0, [1.0, 0.0], [0.0, 0.0], 10.0, (false, false));
         let th = 1.46e-3;
-        assert!((v[0] - 1.0 / (1.0 + th * th)).abs() < 1e-15 && (v[1] + th / (1.0 + th * th)).abs() < 1e-15);
+        assert!(
+            (v[0] - 1.0 / (1.0 + th * th)).abs() < 1e-15
+                && (v[1] + th / (1.0 + th * th)).abs() < 1e-15
+        );
     }
 }

@@ -159,7 +159,12 @@ mod tests {
             dx: 1.0,
             nx: 4,
             ny: 3,
-            sides: Sides { left: Boundary::Slip, right: Boundary::Open, bottom: Boundary::NoSlip, top: Boundary::Open },
+            sides: Sides {
+                left: Boundary::Slip,
+                right: Boundary::Open,
+                bottom: Boundary::NoSlip,
+                top: Boundary::Open,
+            },
         };
         assert_eq!(g.index(-1, -1), 0);
         assert_eq!(g.index(5, 4), g.len() - 1);

@@ -81,7 +81,15 @@ impl Particles {
     #[inline]
     pub fn state(&self, p: usize) -> PointState {
         let n = self.n_cracks[p];
-        PointState { stress: self.stress[p], n_cracks: n, cracks: if n > 0 { self.cracks[p] } else { Default::default() } }
+        PointState {
+            stress: self.stress[p],
+            n_cracks: n,
+            cracks: if n > 0 {
+                self.cracks[p]
+            } else {
+                Default::default()
+            },
+        }
     }
 
     /// Copies `src` into `self`, reusing allocations.
@@ -89,7 +97,9 @@ impl Particles {
         macro_rules! cp {
             ($($f:ident),*) => { $( self.$f.clear(); self.$f.extend_from_slice(&src.$f); )* };
         }
-        cp!(x, y, vx, vy, mass, area, thick, len, stress, n_cracks, cracks, mat, id);
+        cp!(
+            x, y, vx, vy, mass, area, thick, len, stress, n_cracks, cracks, mat, id
+        );
     }
 
     /// Reorders all arrays by `perm` (new position k holds old point `perm[k]`).
@@ -101,7 +111,9 @@ impl Particles {
                 std::mem::swap(&mut self.$f, &mut scratch.$f);
             )* };
         }
-        pm!(x, y, vx, vy, mass, area, thick, len, stress, n_cracks, cracks, mat, id);
+        pm!(
+            x, y, vx, vy, mass, area, thick, len, stress, n_cracks, cracks, mat, id
+        );
     }
 
     /// Removes the points whose `keep` flag is false, preserving the order of the rest.
@@ -109,7 +121,9 @@ impl Particles {
         macro_rules! rt {
             ($($f:ident),*) => { $( { let mut k = 0; self.$f.retain(|_| { let r = keep[k]; k += 1; r }); } )* };
         }
-        rt!(x, y, vx, vy, mass, area, thick, len, stress, n_cracks, cracks, mat, id);
+        rt!(
+            x, y, vx, vy, mass, area, thick, len, stress, n_cracks, cracks, mat, id
+        );
     }
 
     /// Reserves room for `n` more points.

@@ -72,21 +72,38 @@ pub fn build(scene: &Scene, threads: Option<usize>) -> Result<Mpm, MpmError> {
     if let Some(t) = threads {
         cfg.threads = t;
     }
-    Mpm::new(scene.grid, scene.particles.clone(), scene.materials.clone(), &scene.densities, scene.forcing, cfg)
+    Mpm::new(
+        scene.grid,
+        scene.particles.clone(),
+        scene.materials.clone(),
+        &scene.densities,
+        scene.forcing,
+        cfg,
+    )
 }
 
 fn tag(t: f64) -> String {
     format!("t{:010.0}s", t)
 }
 
-fn write_snapshot(dir: &Path, scene: &Scene, p: &Particles, time: f64, prefix: &str) -> std::io::Result<String> {
+fn write_snapshot(
+    dir: &Path,
+    scene: &Scene,
+    p: &Particles,
+    time: f64,
+    prefix: &str,
+) -> std::io::Result<String> {
     let tg = format!("{prefix}{}", tag(time));
     let o = &scene.output;
     if o.csv {
         snapshot::write_particles_csv(&dir.join(format!("particles_{tg}.csv")), p)?;
     }
     if o.vtk {
-        snapshot::write_particles_vtk(&dir.join(format!("particles_{tg}.vtk")), p, &format!("{} t = {time} s", scene.name))?;
+        snapshot::write_particles_vtk(
+            &dir.join(format!("particles_{tg}.vtk")),
+            p,
+            &format!("{} t = {time} s", scene.name),
+        )?;
     }
     if o.figures {
         let g = &scene.grid;
@@ -98,7 +115,10 @@ fn write_snapshot(dir: &Path, scene: &Scene, p: &Particles, time: f64, prefix: &
 /// Runs `scene` to its end time.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError> {
     let t_start = Instant::now();
-    let mut mpm = build(scene, opts.threads).map_err(|source| RunError::Mpm { source, last_good: None })?;
+    let mut mpm = build(scene, opts.threads).map_err(|source| RunError::Mpm {
+        source,
+        last_good: None,
+    })?;
     if opts.write {
         ensure_dir(&opts.out_dir)?;
     }
@@ -107,7 +127,13 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
     let mut snaps = Vec::new();
     while next < times.len() && times[next] <= 0.0 {
         if opts.write {
-            snaps.push(write_snapshot(&opts.out_dir, scene, &mpm.particles, 0.0, "")?);
+            snaps.push(write_snapshot(
+                &opts.out_dir,
+                scene,
+                &mpm.particles,
+                0.0,
+                "",
+            )?);
         }
         next += 1;
     }
@@ -117,8 +143,10 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
     let bar = if opts.progress && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         let b = indicatif::ProgressBar::new(scene.end.ceil() as u64);
         b.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} s simulated, {msg}, ETA {eta}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} s simulated, {msg}, ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         Some(b)
     } else {
@@ -143,7 +171,12 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
             }
             let last_good = if opts.write {
                 let tg = write_snapshot(&opts.out_dir, scene, &ckpt, ckpt_time, "last_good_")?;
-                Some(opts.out_dir.join(format!("particles_{tg}.csv")).display().to_string())
+                Some(
+                    opts.out_dir
+                        .join(format!("particles_{tg}.csv"))
+                        .display()
+                        .to_string(),
+                )
             } else {
                 None
             };
@@ -159,7 +192,13 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
         }
         if lands && next < times.len() {
             if opts.write {
-                snaps.push(write_snapshot(&opts.out_dir, scene, &mpm.particles, mpm.time, "")?);
+                snaps.push(write_snapshot(
+                    &opts.out_dir,
+                    scene,
+                    &mpm.particles,
+                    mpm.time,
+                    "",
+                )?);
             }
             next += 1;
         }
@@ -185,12 +224,20 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
         wave_speed: mpm.wave_speed,
         steps: c.steps,
         dt_min: c.dt_min,
-        dt_mean: if c.steps > 0 { c.dt_sum / c.steps as f64 } else { 0.0 },
+        dt_mean: if c.steps > 0 {
+            c.dt_sum / c.steps as f64
+        } else {
+            0.0
+        },
         dt_max: c.dt_max,
         simulated_time: mpm.time,
         wall_seconds: t_start.elapsed().as_secs_f64(),
         step_seconds: step_secs,
-        particle_steps_per_second: if step_secs > 0.0 { c.particle_steps as f64 / step_secs } else { 0.0 },
+        particle_steps_per_second: if step_secs > 0.0 {
+            c.particle_steps as f64 / step_secs
+        } else {
+            0.0
+        },
         kinetic_energy: mpm.kinetic_energy(),
         elastic_energy: mpm.elastic_energy(),
         max_speed: mpm.max_speed(),

@@ -11,7 +11,7 @@
 pub trait Shape: Copy + Send + Sync + 'static {
     /// Nodes per dimension in the stencil.
     const N: usize;
-    /// `(base, w, dw)` at `X` (cell units); entries `>= N` are zero.
+    /// `(base, w, dw)` at `X` (cell units, `X >= -0.5`); entries `>= N` are zero.
     fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]);
 }
 
@@ -24,9 +24,11 @@ impl Shape for Linear {
     const N: usize = 2;
     #[inline(always)]
     fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
-        let i = x.floor();
-        let f = x - i;
-        (i as i32, [1.0 - f, f, 0.0], [-1.0, 1.0, 0.0])
+        // truncation of x + 1 is floor for x >= -1 (every point lies in the domain, x >= 0) and
+        // avoids a libm call
+        let i = (x + 1.0) as i32 - 1;
+        let f = x - i as f64;
+        (i, [1.0 - f, f, 0.0], [-1.0, 1.0, 0.0])
     }
 }
 
@@ -40,10 +42,15 @@ impl Shape for Bspline2 {
     const N: usize = 3;
     #[inline(always)]
     fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
-        let b = (x - 0.5).floor();
-        let f = x - b;
+        // floor(x - 0.5) by truncation, valid for x >= -0.5
+        let b = (x + 0.5) as i32 - 1;
+        let f = x - b as f64;
         let (a0, a1, a2) = (1.5 - f, f - 1.0, f - 0.5);
-        (b as i32, [0.5 * a0 * a0, 0.75 - a1 * a1, 0.5 * a2 * a2], [-a0, -2.0 * a1, a2])
+        (
+            b,
+            [0.5 * a0 * a0, 0.75 - a1 * a1, 0.5 * a2 * a2],
+            [-a0, -2.0 * a1, a2],
+        )
     }
 }
 
@@ -98,8 +105,14 @@ mod tests {
             for a in S::N..3 {
                 assert_eq!(w[a], 0.0);
             }
-            assert!((sw - 1.0).abs() < 1e-14 && sdw.abs() < 1e-14, "partition of unity at {x}");
-            assert!((sx - x).abs() < 1e-12 && (sdx - 1.0).abs() < 1e-12, "linear reproduction at {x}");
+            assert!(
+                (sw - 1.0).abs() < 1e-14 && sdw.abs() < 1e-14,
+                "partition of unity at {x}"
+            );
+            assert!(
+                (sx - x).abs() < 1e-12 && (sdx - 1.0).abs() < 1e-12,
+                "linear reproduction at {x}"
+            );
             // derivative is the derivative of the weights (central difference)
             let h = 1e-6;
             let (bp, wp, _) = S::eval(x + h);

@@ -11,7 +11,23 @@ use std::path::Path;
 
 /// Column names of the particle CSV.
 pub fn csv_header() -> Vec<String> {
-    let mut h: Vec<String> = ["id", "x", "y", "vx", "vy", "sxx", "syy", "sxy", "mass", "area", "thickness", "n_cracks"].iter().map(|s| s.to_string()).collect();
+    let mut h: Vec<String> = [
+        "id",
+        "x",
+        "y",
+        "vx",
+        "vy",
+        "sxx",
+        "syy",
+        "sxy",
+        "mass",
+        "area",
+        "thickness",
+        "n_cracks",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     for c in 1..=MAX_CRACKS {
         h.push(format!("crack{c}_angle_deg"));
         h.push(format!("crack{c}_un"));
@@ -22,7 +38,20 @@ pub fn csv_header() -> Vec<String> {
 
 fn row(p: &Particles, k: usize) -> Vec<f64> {
     let s = p.stress[k];
-    let mut r = vec![p.id[k] as f64, p.x[k], p.y[k], p.vx[k], p.vy[k], s.xx, s.yy, s.xy, p.mass[k], p.area[k], p.thick[k], p.n_cracks[k] as f64];
+    let mut r = vec![
+        p.id[k] as f64,
+        p.x[k],
+        p.y[k],
+        p.vx[k],
+        p.vy[k],
+        s.xx,
+        s.yy,
+        s.xy,
+        p.mass[k],
+        p.area[k],
+        p.thick[k],
+        p.n_cracks[k] as f64,
+    ];
     for c in 0..MAX_CRACKS {
         if c < p.n_cracks[k] as usize {
             let cr = p.cracks[k][c];
@@ -55,7 +84,10 @@ pub fn write_particles_vtk(path: &Path, p: &Particles, title: &str) -> std::io::
     let n = order.len();
     let mut s = String::with_capacity(n * 200);
     let title: String = title.chars().filter(|c| *c != '\n').take(200).collect();
-    let _ = writeln!(s, "# vtk DataFile Version 3.0\n{title}\nASCII\nDATASET POLYDATA\nPOINTS {n} double");
+    let _ = writeln!(
+        s,
+        "# vtk DataFile Version 3.0\n{title}\nASCII\nDATASET POLYDATA\nPOINTS {n} double"
+    );
     for &k in &order {
         let _ = writeln!(s, "{} {} 0", fmt_f64(p.x[k]), fmt_f64(p.y[k]));
     }
@@ -88,17 +120,28 @@ pub fn write_particles_vtk(path: &Path, p: &Particles, title: &str) -> std::io::
 }
 
 /// sigma_yy over the ice (seed Figure 2 style) and velocity arrows (Figure 4 style).
-pub fn write_figures(dir: &Path, tag: &str, p: &Particles, time: f64, view: (f64, f64, f64, f64)) -> std::io::Result<()> {
+pub fn write_figures(
+    dir: &Path,
+    tag: &str,
+    p: &Particles,
+    time: f64,
+    view: (f64, f64, f64, f64),
+) -> std::io::Result<()> {
     let days = time / 86400.0;
     let mut m = MapPlot::new(format!("sigma_yy at t = {days:.3} d"));
-    m.markers = (0..p.len()).map(|k| (p.x[k], p.y[k], p.stress[k].yy)).collect();
+    m.markers = (0..p.len())
+        .map(|k| (p.x[k], p.y[k], p.stress[k].yy))
+        .collect();
     m.value_label = "sigma_yy (Pa)".into();
     m.view = Some(view);
     m.save(&dir.join(format!("syy_{tag}.svg")))?;
     let mut q = MapPlot::new(format!("ice velocity at t = {days:.3} d"));
     // one arrow per ~4 points keeps the figure readable
     let stride = if p.len() > 4000 { p.len() / 1000 } else { 1 };
-    q.arrows = (0..p.len()).step_by(stride).map(|k| (p.x[k], p.y[k], p.vx[k], p.vy[k])).collect();
+    q.arrows = (0..p.len())
+        .step_by(stride)
+        .map(|k| (p.x[k], p.y[k], p.vx[k], p.vy[k]))
+        .collect();
     q.arrow_unit = "m/s".into();
     q.view = Some(view);
     q.save(&dir.join(format!("velocity_{tag}.svg")))

@@ -113,10 +113,27 @@ pub enum MpmError {
     #[error(
         "material point {id} left the grid at step {step} (t = {time:.6e} s): position ({x:.6e}, {y:.6e}) m outside [{gx0}, {gx1}] x [{gy0}, {gy1}] m (enlarge the grid or set solver.on_exit = \"remove\")"
     )]
-    LeftGrid { id: u32, x: f64, y: f64, step: u64, time: f64, gx0: f64, gx1: f64, gy0: f64, gy1: f64 },
+    LeftGrid {
+        id: u32,
+        x: f64,
+        y: f64,
+        step: u64,
+        time: f64,
+        gx0: f64,
+        gx1: f64,
+        gy0: f64,
+        gy1: f64,
+    },
     #[error("non-finite {quantity} of material point {id} at step {step} (t = {time:.6e} s)")]
-    NonFinite { id: u32, quantity: &'static str, step: u64, time: f64 },
-    #[error("constitutive update of material point {id} failed at step {step} (t = {time:.6e} s): {source}")]
+    NonFinite {
+        id: u32,
+        quantity: &'static str,
+        step: u64,
+        time: f64,
+    },
+    #[error(
+        "constitutive update of material point {id} failed at step {step} (t = {time:.6e} s): {source}"
+    )]
     Material {
         id: u32,
         step: u64,
@@ -145,14 +162,24 @@ enum Fault {
 }
 
 impl BandOut {
-    const ID: BandOut = BandOut { vmax: 0.0, moved: false, n_out: 0, err: None };
+    const ID: BandOut = BandOut {
+        vmax: 0.0,
+        moved: false,
+        n_out: 0,
+        err: None,
+    };
     fn merge(a: BandOut, b: BandOut) -> BandOut {
         let err = match (a.err, b.err) {
             (Some(x), Some(y)) => Some(if x.0 <= y.0 { x } else { y }),
             (x, None) => x,
             (None, y) => y,
         };
-        BandOut { vmax: a.vmax.max(b.vmax), moved: a.moved || b.moved, n_out: a.n_out + b.n_out, err }
+        BandOut {
+            vmax: a.vmax.max(b.vmax),
+            moved: a.moved || b.moved,
+            n_out: a.n_out + b.n_out,
+            err,
+        }
     }
     fn fail(&mut self, p: usize, f: Fault) {
         if self.err.is_none() {
@@ -217,7 +244,10 @@ impl PView {
 /// `l = [dvx/dx, dvx/dy, dvy/dx, dvy/dy]` (1/s).
 #[inline(always)]
 pub fn strain_and_spin(l: [f64; 4], dt: f64) -> (Sym2, f64) {
-    (Sym2::new(dt * l[0], dt * l[3], 0.5 * dt * (l[1] + l[2])), 0.5 * dt * (l[2] - l[1]))
+    (
+        Sym2::new(dt * l[0], dt * l[3], 0.5 * dt * (l[1] + l[2])),
+        0.5 * dt * (l[2] - l[1]),
+    )
 }
 
 /// The constitutive step of one point: rotate by the spin increment (if `objective`), then
@@ -236,7 +266,11 @@ fn point_update(
 ) -> Result<f64, MaterialError> {
     let (de, dth) = strain_and_spin(l, dt);
     let n0 = *ncr;
-    let mut st = PointState { stress: *stress, n_cracks: n0, cracks: if n0 > 0 { *cracks } else { Default::default() } };
+    let mut st = PointState {
+        stress: *stress,
+        n_cracks: n0,
+        cracks: if n0 > 0 { *cracks } else { Default::default() },
+    };
     if objective {
         st.rotate(dth);
     }
@@ -250,7 +284,14 @@ fn point_update(
 }
 
 /// One constitutive step of a state, as the MPM applies it (for tests and the single-point driver).
-pub fn advance_state(mat: &Material, st: &mut PointState, l: [f64; 4], dt: f64, len: f64, objective: bool) -> Result<(), MaterialError> {
+pub fn advance_state(
+    mat: &Material,
+    st: &mut PointState,
+    l: [f64; 4],
+    dt: f64,
+    len: f64,
+    objective: bool,
+) -> Result<(), MaterialError> {
     let (mut s, mut n, mut c) = (st.stress, st.n_cracks, st.cracks);
     point_update(mat, &mut s, &mut n, &mut c, len, l, dt, objective)?;
     st.stress = s;
@@ -301,7 +342,14 @@ pub struct Mpm {
 impl Mpm {
     /// Builds the model. `densities[k]` is the density (kg/m3) paired with `materials[k]` for the
     /// wave speed `sqrt(E/((1-nu^2) rho))` of the CFL condition.
-    pub fn new(grid: Grid, mut particles: Particles, materials: Vec<Material>, densities: &[f64], forcing: Forcing, cfg: SolverConfig) -> Result<Self, MpmError> {
+    pub fn new(
+        grid: Grid,
+        mut particles: Particles,
+        materials: Vec<Material>,
+        densities: &[f64],
+        forcing: Forcing,
+        cfg: SolverConfig,
+    ) -> Result<Self, MpmError> {
         if particles.is_empty() {
             return Err(MpmError::Setup("no material points".into()));
         }
@@ -319,15 +367,26 @@ impl Mpm {
                 )));
             }
             if particles.mat[p] as usize >= materials.len() {
-                return Err(MpmError::Setup(format!("material point {} names material {} of {}", particles.id[p], particles.mat[p], materials.len())));
+                return Err(MpmError::Setup(format!(
+                    "material point {} names material {} of {}",
+                    particles.id[p],
+                    particles.mat[p],
+                    materials.len()
+                )));
             }
         }
         if grid.len() >= u32::MAX as usize {
             return Err(MpmError::Setup("grid too large".into()));
         }
-        let wave_speed = materials.iter().zip(densities).map(|(m, &rho)| m.elastic().wave_speed(rho)).fold(0.0, f64::max);
+        let wave_speed = materials
+            .iter()
+            .zip(densities)
+            .map(|(m, &rho)| m.elastic().wave_speed(rho))
+            .fold(0.0, f64::max);
         if !(wave_speed.is_finite() && wave_speed > 0.0) {
-            return Err(MpmError::Setup(format!("wave speed {wave_speed} m/s is not finite and positive")));
+            return Err(MpmError::Setup(format!(
+                "wave speed {wave_speed} m/s is not finite and positive"
+            )));
         }
         let n = particles.len();
         if cfg.order == UpdateOrder::Musl {
@@ -341,13 +400,24 @@ impl Mpm {
         let pool = match cfg.threads {
             1 => None,
             0 if n < 10_000 => None,
-            t => Some(rayon::ThreadPoolBuilder::new().num_threads(t).build().map_err(|e| MpmError::Setup(format!("thread pool: {e}")))?),
+            t => Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build()
+                    .map_err(|e| MpmError::Setup(format!("thread pool: {e}")))?,
+            ),
         };
-        let vmax = (0..n).map(|p| particles.vx[p].hypot(particles.vy[p])).fold(0.0, f64::max);
+        let vmax = (0..n)
+            .map(|p| particles.vx[p].hypot(particles.vy[p]))
+            .fold(0.0, f64::max);
         let needs_grid2 = cfg.order != UpdateOrder::Usl;
         Ok(Mpm {
             nodes: vec![Node::default(); grid.len()],
-            grid2: if needs_grid2 { vec![[0.0; 2]; grid.len()] } else { Vec::new() },
+            grid2: if needs_grid2 {
+                vec![[0.0; 2]; grid.len()]
+            } else {
+                Vec::new()
+            },
             grid,
             particles,
             materials,
@@ -355,7 +425,10 @@ impl Mpm {
             cfg,
             wave_speed,
             time: 0.0,
-            counters: Counters { dt_min: f64::INFINITY, ..Default::default() },
+            counters: Counters {
+                dt_min: f64::INFINITY,
+                ..Default::default()
+            },
             band_rows,
             bands: vec![0; nb + 1],
             needs_sort: true,
@@ -371,7 +444,10 @@ impl Mpm {
 
     /// Threads the model runs on.
     pub fn threads(&self) -> usize {
-        self.pool.as_ref().map(|p| p.current_num_threads()).unwrap_or(1)
+        self.pool
+            .as_ref()
+            .map(|p| p.current_num_threads())
+            .unwrap_or(1)
     }
 
     /// The CFL step `cfl dx / (c + max_p |v_p|)` (s), bounded by `dt_max`.
@@ -396,13 +472,23 @@ impl Mpm {
     /// Kinetic energy `sum_p m_p |v_p|^2 / 2` (J).
     pub fn kinetic_energy(&self) -> f64 {
         let p = &self.particles;
-        (0..p.len()).map(|k| 0.5 * p.mass[k] * (p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k])).sum()
+        (0..p.len())
+            .map(|k| 0.5 * p.mass[k] * (p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k]))
+            .sum()
     }
 
     /// Elastic energy `sum_p A_p h_p sigma_p : E^-1 : sigma_p / 2` (J).
     pub fn elastic_energy(&self) -> f64 {
         let p = &self.particles;
-        (0..p.len()).map(|k| p.area[k] * p.thick[k] * self.materials[p.mat[k] as usize].elastic().energy(p.stress[k])).sum()
+        (0..p.len())
+            .map(|k| {
+                p.area[k]
+                    * p.thick[k]
+                    * self.materials[p.mat[k] as usize]
+                        .elastic()
+                        .energy(p.stress[k])
+            })
+            .sum()
     }
 
     fn stencil_key(&self, x: f64, y: f64) -> u32 {
@@ -453,21 +539,40 @@ impl Mpm {
 
     /// Runs `f` over bands `start, start + stride, ...` (in parallel if the model has a pool) and
     /// merges the results (the merge is order independent).
-    fn over_bands<F>(pool: Option<&rayon::ThreadPool>, nb: usize, start: usize, stride: usize, f: F) -> BandOut
+    fn over_bands<F>(
+        pool: Option<&rayon::ThreadPool>,
+        nb: usize,
+        start: usize,
+        stride: usize,
+        f: F,
+    ) -> BandOut
     where
         F: Fn(usize) -> BandOut + Sync + Send,
     {
-        let count = if nb > start { (nb - start).div_ceil(stride) } else { 0 };
+        let count = if nb > start {
+            (nb - start).div_ceil(stride)
+        } else {
+            0
+        };
         match pool {
-            Some(pool) => pool.install(|| (0..count).into_par_iter().map(|k| f(start + k * stride)).reduce(|| BandOut::ID, BandOut::merge)),
-            None => (0..count).map(|k| f(start + k * stride)).fold(BandOut::ID, BandOut::merge),
+            Some(pool) => pool.install(|| {
+                (0..count)
+                    .into_par_iter()
+                    .map(|k| f(start + k * stride))
+                    .reduce(|| BandOut::ID, BandOut::merge)
+            }),
+            None => (0..count)
+                .map(|k| f(start + k * stride))
+                .fold(BandOut::ID, BandOut::merge),
         }
     }
 
     /// Advances the model by `dt` (s).
     pub fn step(&mut self, dt: f64) -> Result<(), MpmError> {
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(MpmError::Setup(format!("time step {dt} s must be finite and > 0")));
+            return Err(MpmError::Setup(format!(
+                "time step {dt} s must be finite and > 0"
+            )));
         }
         match self.cfg.shape {
             ShapeKind::Linear => self.step_s::<Linear>(dt),
@@ -480,7 +585,20 @@ impl Mpm {
             self.sort();
         }
         let nb = self.bands.len() - 1;
-        let Mpm { grid, nodes, grid2, particles, materials, forcing, cfg, mtol, band_rows, bands, pool, .. } = self;
+        let Mpm {
+            grid,
+            nodes,
+            grid2,
+            particles,
+            materials,
+            forcing,
+            cfg,
+            mtol,
+            band_rows,
+            bands,
+            pool,
+            ..
+        } = self;
         let (grid, forcing, cfg, mtol, band_rows) = (*grid, *forcing, *cfg, *mtol, *band_rows);
         let pool = pool.as_ref();
         let inv_dx = 1.0 / grid.dx;
@@ -490,7 +608,11 @@ impl Mpm {
 
         // clear the grid
         match pool {
-            Some(pool) => pool.install(|| nodes.par_chunks_mut(4096).for_each(|c| c.fill(Node::default()))),
+            Some(pool) => pool.install(|| {
+                nodes
+                    .par_chunks_mut(4096)
+                    .for_each(|c| c.fill(Node::default()))
+            }),
             None => nodes.fill(Node::default()),
         }
         let force_in_p2g = cfg.order != UpdateOrder::Usf;
@@ -515,43 +637,113 @@ impl Mpm {
             UpdateOrder::Usl => {
                 grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
                 let np = Ptr(nodes.as_mut_ptr());
-                Self::over_bands(pool, nb, 0, 1, |b| unsafe { g2p_usl::<S>(&grid, np, pv, bands[b], bands[b + 1], b, band_rows, inv_dx, dt, &cfg, mats) })
+                Self::over_bands(pool, nb, 0, 1, |b| unsafe {
+                    g2p_usl::<S>(
+                        &grid,
+                        np,
+                        pv,
+                        bands[b],
+                        bands[b + 1],
+                        b,
+                        band_rows,
+                        inv_dx,
+                        dt,
+                        &cfg,
+                        mats,
+                    )
+                })
             }
             UpdateOrder::Usf => {
                 grid_velocity(nodes, grid2, &grid, false, pool);
                 let gp = Ptr(grid2.as_mut_ptr());
-                let o1 = Self::over_bands(pool, nb, 0, 1, |b| unsafe { stress_pass::<S, false>(&grid, gp, pv, bands[b], bands[b + 1], b, band_rows, inv_dx, dt, &cfg, mats) });
+                let o1 = Self::over_bands(pool, nb, 0, 1, |b| unsafe {
+                    stress_pass::<S, false>(
+                        &grid,
+                        gp,
+                        pv,
+                        bands[b],
+                        bands[b + 1],
+                        b,
+                        band_rows,
+                        inv_dx,
+                        dt,
+                        &cfg,
+                        mats,
+                    )
+                });
                 if o1.err.is_some() {
                     return Err(self.fault(o1));
                 }
                 let np = Ptr(nodes.as_mut_ptr());
                 for colour in 0..2 {
                     Self::over_bands(pool, nb, colour, 2, |b| {
-                        unsafe { p2g::<S, false, true>(&grid, np, pv, bands[b], bands[b + 1], inv_dx) };
+                        unsafe {
+                            p2g::<S, false, true>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
+                        };
                         BandOut::ID
                     });
                 }
                 grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
                 let np = Ptr(nodes.as_mut_ptr());
-                Self::over_bands(pool, nb, 0, 1, |b| unsafe { g2p_move::<S>(&grid, np, pv, bands[b], bands[b + 1], b, band_rows, inv_dx, dt, cfg.flip) })
+                Self::over_bands(pool, nb, 0, 1, |b| unsafe {
+                    g2p_move::<S>(
+                        &grid,
+                        np,
+                        pv,
+                        bands[b],
+                        bands[b + 1],
+                        b,
+                        band_rows,
+                        inv_dx,
+                        dt,
+                        cfg.flip,
+                    )
+                })
             }
             UpdateOrder::Musl => {
                 grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
                 match pool {
-                    Some(pool) => pool.install(|| grid2.par_chunks_mut(4096).for_each(|c| c.fill([0.0; 2]))),
+                    Some(pool) => {
+                        pool.install(|| grid2.par_chunks_mut(4096).for_each(|c| c.fill([0.0; 2])))
+                    }
                     None => grid2.fill([0.0; 2]),
                 }
                 let np = Ptr(nodes.as_mut_ptr());
                 let gp = Ptr(grid2.as_mut_ptr());
                 for colour in 0..2 {
                     Self::over_bands(pool, nb, colour, 2, |b| {
-                        unsafe { musl_remap::<S>(&grid, np, gp, pv, bands[b], bands[b + 1], inv_dx, cfg.flip) };
+                        unsafe {
+                            musl_remap::<S>(
+                                &grid,
+                                np,
+                                gp,
+                                pv,
+                                bands[b],
+                                bands[b + 1],
+                                inv_dx,
+                                cfg.flip,
+                            )
+                        };
                         BandOut::ID
                     });
                 }
                 grid_velocity(nodes, grid2, &grid, true, pool);
                 let gp = Ptr(grid2.as_mut_ptr());
-                Self::over_bands(pool, nb, 0, 1, |b| unsafe { stress_pass::<S, true>(&grid, gp, pv, bands[b], bands[b + 1], b, band_rows, inv_dx, dt, &cfg, mats) })
+                Self::over_bands(pool, nb, 0, 1, |b| unsafe {
+                    stress_pass::<S, true>(
+                        &grid,
+                        gp,
+                        pv,
+                        bands[b],
+                        bands[b + 1],
+                        b,
+                        band_rows,
+                        inv_dx,
+                        dt,
+                        &cfg,
+                        mats,
+                    )
+                })
             }
         };
         if out.err.is_some() {
@@ -568,7 +760,10 @@ impl Mpm {
             self.remove_outside();
             out.moved = true;
             if self.particles.is_empty() {
-                return Err(MpmError::Setup(format!("every material point has left the grid by step {}", self.counters.steps)));
+                return Err(MpmError::Setup(format!(
+                    "every material point has left the grid by step {}",
+                    self.counters.steps
+                )));
             }
         }
         self.vmax = out.vmax;
@@ -581,7 +776,8 @@ impl Mpm {
     fn remove_outside(&mut self) {
         let p = &self.particles;
         self.keep.clear();
-        self.keep.extend((0..p.len()).map(|k| self.grid.contains(p.x[k], p.y[k])));
+        self.keep
+            .extend((0..p.len()).map(|k| self.grid.contains(p.x[k], p.y[k])));
         let before = p.len();
         self.particles.retain(&self.keep);
         self.counters.removed += before - self.particles.len();
@@ -593,8 +789,18 @@ impl Mpm {
         let step = self.counters.steps + 1;
         let time = self.time;
         match f {
-            Fault::NonFinite(quantity) => MpmError::NonFinite { id, quantity, step, time },
-            Fault::Material(source) => MpmError::Material { id, step, time, source },
+            Fault::NonFinite(quantity) => MpmError::NonFinite {
+                id,
+                quantity,
+                step,
+                time,
+            },
+            Fault::Material(source) => MpmError::Material {
+                id,
+                step,
+                time,
+                source,
+            },
             Fault::Left => MpmError::LeftGrid {
                 id,
                 x: self.particles.x[p],
@@ -608,12 +814,18 @@ impl Mpm {
             },
         }
     }
-
 }
 
 /// Step 2 on every node: momentum solve with the external terms and boundary conditions.
 /// Leaves `v^{n+1}` in `px, py` and `v^{n+1} - v^n` in `fx, fy`.
-fn grid_solve(nodes: &mut [Node], grid: &Grid, forcing: &Forcing, mtol: f64, dt: f64, pool: Option<&rayon::ThreadPool>) {
+fn grid_solve(
+    nodes: &mut [Node],
+    grid: &Grid,
+    forcing: &Forcing,
+    mtol: f64,
+    dt: f64,
+    pool: Option<&rayon::ThreadPool>,
+) {
     let rl = grid.row_len();
     let row = |(j, r): (usize, &mut [Node])| {
         for (i, nd) in r.iter_mut().enumerate() {
@@ -622,7 +834,8 @@ fn grid_solve(nodes: &mut [Node], grid: &Grid, forcing: &Forcing, mtol: f64, dt:
                 let im = 1.0 / m;
                 let v = [nd.px * im, nd.py * im];
                 let f = if m > mtol { [nd.fx, nd.fy] } else { [0.0, 0.0] };
-                let w = forcing.solve_node(m, nd.a, v, f, dt, grid.fixed(i as i32 - 1, j as i32 - 1));
+                let w =
+                    forcing.solve_node(m, nd.a, v, f, dt, grid.fixed(i as i32 - 1, j as i32 - 1));
                 nd.px = w[0];
                 nd.py = w[1];
                 nd.fx = w[0] - v[0];
@@ -638,15 +851,28 @@ fn grid_solve(nodes: &mut [Node], grid: &Grid, forcing: &Forcing, mtol: f64, dt:
 
 /// Nodal velocity from a mapped momentum, with the boundary conditions, into `grid2`: from the
 /// nodes' `px, py` (USF) or from `grid2` itself (MUSL re-map).
-fn grid_velocity(nodes: &[Node], grid2: &mut [[f64; 2]], grid: &Grid, from_grid2: bool, pool: Option<&rayon::ThreadPool>) {
+fn grid_velocity(
+    nodes: &[Node],
+    grid2: &mut [[f64; 2]],
+    grid: &Grid,
+    from_grid2: bool,
+    pool: Option<&rayon::ThreadPool>,
+) {
     let rl = grid.row_len();
     let row = |(j, r): (usize, &mut [[f64; 2]])| {
         for (i, g) in r.iter_mut().enumerate() {
             let nd = &nodes[j * rl + i];
-            let (qx, qy) = if from_grid2 { (g[0], g[1]) } else { (nd.px, nd.py) };
+            let (qx, qy) = if from_grid2 {
+                (g[0], g[1])
+            } else {
+                (nd.px, nd.py)
+            };
             if nd.m > 0.0 {
                 let (fx, fy) = grid.fixed(i as i32 - 1, j as i32 - 1);
-                *g = [if fx { 0.0 } else { qx / nd.m }, if fy { 0.0 } else { qy / nd.m }];
+                *g = [
+                    if fx { 0.0 } else { qx / nd.m },
+                    if fy { 0.0 } else { qy / nd.m },
+                ];
             } else {
                 *g = [0.0, 0.0];
             }
@@ -664,12 +890,22 @@ fn grid_velocity(nodes: &[Node], grid2: &mut [[f64; 2]], grid: &Grid, from_grid2
 /// The caller guarantees that no other thread writes the nodes these points touch, that the
 /// points lie in the grid domain, and that the particle arrays are not resized meanwhile.
 #[inline(never)]
-unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(g: &Grid, nodes: Ptr<Node>, pv: PView, lo: usize, hi: usize, inv_dx: f64) {
+unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    inv_dx: f64,
+) {
     let rl = g.row_len();
     let nodes = nodes.get();
     for p in lo..hi {
         unsafe {
-            let (xs, ys) = ((*pv.x.get().add(p) - g.x0) * inv_dx, (*pv.y.get().add(p) - g.y0) * inv_dx);
+            let (xs, ys) = (
+                (*pv.x.get().add(p) - g.x0) * inv_dx,
+                (*pv.y.get().add(p) - g.y0) * inv_dx,
+            );
             let (bi, wx, dwx) = S::eval(xs);
             let (bj, wy, dwy) = S::eval(ys);
             let m = *pv.mass.get().add(p);
@@ -709,7 +945,19 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(g: &Grid, nodes: Ptr
 /// Checks a moved point: finite velocity, inside the domain, still in its band.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn check_moved<S: Shape>(g: &Grid, out: &mut BandOut, p: usize, x: f64, y: f64, vx: f64, vy: f64, band: usize, band_rows: usize, inv_dx: f64, remove: bool) {
+fn check_moved<S: Shape>(
+    g: &Grid,
+    out: &mut BandOut,
+    p: usize,
+    x: f64,
+    y: f64,
+    vx: f64,
+    vy: f64,
+    band: usize,
+    band_rows: usize,
+    inv_dx: f64,
+    remove: bool,
+) {
     let sp = vx * vx + vy * vy;
     if !sp.is_finite() {
         out.fail(p, Fault::NonFinite("velocity"));
@@ -799,14 +1047,25 @@ unsafe fn g2p_usl<S: Shape>(
             *py += dt * uy;
             let s = &mut *pv.stress.get().add(p);
             let mat = &mats[*pv.mat.get().add(p) as usize];
-            match point_update(mat, s, &mut *pv.ncr.get().add(p), &mut *pv.cracks.get().add(p), *pv.len.get().add(p), l, dt, cfg.objective) {
+            match point_update(
+                mat,
+                s,
+                &mut *pv.ncr.get().add(p),
+                &mut *pv.cracks.get().add(p),
+                *pv.len.get().add(p),
+                l,
+                dt,
+                cfg.objective,
+            ) {
                 Ok(tr) => *pv.area.get().add(p) *= 1.0 + tr,
                 Err(e) => out.fail(p, Fault::Material(e)),
             }
             if !stress_ok(s) {
                 out.fail(p, Fault::NonFinite("stress"));
             }
-            check_moved::<S>(g, &mut out, p, *px, *py, *vx, *vy, band, band_rows, inv_dx, remove);
+            check_moved::<S>(
+                g, &mut out, p, *px, *py, *vx, *vy, band, band_rows, inv_dx, remove,
+            );
         }
     }
     out
@@ -818,7 +1077,18 @@ unsafe fn g2p_usl<S: Shape>(
 /// As [`g2p_usl`].
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn g2p_move<S: Shape>(g: &Grid, nodes: Ptr<Node>, pv: PView, lo: usize, hi: usize, band: usize, band_rows: usize, inv_dx: f64, dt: f64, alpha: f64) -> BandOut {
+unsafe fn g2p_move<S: Shape>(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    band: usize,
+    band_rows: usize,
+    inv_dx: f64,
+    dt: f64,
+    alpha: f64,
+) -> BandOut {
     let rl = g.row_len();
     let nodes = nodes.get() as *const Node;
     let mut out = BandOut::ID;
@@ -847,7 +1117,9 @@ unsafe fn g2p_move<S: Shape>(g: &Grid, nodes: Ptr<Node>, pv: PView, lo: usize, h
             *vy = alpha * (*vy + duy) + (1.0 - alpha) * uy;
             *px += dt * ux;
             *py += dt * uy;
-            check_moved::<S>(g, &mut out, p, *px, *py, *vx, *vy, band, band_rows, inv_dx, false);
+            check_moved::<S>(
+                g, &mut out, p, *px, *py, *vx, *vy, band, band_rows, inv_dx, false,
+            );
         }
     }
     out
@@ -860,7 +1132,16 @@ unsafe fn g2p_move<S: Shape>(g: &Grid, nodes: Ptr<Node>, pv: PView, lo: usize, h
 /// As [`p2g`] for `g2`; as [`g2p_usl`] for the points.
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn musl_remap<S: Shape>(g: &Grid, nodes: Ptr<Node>, g2: Ptr<[f64; 2]>, pv: PView, lo: usize, hi: usize, inv_dx: f64, alpha: f64) {
+unsafe fn musl_remap<S: Shape>(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    g2: Ptr<[f64; 2]>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    inv_dx: f64,
+    alpha: f64,
+) {
     let rl = g.row_len();
     let nodes = nodes.get() as *const Node;
     let g2 = g2.get();
@@ -948,7 +1229,16 @@ unsafe fn stress_pass<S: Shape, const MOVE: bool>(
             }
             let s = &mut *pv.stress.get().add(p);
             let mat = &mats[*pv.mat.get().add(p) as usize];
-            match point_update(mat, s, &mut *pv.ncr.get().add(p), &mut *pv.cracks.get().add(p), *pv.len.get().add(p), l, dt, cfg.objective) {
+            match point_update(
+                mat,
+                s,
+                &mut *pv.ncr.get().add(p),
+                &mut *pv.cracks.get().add(p),
+                *pv.len.get().add(p),
+                l,
+                dt,
+                cfg.objective,
+            ) {
                 Ok(tr) => *pv.area.get().add(p) *= 1.0 + tr,
                 Err(e) => out.fail(p, Fault::Material(e)),
             }
@@ -958,7 +1248,19 @@ unsafe fn stress_pass<S: Shape, const MOVE: bool>(
             if MOVE {
                 *px += dt * *pv.gvx.get().add(p);
                 *py += dt * *pv.gvy.get().add(p);
-                check_moved::<S>(g, &mut out, p, *px, *py, *pv.vx.get().add(p), *pv.vy.get().add(p), band, band_rows, inv_dx, remove);
+                check_moved::<S>(
+                    g,
+                    &mut out,
+                    p,
+                    *px,
+                    *py,
+                    *pv.vx.get().add(p),
+                    *pv.vy.get().add(p),
+                    band,
+                    band_rows,
+                    inv_dx,
+                    remove,
+                );
             }
         }
     }
@@ -974,7 +1276,10 @@ mod tests {
         // rigid spin w (1/s): L = [[0, -w], [w, 0]]; after total angle theta the stress must be
         // R(theta) sigma_0 R(theta)^T, with no change of invariants
         let mat = Material::preset("elastic").unwrap();
-        let mut st = PointState { stress: Sym2::new(-1000.0, 0.0, 0.0), ..Default::default() };
+        let mut st = PointState {
+            stress: Sym2::new(-1000.0, 0.0, 0.0),
+            ..Default::default()
+        };
         let w = 1e-3;
         let dt = 1.0;
         let nsteps = (std::f64::consts::FRAC_PI_2 / (w * dt)).round() as usize;
@@ -983,10 +1288,18 @@ mod tests {
         }
         let th = nsteps as f64 * w * dt;
         let exact = Sym2::new(-1000.0, 0.0, 0.0).rotated(th);
-        assert!((st.stress - exact).norm() < 1e-9, "{:?} vs {:?}", st.stress, exact);
+        assert!(
+            (st.stress - exact).norm() < 1e-9,
+            "{:?} vs {:?}",
+            st.stress,
+            exact
+        );
         assert!((st.stress.yy + 1000.0).abs() < 1e-3);
         // without the rotation the stress would not turn
-        let mut st2 = PointState { stress: Sym2::new(-1000.0, 0.0, 0.0), ..Default::default() };
+        let mut st2 = PointState {
+            stress: Sym2::new(-1000.0, 0.0, 0.0),
+            ..Default::default()
+        };
         for _ in 0..nsteps {
             advance_state(&mat, &mut st2, [0.0, -w, w, 0.0], dt, 1.0, false).unwrap();
         }
