@@ -54,19 +54,64 @@ impl Shape for Bspline2 {
     }
 }
 
+/// Uniform GIMP (Bardenhagen & Kober 2004): the linear hat convolved with a particle
+/// characteristic function of half-width `lp = dx/4` (the size of a point at 4 points per cell),
+/// kept fixed. With `xi = X - i` (cell units) and `l = lp/dx = 1/4`:
+/// `S = 1 - (xi^2 + l^2)/(2l)` for `|xi| < l`, `1 - |xi|` for `l <= |xi| <= 1 - l`,
+/// `(1 + l - |xi|)^2/(4l)` for `1 - l < |xi| < 1 + l`. C1 in the point position: the gradient
+/// changes continuously when a point crosses a cell edge.
+#[derive(Copy, Clone, Debug)]
+pub struct Gimp;
+
+impl Gimp {
+    pub const L: f64 = 0.25;
+    #[inline(always)]
+    fn s(xi: f64) -> (f64, f64) {
+        let l = Self::L;
+        let a = xi.abs();
+        let sg = if xi < 0.0 { -1.0 } else { 1.0 };
+        if a < l {
+            (1.0 - (xi * xi + l * l) / (2.0 * l), -xi / l)
+        } else if a <= 1.0 - l {
+            (1.0 - a, -sg)
+        } else if a < 1.0 + l {
+            let r = 1.0 + l - a;
+            (r * r / (4.0 * l), -sg * r / (2.0 * l))
+        } else {
+            (0.0, 0.0)
+        }
+    }
+}
+
+impl Shape for Gimp {
+    const N: usize = 3;
+    #[inline(always)]
+    fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
+        // floor(x - l) by truncation, valid for x >= l - 1
+        let b = (x - Self::L + 1.0) as i32 - 1;
+        let xi = x - b as f64;
+        let (w0, d0) = Self::s(xi);
+        let (w1, d1) = Self::s(xi - 1.0);
+        let (w2, d2) = Self::s(xi - 2.0);
+        (b, [w0, w1, w2], [d0, d1, d2])
+    }
+}
+
 /// The shape-function kind a scene selects.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ShapeKind {
     Linear,
+    Gimp,
     Bspline2,
 }
 
 impl ShapeKind {
-    pub const NAMES: &'static [&'static str] = &["linear", "bspline2"];
+    pub const NAMES: &'static [&'static str] = &["linear", "gimp", "bspline2"];
     pub fn parse(s: &str) -> Option<Self> {
         match s {
             "linear" => Some(ShapeKind::Linear),
+            "gimp" => Some(ShapeKind::Gimp),
             "bspline2" | "quadratic" => Some(ShapeKind::Bspline2),
             _ => None,
         }
@@ -74,6 +119,7 @@ impl ShapeKind {
     pub fn name(&self) -> &'static str {
         match self {
             ShapeKind::Linear => "linear",
+            ShapeKind::Gimp => "gimp",
             ShapeKind::Bspline2 => "bspline2",
         }
     }
@@ -81,6 +127,7 @@ impl ShapeKind {
     pub fn width(&self) -> usize {
         match self {
             ShapeKind::Linear => Linear::N,
+            ShapeKind::Gimp => Gimp::N,
             ShapeKind::Bspline2 => Bspline2::N,
         }
     }
@@ -129,5 +176,6 @@ mod tests {
     fn partition_of_unity_and_linear_reproduction() {
         check::<Linear>();
         check::<Bspline2>();
+        check::<Gimp>();
     }
 }

@@ -31,7 +31,7 @@
 use super::forcing::Forcing;
 use super::grid::{Grid, Node};
 use super::particles::Particles;
-use super::shape::{Bspline2, Linear, Shape, ShapeKind};
+use super::shape::{Bspline2, Gimp, Linear, Shape, ShapeKind};
 use crate::material::{Crack, MAX_CRACKS, Material, MaterialError, PointState};
 use crate::tensor::Sym2;
 use rayon::prelude::*;
@@ -496,6 +496,7 @@ impl Mpm {
         let (bx, by) = ((x - self.grid.x0) * inv, (y - self.grid.y0) * inv);
         let (bi, bj) = match self.cfg.shape {
             ShapeKind::Linear => (Linear::eval(bx).0, Linear::eval(by).0),
+            ShapeKind::Gimp => (Gimp::eval(bx).0, Gimp::eval(by).0),
             ShapeKind::Bspline2 => (Bspline2::eval(bx).0, Bspline2::eval(by).0),
         };
         self.grid.index(bi, bj) as u32
@@ -576,6 +577,7 @@ impl Mpm {
         }
         match self.cfg.shape {
             ShapeKind::Linear => self.step_s::<Linear>(dt),
+            ShapeKind::Gimp => self.step_s::<Gimp>(dt),
             ShapeKind::Bspline2 => self.step_s::<Bspline2>(dt),
         }
     }
