@@ -18,6 +18,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// Run an MPM scene (TOML); with no scene, the embedded default scene.
+    Run(cli::run::RunArgs),
     /// Trace the decohesive failure surface F = 0 (f_n = 1) and Hibler's ellipse in principal stress space.
     Envelope {
         /// Material: a preset (table2, table3) or a material TOML file.
@@ -74,6 +76,7 @@ fn main() {
     let cli = Cli::parse();
     let res: anyhow::Result<()> = match cli.cmd {
         None => Ok(()),
+        Some(Cmd::Run(a)) => cli::run::main(a),
         Some(Cmd::Envelope {
             material,
             ellipse,

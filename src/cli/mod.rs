@@ -1,2 +1,4 @@
-//! Command-line glue, one module per subcommand group.
+//! Command-line glue, one module per subcommand group (anyhow here; the library uses typed errors).
+
 pub mod envelope;
+pub mod run;
