@@ -1,8 +1,104 @@
-//! Elastic-decohesive model (Schreyer et al. 2006; seed eqs 5-9). OWNED BY THE MATERIAL WORK:
-//! this is the contract other modules rely on; the return mapping is filled in there.
+//! Elastic-decohesive model (Schreyer et al. 2006; seed eqs 5-9): parameters, crack state and the
+//! return mapping that [`crate::material::Material::update`] runs for every material point.
+//!
+//! # Equations (SI units)
+//! A crack (lead) has a unit normal `n = (cos a, sin a)`, tangent `t = (-sin a, cos a)` and a
+//! displacement jump `[u] = u_n n + u_t t` (m). Its decohesion strain, regularised over the length
+//! `L` (m) of the material point, is (seed eq 7, symmetric part)
+//!
+//! ```text
+//! e_d = (1/L) sym([u] (x) n) = (u_n n(x)n + u_t sym(t(x)n)) / L                       (-)
+//! sigma = E : (e - sum_cracks e_d)                                                    (seed eq 8, Pa)
+//! ```
+//!
+//! with `E` the plane-stress elasticity ([`Elastic`]). In the crack's frame a jump increment
+//! `(du_n, du_t)` changes the tractions by
+//! `d tau_n = -D du_n / L`, `d sigma_tt = -nu D du_n / L`, `d tau_t = -G du_t / L`
+//! (`D = E/(1-nu^2)`, `G = E/(2(1+nu))`).
+//! Failure function `F_n(tau_n, tau_t, sigma_tt; f_n)`: [`super::failure`] (seed eqs 5-6), softening
+//! `f_n = <1 - u_n/u_0>`.
+//!
+//! # Return mapping (one strain increment `de`)
+//! 1. Trial stress `sigma_tr = sigma + E : de`.
+//! 2. Point without cracks: if [`failure::elastic_bound`]`(sigma_tr) < TOL_F` the step is elastic
+//!    (no search). Otherwise `F = max_n F_n` ([`failure::max_over_directions`], `f_n = 1`); if
+//!    `F > TOL_F` a crack is created at the maximising normal.
+//! 3. Every crack is brought back to its admissible set ("sweeps", Gauss-Seidel over the cracks of the
+//!    point, each correction starting from the stress left by the previous one, repeated until no crack
+//!    needs a correction; at most [`MAX_SWEEPS`]):
+//!    - **cohesive crack** (`u_n < u_0`, never fully open): if `F_n > TOL_F`, normal flow rule
+//!      (seed eq 9) integrated by backward Euler, `du_n = dw dF/dtau_n`, `du_t = dw dF/dtau_t`
+//!      evaluated at the end state, with the consistency condition `F_n = 0`. With `x = du_n` as the
+//!      unknown, `dw = x tau_nf / (kappa exp(kappa B_n))` and `tau_t = tau_t,tr / (1 + 2 G dw /
+//!      (L (s_m tau_sf)^2))` are explicit, so consistency is one scalar equation `R(x) = F_n = 0`, solved
+//!      by Newton's method with the analytical `R'(x)`, safeguarded by a bracket and bisection, to
+//!      `|F_n| <= SOLVE_TOL`; a typed [`MaterialError::NoConvergence`] if that fails in
+//!      [`MAX_NEWTON`] iterations. Since `dF/dtau_n > 0`, the flow rule only opens (`du_n >= 0`).
+//!      If the solution would pass `u_n = u_0`, the crack is opened to exactly `u_n = u_0` along the
+//!      flow rule and becomes **fully open** (`broken`).
+//!    - **fully open crack** (`broken`): see "Closing model" below.
+//! 4. New crack (crack branching), if fewer than [`MAX_CRACKS`](super::MAX_CRACKS): after returning
+//!    the existing cracks, a new crack is admitted when `max F_n` with `f_n = 1`, over the directions
+//!    at least [`MIN_SEPARATION`] (30 deg) away from every existing crack, exceeds `TOL_F`
+//!    ([`failure::max_over_directions_excluding`], preceded by the cheap bound); then step 3 repeats.
+//!    Directions closer than 30 deg to an existing crack are represented by that crack (a point can
+//!    therefore sit outside the intact surface `f_n = 1` in directions within 30 deg of a softened
+//!    crack). With `MAX_CRACKS` cracks no further direction is checked.
+//!
+//! # Closing model (choices the paper leaves open)
+//! - A crack that has reached `u_n >= u_0` is marked fully open (`broken`) for good: it has no
+//!   cohesion left (`f_n = 0`) even after it closes again (no healing). Before that, `f_n = <1 -
+//!   u_n/u_0>` with the current `u_n`, exactly as printed (for a cohesive crack `u_n` never decreases,
+//!   so this is also the largest opening reached).
+//! - **Partially open (cohesive) cracks do not close**: on unloading they behave like plasticity,
+//!   their jumps stay fixed and the point responds elastically (the cohesive zone transmits tension
+//!   and compression) until `F_n` with the current `f_n` reaches 0 again. The paper's closing model is
+//!   stated only for the fully open lead; applying it to partially open cracks (no normal traction
+//!   until the gap is shut) is a different model that PHYSICS.md reports changes the calc-2 jumps.
+//! - **Fully open crack with the gap open (`u_n > 0`)** is a free surface: its normal and tangential
+//!   tractions are zero. Opening (tension across it) and closing (compression across it: `u_n`
+//!   decreases) are both given by `du_n = L tau_n / D`, `du_t = L tau_t / G` from the current
+//!   tractions, so that `tau_n = tau_t = 0` at the end ("the opening is determined to make the traction
+//!   zero", seed).
+//! - **`u_n` never goes below 0** (no interpenetration): if the closing `du_n` would make `u_n < 0`,
+//!   `u_n = 0` and the remaining compression `tau_n = tau_n,tr + D u_n,old / L <= 0` is transmitted.
+//! - **Closed fully open crack (`u_n = 0`)**: compression is transmitted; the tangential jump is
+//!   adjusted (only `u_t`, not the flow rule) so that `F_n <= 0` with `f_n = 0`, i.e.
+//!   `|tau_t| <= s_m tau_sf sqrt(1 - exp(kappa tau_n / tau_nf))` (a pressure-dependent sliding limit).
+//!   Tension across a closed crack reopens it (free surface).
+//!
+//! # Regularisation length
+//! `L` (m) is a parameter of the material point (argument `length` of the update), not of the material:
+//! the MPM passes the point's size `sqrt(A_0)`, the single-point driver reads it from the path file.
+//! `L` scales the jumps (`[u] = L x smeared strain`) and the energy dissipated per unit area of lead.
+//!
+//! # Dissipation
+//! Each crack accumulates the energy density it dissipates (J/m3 = Pa), `sum (tau_n du_n + tau_t du_t)
+//! / L` with the tractions at the end of each correction (consistent with the backward-Euler return).
+//! The flow rule makes this `dw (tau_n dF/dtau_n + tau_t dF/dtau_t) / L`, which is positive except when
+//! the crack opens against a compressive `tau_n` with little shear (possible only with
+//! `sigma_tt < -f'_c`, axial splitting beyond the uniaxial compressive strength): the model of the
+//! seed is not dissipative by construction there.
+//!
+//! # Tolerances
+//! `TOL_F = 1e-10` (dimensionless, on `F_n`; stresses of fully open cracks to `TOL_F tau_nf`).
 
+use super::failure::{self, MIN_KB, Traction, line_distance, traction_sc};
+use super::{Elastic, MAX_CRACKS, MaterialError, PointState};
 use crate::tensor::Sym2;
 use serde::{Deserialize, Serialize};
+
+/// Admissibility tolerance on `F_n` (-): a crack is corrected when `F_n > TOL_F`, and a new crack is
+/// admitted when `max F_n > TOL_F`. Fully open cracks: tractions within `TOL_F * tau_nf` (Pa).
+pub const TOL_F: f64 = 1e-10;
+/// Convergence tolerance of the consistency equation `|F_n| <= SOLVE_TOL` (-).
+pub const SOLVE_TOL: f64 = 1e-12;
+/// Maximum Newton iterations of one crack's consistency solve.
+pub const MAX_NEWTON: usize = 100;
+/// Maximum Gauss-Seidel sweeps over the cracks of a point.
+pub const MAX_SWEEPS: usize = 500;
+/// Minimum angle (rad) between a new crack and every existing crack of the point: 30 deg.
+pub const MIN_SEPARATION: f64 = std::f64::consts::PI / 6.0;
 
 /// Strength parameters of the decohesive failure function (seed Tables 2 and 3).
 #[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -54,15 +150,433 @@ impl DecohesiveParams {
     }
 }
 
-/// One crack (lead) at a material point: normal at `angle` (rad from +x), jumps `un`, `ut` (m).
+/// One crack (lead) at a material point: normal at `angle` (rad from +x, in (-pi/2, pi/2]), jumps
+/// `un`, `ut` (m) along the normal `n = (cos, sin)` and the tangent `t = (-sin, cos)`.
 #[derive(Copy, Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Crack {
     pub angle: f64,
+    /// Normal jump u_n (m), >= 0.
     pub un: f64,
+    /// Tangential jump u_t (m).
     pub ut: f64,
+    /// The crack has been fully open (`u_n >= u_0`) at some time: no cohesion, `f_n = 0` for good,
+    /// and the closing model applies.
+    #[serde(default)]
+    pub broken: bool,
+    /// Energy density dissipated on this crack so far (J/m3 = Pa).
+    #[serde(default)]
+    pub dissipation: f64,
 }
 
-/// Placeholder until the return mapping lands: elastic update.
-pub fn update_stress_placeholder(stress: Sym2, de_stress: Sym2) -> Sym2 {
-    stress + de_stress
+impl Crack {
+    /// A new crack at `angle` (rad) with zero jumps.
+    pub fn new(angle: f64) -> Self {
+        Crack {
+            angle,
+            ..Default::default()
+        }
+    }
+
+    /// Softening factor `f_n = <1 - u_n/u_0>` (0 once fully open).
+    #[inline]
+    pub fn softening(&self, p: &DecohesiveParams) -> f64 {
+        if self.is_broken(p) {
+            0.0
+        } else {
+            (1.0 - self.un / p.u0).max(0.0)
+        }
+    }
+
+    /// Fully open now or in the past.
+    #[inline]
+    pub fn is_broken(&self, p: &DecohesiveParams) -> bool {
+        self.broken || self.un >= p.u0
+    }
+
+    /// `F_n` of this crack at stress `s` (-).
+    pub fn f_value(&self, p: &DecohesiveParams, s: Sym2) -> f64 {
+        failure::f_n(p, s, self.angle, self.softening(p))
+    }
+}
+
+/// Elastic constants in the crack frame, divided by `L`.
+#[derive(Copy, Clone, Debug)]
+struct Frame {
+    /// `D / L` (Pa/m).
+    d_l: f64,
+    nu: f64,
+    /// `G / L` (Pa/m).
+    g_l: f64,
+    len: f64,
+}
+
+/// A correction of one crack: jump increments (m) and end tractions (Pa).
+#[derive(Copy, Clone, Debug)]
+struct Correction {
+    dun: f64,
+    dut: f64,
+    tn: f64,
+    tt: f64,
+    /// The crack reached `u_n = u_0` in this correction.
+    breaks: bool,
+    /// `u_n` is to be set to exactly 0 (closed).
+    closes: bool,
+    /// The crack is known to be admissible after this correction (no re-check needed if alone).
+    done: bool,
+}
+
+/// Residual of the cohesive consistency equation and its derivative as functions of `x = du_n`.
+#[derive(Copy, Clone, Debug)]
+struct Cohesive<'a> {
+    p: &'a DecohesiveParams,
+    fr: Frame,
+    tr: Traction,
+    un0: f64,
+    /// `2 G / (L (s_m tau_sf)^2)` (1/Pa... times dw).
+    beta: f64,
+    inv_a2: f64,
+}
+
+impl Cohesive<'_> {
+    /// `(R, dR/dx, dw, tau_t)` at `x`.
+    #[inline]
+    fn eval(&self, x: f64) -> (f64, f64, f64, f64) {
+        let p = self.p;
+        let tn = self.tr.tn - self.fr.d_l * x;
+        let stt = self.tr.stt - self.fr.nu * self.fr.d_l * x;
+        let un = self.un0 + x;
+        let (f, dfdx) = if un < p.u0 {
+            (1.0 - un / p.u0, -1.0 / p.u0)
+        } else {
+            (0.0, 0.0)
+        };
+        let m = (-stt).max(0.0);
+        let dmdx = if stt < 0.0 {
+            self.fr.nu * self.fr.d_l
+        } else {
+            0.0
+        };
+        let inv_fc2 = 1.0 / (p.fc * p.fc);
+        let r = 1.0 - m * m * inv_fc2;
+        let b = tn / p.tau_nf - f * r;
+        let db = -self.fr.d_l / p.tau_nf - dfdx * r + f * 2.0 * m * dmdx * inv_fc2;
+        let kb = p.kappa * b;
+        let (e, de) = if kb > MIN_KB {
+            let e = kb.exp();
+            (e, p.kappa * e * db)
+        } else {
+            (MIN_KB.exp(), 0.0)
+        };
+        let dw = x * p.tau_nf / (p.kappa * e);
+        let ddw = p.tau_nf / (p.kappa * e) * (1.0 - x * p.kappa * db);
+        let den = 1.0 + self.beta * dw;
+        let tt = self.tr.tt / den;
+        let dtt = -tt * self.beta * ddw / den;
+        (
+            tt * tt * self.inv_a2 + e - 1.0,
+            2.0 * tt * dtt * self.inv_a2 + de,
+            dw,
+            tt,
+        )
+    }
+
+    fn correction(&self, x: f64, breaks: bool) -> Correction {
+        let (_, _, dw, tt) = self.eval(x);
+        Correction {
+            dun: x,
+            dut: dw * 2.0 * tt * self.inv_a2,
+            tn: self.tr.tn - self.fr.d_l * x,
+            tt,
+            breaks,
+            closes: false,
+            done: !breaks,
+        }
+    }
+
+    /// Solves `R(x) = 0` for `x >= 0` given `R(0) = r0 > 0`.
+    fn solve(&self, r0: f64) -> Result<Correction, MaterialError> {
+        let xc = self.p.u0 - self.un0; // opening left until fully open (> 0)
+        let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
+        let (mut x, mut r) = (0.0, r0);
+        let (_, mut dr, _, _) = self.eval(0.0);
+        // scale of x for expansion steps: the opening that relieves tau_nf elastically
+        let xs = self.p.tau_nf / self.fr.d_l;
+        for _ in 0..MAX_NEWTON {
+            let mut xn = if dr < 0.0 { x - r / dr } else { f64::NAN };
+            if hi.is_finite() {
+                if !(xn > lo && xn < hi) {
+                    xn = 0.5 * (lo + hi);
+                }
+            } else if !(xn > x) {
+                xn = if x > 0.0 { 2.0 * x } else { 1e-6 * xs };
+            }
+            let at_xc = xn >= xc;
+            if at_xc {
+                xn = xc;
+            }
+            let (rn, drn, _, _) = self.eval(xn);
+            if !rn.is_finite() {
+                return Err(MaterialError::NonFinite {
+                    what: "failure function in the return mapping",
+                });
+            }
+            if rn.abs() <= SOLVE_TOL && !(at_xc && rn > 0.0) {
+                return Ok(self.correction(xn, false));
+            }
+            if rn > 0.0 {
+                if at_xc {
+                    // consistency cannot be met before u_n = u_0: the crack opens fully
+                    return Ok(self.correction(xc, true));
+                }
+                lo = xn;
+            } else {
+                hi = xn;
+            }
+            if hi.is_finite() && hi - lo <= 4.0 * f64::EPSILON * hi {
+                // bracket at machine resolution: accept if the residual is within the admissibility tolerance
+                if rn.abs() <= TOL_F {
+                    return Ok(self.correction(xn, false));
+                }
+                return Err(MaterialError::NoConvergence {
+                    iterations: MAX_NEWTON,
+                    residual: rn.abs(),
+                    tol: SOLVE_TOL,
+                });
+            }
+            x = xn;
+            r = rn;
+            dr = drn;
+        }
+        Err(MaterialError::NoConvergence {
+            iterations: MAX_NEWTON,
+            residual: r.abs(),
+            tol: SOLVE_TOL,
+        })
+    }
+}
+
+/// The correction a fully open crack needs at tractions `tr` with normal jump `un`, or `None`.
+#[inline]
+fn broken_correction(p: &DecohesiveParams, fr: Frame, tr: Traction, un: f64) -> Option<Correction> {
+    let tol_s = TOL_F * p.tau_nf;
+    let a = p.s_m * p.tau_sf;
+    if un > 0.0 || tr.tn > tol_s {
+        if tr.tn.abs() <= tol_s && tr.tt.abs() <= tol_s {
+            return None; // free surface already
+        }
+        let dun = tr.tn / fr.d_l;
+        if un + dun > 0.0 {
+            // free surface: tau_n = tau_t = 0 at the end
+            return Some(Correction {
+                dun,
+                dut: tr.tt / fr.g_l,
+                tn: 0.0,
+                tt: 0.0,
+                breaks: false,
+                closes: false,
+                done: true,
+            });
+        }
+        // shuts within this correction: u_n = 0, the rest of the compression is transmitted
+        let tn = (tr.tn + fr.d_l * un).min(0.0);
+        let cap = a * (1.0 - (p.kappa * tn / p.tau_nf).exp()).max(0.0).sqrt();
+        let tt = tr.tt.clamp(-cap, cap);
+        return Some(Correction {
+            dun: -un,
+            dut: (tr.tt - tt) / fr.g_l,
+            tn,
+            tt,
+            breaks: false,
+            closes: true,
+            done: true,
+        });
+    }
+    // closed, compression (or zero) across it: F_n <= 0 with f_n = 0 by adjusting u_t only
+    let tn = tr.tn.min(0.0);
+    let f = (tr.tt / a) * (tr.tt / a) + (p.kappa * tn / p.tau_nf).exp() - 1.0;
+    if f <= TOL_F {
+        return None;
+    }
+    let cap = a * (1.0 - (p.kappa * tn / p.tau_nf).exp()).max(0.0).sqrt();
+    let tt = tr.tt.clamp(-cap, cap);
+    Some(Correction {
+        dun: 0.0,
+        dut: (tr.tt - tt) / fr.g_l,
+        tn: tr.tn,
+        tt,
+        breaks: false,
+        closes: true,
+        done: true,
+    })
+}
+
+/// The correction crack `c` needs at stress `s`, or `None` if it is admissible.
+#[inline]
+fn crack_correction(
+    p: &DecohesiveParams,
+    fr: Frame,
+    c: &Crack,
+    s: Sym2,
+    sc: (f64, f64),
+) -> Result<Option<Correction>, MaterialError> {
+    let tr = traction_sc(s, sc.0, sc.1);
+    if c.is_broken(p) {
+        return Ok(broken_correction(p, fr, tr, c.un));
+    }
+    let f0 = failure::f_traction(p, tr, c.softening(p));
+    if !(f0 > TOL_F) {
+        if f0.is_nan() {
+            return Err(MaterialError::NonFinite {
+                what: "failure function",
+            });
+        }
+        return Ok(None);
+    }
+    let a = p.s_m * p.tau_sf;
+    let coh = Cohesive {
+        p,
+        fr,
+        tr,
+        un0: c.un,
+        beta: 2.0 * fr.g_l / (a * a),
+        inv_a2: 1.0 / (a * a),
+    };
+    coh.solve(f0).map(Some)
+}
+
+/// Applies correction `k` to crack `c` and the stress `s`.
+#[inline]
+fn apply(el: &Elastic, fr: Frame, s: &mut Sym2, c: &mut Crack, sc: (f64, f64), k: &Correction) {
+    let n = [sc.1, sc.0];
+    let t = [-sc.0, sc.1];
+    let ded = (k.dun * Sym2::sym_outer(n, n) + k.dut * Sym2::sym_outer(t, n)) * (1.0 / fr.len);
+    *s -= el.stress(ded);
+    c.un = if k.closes {
+        0.0
+    } else {
+        (c.un + k.dun).max(0.0)
+    };
+    c.ut += k.dut;
+    if k.breaks {
+        c.broken = true;
+    }
+    c.dissipation += (k.tn * k.dun + k.tt * k.dut) / fr.len;
+}
+
+/// Brings every crack of `st` to its admissible set (Gauss-Seidel sweeps).
+fn relax(
+    el: &Elastic,
+    p: &DecohesiveParams,
+    fr: Frame,
+    st: &mut PointState,
+) -> Result<(), MaterialError> {
+    let n = st.n_cracks as usize;
+    let mut sc = [(0.0, 0.0); MAX_CRACKS];
+    for i in 0..n {
+        sc[i] = st.cracks[i].angle.sin_cos();
+    }
+    for _ in 0..MAX_SWEEPS {
+        let mut changed = false;
+        let mut all_done = true;
+        for i in 0..n {
+            if let Some(k) = crack_correction(p, fr, &st.cracks[i], st.stress, sc[i])? {
+                apply(el, fr, &mut st.stress, &mut st.cracks[i], sc[i], &k);
+                changed = true;
+                all_done &= k.done;
+            }
+        }
+        if !changed || (n == 1 && all_done) {
+            return Ok(());
+        }
+    }
+    Err(MaterialError::NoConvergence {
+        iterations: MAX_SWEEPS,
+        residual: f64::NAN,
+        tol: TOL_F,
+    })
+}
+
+/// One elastic-decohesive update of `state` by the strain increment `de` (tensor components) at a
+/// point of regularisation length `length` (m). On error `state` is left unchanged.
+pub fn update(
+    el: &Elastic,
+    p: &DecohesiveParams,
+    state: &mut PointState,
+    de: Sym2,
+    length: f64,
+) -> Result<(), MaterialError> {
+    let trial = state.stress + el.stress(de);
+    if !trial.is_finite() {
+        return Err(MaterialError::NonFinite {
+            what: "trial stress",
+        });
+    }
+    let mut first = None;
+    if state.n_cracks == 0 {
+        if failure::elastic_bound(p, trial, 1.0) < TOL_F {
+            state.stress = trial;
+            return Ok(());
+        }
+        let (f, a) = failure::max_over_directions(p, trial, 1.0);
+        if !(f > TOL_F) {
+            if f.is_nan() {
+                return Err(MaterialError::NonFinite {
+                    what: "failure function",
+                });
+            }
+            state.stress = trial;
+            return Ok(());
+        }
+        first = Some(a);
+    }
+    if !(length.is_finite() && length > 0.0) {
+        return Err(MaterialError::InvalidLength { length });
+    }
+    let d = el.plate_modulus();
+    let fr = Frame {
+        d_l: d / length,
+        nu: el.nu,
+        g_l: el.shear_modulus() / length,
+        len: length,
+    };
+    let mut st = *state;
+    st.stress = trial;
+    st.n_cracks = st.n_cracks.min(MAX_CRACKS as u8);
+    if let Some(a) = first {
+        st.cracks[0] = Crack::new(a);
+        st.n_cracks = 1;
+    }
+    if st.n_cracks > 0 {
+        relax(el, p, fr, &mut st)?;
+    }
+    while (st.n_cracks as usize) < MAX_CRACKS {
+        if failure::elastic_bound(p, st.stress, 1.0) < TOL_F {
+            break;
+        }
+        let n = st.n_cracks as usize;
+        let mut ex = [0.0; MAX_CRACKS];
+        for i in 0..n {
+            ex[i] = st.cracks[i].angle;
+        }
+        match failure::max_over_directions_excluding(p, st.stress, 1.0, &ex[..n], MIN_SEPARATION) {
+            Some((f, a)) if f > TOL_F => {
+                debug_assert!(
+                    ex[..n]
+                        .iter()
+                        .all(|&e| line_distance(a, e) >= MIN_SEPARATION * (1.0 - 1e-9))
+                );
+                st.cracks[n] = Crack::new(a);
+                st.n_cracks += 1;
+                relax(el, p, fr, &mut st)?;
+            }
+            _ => break,
+        }
+    }
+    if !st.stress.is_finite() {
+        return Err(MaterialError::NonFinite {
+            what: "stress after the return mapping",
+        });
+    }
+    *state = st;
+    Ok(())
 }

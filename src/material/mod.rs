@@ -27,6 +27,16 @@ pub struct PointState {
 }
 
 impl PointState {
+    /// Total energy density dissipated by the cracks of the point (J/m3 = Pa).
+    pub fn dissipation(&self) -> f64 {
+        self.cracks[..(self.n_cracks as usize).min(MAX_CRACKS)].iter().map(|c| c.dissipation).sum()
+    }
+
+    /// The live cracks.
+    pub fn live_cracks(&self) -> &[Crack] {
+        &self.cracks[..(self.n_cracks as usize).min(MAX_CRACKS)]
+    }
+
     /// Rotates the state by a rigid rotation `dtheta` (rad, counter-clockwise): stress `R s R^T`,
     /// crack normals turned by `dtheta`, jumps unchanged (they are in the crack's own frame).
     #[inline]
@@ -48,6 +58,8 @@ pub enum MaterialError {
     NoConvergence { iterations: usize, residual: f64, tol: f64 },
     #[error("non-finite {what} in the constitutive update")]
     NonFinite { what: &'static str },
+    #[error("regularisation length L = {length} m: must be finite and > 0")]
+    InvalidLength { length: f64 },
 }
 
 /// A constitutive model, validated and ready to run.
@@ -86,18 +98,17 @@ impl Material {
     pub const PRESETS: &'static [&'static str] = &["table2", "table3", "elastic", "elastic-nu0"];
 
     /// Advances `state` by the strain increment `de` (tensor components) at a point whose
-    /// regularisation length is `length` (m).
+    /// regularisation length is `length` (m): elastic trial stress, then for the decohesive model the
+    /// return mapping of [`decohesive::update`] (crack creation, flow rule, closing model).
+    /// Allocation-free. On error the state is left unchanged.
     #[inline]
-    pub fn update(&self, state: &mut PointState, de: Sym2, _length: f64) -> Result<(), MaterialError> {
+    pub fn update(&self, state: &mut PointState, de: Sym2, length: f64) -> Result<(), MaterialError> {
         match self {
             Material::Elastic { elastic } => {
                 state.stress += elastic.stress(de);
                 Ok(())
             }
-            Material::Decohesive { elastic, .. } => {
-                state.stress = decohesive::update_stress_placeholder(state.stress, elastic.stress(de));
-                Ok(())
-            }
+            Material::Decohesive { elastic, params } => decohesive::update(elastic, params, state, de, length),
         }
     }
 }
