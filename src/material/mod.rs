@@ -5,6 +5,7 @@ pub mod decohesive;
 pub mod elastic;
 pub mod failure;
 pub mod spec;
+pub mod viscous_plastic;
 
 pub use decohesive::{Crack, DecohesiveParams};
 pub use elastic::Elastic;
@@ -29,7 +30,10 @@ pub struct PointState {
 impl PointState {
     /// Total energy density dissipated by the cracks of the point (J/m3 = Pa).
     pub fn dissipation(&self) -> f64 {
-        self.cracks[..(self.n_cracks as usize).min(MAX_CRACKS)].iter().map(|c| c.dissipation).sum()
+        self.cracks[..(self.n_cracks as usize).min(MAX_CRACKS)]
+            .iter()
+            .map(|c| c.dissipation)
+            .sum()
     }
 
     /// The live cracks.
@@ -54,8 +58,14 @@ impl PointState {
 /// Errors of a constitutive update.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MaterialError {
-    #[error("return mapping did not converge in {iterations} iterations (|F| = {residual:e}, tolerance {tol:e})")]
-    NoConvergence { iterations: usize, residual: f64, tol: f64 },
+    #[error(
+        "return mapping did not converge in {iterations} iterations (|F| = {residual:e}, tolerance {tol:e})"
+    )]
+    NoConvergence {
+        iterations: usize,
+        residual: f64,
+        tol: f64,
+    },
     #[error("non-finite {what} in the constitutive update")]
     NonFinite { what: &'static str },
     #[error("regularisation length L = {length} m: must be finite and > 0")]
@@ -69,7 +79,10 @@ pub enum Material {
     /// Linear elastic, never fails.
     Elastic { elastic: Elastic },
     /// Elastic-decohesive (seed eqs 5-9).
-    Decohesive { elastic: Elastic, params: DecohesiveParams },
+    Decohesive {
+        elastic: Elastic,
+        params: DecohesiveParams,
+    },
 }
 
 impl Material {
@@ -86,10 +99,20 @@ impl Material {
     /// `elastic-nu0` (E = 1e6 Pa, nu = 0: the variant for which the 1D calc-1 solution is exact).
     pub fn preset(name: &str) -> Option<Material> {
         Some(match name {
-            "table2" => Material::Decohesive { elastic: Elastic::seed(), params: DecohesiveParams::table2() },
-            "table3" => Material::Decohesive { elastic: Elastic::seed(), params: DecohesiveParams::table3() },
-            "elastic" => Material::Elastic { elastic: Elastic::seed() },
-            "elastic-nu0" => Material::Elastic { elastic: Elastic::new(1.0e6, 0.0) },
+            "table2" => Material::Decohesive {
+                elastic: Elastic::seed(),
+                params: DecohesiveParams::table2(),
+            },
+            "table3" => Material::Decohesive {
+                elastic: Elastic::seed(),
+                params: DecohesiveParams::table3(),
+            },
+            "elastic" => Material::Elastic {
+                elastic: Elastic::seed(),
+            },
+            "elastic-nu0" => Material::Elastic {
+                elastic: Elastic::new(1.0e6, 0.0),
+            },
             _ => return None,
         })
     }
@@ -102,13 +125,20 @@ impl Material {
     /// return mapping of [`decohesive::update`] (crack creation, flow rule, closing model).
     /// Allocation-free. On error the state is left unchanged.
     #[inline]
-    pub fn update(&self, state: &mut PointState, de: Sym2, length: f64) -> Result<(), MaterialError> {
+    pub fn update(
+        &self,
+        state: &mut PointState,
+        de: Sym2,
+        length: f64,
+    ) -> Result<(), MaterialError> {
         match self {
             Material::Elastic { elastic } => {
                 state.stress += elastic.stress(de);
                 Ok(())
             }
-            Material::Decohesive { elastic, params } => decohesive::update(elastic, params, state, de, length),
+            Material::Decohesive { elastic, params } => {
+                decohesive::update(elastic, params, state, de, length)
+            }
         }
     }
 }
