@@ -231,7 +231,7 @@ fn strain_path() -> impl Strategy<Value = Vec<Sym2>> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(160))]
+    #![proptest_config(ProptestConfig::with_cases(400))]
 
     #[test]
     fn random_paths_stay_admissible(path in strain_path(), u0 in prop_oneof![Just(100.0), Just(0.05), Just(0.5)], len in prop_oneof![Just(625.0), Just(50.0), Just(2500.0)]) {

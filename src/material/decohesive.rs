@@ -35,7 +35,11 @@
 //!      `|F_n| <= SOLVE_TOL`; a typed [`MaterialError::NoConvergence`] if that fails in
 //!      [`MAX_NEWTON`] iterations. Since `dF/dtau_n > 0`, the flow rule only opens (`du_n >= 0`).
 //!      If the solution would pass `u_n = u_0`, the crack is opened to exactly `u_n = u_0` along the
-//!      flow rule and becomes **fully open** (`broken`).
+//!      flow rule and becomes **fully open** (`broken`). If no cohesive state is consistent (snap-back,
+//!      `L` larger than about `D u_0 / tau_nf`; or `F_n` cannot be brought to 0 by opening, which
+//!      happens under strong compression along the crack, `sigma_tt << -f'_c`, where opening makes
+//!      `sigma_tt` more compressive), the crack loses its cohesion at once (fully open, jumps
+//!      unchanged) and the fully-open rules below apply.
 //!    - **fully open crack** (`broken`): see "Closing model" below.
 //! 4. New crack (crack branching), if fewer than [`MAX_CRACKS`](super::MAX_CRACKS): after returning
 //!    the existing cracks, a new crack is admitted when `max F_n` with `f_n = 1`, over the directions
@@ -96,7 +100,7 @@ pub const SOLVE_TOL: f64 = 1e-12;
 /// Maximum Newton iterations of one crack's consistency solve.
 pub const MAX_NEWTON: usize = 100;
 /// Maximum Gauss-Seidel sweeps over the cracks of a point.
-pub const MAX_SWEEPS: usize = 500;
+pub const MAX_SWEEPS: usize = 5000;
 /// Minimum angle (rad) between a new crack and every existing crack of the point: 30 deg.
 pub const MIN_SEPARATION: f64 = std::f64::consts::PI / 6.0;
 
@@ -238,9 +242,9 @@ struct Cohesive<'a> {
 }
 
 impl Cohesive<'_> {
-    /// `(R, dR/dx, dw, tau_t)` at `x`.
+    /// `(R, dR/dx, dw, tau_t)` at `x`; `left`: the derivative of `f_n` from the left at `u_n = u_0`.
     #[inline]
-    fn eval(&self, x: f64) -> (f64, f64, f64, f64) {
+    fn eval(&self, x: f64, left: bool) -> (f64, f64, f64, f64) {
         let p = self.p;
         let tn = self.tr.tn - self.fr.d_l * x;
         let stt = self.tr.stt - self.fr.nu * self.fr.d_l * x;
@@ -281,7 +285,7 @@ impl Cohesive<'_> {
     }
 
     fn correction(&self, x: f64, breaks: bool) -> Correction {
-        let (_, _, dw, tt) = self.eval(x);
+        let (_, _, dw, tt) = self.eval(x, false);
         Correction {
             dun: x,
             dut: dw * 2.0 * tt * self.inv_a2,
@@ -293,49 +297,107 @@ impl Cohesive<'_> {
         }
     }
 
-    /// Solves `R(x) = 0` for `x >= 0` given `R(0) = r0 > 0`.
+    /// No jump increment; the crack becomes fully open (`f_n = 0`) and the closing model takes over.
+    fn lose_cohesion(&self) -> Correction {
+        Correction {
+            dun: 0.0,
+            dut: 0.0,
+            tn: self.tr.tn,
+            tt: self.tr.tt,
+            breaks: true,
+            closes: false,
+            done: false,
+        }
+    }
+
+    /// Solves `R(x) = 0` for the first root `x` in `[0, u_0 - u_n]` given `R(0) = r0 > 0`.
+    ///
+    /// `R` decreases from `x = 0` (elastic relief of `tau_n`, `tau_t`) but can turn up again: opening
+    /// makes `sigma_tt` more compressive (`d sigma_tt = -nu D dx / L`) and, with `f_n > 0`, the term
+    /// `f_n <-sigma_tt>^2 / f'_c^2` of `B_n` grows quadratically. The iteration keeps a bracket
+    /// `[lo, hi]`: a point with `R > 0, R' < 0` moves `lo` (the root is to the right), a point with
+    /// `R <= 0` moves `hi` (root bracketed), a point with `R > 0, R' >= 0` also moves `hi` (past the
+    /// valley: the first root, if any, is to the left). Newton steps on `ln(1 + R)` (the same root;
+    /// nearly linear in `x` where `exp(kappa B_n)` dominates, e.g. under high confinement) from the
+    /// latest point are taken when they stay inside the bracket, bisection otherwise. If `R` stays
+    /// positive down to its minimum before `x = u_0 - u_n`, or if `R' >= 0` at
+    /// `x = 0` (snap-back: the softening `df_n/du_n = -1/u_0` outruns the elastic relief
+    /// `D/(L tau_nf)`, roughly when `L > D u_0 / tau_nf`), no cohesive state is consistent: the crack
+    /// loses its cohesion at once (becomes fully open, `f_n = 0`, with its jumps unchanged) and the
+    /// fully-open rules apply from the current stress. If `R > 0` at `u_n = u_0` with `R` still
+    /// decreasing, the crack opens along the flow rule to exactly `u_n = u_0` and becomes fully open.
     fn solve(&self, r0: f64) -> Result<Correction, MaterialError> {
         let xc = self.p.u0 - self.un0; // opening left until fully open (> 0)
-        let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
+        let (mut lo, mut hi) = (0.0f64, xc);
+        let mut bracketed = false;
+        let mut xc_tested = false;
         let (mut x, mut r) = (0.0, r0);
-        let (_, mut dr, _, _) = self.eval(0.0);
-        // scale of x for expansion steps: the opening that relieves tau_nf elastically
-        let xs = self.p.tau_nf / self.fr.d_l;
+        let (_, mut dr, _, _) = self.eval(0.0, false);
+        if !(dr < 0.0) {
+            // snap-back: softening outruns the elastic relief (roughly L > D u_0 / tau_nf), F_n grows as
+            // the crack opens and no cohesive state is consistent: the crack loses its cohesion
+            return Ok(self.lose_cohesion());
+        }
         for _ in 0..MAX_NEWTON {
-            let mut xn = if dr < 0.0 { x - r / dr } else { f64::NAN };
-            if hi.is_finite() {
-                if !(xn > lo && xn < hi) {
-                    xn = 0.5 * (lo + hi);
+            // Newton on ln(1 + R) (same root; nearly linear where exp(kappa B_n) dominates)
+            let newton = if dr < 0.0 {
+                x - (1.0 + r) * r.ln_1p() / dr
+            } else {
+                f64::NAN
+            };
+            let xn = if newton > lo && newton < hi {
+                newton
+            } else if !xc_tested && !bracketed && newton >= hi && hi == xc {
+                // Newton points beyond full opening: test the end of the cohesive range
+                xc_tested = true;
+                let (rc, drc, _, _) = self.eval(xc, true);
+                if rc.is_nan() {
+                    return Err(MaterialError::NonFinite {
+                        what: "failure function in the return mapping",
+                    });
                 }
-            } else if !(xn > x) {
-                xn = if x > 0.0 { 2.0 * x } else { 1e-6 * xs };
-            }
-            let at_xc = xn >= xc;
-            if at_xc {
-                xn = xc;
-            }
-            let (rn, drn, _, _) = self.eval(xn);
-            if !rn.is_finite() {
+                if rc > 0.0 && drc < 0.0 {
+                    return Ok(self.correction(xc, true));
+                }
+                if rc <= 0.0 {
+                    bracketed = true;
+                }
+                0.5 * (lo + hi)
+            } else {
+                0.5 * (lo + hi)
+            };
+            let (rn, drn, _, _) = self.eval(xn, false);
+            if rn.is_nan() {
                 return Err(MaterialError::NonFinite {
                     what: "failure function in the return mapping",
                 });
             }
-            if rn.abs() <= SOLVE_TOL && !(at_xc && rn > 0.0) {
+            if rn == f64::INFINITY || drn.is_nan() {
+                // exp(kappa B_n) overflowed: far up the rising side of the valley, the root is to the left
+                hi = xn;
+                x = 0.5 * (lo + hi);
+                let (r2, dr2, _, _) = self.eval(x, false);
+                (r, dr) = (r2, dr2);
+                continue;
+            }
+            if rn.abs() <= SOLVE_TOL {
                 return Ok(self.correction(xn, false));
             }
-            if rn > 0.0 {
-                if at_xc {
-                    // consistency cannot be met before u_n = u_0: the crack opens fully
-                    return Ok(self.correction(xc, true));
-                }
+            if rn < 0.0 {
+                hi = xn;
+                bracketed = true;
+            } else if drn < 0.0 {
                 lo = xn;
             } else {
                 hi = xn;
             }
-            if hi.is_finite() && hi - lo <= 4.0 * f64::EPSILON * hi {
-                // bracket at machine resolution: accept if the residual is within the admissibility tolerance
+            if hi - lo <= 4.0 * f64::EPSILON * hi {
                 if rn.abs() <= TOL_F {
                     return Ok(self.correction(xn, false));
+                }
+                if !bracketed {
+                    // R > 0 down to its minimum: no consistent cohesive state, the crack loses its cohesion
+                    return Ok(self.lose_cohesion());
                 }
                 return Err(MaterialError::NoConvergence {
                     iterations: MAX_NEWTON,
@@ -475,6 +537,8 @@ fn relax(
     for i in 0..n {
         sc[i] = st.cracks[i].angle.sin_cos();
     }
+    // states after the last two sweeps, for the extrapolation of a linearly converging sequence
+    let mut hist: [Option<PointState>; 2] = [None, None];
     for _ in 0..MAX_SWEEPS {
         let mut changed = false;
         let mut all_done = true;
@@ -488,12 +552,60 @@ fn relax(
         if !changed || (n == 1 && all_done) {
             return Ok(());
         }
+        if n > 1 {
+            extrapolate(st, &mut hist);
+        }
     }
     Err(MaterialError::NoConvergence {
         iterations: MAX_SWEEPS,
         residual: f64::NAN,
         tol: TOL_F,
     })
+}
+
+/// Aitken extrapolation of the Gauss-Seidel sweeps over several cracks. The sweeps are alternating
+/// projections; near the solution they converge linearly, `X_k - X* ~ rho^k`, slowly when the
+/// cracks interact strongly (`rho` up to ~0.97). The stress and the jumps are affine in the jump
+/// increments (`sigma = sigma_tr - E : sum e_d`), so extrapolating all of them by the same factor,
+/// `X* = X_k + rho/(1-rho) (X_k - X_{k-1})`, keeps them consistent; the next sweep then corrects what
+/// is left. Done only when the last two stress changes are nearly parallel (`cos > 0.999`),
+/// `0 < rho < 0.999`, no crack changed its fully-open flag, and no normal jump would become negative.
+fn extrapolate(st: &mut PointState, hist: &mut [Option<PointState>; 2]) {
+    let cur = *st;
+    if let (Some(h1), Some(h0)) = (hist[1], hist[0]) {
+        let d1 = cur.stress - h1.stress;
+        let d0 = h1.stress - h0.stress;
+        let (a, b, c) = (d1.ddot(&d0), d0.ddot(&d0), d1.ddot(&d1));
+        let n = cur.n_cracks as usize;
+        let same_flags = (0..n).all(|i| {
+            cur.cracks[i].broken == h1.cracks[i].broken
+                && h1.cracks[i].broken == h0.cracks[i].broken
+        });
+        if b > 0.0 && c > 0.0 && a > 0.999 * (b * c).sqrt() && same_flags {
+            let rho = a / b;
+            if rho > 0.0 && rho < 0.999 {
+                let w = rho / (1.0 - rho);
+                let mut x = cur;
+                x.stress = cur.stress + d1 * w;
+                let mut ok = true;
+                for i in 0..n {
+                    let (ci, hi) = (&cur.cracks[i], &h1.cracks[i]);
+                    x.cracks[i].un = ci.un + w * (ci.un - hi.un);
+                    x.cracks[i].ut = ci.ut + w * (ci.ut - hi.ut);
+                    x.cracks[i].dissipation =
+                        ci.dissipation + w * (ci.dissipation - hi.dissipation);
+                    ok &= x.cracks[i].un >= 0.0 && (ci.un > 0.0 || x.cracks[i].un == 0.0);
+                }
+                if ok && x.stress.is_finite() {
+                    *st = x;
+                    *hist = [None, None];
+                    return;
+                }
+            }
+        }
+    }
+    hist[0] = hist[1];
+    hist[1] = Some(cur);
 }
 
 /// One elastic-decohesive update of `state` by the strain increment `de` (tensor components) at a
