@@ -9,6 +9,7 @@
 
 pub mod forcing;
 pub mod grid;
+pub mod leads;
 pub mod particles;
 pub mod run;
 pub mod shape;
