@@ -18,6 +18,33 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// MPM throughput on the C reference loop's scene (elastic block, 4 points per cell, in a box).
+    Bench {
+        /// Number of material points: 8 b^2 with b even (3200, 51200, 204800, 819200, 3276800).
+        #[arg(long, default_value_t = 204_800)]
+        particles: usize,
+        /// Steps per timed block (default max(10, 3e7 / N)).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Threads (1 = serial).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// `elastic` or `decohesive` (intact ice: every point takes the elastic check).
+        #[arg(long, default_value = "elastic")]
+        model: String,
+        /// Shape functions: linear, gimp, bspline2.
+        #[arg(long, default_value = "linear")]
+        shape: String,
+        /// Timed blocks (the median is reported).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Warm-up steps before timing.
+        #[arg(long, default_value_t = 20)]
+        warmup: u64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Run an MPM scene (TOML); with no scene, the embedded default scene.
     Run(cli::run::RunArgs),
     /// Trace the decohesive failure surface F = 0 (f_n = 1) and Hibler's ellipse in principal stress space.
@@ -76,6 +103,25 @@ fn main() {
     let cli = Cli::parse();
     let res: anyhow::Result<()> = match cli.cmd {
         None => Ok(()),
+        Some(Cmd::Bench {
+            particles,
+            steps,
+            threads,
+            model,
+            shape,
+            repeats,
+            warmup,
+            json,
+        }) => cli::bench::main(cli::bench::BenchArgs {
+            particles,
+            steps,
+            threads,
+            model,
+            shape,
+            repeats,
+            warmup,
+            json,
+        }),
         Some(Cmd::Run(a)) => cli::run::main(a),
         Some(Cmd::Envelope {
             material,

@@ -59,7 +59,11 @@ impl LeadStats {
             self.max_abs_ut_at.1,
             self.open_water_area,
             self.ice_area,
-            if self.ice_area > 0.0 { self.open_water_area / self.ice_area } else { 0.0 },
+            if self.ice_area > 0.0 {
+                self.open_water_area / self.ice_area
+            } else {
+                0.0
+            },
         ]
     }
 }
@@ -73,7 +77,10 @@ pub fn lead_length_in_square(d: f64, theta: f64) -> f64 {
 
 /// The statistics of the points' cracks at `time`.
 pub fn lead_stats(p: &Particles, time: f64) -> LeadStats {
-    let mut s = LeadStats { time, ..Default::default() };
+    let mut s = LeadStats {
+        time,
+        ..Default::default()
+    };
     for i in 0..p.len() {
         s.ice_area += p.area[i];
         let n = p.n_cracks[i] as usize;
@@ -124,9 +131,15 @@ pub fn write_lead_figures(
 ) -> std::io::Result<()> {
     use crate::plot::MapPlot;
     let days = time / 86400.0;
-    let mut un_map = MapPlot::new(format!("Normal jump u_n/u_0 at t = {days:.2} d (u_0 = {u0} m)"));
-    let mut ut_map = MapPlot::new(format!("Tangential jump u_t/u_0 at t = {days:.2} d (u_0 = {u0} m)"));
-    let mut leads = MapPlot::new(format!("Leads at t = {days:.2} d: segments along each lead, colour u_n/u_0"));
+    let mut un_map = MapPlot::new(format!(
+        "Normal jump u_n/u_0 at t = {days:.2} d (u_0 = {u0} m)"
+    ));
+    let mut ut_map = MapPlot::new(format!(
+        "Tangential jump u_t/u_0 at t = {days:.2} d (u_0 = {u0} m)"
+    ));
+    let mut leads = MapPlot::new(format!(
+        "Leads at t = {days:.2} d: segments along each lead, colour u_n/u_0"
+    ));
     for i in 0..p.len() {
         let (un, ut) = point_jumps(p, i);
         un_map.markers.push((p.x[i], p.y[i], un / u0));
@@ -136,7 +149,11 @@ pub fn write_lead_figures(
         for c in &p.cracks[i][..n] {
             let t = unit(c.angle + std::f64::consts::FRAC_PI_2);
             let h = 0.45 * d;
-            leads.segments.push(((p.x[i] - h * t[0], p.y[i] - h * t[1]), (p.x[i] + h * t[0], p.y[i] + h * t[1]), c.un / u0));
+            leads.segments.push((
+                (p.x[i] - h * t[0], p.y[i] - h * t[1]),
+                (p.x[i] + h * t[0], p.y[i] + h * t[1]),
+                c.un / u0,
+            ));
         }
     }
     let failed = (0..p.len()).filter(|&i| p.n_cracks[i] > 0).count();
@@ -147,7 +164,9 @@ pub fn write_lead_figures(
     un_map.value_label = "u_n / u_0".into();
     ut_map.value_label = "u_t / u_0".into();
     leads.value_label = "u_n / u_0".into();
-    leads.notes.push(format!("{failed} of {} points cracked", p.len()));
+    leads
+        .notes
+        .push(format!("{failed} of {} points cracked", p.len()));
     if leads.segments.is_empty() {
         leads.notes.push("no leads".into());
     }
@@ -168,8 +187,12 @@ mod tests {
         let d = 625.0;
         assert!((lead_length_in_square(d, 0.0) - d).abs() < 1e-9);
         assert!((lead_length_in_square(d, std::f64::consts::FRAC_PI_2) - d).abs() < 1e-9);
-        assert!((lead_length_in_square(d, std::f64::consts::FRAC_PI_4) - d * 2f64.sqrt()).abs() < 1e-9);
-        assert!((lead_length_in_square(d, -std::f64::consts::FRAC_PI_4) - d * 2f64.sqrt()).abs() < 1e-9);
+        assert!(
+            (lead_length_in_square(d, std::f64::consts::FRAC_PI_4) - d * 2f64.sqrt()).abs() < 1e-9
+        );
+        assert!(
+            (lead_length_in_square(d, -std::f64::consts::FRAC_PI_4) - d * 2f64.sqrt()).abs() < 1e-9
+        );
     }
 
     #[test]
@@ -178,16 +201,42 @@ mod tests {
         // opening 10 m; one with two cracks, 45 deg (opening 4 m) and a closed one; one intact
         let mut p = Particles::default();
         for k in 0..3 {
-            p.push(NewPoint { x: 1000.0 * k as f64, y: 0.0, area: 625.0 * 625.0, thick: 2.0, density: 917.0, mat: 0 });
+            p.push(NewPoint {
+                x: 1000.0 * k as f64,
+                y: 0.0,
+                area: 625.0 * 625.0,
+                thick: 2.0,
+                density: 917.0,
+                mat: 0,
+            });
         }
         p.n_cracks[0] = 1;
-        p.cracks[0][0] = Crack { angle: 0.0, un: 10.0, ut: -3.0, ..Default::default() };
+        p.cracks[0][0] = Crack {
+            angle: 0.0,
+            un: 10.0,
+            ut: -3.0,
+            ..Default::default()
+        };
         p.n_cracks[1] = 2;
-        p.cracks[1][0] = Crack { angle: std::f64::consts::FRAC_PI_4, un: 4.0, ut: 7.0, ..Default::default() };
-        p.cracks[1][1] = Crack { angle: -0.3, un: 0.0, ut: 1.0, ..Default::default() };
+        p.cracks[1][0] = Crack {
+            angle: std::f64::consts::FRAC_PI_4,
+            un: 4.0,
+            ut: 7.0,
+            ..Default::default()
+        };
+        p.cracks[1][1] = Crack {
+            angle: -0.3,
+            un: 0.0,
+            ut: 1.0,
+            ..Default::default()
+        };
         let s = lead_stats(&p, 5.0);
         let exact = 10.0 * 625.0 + 4.0 * 625.0 * 2f64.sqrt();
-        assert!((s.open_water_area - exact).abs() < 1e-9, "{} vs {exact}", s.open_water_area);
+        assert!(
+            (s.open_water_area - exact).abs() < 1e-9,
+            "{} vs {exact}",
+            s.open_water_area
+        );
         assert_eq!(s.failed_points, 2);
         assert_eq!(s.cracks, 3);
         assert_eq!(s.max_un, 10.0);
