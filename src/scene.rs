@@ -33,8 +33,44 @@ pub struct SceneSpec {
     #[serde(default)]
     pub forcing: ForcingSpec,
     pub ice: Vec<IceSpec>,
+    /// Pre-existing leads (the seed's discussion cases).
+    #[serde(default)]
+    pub lead: Vec<LeadSpec>,
     #[serde(default)]
     pub output: OutputSpec,
+}
+
+/// A set of pre-existing leads: every decohesive point whose centre lies in `region` (or, with
+/// `spacing`, on one of the lines of the set) starts with one crack of normal `normal_deg` and jumps
+/// `opening` (u_n) and `shear` (u_t).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LeadSpec {
+    /// `[x0, x1, y0, y1]` (m).
+    pub region: [f64; 4],
+    /// Direction of the crack normal (deg from +x). A lead parallel to a wind along y has its
+    /// normal along x (0 deg); perpendicular to it, along y (90 deg).
+    pub normal_deg: f64,
+    /// Initial normal opening u_n (m, >= 0; default 0).
+    pub opening: Option<f64>,
+    /// `false` (default): a pre-existing lead has no cohesion (a fully open crack, `f_n = 0`: it
+    /// carries no traction while the gap is open, closes under compression and then transmits it).
+    /// `true`: a cohesive crack softened to `f_n = <1 - opening/u_0>` (fully open if
+    /// `opening >= u_0`).
+    pub cohesive: Option<bool>,
+    /// Initial tangential jump u_t (m; default 0).
+    pub shear: Option<f64>,
+    /// Spacing (m) of parallel lead lines across the region, the first through `offset`; only the
+    /// points within half a point spacing of a line are cracked. Omitted: a band (every point in the
+    /// region).
+    pub spacing: Option<f64>,
+    /// A point (m) on the first line (default: the region's centre).
+    pub offset: Option<[f64; 2]>,
+    /// Width (m) of each line of the set: the points within `width/2` of it are cracked. Default:
+    /// one grid cell. A lead must span a whole cell row to act as a weak band: with bilinear shape
+    /// functions the two point rows of a cell share one strain, so a single cracked point row inside
+    /// an intact cell cannot open or close. Put the lines through cell centres.
+    pub width: Option<f64>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -620,6 +656,89 @@ impl Scene {
                 }
             }
             regions.push([rx0, rx1, ry0, ry1]);
+        }
+
+        // pre-existing leads
+        for (r, ld) in s.lead.iter().enumerate() {
+            let k = |n: &str| format!("lead.{r}.{n}");
+            let [lx0, lx1, ly0, ly1] = ld.region;
+            for (i, v) in ld.region.iter().enumerate() {
+                finite(f, &format!("lead.{r}.region[{i}]"), *v)?;
+            }
+            if lx1 <= lx0 || ly1 <= ly0 {
+                return Err(SpecError::value(
+                    f,
+                    &k("region"),
+                    format!("{:?}", ld.region),
+                    "[x0, x1, y0, y1] with x1 > x0 and y1 > y0 (m)",
+                ));
+            }
+            let theta = finite(f, &k("normal_deg"), ld.normal_deg)?.to_radians();
+            let un = non_negative(f, &k("opening"), ld.opening.unwrap_or(0.0))?;
+            let ut = finite(f, &k("shear"), ld.shear.unwrap_or(0.0))?;
+            let spacing = match ld.spacing {
+                Some(v) => Some(positive(f, &k("spacing"), v)?),
+                None => None,
+            };
+            let cohesive = ld.cohesive.unwrap_or(false);
+            let width = match ld.width {
+                Some(v) => positive(f, &k("width"), v)?,
+                None => dx,
+            };
+            let off = ld.offset.unwrap_or([0.5 * (lx0 + lx1), 0.5 * (ly0 + ly1)]);
+            let n = crate::tensor::unit(theta);
+            let mut count = 0usize;
+            for p in 0..particles.len() {
+                let (x, y) = (particles.x[p], particles.y[p]);
+                if x < lx0 || x > lx1 || y < ly0 || y > ly1 {
+                    continue;
+                }
+                if let Some(sp) = spacing {
+                    // distance along the normal to the nearest line of the set
+                    let d = (x - off[0]) * n[0] + (y - off[1]) * n[1];
+                    let m = d - sp * (d / sp).round();
+                    // half-open window of the line's width
+                    if !(m >= -0.5 * width && m < 0.5 * width) {
+                        continue;
+                    }
+                }
+                let Material::Decohesive { params, .. } = materials[particles.mat[p] as usize]
+                else {
+                    return Err(SpecError::invalid(
+                        f,
+                        format!(
+                            "lead {r}: the point at ({x}, {y}) m is of a material without cracks; pre-existing leads need a decohesive material"
+                        ),
+                    ));
+                };
+                if particles.n_cracks[p] as usize >= crate::material::MAX_CRACKS {
+                    return Err(SpecError::invalid(
+                        f,
+                        format!(
+                            "lead {r}: the point at ({x}, {y}) m already carries {} leads",
+                            crate::material::MAX_CRACKS
+                        ),
+                    ));
+                }
+                let c = particles.n_cracks[p] as usize;
+                particles.cracks[p][c] = crate::material::Crack {
+                    angle: crate::tensor::wrap_line_angle(theta),
+                    un,
+                    ut,
+                    broken: !cohesive || un >= params.u0,
+                    dissipation: 0.0,
+                };
+                particles.n_cracks[p] += 1;
+                count += 1;
+            }
+            if count == 0 {
+                return Err(SpecError::value(
+                    f,
+                    &k("region"),
+                    format!("{:?}", ld.region),
+                    "must contain at least one material point (and, with spacing, a line through one)",
+                ));
+            }
         }
 
         // output
