@@ -1,0 +1,136 @@
+//! Free drift, conservation and rigid motions.
+mod common;
+use common::*;
+use seaice::material::Material;
+use seaice::mpm::Forcing;
+
+/// With no shores, uniform wind stress and linear drag the ice moves rigidly:
+/// `rho h dv/dt = t_a - k v`, `v(t) = (t_a/k)(1 - exp(-k t/(rho h)))`, terminal `t_a/(c_w rho_w)`.
+#[test]
+fn free_drift_reaches_the_analytic_terminal_velocity() {
+    let s = scene(DRIFT, &[]);
+    let mut m = model(&s);
+    let ta = Forcing::wind_stress(0.0012, 1.2, [0.0, -5.98], 0.0)[1];
+    let k = 0.00536 * 1026.0;
+    let tau = 917.0 * 2.0 / k;
+    let vt = ta / k;
+    assert!((vt + 0.0515 / 5.5).abs() < 1e-4 * 0.0515 / 5.5);
+    advance(&mut m, tau);
+    let exact = vt * (1.0 - (-1.0f64).exp());
+    for p in 0..m.particles.len() {
+        // backward Euler on the nodes: first-order in dt / tau (~0.04 here)
+        assert!(
+            (m.particles.vy[p] - exact).abs() < 0.02 * exact.abs(),
+            "v(tau) = {} vs {exact}",
+            m.particles.vy[p]
+        );
+    }
+    advance(&mut m, 30.0 * tau);
+    for p in 0..m.particles.len() {
+        assert!(
+            (m.particles.vy[p] - vt).abs() < 1e-9 * vt.abs(),
+            "terminal {} vs {vt}",
+            m.particles.vy[p]
+        );
+        assert!(m.particles.vx[p].abs() < 1e-15);
+        // a rigid translation makes no stress
+        assert!(
+            m.particles.stress[p].max_abs() < 1e-9,
+            "stress {:?}",
+            m.particles.stress[p]
+        );
+    }
+}
+
+/// The nodes carry exactly the points' mass (partition of unity) and, with no external terms and no
+/// walls, the total momentum is conserved (sum_i f_i = 0 because sum_i gradN_i = 0).
+#[test]
+fn mass_and_momentum_are_conserved() {
+    for shape in ["\"linear\"", "\"gimp\"", "\"bspline2\""] {
+        let sh = format!("solver.shape={shape}");
+        let s = scene(
+            DRIFT,
+            &[
+                &sh,
+                "forcing.wind.velocity=[0.0, 0.0]",
+                "forcing.water.drag_coefficient=0.0",
+                "ice.0.angular_velocity=2e-6",
+                "ice.0.velocity=[0.003, -0.001]",
+                "solver.mass_guard=0.0",
+            ],
+        );
+        let mut m = model(&s);
+        let mass0: f64 = m.total_mass();
+        let mom = |m: &seaice::mpm::Mpm| {
+            let p = &m.particles;
+            (0..p.len()).fold([0.0, 0.0], |a, k| {
+                [a[0] + p.mass[k] * p.vx[k], a[1] + p.mass[k] * p.vy[k]]
+            })
+        };
+        let q0 = mom(&m);
+        let qscale = mass0 * 0.01; // |v| ~ 0.01 m/s at the block corners
+        for _ in 0..200 {
+            let dt = m.stable_dt();
+            m.step(dt).unwrap();
+            let grid_mass: f64 = m.nodes.iter().map(|n| n.m).sum();
+            assert!(
+                (grid_mass - mass0).abs() <= 1e-12 * mass0,
+                "{shape}: grid mass {grid_mass} vs {mass0}"
+            );
+        }
+        assert_eq!(m.total_mass(), mass0);
+        let q = mom(&m);
+        assert!(
+            (q[0] - q0[0]).abs() < 1e-11 * qscale && (q[1] - q0[1]).abs() < 1e-11 * qscale,
+            "{shape}: momentum {q:?} vs {q0:?}"
+        );
+    }
+}
+
+/// A rigid rotation leaves the interior points unstressed: the velocity gradient there is a pure
+/// spin (the linear field is reproduced by the nodes), so the strain increment vanishes and the
+/// objective update only turns the (zero) stress. Points next to a free edge do get a spurious shear
+/// strain rate of at most `3w/16` (the edge node carries the mass-weighted velocity of the points
+/// inside, located 3/8 of a cell from it: `dv/dn = 5w/8` instead of `w`): a known MPM limitation, which the test bounds rather than hides.
+#[test]
+fn rigid_rotation_makes_no_interior_stress() {
+    let w = 1e-6;
+    let s = scene(
+        DRIFT,
+        &[
+            "forcing.wind.velocity=[0.0, 0.0]",
+            "forcing.water.drag_coefficient=0.0",
+            "ice.0.angular_velocity=1e-6",
+        ],
+    );
+    let mut m = model(&s);
+    // one step: the interior points see a pure spin
+    let dt = m.stable_dt();
+    m.step(dt).unwrap();
+    let p = &m.particles;
+    let g = 2.0
+        * Material::preset("elastic")
+            .unwrap()
+            .elastic()
+            .shear_modulus();
+    for k in 0..p.len() {
+        let (x, y) = (p.x[k], p.y[k]);
+        let interior = x > 1500.0 && x < 8500.0 && y > 1500.0 && y < 8500.0;
+        let smax = p.stress[k].max_abs();
+        if interior {
+            assert!(
+                smax < 1e-9 * g * w * dt,
+                "interior point at ({x}, {y}): {:?}",
+                p.stress[k]
+            );
+        } else {
+            // edge points: |sigma_xy| <= 2G (3w/16) dt (+ rounding)
+            let bound = g * w * dt * 3.0 / 16.0;
+            assert!(
+                smax <= 1.0001 * bound,
+                "edge point at ({x}, {y}): {:?} vs {bound}",
+                p.stress[k]
+            );
+        }
+    }
+}
