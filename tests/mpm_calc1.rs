@@ -1,0 +1,152 @@
+//! Coarse calc 1 (5 km cells) against its references, thread determinism, failure reporting.
+mod common;
+use common::*;
+use seaice::material::Elastic;
+use seaice::mpm::MpmError;
+use seaice::reference::{rel_l2, sigma_yy_1d, static_fe::StaticFe};
+use seaice::scene::DEFAULT_SCENE;
+
+const NU0: &str = include_str!("../mpm/schulkes-calc1-nu0.toml");
+
+fn syy_error(text: &str, sets: &[&str], reference: impl Fn(f64, f64) -> f64) -> (f64, f64) {
+    let s = scene(text, sets);
+    let mut m = model(&s);
+    advance(&mut m, s.end);
+    let p = &m.particles;
+    let num: Vec<f64> = p.stress.iter().map(|s| s.yy).collect();
+    // references at the material (initial) positions; ids are seeding indices
+    let r: Vec<f64> = (0..p.len())
+        .map(|k| {
+            reference(
+                s.particles.x[p.id[k] as usize],
+                s.particles.y[p.id[k] as usize],
+            )
+        })
+        .collect();
+    (rel_l2(&num, &r), m.max_speed())
+}
+
+/// nu = 0: the 1D solution sigma_yy = (|t_a|/h)(y - 50 km) is exact. At 5 km cells (200 points)
+/// the MPM is within 5% (2.5 km: 2.2%, see validation/calc1.md) and static to 1e-6 m/s.
+#[test]
+fn coarse_calc1_nu0_matches_the_exact_solution() {
+    let by = -0.0012 * 1.2 * 5.98 * 5.98 / 2.0;
+    for shape in ["\"linear\"", "\"gimp\""] {
+        let sh = format!("solver.shape={shape}");
+        let (e, v) = syy_error(NU0, &["grid.cell=5000", &sh], |_, y| {
+            sigma_yy_1d(y, 50e3, by)
+        });
+        assert!(e < 0.05, "{shape}: rel L2 {e}");
+        assert!(v < 1e-6, "{shape}: max |v| {v} m/s: not static");
+    }
+}
+
+/// Seed parameters (nu = 0.36) against the static plane-stress FE reference, 5 km cells.
+#[test]
+fn coarse_calc1_matches_the_static_fe_reference() {
+    let by = -0.0012 * 1.2 * 5.98 * 5.98 / 2.0;
+    let fe = StaticFe::solve(25e3, 50e3, 40, 80, Elastic::seed(), [0.0, by]).unwrap();
+    let (e, _) = syy_error(DEFAULT_SCENE, &["grid.cell=5000"], |x, y| {
+        fe.stress_at(x, y).yy
+    });
+    // measured 5.1% at 5 km cells (2.5% at 2.5 km)
+    assert!(e < 0.06, "rel L2 vs FE {e}");
+}
+
+/// The same scene gives bitwise identical points on 1 and 2 threads (and on 3).
+#[test]
+fn one_and_two_threads_are_bitwise_identical() {
+    for order in ["\"usl\"", "\"musl\"", "\"usf\""] {
+        let o = format!("solver.update={order}");
+        let run = |threads: i64| {
+            let t = format!("solver.threads={threads}");
+            let s = scene(
+                DEFAULT_SCENE,
+                &["grid.cell=625", &o, &t, "solver.shape=\"gimp\""],
+            );
+            let mut m = model(&s);
+            assert_eq!(m.threads(), threads as usize);
+            for _ in 0..40 {
+                let dt = m.stable_dt();
+                m.step(dt).unwrap();
+            }
+            m.particles
+        };
+        let a = run(1);
+        for th in [2, 3] {
+            let b = run(th);
+            assert_eq!(a.id, b.id);
+            for k in 0..a.len() {
+                assert_eq!(a.x[k].to_bits(), b.x[k].to_bits(), "{order} x of {k}");
+                assert_eq!(a.vy[k].to_bits(), b.vy[k].to_bits(), "{order} vy of {k}");
+                assert_eq!(a.stress[k], b.stress[k], "{order} stress of {k}");
+            }
+        }
+    }
+}
+
+/// A point that leaves the grid is an error naming it, its position and the step; with
+/// `on_exit = "remove"` it is removed and counted.
+#[test]
+fn leaving_the_grid_is_reported_or_counted() {
+    // free drift at 9.4 mm/s towards y < 0 from 1 km above the grid edge: about 1.2 days
+    let sets = [
+        "grid.y0=-1000.0",
+        "grid.height=20000.0",
+        "time.end=200000.0",
+    ];
+    let s = scene(DRIFT, &sets);
+    let mut m = model(&s);
+    let mut err = None;
+    while m.time < s.end {
+        let dt = m.stable_dt();
+        if let Err(e) = m.step(dt) {
+            err = Some(e);
+            break;
+        }
+    }
+    let e = err.expect("the ice must leave the grid");
+    assert!(
+        matches!(e, MpmError::LeftGrid { y, step, .. } if y < -1000.0 && step > 1000),
+        "{e:?}"
+    );
+    let msg = e.to_string();
+    assert!(
+        msg.contains("material point") && msg.contains("step") && msg.contains("outside"),
+        "{msg}"
+    );
+
+    let mut sets2 = sets.to_vec();
+    sets2.push("solver.on_exit=\"remove\"");
+    sets2.push("time.end=110000.0");
+    let s = scene(DRIFT, &sets2);
+    let mut m = model(&s);
+    let n0 = m.particles.len();
+    advance(&mut m, s.end);
+    let removed = m.counters.removed;
+    assert!(removed > 0 && removed < n0, "removed {removed} of {n0}");
+    assert_eq!(m.particles.len() + removed, n0);
+}
+
+/// A step far beyond the CFL limit blows up; the failure is caught the step it appears and names
+/// the point and the quantity (or the point that left the grid).
+#[test]
+fn blow_up_is_caught_and_named() {
+    let s = scene(DEFAULT_SCENE, &[]);
+    let mut m = model(&s);
+    let dt = 40.0 * m.stable_dt();
+    let mut res = Ok(());
+    for _ in 0..200 {
+        res = m.step(dt);
+        if res.is_err() {
+            break;
+        }
+    }
+    match res {
+        Err(MpmError::NonFinite { quantity, .. }) => {
+            assert!(["stress", "velocity", "position"].contains(&quantity))
+        }
+        Err(MpmError::LeftGrid { .. }) => {}
+        other => panic!("expected a caught blow-up, got {other:?}"),
+    }
+}
