@@ -7,6 +7,30 @@ use seaice::reference::{rel_l2, sigma_yy_1d, static_fe::StaticFe};
 use seaice::scene::load_scene;
 use std::path::Path;
 
+/// Relative L2 of the cell means (points grouped by their initial 2.5 km cell).
+fn cell_mean_err(
+    init: &seaice::mpm::Particles,
+    p: &seaice::mpm::Particles,
+    num: &[f64],
+    refs: &[f64],
+) -> f64 {
+    let mut acc: std::collections::BTreeMap<(i64, i64), (f64, f64, f64)> = Default::default();
+    for k in 0..p.len() {
+        let i = p.id[k] as usize;
+        let key = (
+            (init.x[i] / 2500.0).floor() as i64,
+            (init.y[i] / 2500.0).floor() as i64,
+        );
+        let e = acc.entry(key).or_default();
+        e.0 += num[k];
+        e.1 += refs[k];
+        e.2 += 1.0;
+    }
+    let a: Vec<f64> = acc.values().map(|v| v.0 / v.2).collect();
+    let b: Vec<f64> = acc.values().map(|v| v.1 / v.2).collect();
+    rel_l2(&a, &b)
+}
+
 fn main() -> anyhow::Result<()> {
     let ta = 0.0012 * 1.2 * 5.98 * 5.98;
     let by = -ta / 2.0;
@@ -34,16 +58,20 @@ fn main() -> anyhow::Result<()> {
     );
     println!();
     println!(
-        "| shape | update | cfl | steps | dt mean (s) | err nu=0 vs exact 1D | err seed vs FE | err seed vs 1D | max abs v (m/s) | wall (s) |"
+        "| shape | update | cfl | steps | dt mean (s) | (a) nu=0 vs exact 1D, points | (a) cell means | (b) seed vs FE, points | (b) cell means | seed vs 1D, points | max abs v (m/s) | wall (s) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut profile = Vec::new();
     for (shape, order, cfl) in [
         ("linear", "usl", 0.5),
         ("linear", "usf", 0.5),
         ("linear", "musl", 0.5),
+        ("gimp", "usl", 0.5),
+        ("gimp", "musl", 0.5),
         ("bspline2", "usl", 0.5),
         ("bspline2", "musl", 0.5),
+        ("linear", "usl", 0.25),
+        ("gimp", "usl", 0.25),
     ] {
         let sets = vec![
             format!("solver.shape=\"{shape}\""),
@@ -59,6 +87,7 @@ fn main() -> anyhow::Result<()> {
             .map(|k| sigma_yy_1d(s0.particles.y[p.id[k] as usize], 50e3, by))
             .collect();
         let e0 = rel_l2(&num, &refs);
+        let c0 = cell_mean_err(&s0.particles, p, &num, &refs);
         let s1 = load_scene(Path::new("mpm/schulkes-calc1.toml"), &sets)?;
         let (m1, sum1) = run(&s1, &opts)?;
         let p = &m1.particles;
@@ -73,12 +102,13 @@ fn main() -> anyhow::Result<()> {
             .map(|k| sigma_yy_1d(s1.particles.y[p.id[k] as usize], 50e3, by))
             .collect();
         let e1 = rel_l2(&num, &refs);
+        let c1 = cell_mean_err(&s1.particles, p, &num, &refs);
         let e1d = rel_l2(&num, &r1d);
         println!(
-            "| {shape} | {order} | {cfl} | {} | {:.2} | {:.4} | {:.4} | {:.4} | {:.2e} | {:.3} |",
-            sum1.steps, sum1.dt_mean, e0, e1, e1d, sum1.max_speed, sum1.wall_seconds
+            "| {shape} | {order} | {cfl} | {} | {:.2} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.2e} | {:.3} |",
+            sum1.steps, sum1.dt_mean, e0, c0, e1, c1, e1d, sum1.max_speed, sum1.wall_seconds
         );
-        if order == "usl" {
+        if order == "usl" && cfl == 0.5 && shape != "bspline2" {
             // sigma_yy(y) of the column of points nearest x = 12.5 km
             let mut pts: Vec<(f64, f64)> = (0..p.len())
                 .filter(|&k| (s1.particles.x[p.id[k] as usize] - 11875.0).abs() < 1.0)

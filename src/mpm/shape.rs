@@ -11,8 +11,12 @@
 pub trait Shape: Copy + Send + Sync + 'static {
     /// Nodes per dimension in the stencil.
     const N: usize;
-    /// `(base, w, dw)` at `X` (cell units, `X >= -0.5`); entries `>= N` are zero.
-    fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]);
+    /// `(base, w, dw)` at `X` (cell units); entries `>= N` are zero.
+    ///
+    /// # Safety
+    /// `x` must be finite and in `[-0.5, 2^30]`: the stencil base is found by an unchecked float to
+    /// integer truncation. Every material point lies in the grid domain, `0 <= X <= nx`.
+    unsafe fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]);
 }
 
 /// Linear hat functions (the seed's bilinear elements; Sulsky et al. 1995): `N(X) = 1 - |X - i|`
@@ -23,10 +27,10 @@ pub struct Linear;
 impl Shape for Linear {
     const N: usize = 2;
     #[inline(always)]
-    fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
+    unsafe fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
         // truncation of x + 1 is floor for x >= -1 (every point lies in the domain, x >= 0) and
         // avoids a libm call
-        let i = (x + 1.0) as i32 - 1;
+        let i = unsafe { (x + 1.0).to_int_unchecked::<i32>() } - 1;
         let f = x - i as f64;
         (i, [1.0 - f, f, 0.0], [-1.0, 1.0, 0.0])
     }
@@ -41,9 +45,9 @@ pub struct Bspline2;
 impl Shape for Bspline2 {
     const N: usize = 3;
     #[inline(always)]
-    fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
+    unsafe fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
         // floor(x - 0.5) by truncation, valid for x >= -0.5
-        let b = (x + 0.5) as i32 - 1;
+        let b = unsafe { (x + 0.5).to_int_unchecked::<i32>() } - 1;
         let f = x - b as f64;
         let (a0, a1, a2) = (1.5 - f, f - 1.0, f - 0.5);
         (
@@ -86,9 +90,9 @@ impl Gimp {
 impl Shape for Gimp {
     const N: usize = 3;
     #[inline(always)]
-    fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
+    unsafe fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
         // floor(x - l) by truncation, valid for x >= l - 1
-        let b = (x - Self::L + 1.0) as i32 - 1;
+        let b = unsafe { (x - Self::L + 1.0).to_int_unchecked::<i32>() } - 1;
         let xi = x - b as f64;
         let (w0, d0) = Self::s(xi);
         let (w1, d1) = Self::s(xi - 1.0);
@@ -140,7 +144,7 @@ mod tests {
     fn check<S: Shape>() {
         for k in 0..1000 {
             let x = 3.0 + k as f64 * 0.001_7;
-            let (b, w, dw) = S::eval(x);
+            let (b, w, dw) = unsafe { S::eval(x) };
             let (mut sw, mut sdw, mut sx, mut sdx) = (0.0, 0.0, 0.0, 0.0);
             for a in 0..S::N {
                 assert!(w[a] >= 0.0);
@@ -162,8 +166,8 @@ mod tests {
             );
             // derivative is the derivative of the weights (central difference)
             let h = 1e-6;
-            let (bp, wp, _) = S::eval(x + h);
-            let (bm, wm, _) = S::eval(x - h);
+            let (bp, wp, _) = unsafe { S::eval(x + h) };
+            let (bm, wm, _) = unsafe { S::eval(x - h) };
             if bp == b && bm == b {
                 for a in 0..S::N {
                     assert!(((wp[a] - wm[a]) / (2.0 * h) - dw[a]).abs() < 1e-6);

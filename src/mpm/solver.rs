@@ -494,10 +494,14 @@ impl Mpm {
     fn stencil_key(&self, x: f64, y: f64) -> u32 {
         let inv = 1.0 / self.grid.dx;
         let (bx, by) = ((x - self.grid.x0) * inv, (y - self.grid.y0) * inv);
-        let (bi, bj) = match self.cfg.shape {
-            ShapeKind::Linear => (Linear::eval(bx).0, Linear::eval(by).0),
-            ShapeKind::Gimp => (Gimp::eval(bx).0, Gimp::eval(by).0),
-            ShapeKind::Bspline2 => (Bspline2::eval(bx).0, Bspline2::eval(by).0),
+        debug_assert!(self.grid.contains(x, y));
+        // SAFETY: every point lies in the domain (checked at setup and after every move)
+        let (bi, bj) = unsafe {
+            match self.cfg.shape {
+                ShapeKind::Linear => (Linear::eval(bx).0, Linear::eval(by).0),
+                ShapeKind::Gimp => (Gimp::eval(bx).0, Gimp::eval(by).0),
+                ShapeKind::Bspline2 => (Bspline2::eval(bx).0, Bspline2::eval(by).0),
+            }
         };
         self.grid.index(bi, bj) as u32
     }
@@ -976,7 +980,8 @@ fn check_moved<S: Shape>(
         }
         return;
     }
-    let bj = S::eval((y - g.y0) * inv_dx).0;
+    // SAFETY: (x, y) is in the domain
+    let bj = unsafe { S::eval((y - g.y0) * inv_dx).0 };
     if (bj + 1) as usize / band_rows != band {
         out.moved = true;
     }
