@@ -56,10 +56,9 @@ pub struct Summary {
 /// A failed run.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    #[error("{source}{}", match .last_good { Some(p) => format!("; last good state written to {p}"), None => String::new() })]
+    #[error("{error}{}", match .last_good { Some(p) => format!("; last good state written to {p}"), None => String::new() })]
     Mpm {
-        #[source]
-        source: MpmError,
+        error: MpmError,
         last_good: Option<String>,
     },
     #[error(transparent)]
@@ -180,7 +179,10 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
             } else {
                 None
             };
-            return Err(RunError::Mpm { source, last_good });
+            return Err(RunError::Mpm {
+                error: source,
+                last_good,
+            });
         }
         if lands {
             mpm.time = target;

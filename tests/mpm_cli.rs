@@ -1,0 +1,131 @@
+//! `seaice run`: outputs, overrides, exit status.
+use std::process::Command;
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("seaice-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn run_writes_snapshots_vtk_figures_and_summary() {
+    let out = tmp("ok");
+    let st = Command::new(env!("CARGO_BIN_EXE_seaice"))
+        .args([
+            "run",
+            "--quiet",
+            "--set",
+            "grid.cell=5000",
+            "--set",
+            "time.end=86400",
+            "--set",
+            "output.times=[0, 43200, 86400]",
+            "--out",
+        ])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let csv = std::fs::read_to_string(out.join("particles_t0000086400s.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    for col in [
+        "x",
+        "y",
+        "vx",
+        "vy",
+        "sxx",
+        "syy",
+        "sxy",
+        "mass",
+        "area",
+        "n_cracks",
+        "crack1_angle_deg",
+        "crack1_un",
+        "crack1_ut",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == col),
+            "missing column {col} in {header}"
+        );
+    }
+    assert_eq!(csv.lines().count(), 1 + 200);
+    assert!(!csv.contains("NaN") && !csv.contains("inf"));
+    let vtk = std::fs::read_to_string(out.join("particles_t0000043200s.vtk")).unwrap();
+    assert!(
+        vtk.starts_with("# vtk DataFile Version 3.0")
+            && vtk.contains("POINTS 200 double")
+            && vtk.contains("SCALARS syy double 1")
+    );
+    assert!(
+        out.join("syy_t0000000000s.svg").exists() && out.join("velocity_t0000086400s.svg").exists()
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for k in [
+        "steps",
+        "dt_min",
+        "dt_mean",
+        "dt_max",
+        "simulated_time",
+        "wall_seconds",
+        "particle_steps_per_second",
+        "kinetic_energy",
+        "elastic_energy",
+        "max_speed",
+    ] {
+        assert!(s[k].is_number(), "summary lacks {k}");
+    }
+    assert_eq!(s["simulated_time"].as_f64().unwrap(), 86400.0);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn bad_scene_exits_nonzero_with_a_named_error() {
+    let out = tmp("bad");
+    let o = Command::new(env!("CARGO_BIN_EXE_seaice"))
+        .args(["run", "--quiet", "--set", "grid.cell=-1", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("grid.cell") && e.contains("-1"), "{e}");
+}
+
+#[test]
+fn failed_run_writes_the_last_good_state_and_exits_nonzero() {
+    // the ice drifts off an open grid edge after ~1.2 days
+    let out = tmp("fail");
+    let o = Command::new(env!("CARGO_BIN_EXE_seaice"))
+        .args([
+            "run",
+            "--quiet",
+            "--set",
+            "grid.cell=5000",
+            "--set",
+            "grid.boundary.bottom=\"open\"",
+            "--set",
+            "output.figures=false",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("left the grid") && e.contains("step") && e.contains("last good state"),
+        "{e}"
+    );
+    let good: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|d| d.ok())
+        .filter(|d| {
+            d.file_name()
+                .to_string_lossy()
+                .starts_with("particles_last_good")
+        })
+        .collect();
+    assert!(!good.is_empty());
+    std::fs::remove_dir_all(&out).unwrap();
+}
