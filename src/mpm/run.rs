@@ -114,8 +114,8 @@ fn write_snapshot(
 /// Runs `scene` to its end time.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError> {
     let t_start = Instant::now();
-    let mut mpm = build(scene, opts.threads).map_err(|source| RunError::Mpm {
-        source,
+    let mut mpm = build(scene, opts.threads).map_err(|error| RunError::Mpm {
+        error,
         last_good: None,
     })?;
     if opts.write {
