@@ -134,3 +134,96 @@ fn rigid_rotation_makes_no_interior_stress() {
         }
     }
 }
+
+/// Steady free drift with the optional terms, against their analytic balances:
+/// quadratic drag `k |v| v = t_a` -> `|v| = sqrt(|t_a|/k)`; tilt `t_a - rho h g grad H = k v`;
+/// Coriolis `t_a - rho h f k x v = k v` -> `v = (k t_a - rho h f k x t_a) / (k^2 + (rho h f)^2)`;
+/// an ocean current adds `v_w` to the linear-drag drift.
+#[test]
+fn optional_terms_reach_their_analytic_steady_drift() {
+    let ta = Forcing::wind_stress(0.0012, 1.2, [0.0, -5.98], 0.0);
+    let rh = 917.0 * 2.0;
+    let run = |sets: &[&str]| {
+        let s = scene(DRIFT, sets);
+        let mut m = model(&s);
+        advance(&mut m, 40.0 * rh / 5.5);
+        let p = &m.particles;
+        let v = [p.vx[0], p.vy[0]];
+        for k in 0..p.len() {
+            assert!(
+                (p.vx[k] - v[0]).abs() < 1e-12 && (p.vy[k] - v[1]).abs() < 1e-12,
+                "not rigid"
+            );
+        }
+        v
+    };
+    // quadratic drag, c_w = 0.0055 (dimensionless)
+    let v = run(&[
+        "forcing.water.law=\"quadratic\"",
+        "forcing.water.drag_coefficient=0.0055",
+    ]);
+    // rho h dv/dt = |t_a| - k v^2 from rest: v = v_t tanh(t / tau), v_t = sqrt(|t_a|/k), tau = rho h / (k v_t)
+    let k = 0.0055 * 1026.0;
+    let vt = (ta[1].abs() / k).sqrt();
+    let exact = -vt * (40.0 * rh / 5.5 / (rh / (k * vt))).tanh();
+    assert!(
+        v[0].abs() < 1e-12 && (v[1] - exact).abs() < 1e-4 * vt,
+        "quadratic {v:?} vs {exact}"
+    );
+    // tilt: grad H = (1e-7, 0)
+    let v = run(&["forcing.tilt.gradient=[1e-7, 0.0]"]);
+    let k = 0.00536 * 1026.0;
+    let ex = [-rh * 9.81 * 1e-7 / k, ta[1] / k];
+    assert!(
+        (v[0] - ex[0]).abs() < 1e-9 * ex[0].abs() && (v[1] - ex[1]).abs() < 1e-9 * ex[1].abs(),
+        "tilt {v:?} vs {ex:?}"
+    );
+    // Coriolis f = 1.46e-4 1/s
+    let f = 1.46e-4;
+    let v = run(&["forcing.coriolis.parameter=1.46e-4"]);
+    let b = rh * f;
+    // (k I + b J) v = t_a with J v = k x v = (-vy, vx)
+    let det = k * k + b * b;
+    let ex = [(k * ta[0] + b * ta[1]) / det, (k * ta[1] - b * ta[0]) / det];
+    assert!(
+        (v[0] - ex[0]).abs() < 1e-6 * ex[1].abs() && (v[1] - ex[1]).abs() < 1e-6 * ex[1].abs(),
+        "coriolis {v:?} vs {ex:?}"
+    );
+    assert!(
+        v[0] < 0.0,
+        "drift turns to the right of the wind on the northern hemisphere"
+    );
+    // ocean current
+    let v = run(&["forcing.water.current=[0.02, 0.0]"]);
+    assert!(
+        (v[0] - 0.02).abs() < 1e-9 && (v[1] - ta[1] / k).abs() < 1e-9 * (ta[1] / k).abs(),
+        "current {v:?}"
+    );
+}
+
+/// Rigid drift across cell edges (the points move 560 m, more than a cell of 1 km minus the first
+/// row's 250 m): no cell-crossing blow-up, the stress stays at rounding level. With linear shape
+/// functions this needs the mass guard (default 0.5 of the smallest point mass; at 0.05, as in the C
+/// yardstick, this drift blows up when the first row crosses).
+#[test]
+fn free_drift_across_cells_stays_unstressed() {
+    for shape in ["\"linear\"", "\"gimp\"", "\"bspline2\""] {
+        let sh = format!("solver.shape={shape}");
+        let s = scene(DRIFT, &[&sh]);
+        let mut m = model(&s);
+        advance(&mut m, 60000.0);
+        let p = &m.particles;
+        let ymin = p.y.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert!(
+            ymin < -300.0,
+            "{shape}: the ice did not cross a cell edge (ymin {ymin})"
+        );
+        let smax = p.stress.iter().map(|s| s.max_abs()).fold(0.0, f64::max);
+        assert!(smax < 1e-6, "{shape}: max |sigma| {smax} Pa");
+        let vt = -0.0012 * 1.2 * 5.98 * 5.98 / (0.00536 * 1026.0);
+        assert!(
+            p.vy.iter().all(|v| (v - vt).abs() < 1e-9 * vt.abs()),
+            "{shape}: not at the terminal velocity"
+        );
+    }
+}

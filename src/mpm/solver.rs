@@ -99,7 +99,7 @@ impl Default for SolverConfig {
             flip: 1.0,
             cfl: 0.5,
             dt_max: None,
-            mass_guard: 0.05,
+            mass_guard: 0.5,
             objective: true,
             threads: 0,
             on_exit: ExitPolicy::Error,
@@ -148,6 +148,7 @@ pub enum MpmError {
 /// Per-band result of a pass that moves points.
 #[derive(Clone, Debug)]
 struct BandOut {
+    /// Largest squared point speed (m2/s2).
     vmax: f64,
     moved: bool,
     n_out: usize,
@@ -772,7 +773,7 @@ impl Mpm {
                 )));
             }
         }
-        self.vmax = out.vmax;
+        self.vmax = out.vmax.sqrt();
         if out.moved {
             self.needs_sort = true;
         }
@@ -969,7 +970,8 @@ fn check_moved<S: Shape>(
         out.fail(p, Fault::NonFinite("velocity"));
         return;
     }
-    out.vmax = out.vmax.max(sp.sqrt());
+    // squared speed; the root is taken once per step
+    out.vmax = out.vmax.max(sp);
     if !g.contains(x, y) {
         if !(x.is_finite() && y.is_finite()) {
             out.fail(p, Fault::NonFinite("position"));
