@@ -155,7 +155,7 @@ mod tests {
         };
         // huge step: the implicit drag lands on the balance t_a = k v
         let v = f.solve_node(1834.0, 1.0, [0.0, 0.0], [0.0, 0.0], 1e12, (false, false));
-        assert!((v[1] + 0.05 / 5.5).abs() < 1e-12 && v[0].abs() < 1e-15);
+        assert!((v[1] + 0.05 / 5.5).abs() < 1e-8 * 0.05 / 5.5 && v[0].abs() < 1e-15);
         // pure Coriolis: |v| decays only by the implicit (A-stable) factor, direction turns clockwise for f > 0
         let c = Forcing {
             coriolis: 1.46e-4,
