@@ -118,13 +118,15 @@ fn leaving_the_grid_is_reported_or_counted() {
 
     let mut sets2 = sets.to_vec();
     sets2.push("solver.on_exit=\"remove\"");
-    sets2.push("time.end=110000.0");
+    // by 160,000 s the drift has carried the first point row (y = 250 m) 1,498 m down, out of the
+    // grid (edge at -1 km), and the second (y = 750 m) not yet: exactly one row of 20 points leaves
+    sets2.push("time.end=160000.0");
     let s = scene(DRIFT, &sets2);
     let mut m = model(&s);
     let n0 = m.particles.len();
     advance(&mut m, s.end);
     let removed = m.counters.removed;
-    assert!(removed > 0 && removed < n0, "removed {removed} of {n0}");
+    assert_eq!(removed, 20, "removed {removed} of {n0}");
     assert_eq!(m.particles.len() + removed, n0);
 }
 
