@@ -983,8 +983,10 @@ fn check_moved<S: Shape>(
         return;
     }
     // SAFETY: (x, y) is in the domain
-    let bj = unsafe { S::eval((y - g.y0) * inv_dx).0 };
-    if (bj + 1) as usize / band_rows != band {
+    let row = (unsafe { S::eval((y - g.y0) * inv_dx).0 } + 1) as usize;
+    // in band `band` iff band * band_rows <= row < (band + 1) * band_rows (no integer division)
+    let lo = band * band_rows;
+    if row < lo || row >= lo + band_rows {
         out.moved = true;
     }
 }
