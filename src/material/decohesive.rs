@@ -236,34 +236,59 @@ struct Cohesive<'a> {
     fr: Frame,
     tr: Traction,
     un0: f64,
-    /// `2 G / (L (s_m tau_sf)^2)` (1/Pa... times dw).
+    /// `2 G / (L (s_m tau_sf)^2)` (1/(Pa m)): `tau_t = tau_t,tr / (1 + beta dw)`.
     beta: f64,
     inv_a2: f64,
+    // reciprocals and products, so that the iteration does not divide by constants
+    inv_u0: f64,
+    inv_nf: f64,
+    inv_fc2: f64,
+    /// `tau_nf / kappa` (Pa).
+    nf_k: f64,
+    /// `D / (L tau_nf)` (1/m).
+    dl_nf: f64,
+    /// `nu D / L` (Pa/m).
+    nu_dl: f64,
 }
 
-impl Cohesive<'_> {
+impl<'a> Cohesive<'a> {
+    fn new(p: &'a DecohesiveParams, fr: Frame, tr: Traction, un0: f64) -> Self {
+        let a = p.s_m * p.tau_sf;
+        let inv_a2 = 1.0 / (a * a);
+        let inv_nf = 1.0 / p.tau_nf;
+        Cohesive {
+            p,
+            fr,
+            tr,
+            un0,
+            beta: 2.0 * fr.g_l * inv_a2,
+            inv_a2,
+            inv_u0: 1.0 / p.u0,
+            inv_nf,
+            inv_fc2: 1.0 / (p.fc * p.fc),
+            nf_k: p.tau_nf / p.kappa,
+            dl_nf: fr.d_l * inv_nf,
+            nu_dl: fr.nu * fr.d_l,
+        }
+    }
+
     /// `(R, dR/dx, dw, tau_t)` at `x`; `left`: the derivative of `f_n` from the left at `u_n = u_0`.
     #[inline]
     fn eval(&self, x: f64, left: bool) -> (f64, f64, f64, f64) {
         let p = self.p;
         let tn = self.tr.tn - self.fr.d_l * x;
-        let stt = self.tr.stt - self.fr.nu * self.fr.d_l * x;
+        let stt = self.tr.stt - self.nu_dl * x;
         let un = self.un0 + x;
-        let (f, dfdx) = if un < p.u0 {
-            (1.0 - un / p.u0, -1.0 / p.u0)
+        let (f, dfdx) = if un < p.u0 || left {
+            ((1.0 - un * self.inv_u0).max(0.0), -self.inv_u0)
         } else {
             (0.0, 0.0)
         };
         let m = (-stt).max(0.0);
-        let dmdx = if stt < 0.0 {
-            self.fr.nu * self.fr.d_l
-        } else {
-            0.0
-        };
-        let inv_fc2 = 1.0 / (p.fc * p.fc);
-        let r = 1.0 - m * m * inv_fc2;
-        let b = tn / p.tau_nf - f * r;
-        let db = -self.fr.d_l / p.tau_nf - dfdx * r + f * 2.0 * m * dmdx * inv_fc2;
+        let dmdx = if stt < 0.0 { self.nu_dl } else { 0.0 };
+        let r = 1.0 - m * m * self.inv_fc2;
+        let b = tn * self.inv_nf - f * r;
+        let db = -self.dl_nf - dfdx * r + 2.0 * f * m * dmdx * self.inv_fc2;
         let kb = p.kappa * b;
         let (e, de) = if kb > MIN_KB {
             let e = kb.exp();
@@ -271,11 +296,12 @@ impl Cohesive<'_> {
         } else {
             (MIN_KB.exp(), 0.0)
         };
-        let dw = x * p.tau_nf / (p.kappa * e);
-        let ddw = p.tau_nf / (p.kappa * e) * (1.0 - x * p.kappa * db);
-        let den = 1.0 + self.beta * dw;
-        let tt = self.tr.tt / den;
-        let dtt = -tt * self.beta * ddw / den;
+        let inv_ke = self.nf_k / e; // tau_nf / (kappa e)
+        let dw = x * inv_ke;
+        let ddw = inv_ke * (1.0 - x * p.kappa * db);
+        let inv_den = 1.0 / (1.0 + self.beta * dw);
+        let tt = self.tr.tt * inv_den;
+        let dtt = -tt * self.beta * ddw * inv_den;
         (
             tt * tt * self.inv_a2 + e - 1.0,
             2.0 * tt * dtt * self.inv_a2 + de,
@@ -284,8 +310,31 @@ impl Cohesive<'_> {
         )
     }
 
+    /// `dR/dx` at `x = 0` given `R(0) = r0` (reuses `exp(kappa B_n) = r0 + 1 - (tau_t/a)^2`).
+    #[inline]
+    fn slope0(&self, r0: f64) -> f64 {
+        let p = self.p;
+        let tt = self.tr.tt;
+        let e = r0 + 1.0 - tt * tt * self.inv_a2;
+        let un = self.un0;
+        let dfdx = if un < p.u0 { -self.inv_u0 } else { 0.0 };
+        let f = (1.0 - un * self.inv_u0).max(0.0);
+        let m = (-self.tr.stt).max(0.0);
+        let dmdx = if self.tr.stt < 0.0 { self.nu_dl } else { 0.0 };
+        let db =
+            -self.dl_nf - dfdx * (1.0 - m * m * self.inv_fc2) + 2.0 * f * m * dmdx * self.inv_fc2;
+        // dw/dx at 0 = tau_nf / (kappa e); d tau_t/dx = -tau_t beta dw/dx
+        let ddw = self.nf_k / e;
+        -2.0 * tt * tt * self.beta * ddw * self.inv_a2 + p.kappa * e * db
+    }
+
     fn correction(&self, x: f64, breaks: bool) -> Correction {
         let (_, _, dw, tt) = self.eval(x, false);
+        self.correction_with(x, dw, tt, breaks)
+    }
+
+    #[inline]
+    fn correction_with(&self, x: f64, dw: f64, tt: f64, breaks: bool) -> Correction {
         Correction {
             dun: x,
             dut: dw * 2.0 * tt * self.inv_a2,
@@ -332,7 +381,7 @@ impl Cohesive<'_> {
         let mut bracketed = false;
         let mut xc_tested = false;
         let (mut x, mut r) = (0.0, r0);
-        let (_, mut dr, _, _) = self.eval(0.0, false);
+        let mut dr = self.slope0(r0);
         if !(dr < 0.0) {
             // snap-back: softening outruns the elastic relief (roughly L > D u_0 / tau_nf), F_n grows as
             // the crack opens and no cohesive state is consistent: the crack loses its cohesion
@@ -341,7 +390,8 @@ impl Cohesive<'_> {
         for _ in 0..MAX_NEWTON {
             // Newton on ln(1 + R) (same root; nearly linear where exp(kappa B_n) dominates)
             let newton = if dr < 0.0 {
-                x - (1.0 + r) * r.ln_1p() / dr
+                let g = if r > 0.25 { (1.0 + r) * r.ln_1p() } else { r };
+                x - g / dr
             } else {
                 f64::NAN
             };
@@ -366,7 +416,7 @@ impl Cohesive<'_> {
             } else {
                 0.5 * (lo + hi)
             };
-            let (rn, drn, _, _) = self.eval(xn, false);
+            let (rn, drn, dwn, ttn) = self.eval(xn, false);
             if rn.is_nan() {
                 return Err(MaterialError::NonFinite {
                     what: "failure function in the return mapping",
@@ -381,7 +431,7 @@ impl Cohesive<'_> {
                 continue;
             }
             if rn.abs() <= SOLVE_TOL {
-                return Ok(self.correction(xn, false));
+                return Ok(self.correction_with(xn, dwn, ttn, false));
             }
             if rn < 0.0 {
                 hi = xn;
@@ -494,15 +544,7 @@ fn crack_correction(
         }
         return Ok(None);
     }
-    let a = p.s_m * p.tau_sf;
-    let coh = Cohesive {
-        p,
-        fr,
-        tr,
-        un0: c.un,
-        beta: 2.0 * fr.g_l / (a * a),
-        inv_a2: 1.0 / (a * a),
-    };
+    let coh = Cohesive::new(p, fr, tr, c.un);
     coh.solve(f0).map(Some)
 }
 
