@@ -4,6 +4,7 @@
 //! cross-section), lengths in m, times in s.
 
 pub mod calibrate;
+pub mod driver;
 pub mod envelope;
 pub mod error;
 pub mod material;

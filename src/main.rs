@@ -18,6 +18,15 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// Drive one material point along a path of legs with mixed strain/stress control
+    /// (path-file keys: material-tests/README.md); writes history.csv and SVG figures.
+    Point {
+        /// The path file (TOML).
+        path: PathBuf,
+        /// Output directory (default out/point/NAME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Trace the decohesive failure surface F = 0 (f_n = 1) and Hibler's ellipse in principal stress space.
     Envelope {
         /// Material: a preset (table2, table3) or a material TOML file.
@@ -74,6 +83,7 @@ fn main() {
     let cli = Cli::parse();
     let res: anyhow::Result<()> = match cli.cmd {
         None => Ok(()),
+        Some(Cmd::Point { path, out }) => cli::point::point(&path, out),
         Some(Cmd::Envelope {
             material,
             ellipse,

@@ -369,7 +369,9 @@ impl<'a> Cohesive<'a> {
     /// valley: the first root, if any, is to the left). Newton steps on `ln(1 + R)` (the same root;
     /// nearly linear in `x` where `exp(kappa B_n)` dominates, e.g. under high confinement) from the
     /// latest point are taken when they stay inside the bracket, bisection otherwise. If `R` stays
-    /// positive down to its minimum before `x = u_0 - u_n`, or if `R' >= 0` at
+    /// positive down to its first local minimum before `x = u_0 - u_n` (under strong compression
+    /// along the crack `R` can fall again far beyond a hump; that root is not taken), or if
+    /// `R' >= 0` at
     /// `x = 0` (snap-back: the softening `df_n/du_n = -1/u_0` outruns the elastic relief
     /// `D/(L tau_nf)`, roughly when `L > D u_0 / tau_nf`), no cohesive state is consistent: the crack
     /// loses its cohesion at once (becomes fully open, `f_n = 0`, with its jumps unchanged) and the
@@ -423,11 +425,12 @@ impl<'a> Cohesive<'a> {
                 });
             }
             if rn == f64::INFINITY || drn.is_nan() {
-                // exp(kappa B_n) overflowed: far up the rising side of the valley, the root is to the left
+                // exp(kappa B_n) overflowed: far up a rising side of R, the first root is to the left;
+                // the next proposal (from the previous point) falls outside the bracket: bisection
                 hi = xn;
-                x = 0.5 * (lo + hi);
-                let (r2, dr2, _, _) = self.eval(x, false);
-                (r, dr) = (r2, dr2);
+                if hi - lo <= 4.0 * f64::EPSILON * hi {
+                    return Ok(self.lose_cohesion());
+                }
                 continue;
             }
             if rn.abs() <= SOLVE_TOL {
@@ -445,8 +448,10 @@ impl<'a> Cohesive<'a> {
                 if rn.abs() <= TOL_F {
                     return Ok(self.correction(xn, false));
                 }
-                if !bracketed {
-                    // R > 0 down to its minimum: no consistent cohesive state, the crack loses its cohesion
+                if rn > 0.0 {
+                    // the search ended in a local minimum of R above 0: no consistent cohesive state
+                    // reachable from x = 0 (a root beyond the following hump, if any, would be a jump
+                    // across states with F_n > 0), the crack loses its cohesion
                     return Ok(self.lose_cohesion());
                 }
                 return Err(MaterialError::NoConvergence {

@@ -1,0 +1,653 @@
+//! Single-point driver: one material point taken along a path of legs with mixed strain/stress
+//! control, calling the same [`Material::update`] the MPM calls.
+//!
+//! # Path file (TOML; every key in `material-tests/README.md`)
+//! ```toml
+//! name = "uniaxial-tension"   # optional: default the file stem
+//! material = "table3"         # preset | material file path | inline table (crate::material::spec)
+//! length = 625.0              # regularisation length L of the point (m)
+//! [[leg]]
+//! duration = 1.0              # s (only labels the time axis: the model is rate independent)
+//! steps = 200                 # increments in this leg
+//! strain = { xx = 1e-3 }      # total strain targets at the leg's end (tensor components, -)
+//! stress = { yy = 0.0, xy = 0.0 }   # stress targets at the leg's end (Pa)
+//! ```
+//! Each of `xx`, `yy`, `xy` is controlled by exactly one of `strain` and `stress` in a leg (giving it in
+//! both is an error). A component given in neither is **stress-controlled at 0 Pa** (traction free).
+//! Targets are reached linearly over the leg's `steps` increments, starting from the state the previous
+//! leg left (strain-controlled components from the current total strain, stress-controlled ones from
+//! the current stress).
+//!
+//! # Mixed control
+//! In every increment the strain increments of the strain-controlled components are prescribed; those
+//! of the stress-controlled components are the unknowns of `sigma_S(de) = target_S`, where
+//! `sigma(de)` is one constitutive update from the state at the start of the increment (a pure
+//! function of `de`). It is solved by Newton's method on that sub-block with a forward-difference
+//! tangent, started from the elastic prediction, with a backtracking line search; when the Newton
+//! direction does not reduce the residual the elastic (chord) sub-block is tried instead. Tolerance
+//! `|sigma_S - target_S| <= 1e-9 Pa + 1e-10 |target|` per component; failing that after
+//! [`MAX_MIXED_ITER`] iterations is a typed [`DriverError::MixedControl`].
+
+use crate::error::{SpecError, finite, read_text};
+use crate::material::failure::{self, traction};
+use crate::material::{
+    MAX_CRACKS, Material, MaterialError, PointState, decohesive, resolve_material,
+};
+use crate::tensor::Sym2;
+use serde::Deserialize;
+use std::path::Path;
+
+/// Iteration limit of the mixed-control solve per increment.
+pub const MAX_MIXED_ITER: usize = 60;
+
+/// Parsed (not yet validated) path file. Unknown keys are errors.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathSpec {
+    pub name: Option<String>,
+    pub material: toml::Value,
+    pub length: f64,
+    pub leg: Vec<LegSpec>,
+}
+
+/// One leg as written in the file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LegSpec {
+    pub duration: f64,
+    pub steps: i64,
+    pub strain: Option<ComponentsSpec>,
+    pub stress: Option<ComponentsSpec>,
+}
+
+/// Component targets as written in the file.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComponentsSpec {
+    pub xx: Option<f64>,
+    pub yy: Option<f64>,
+    pub xy: Option<f64>,
+}
+
+/// How one component is driven during a leg, with its target at the leg's end.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum Control {
+    /// Total strain (tensor component, -).
+    Strain(f64),
+    /// Stress (Pa).
+    Stress(f64),
+}
+
+/// A validated leg.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Leg {
+    /// Duration (s, > 0).
+    pub duration: f64,
+    /// Number of increments (>= 1).
+    pub steps: usize,
+    /// Control of `[xx, yy, xy]`.
+    pub control: [Control; 3],
+}
+
+/// A validated single-point path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointPath {
+    pub name: String,
+    pub material: Material,
+    /// Regularisation length L of the point (m).
+    pub length: f64,
+    pub legs: Vec<Leg>,
+}
+
+const COMPONENTS: [&str; 3] = ["xx", "yy", "xy"];
+
+impl PathSpec {
+    /// Validates into a [`PointPath`]; `file` anchors relative material paths and names errors.
+    pub fn validate(&self, file: &Path) -> Result<PointPath, SpecError> {
+        let fname = file.display().to_string();
+        let material = resolve_material(&self.material, file, "material")?;
+        let length = crate::error::positive(&fname, "length", self.length)?;
+        if self.leg.is_empty() {
+            return Err(SpecError::invalid(
+                &fname,
+                "no `[[leg]]`: a path needs at least one leg",
+            ));
+        }
+        let mut legs = Vec::with_capacity(self.leg.len());
+        for (i, l) in self.leg.iter().enumerate() {
+            let key = |k: &str| format!("leg[{}].{k}", i + 1);
+            crate::error::positive(&fname, &key("duration"), l.duration)?;
+            if l.steps < 1 || l.steps > 100_000_000 {
+                return Err(SpecError::value(
+                    &fname,
+                    &key("steps"),
+                    l.steps,
+                    "an integer in 1..=100000000",
+                ));
+            }
+            let strain = l.strain.clone().unwrap_or_default();
+            let stress = l.stress.clone().unwrap_or_default();
+            let get = |c: &ComponentsSpec, j: usize| [c.xx, c.yy, c.xy][j];
+            let mut control = [Control::Stress(0.0); 3];
+            for (j, comp) in COMPONENTS.iter().enumerate() {
+                control[j] = match (get(&strain, j), get(&stress, j)) {
+                    (Some(e), None) => {
+                        Control::Strain(finite(&fname, &key(&format!("strain.{comp}")), e)?)
+                    }
+                    (None, Some(s)) => {
+                        Control::Stress(finite(&fname, &key(&format!("stress.{comp}")), s)?)
+                    }
+                    (None, None) => Control::Stress(0.0),
+                    (Some(e), Some(s)) => {
+                        return Err(SpecError::value(
+                            &fname,
+                            &key(comp),
+                            format!("strain {e} and stress {s}"),
+                            "each component is controlled by exactly one of `strain` and `stress`",
+                        ));
+                    }
+                };
+            }
+            legs.push(Leg {
+                duration: l.duration,
+                steps: l.steps as usize,
+                control,
+            });
+        }
+        let name = match &self.name {
+            Some(n) if !n.trim().is_empty() && !n.contains(['/', '\\']) => n.clone(),
+            Some(n) => {
+                return Err(SpecError::value(
+                    &fname,
+                    "name",
+                    format!("{n:?}"),
+                    "a non-empty name without path separators",
+                ));
+            }
+            None => file
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "point".into()),
+        };
+        Ok(PointPath {
+            name,
+            material,
+            length,
+            legs,
+        })
+    }
+}
+
+impl PointPath {
+    /// Reads and validates a path file.
+    pub fn load(path: &Path) -> Result<PointPath, SpecError> {
+        let text = read_text(path)?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses and validates path-file text; `file` names it (and anchors relative material paths).
+    pub fn parse(text: &str, file: &Path) -> Result<PointPath, SpecError> {
+        let spec: PathSpec =
+            toml::from_str(text).map_err(|e| SpecError::parse(&file.display().to_string(), e))?;
+        spec.validate(file)
+    }
+}
+
+/// Errors of a driver run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DriverError {
+    #[error("leg {leg}, increment {step}: constitutive update failed: {source}")]
+    Material {
+        leg: usize,
+        step: usize,
+        #[source]
+        source: MaterialError,
+    },
+    #[error(
+        "leg {leg}, increment {step}: the stress-controlled components did not reach their targets in {iterations} iterations (largest residual {residual:e} Pa)"
+    )]
+    MixedControl {
+        leg: usize,
+        step: usize,
+        iterations: usize,
+        residual: f64,
+    },
+}
+
+/// One row of the history: after an increment (or the initial state).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Record {
+    /// Time (s).
+    pub time: f64,
+    /// Total strain (tensor components).
+    pub strain: Sym2,
+    pub state: PointState,
+    /// Largest failure-function value at the point (see [`point_f`]).
+    pub f: f64,
+}
+
+/// The largest failure-function value at the point (-): over the live cracks (cohesive cracks with
+/// their `f_n`, fully open ones with `f_n = 0`) and, while the point can take another crack, over the
+/// directions a new crack may take (`f_n = 1`, at least [`decohesive::MIN_SEPARATION`] from the
+/// existing cracks). For a fully open crack with an open gap the value reported is `F_n` at its
+/// (zero) tractions, `exp(0) - 1 = 0`. An elastic material reports -1.
+pub fn point_f(material: &Material, st: &PointState) -> f64 {
+    let Material::Decohesive { params: p, .. } = material else {
+        return -1.0; // elastic: never fails
+    };
+    let mut f = f64::NEG_INFINITY;
+    let mut ex = [0.0; MAX_CRACKS];
+    let live = st.live_cracks();
+    for (i, c) in live.iter().enumerate() {
+        ex[i] = c.angle;
+        f = f.max(failure::f_n(p, st.stress, c.angle, c.softening(p)));
+    }
+    if live.len() < MAX_CRACKS {
+        if let Some((g, _)) = failure::max_over_directions_excluding(
+            p,
+            st.stress,
+            1.0,
+            &ex[..live.len()],
+            decohesive::MIN_SEPARATION,
+        ) {
+            f = f.max(g);
+        }
+    }
+    f
+}
+
+fn comp(s: &Sym2, j: usize) -> f64 {
+    [s.xx, s.yy, s.xy][j]
+}
+
+fn set_comp(s: &mut Sym2, j: usize, v: f64) {
+    match j {
+        0 => s.xx = v,
+        1 => s.yy = v,
+        _ => s.xy = v,
+    }
+}
+
+/// Solves the `n x n` system `a x = b` (n <= 3) by Gaussian elimination with partial pivoting;
+/// `None` if singular.
+fn solve_small(mut a: [[f64; 3]; 3], mut b: [f64; 3], n: usize) -> Option<[f64; 3]> {
+    let scale = (0..n)
+        .flat_map(|i| (0..n).map(move |j| (i, j)))
+        .map(|(i, j)| a[i][j].abs())
+        .fold(0.0, f64::max);
+    if !(scale > 0.0) {
+        return None;
+    }
+    for k in 0..n {
+        let piv = (k..n).max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs()))?;
+        if a[piv][k].abs() <= 1e-12 * scale {
+            return None;
+        }
+        a.swap(k, piv);
+        b.swap(k, piv);
+        for i in k + 1..n {
+            let m = a[i][k] / a[k][k];
+            for j in k..n {
+                a[i][j] -= m * a[k][j];
+            }
+            b[i] -= m * b[k];
+        }
+    }
+    let mut x = [0.0; 3];
+    for k in (0..n).rev() {
+        let mut s = b[k];
+        for j in k + 1..n {
+            s -= a[k][j] * x[j];
+        }
+        x[k] = s / a[k][k];
+    }
+    Some(x)
+}
+
+/// Runs the path; the history starts with the initial (unstressed) state at time 0.
+pub fn run(path: &PointPath) -> Result<Vec<Record>, DriverError> {
+    let m = &path.material;
+    let el = *m.elastic();
+    let cmat = el.matrix();
+    let mut st = PointState::default();
+    let mut strain = Sym2::ZERO;
+    let mut time = 0.0;
+    let total: usize = path.legs.iter().map(|l| l.steps).sum();
+    let mut hist = Vec::with_capacity(total + 1);
+    hist.push(Record {
+        time,
+        strain,
+        state: st,
+        f: point_f(m, &st),
+    });
+    for (li, leg) in path.legs.iter().enumerate() {
+        let start_strain = strain;
+        let start_stress = st.stress;
+        let t0 = time;
+        let stress_idx: Vec<usize> = (0..3)
+            .filter(|&j| matches!(leg.control[j], Control::Stress(_)))
+            .collect();
+        let ns = stress_idx.len();
+        for k in 1..=leg.steps {
+            let frac = k as f64 / leg.steps as f64;
+            // prescribed strain increments, stress targets of this increment
+            let mut de = Sym2::ZERO;
+            let mut target = [0.0; 3];
+            for j in 0..3 {
+                match leg.control[j] {
+                    Control::Strain(e) => {
+                        let e0 = comp(&start_strain, j);
+                        set_comp(&mut de, j, e0 + (e - e0) * frac - comp(&strain, j));
+                    }
+                    Control::Stress(s) => {
+                        let s0 = comp(&start_stress, j);
+                        target[j] = s0 + (s - s0) * frac;
+                    }
+                }
+            }
+            let err = |source| DriverError::Material {
+                leg: li + 1,
+                step: k,
+                source,
+            };
+            if ns > 0 {
+                de = solve_mixed(m, &st, de, &stress_idx, &target, path.length, &cmat).map_err(
+                    |e| match e {
+                        MixedFail::Material(source) => DriverError::Material {
+                            leg: li + 1,
+                            step: k,
+                            source,
+                        },
+                        MixedFail::NoConvergence {
+                            iterations,
+                            residual,
+                        } => DriverError::MixedControl {
+                            leg: li + 1,
+                            step: k,
+                            iterations,
+                            residual,
+                        },
+                    },
+                )?;
+            }
+            m.update(&mut st, de, path.length).map_err(err)?;
+            strain += de;
+            time = t0 + leg.duration * frac;
+            hist.push(Record {
+                time,
+                strain,
+                state: st,
+                f: point_f(m, &st),
+            });
+        }
+    }
+    Ok(hist)
+}
+
+enum MixedFail {
+    Material(MaterialError),
+    NoConvergence { iterations: usize, residual: f64 },
+}
+
+/// Finds the strain increments of the stress-controlled components `idx` so that one update from
+/// `st` reaches `target` on them; the other components of `de` are prescribed.
+fn solve_mixed(
+    m: &Material,
+    st: &PointState,
+    mut de: Sym2,
+    idx: &[usize],
+    target: &[f64; 3],
+    len: f64,
+    cmat: &[[f64; 3]; 3],
+) -> Result<Sym2, MixedFail> {
+    let n = idx.len();
+    let eval = |de: Sym2| -> Result<[f64; 3], MixedFail> {
+        let mut s = *st;
+        m.update(&mut s, de, len).map_err(MixedFail::Material)?;
+        let mut r = [0.0; 3];
+        for (a, &j) in idx.iter().enumerate() {
+            r[a] = comp(&s.stress, j) - target[j];
+        }
+        Ok(r)
+    };
+    let norm = |r: &[f64; 3]| r[..n].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let tol = |r: &[f64; 3]| (0..n).all(|a| r[a].abs() <= 1e-9 + 1e-10 * target[idx[a]].abs());
+    // elastic sub-block C_SS
+    let mut css = [[0.0; 3]; 3];
+    for (a, &i) in idx.iter().enumerate() {
+        for (b, &j) in idx.iter().enumerate() {
+            css[a][b] = cmat[i][j];
+        }
+    }
+    // elastic prediction: sigma_S(start) + C_S: de = target_S
+    {
+        let mut rhs = [0.0; 3];
+        for (a, &i) in idx.iter().enumerate() {
+            let mut s = comp(&st.stress, i);
+            for j in 0..3 {
+                if !idx.contains(&j) {
+                    s += cmat[i][j] * comp(&de, j);
+                }
+            }
+            rhs[a] = target[i] - s;
+        }
+        if let Some(x) = solve_small(css, rhs, n) {
+            for (a, &j) in idx.iter().enumerate() {
+                set_comp(&mut de, j, x[a]);
+            }
+        }
+    }
+    let mut r = eval(de)?;
+    let scale_e = |de: &Sym2| de.max_abs().max(1e-9);
+    for it in 0..MAX_MIXED_ITER {
+        if tol(&r) {
+            return Ok(de);
+        }
+        let r0 = norm(&r);
+        // forward-difference tangent of the sub-block
+        let h = 1e-7 * scale_e(&de);
+        let mut jac = [[0.0; 3]; 3];
+        let mut jac_ok = true;
+        for (b, &j) in idx.iter().enumerate() {
+            let mut d2 = de;
+            set_comp(&mut d2, j, comp(&de, j) + h);
+            match eval(d2) {
+                Ok(r2) => {
+                    for a in 0..n {
+                        jac[a][b] = (r2[a] - r[a]) / h;
+                    }
+                }
+                Err(_) => jac_ok = false,
+            }
+        }
+        let mut neg = [0.0; 3];
+        for a in 0..n {
+            neg[a] = -r[a];
+        }
+        let mut improved = false;
+        for (k, mat) in [jac, css].into_iter().enumerate() {
+            if k == 0 && !jac_ok {
+                continue;
+            }
+            let Some(dx) = solve_small(mat, neg, n) else {
+                continue;
+            };
+            let mut lam = 1.0;
+            for _ in 0..30 {
+                let mut trial = de;
+                for (a, &j) in idx.iter().enumerate() {
+                    set_comp(&mut trial, j, comp(&de, j) + lam * dx[a]);
+                }
+                // a trial the update rejects (e.g. a wild Newton step) counts as no improvement
+                let Ok(rt) = eval(trial) else {
+                    lam *= 0.5;
+                    continue;
+                };
+                if norm(&rt) < r0 || tol(&rt) {
+                    de = trial;
+                    r = rt;
+                    improved = true;
+                    break;
+                }
+                lam *= 0.5;
+            }
+            if improved {
+                break;
+            }
+        }
+        if !improved {
+            return Err(MixedFail::NoConvergence {
+                iterations: it + 1,
+                residual: r0,
+            });
+        }
+    }
+    if tol(&r) {
+        Ok(de)
+    } else {
+        Err(MixedFail::NoConvergence {
+            iterations: MAX_MIXED_ITER,
+            residual: norm(&r),
+        })
+    }
+}
+
+/// Column names of `history.csv`.
+pub fn csv_header() -> Vec<String> {
+    let mut h: Vec<String> = [
+        "time", "exx", "eyy", "exy", "sxx", "syy", "sxy", "s1", "s2", "F", "cracks",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for i in 1..=MAX_CRACKS {
+        for c in ["angle_deg", "un", "ut", "fn", "tn", "tt", "open"] {
+            h.push(format!("crack{i}_{c}"));
+        }
+    }
+    h.push("dissipation".into());
+    h
+}
+
+/// One CSV row of `rec` (columns of [`csv_header`]). Absent cracks are written as zeros.
+pub fn csv_row(material: &Material, rec: &Record) -> Vec<f64> {
+    let s = rec.state.stress;
+    let pr = s.principal();
+    let mut row = vec![
+        rec.time,
+        rec.strain.xx,
+        rec.strain.yy,
+        rec.strain.xy,
+        s.xx,
+        s.yy,
+        s.xy,
+        pr.s1,
+        pr.s2,
+        if rec.f.is_finite() { rec.f } else { -1.0 },
+        rec.state.n_cracks as f64,
+    ];
+    let p = match material {
+        Material::Decohesive { params, .. } => Some(*params),
+        _ => None,
+    };
+    for i in 0..MAX_CRACKS {
+        if i < rec.state.n_cracks as usize {
+            let c = rec.state.cracks[i];
+            let t = traction(s, c.angle);
+            let f = p.map(|p| c.softening(&p)).unwrap_or(1.0);
+            let open = p.map(|p| c.is_broken(&p)).unwrap_or(false);
+            row.extend([
+                c.angle.to_degrees(),
+                c.un,
+                c.ut,
+                f,
+                t.tn,
+                t.tt,
+                open as u8 as f64,
+            ]);
+        } else {
+            row.extend([0.0; 7]);
+        }
+    }
+    row.push(rec.state.dissipation());
+    row
+}
+
+/// Errors of writing the outputs.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
+
+/// Writes `history.csv` and the figures `stress-strain.svg`, `jumps.svg`, `failure.svg` into `dir`.
+pub fn write_outputs(path: &PointPath, hist: &[Record], dir: &Path) -> Result<(), OutputError> {
+    use crate::plot::{Series, lines};
+    crate::output::ensure_dir(dir)?;
+    let header = csv_header();
+    let hdr: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
+    crate::output::write_csv(
+        &dir.join("history.csv"),
+        &hdr,
+        hist.iter().map(|r| csv_row(&path.material, r)),
+    )?;
+    let pts = |f: &dyn Fn(&Record) -> (f64, f64)| hist.iter().map(f).collect::<Vec<_>>();
+    lines(
+        &dir.join("stress-strain.svg"),
+        &format!("{}: stress vs strain (L = {} m)", path.name, path.length),
+        "strain (tensor component, -)",
+        "stress (Pa)",
+        &[
+            Series::line("sxx vs exx", pts(&|r| (r.strain.xx, r.state.stress.xx))),
+            Series::line("syy vs eyy", pts(&|r| (r.strain.yy, r.state.stress.yy))),
+            Series::line("sxy vs exy", pts(&|r| (r.strain.xy, r.state.stress.xy))),
+        ],
+    )?;
+    let mut jumps = Vec::new();
+    for i in 0..MAX_CRACKS {
+        if hist.iter().any(|r| r.state.n_cracks as usize > i) {
+            let get = |r: &Record, f: fn(&crate::material::Crack) -> f64| {
+                if (r.state.n_cracks as usize) > i {
+                    f(&r.state.cracks[i])
+                } else {
+                    0.0
+                }
+            };
+            jumps.push(Series::line(
+                format!("crack {} u_n", i + 1),
+                pts(&|r| (r.time, get(r, |c| c.un))),
+            ));
+            jumps.push(Series::line(
+                format!("crack {} u_t", i + 1),
+                pts(&|r| (r.time, get(r, |c| c.ut))),
+            ));
+        }
+    }
+    if jumps.is_empty() {
+        jumps.push(Series::line("no crack", pts(&|r| (r.time, 0.0))));
+    }
+    lines(
+        &dir.join("jumps.svg"),
+        &format!("{}: displacement jumps", path.name),
+        "time (s)",
+        "jump (m)",
+        &jumps,
+    )?;
+    lines(
+        &dir.join("failure.svg"),
+        &format!("{}: failure function and dissipation", path.name),
+        "time (s)",
+        "F (-), dissipation (Pa)",
+        &[
+            Series::line(
+                "F (largest at the point)",
+                pts(&|r| (r.time, if r.f.is_finite() { r.f } else { -1.0 })),
+            ),
+            Series::line(
+                "dissipated energy density (J/m3)",
+                pts(&|r| (r.time, r.state.dissipation())),
+            ),
+        ],
+    )?;
+    Ok(())
+}
