@@ -1,0 +1,326 @@
+//! Every shipped path of `material-tests/` through the library driver, with physics assertions
+//! against values computed here independently of the model's orientation search (brute-force scans).
+
+use seaice::driver::{self, PointPath, Record};
+use seaice::material::failure::{self, line_distance, traction};
+use seaice::material::{DecohesiveParams, Material};
+use seaice::tensor::{Sym2, wrap_line_angle};
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::path::{Path, PathBuf};
+
+fn dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("material-tests")
+}
+
+fn load(name: &str) -> (PointPath, Vec<Record>) {
+    let p = PointPath::load(&dir().join(format!("{name}.toml")))
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let h = driver::run(&p).unwrap_or_else(|e| panic!("{name}: {e}"));
+    (p, h)
+}
+
+fn table3() -> DecohesiveParams {
+    DecohesiveParams::table3()
+}
+
+/// Brute-force `max_n F_n` (f_n = 1): 0.005 deg scan + golden refinement; (value, angle).
+fn brute_max(p: &DecohesiveParams, s: Sym2) -> (f64, f64) {
+    let n = 36000;
+    let mut best = (f64::NEG_INFINITY, 0.0);
+    for i in 0..n {
+        let a = -FRAC_PI_2 + (i as f64 + 0.5) * PI / n as f64;
+        let v = failure::f_n(p, s, a, 1.0);
+        if v > best.0 {
+            best = (v, a);
+        }
+    }
+    let h = PI / n as f64;
+    let (mut lo, mut hi) = (best.1 - h, best.1 + h);
+    let gr = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..60 {
+        let x1 = hi - gr * (hi - lo);
+        let x2 = lo + gr * (hi - lo);
+        if failure::f_n(p, s, x1, 1.0) >= failure::f_n(p, s, x2, 1.0) {
+            hi = x2
+        } else {
+            lo = x1
+        }
+    }
+    let a = 0.5 * (lo + hi);
+    let v = failure::f_n(p, s, a, 1.0);
+    if v >= best.0 { (v, a) } else { best }
+}
+
+/// Strength along the stress ray `l * dir` by bisection of the brute-force maximum.
+fn brute_strength(p: &DecohesiveParams, dir: Sym2) -> f64 {
+    let (mut lo, mut hi) = (0.0, 2.0 * p.fc);
+    for _ in 0..45 {
+        let m = 0.5 * (lo + hi);
+        if brute_max(p, dir * m).0 < 0.0 {
+            lo = m
+        } else {
+            hi = m
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Checks common to every path: finite CSV rows, F <= 1e-9 after every increment, u_n >= 0.
+fn common(name: &str, p: &PointPath, h: &[Record]) {
+    for (k, r) in h.iter().enumerate() {
+        let row = driver::csv_row(&p.material, r);
+        assert_eq!(row.len(), driver::csv_header().len());
+        assert!(
+            row.iter().all(|v| v.is_finite()),
+            "{name}: non-finite value in row {k}: {row:?}"
+        );
+        assert!(r.f <= 1e-9, "{name}: row {k}: F = {}", r.f);
+        for c in r.state.live_cracks() {
+            assert!(c.un >= 0.0, "{name}: row {k}: u_n = {}", c.un);
+        }
+    }
+}
+
+/// The increment at which the first crack appears and the crack's angle.
+fn onset(h: &[Record]) -> (usize, f64) {
+    let k = h
+        .iter()
+        .position(|r| r.state.n_cracks > 0)
+        .expect("no crack formed");
+    (k, h[k].state.cracks[0].angle)
+}
+
+fn mirror_distance(s: Sym2, a: f64, b: f64) -> f64 {
+    let th1 = s.principal().angle;
+    line_distance(a, b).min(line_distance(wrap_line_angle(2.0 * th1 - a), b))
+}
+
+#[test]
+fn uniaxial_tension_fails_at_the_independent_strength() {
+    let (p, h) = load("uniaxial-tension");
+    common("uniaxial-tension", &p, &h);
+    let strength = brute_strength(&table3(), Sym2::new(1.0, 0.0, 0.0));
+    let peak = h
+        .iter()
+        .map(|r| r.state.stress.xx)
+        .fold(f64::NEG_INFINITY, f64::max);
+    // increments of about 1 Pa: the lead takes the orientation of the trial stress of its increment,
+    // slightly past the strength, and the returned stress sits on that lead's surface (a hair inside
+    // the envelope): agreement to 1e-5
+    assert!(
+        (peak - strength).abs() <= 1e-5 * strength,
+        "peak {peak} vs strength {strength}"
+    );
+    let (_, a) = onset(&h);
+    let s = Sym2::new(strength, 0.0, 0.0);
+    let (_, ab) = brute_max(&table3(), s);
+    assert!(
+        mirror_distance(s, a, ab) < 0.05f64.to_radians(),
+        "lead {} deg, brute {} deg",
+        a.to_degrees(),
+        ab.to_degrees()
+    );
+    // the lead ends fully open and traction free, the stress gone
+    let end = h.last().unwrap();
+    assert!(end.state.cracks[0].broken);
+    assert!(end.state.stress.max_abs() < 1e-6, "{:?}", end.state.stress);
+    // the fully open lead transmits no traction while it opens
+    for r in h
+        .iter()
+        .filter(|r| r.state.n_cracks > 0 && r.state.cracks[0].broken)
+    {
+        let t = traction(r.state.stress, r.state.cracks[0].angle);
+        assert!(t.tn.abs() < 1e-6 && t.tt.abs() < 1e-6, "{t:?}");
+    }
+}
+
+#[test]
+fn pure_shear_and_uniaxial_compression_fail_at_the_independent_strengths() {
+    let (p, h) = load("pure-shear");
+    common("pure-shear", &p, &h);
+    let strength = brute_strength(&table3(), Sym2::new(0.0, 0.0, 1.0));
+    let peak = h
+        .iter()
+        .map(|r| r.state.stress.xy)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(
+        (peak - strength).abs() <= 1e-5 * strength,
+        "pure shear: peak {peak} vs strength {strength}"
+    );
+    let (_, a) = onset(&h);
+    let s = Sym2::new(0.0, 0.0, strength);
+    let (_, ab) = brute_max(&table3(), s);
+    assert!(
+        mirror_distance(s, a, ab) < 0.05f64.to_radians(),
+        "pure shear: lead {} deg, brute {} deg",
+        a.to_degrees(),
+        ab.to_degrees()
+    );
+
+    let (p, h) = load("uniaxial-compression");
+    common("uniaxial-compression", &p, &h);
+    let strength = brute_strength(&table3(), Sym2::new(0.0, -1.0, 0.0));
+    let peak = h
+        .iter()
+        .map(|r| -r.state.stress.yy)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(
+        (peak - strength).abs() <= 1e-5 * strength,
+        "uniaxial compression: peak {peak} vs strength {strength}"
+    );
+    let (_, a) = onset(&h);
+    let s = Sym2::new(0.0, -strength, 0.0);
+    let (_, ab) = brute_max(&table3(), s);
+    assert!(
+        mirror_distance(s, a, ab) < 0.05f64.to_radians(),
+        "uniaxial compression: lead {} deg, brute {} deg",
+        a.to_degrees(),
+        ab.to_degrees()
+    );
+}
+
+#[test]
+fn equibiaxial_tension_fails_exactly_at_tau_nf() {
+    let (p, h) = load("biaxial-tension");
+    common("biaxial-tension", &p, &h);
+    let k = onset(&h).0;
+    // last elastic state below tau_nf, the cracked state on the surface: s1 = tau_nf (B_n = 0, tau_t = 0)
+    // the crack forms in the first increment whose elastic trial passes s1 = tau_nf
+    let s1_prev = h[k - 1].state.stress.principal().s1;
+    let el = p.material.elastic();
+    let de = h[k].strain - h[k - 1].strain;
+    let s1_trial = (h[k - 1].state.stress + el.stress(de)).principal().s1;
+    assert!(s1_prev < 300.0 && s1_trial > 300.0, "{s1_prev} {s1_trial}");
+    let peak = h
+        .iter()
+        .map(|r| r.state.stress.principal().s1)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!((peak - 300.0).abs() < 1e-5 * 300.0, "peak {peak}");
+    // every direction fails at once: the second crack follows in the same increment
+    assert_eq!(h[k].state.n_cracks, 2);
+}
+
+#[test]
+fn rotating_path_forms_a_second_crack() {
+    let (p, h) = load("rotating");
+    common("rotating", &p, &h);
+    let k1 = onset(&h).0;
+    let k2 = h
+        .iter()
+        .position(|r| r.state.n_cracks == 2)
+        .expect("no second crack");
+    assert!(k2 > k1, "second crack at {k2}, first at {k1}");
+    let end = h.last().unwrap();
+    let (a, b) = (end.state.cracks[0].angle, end.state.cracks[1].angle);
+    assert!(line_distance(a, b) >= seaice::material::decohesive::MIN_SEPARATION - 1e-12);
+    // the first crack formed in the first leg (uniaxial tension), the second only after it
+    let leg1 = p.legs[0].steps;
+    assert!(k1 <= leg1 && k2 > leg1, "k1 {k1} k2 {k2}");
+}
+
+#[test]
+fn closing_path_ends_closed_with_compression() {
+    let (p, h) = load("closing");
+    common("closing", &p, &h);
+    let pm = table3();
+    let end = h.last().unwrap();
+    let c = end.state.cracks[0];
+    assert!(c.broken, "the lead never opened fully");
+    assert_eq!(c.un, 0.0);
+    let t = traction(end.state.stress, c.angle);
+    assert!(t.tn < -10.0, "normal traction {t:?}");
+    // F_n <= tol throughout (fully open: f_n = 0), the open lead traction free, u_n shrinking on closing
+    let reverse_start = p.legs[0].steps + p.legs[1].steps;
+    let mut last_un = f64::INFINITY;
+    for (k, r) in h.iter().enumerate().filter(|(_, r)| r.state.n_cracks > 0) {
+        let c = r.state.cracks[0];
+        let f = failure::f_n(&pm, r.state.stress, c.angle, c.softening(&pm));
+        assert!(f <= 1e-9, "row {k}: F_n = {f}");
+        if c.broken && c.un > 0.0 {
+            let t = traction(r.state.stress, c.angle);
+            assert!(t.tn.abs() < 1e-6 && t.tt.abs() < 1e-6, "row {k}: {t:?}");
+        }
+        if k > reverse_start {
+            assert!(c.un <= last_un + 1e-12, "row {k}: u_n grew on closing");
+            last_un = c.un;
+        }
+    }
+}
+
+#[test]
+fn confined_compression_runs_and_stays_admissible() {
+    let (p, h) = load("confined-compression");
+    common("confined-compression", &p, &h);
+    assert!(h.last().unwrap().state.n_cracks >= 1);
+    // while elastic, sigma_xx = nu sigma_yy (e_xx = 0)
+    let nu = p.material.elastic().nu;
+    for r in h.iter().take_while(|r| r.state.n_cracks == 0).skip(1) {
+        assert!(
+            (r.state.stress.xx - nu * r.state.stress.yy).abs() < 1e-9 * r.state.stress.yy.abs()
+        );
+    }
+}
+
+#[test]
+fn outputs_are_written() {
+    let (p, h) = load("uniaxial-tension");
+    let out = std::env::temp_dir().join(format!("seaice-point-{}", std::process::id()));
+    driver::write_outputs(&p, &h, &out).unwrap();
+    let csv = std::fs::read_to_string(out.join("history.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.starts_with(
+        "time,exx,eyy,exy,sxx,syy,sxy,s1,s2,F,cracks,crack1_angle_deg,crack1_un,crack1_ut,crack1_fn"
+    ));
+    assert!(header.contains("crack2_angle_deg") && header.ends_with("dissipation"));
+    assert_eq!(csv.lines().count(), h.len() + 1);
+    for f in ["stress-strain.svg", "jumps.svg", "failure.svg"] {
+        let svg = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(svg.contains("<svg"), "{f}");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+fn parse_err(text: &str) -> String {
+    PointPath::parse(text, Path::new("p.toml"))
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn path_file_errors_name_file_key_and_value() {
+    let base = "material = \"table3\"\nlength = 625.0\n";
+    let e = parse_err(&format!(
+        "{base}[[leg]]\nduration = 1.0\nsteps = 10\nstrain = {{ xx = 1e-3 }}\nstress = {{ xx = 5.0 }}\n"
+    ));
+    assert!(
+        e.contains("p.toml") && e.contains("leg[1].xx") && e.contains("exactly one"),
+        "{e}"
+    );
+    let e = parse_err(&format!("{base}[[leg]]\nduration = 1.0\nsteps = 0\n"));
+    assert!(e.contains("leg[1].steps") && e.contains('0'), "{e}");
+    let e = parse_err(&format!("{base}[[leg]]\nduration = -1.0\nsteps = 3\n"));
+    assert!(e.contains("leg[1].duration") && e.contains("-1"), "{e}");
+    let e = parse_err(&format!(
+        "{base}[[leg]]\nduration = 1.0\nsteps = 3\nstrian = {{ xx = 1.0 }}\n"
+    ));
+    assert!(e.contains("strian"), "{e}");
+    let e = parse_err(&format!(
+        "{base}[[leg]]\nduration = 1.0\nsteps = 3\nstrain = {{ zz = 1.0 }}\n"
+    ));
+    assert!(e.contains("zz"), "{e}");
+    let e =
+        parse_err("material = \"table9\"\nlength = 625.0\n[[leg]]\nduration = 1.0\nsteps = 3\n");
+    assert!(e.contains("table9") && e.contains("material"), "{e}");
+    let e = parse_err("material = \"table3\"\nlength = 0.0\n[[leg]]\nduration = 1.0\nsteps = 3\n");
+    assert!(e.contains("length"), "{e}");
+    let e = parse_err(base);
+    assert!(e.contains("leg"), "{e}");
+    // inline material table
+    let p = PointPath::parse(
+        "material = { preset = \"table3\", tau_nf = 250.0 }\nlength = 100.0\n[[leg]]\nduration = 1.0\nsteps = 2\nstrain = { xx = 1e-5 }\n",
+        Path::new("p.toml"),
+    )
+    .unwrap();
+    assert!(matches!(p.material, Material::Decohesive { params, .. } if params.tau_nf == 250.0));
+    assert_eq!(p.name, "p");
+}
