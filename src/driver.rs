@@ -23,8 +23,11 @@
 //! of the stress-controlled components are the unknowns of `sigma_S(de) = target_S`, where
 //! `sigma(de)` is one constitutive update from the state at the start of the increment (a pure
 //! function of `de`). It is solved by Newton's method on that sub-block with a forward-difference
-//! tangent, started from the elastic prediction, with a backtracking line search; when the Newton
-//! direction does not reduce the residual the elastic (chord) sub-block is tried instead. Tolerance
+//! tangent (as damped least squares, so that a singular tangent gives the minimum-norm step, e.g. on
+//! the mechanism a fully open lead leaves under stress control), started from the elastic
+//! prediction, with a backtracking line search (a trial increment the constitutive update rejects
+//! counts as no improvement); when the Newton direction does not reduce the residual the elastic
+//! (chord) sub-block is tried instead. Tolerance
 //! `|sigma_S - target_S| <= 1e-9 Pa + 1e-10 |target|` per component; failing that after
 //! [`MAX_MIXED_ITER`] iterations is a typed [`DriverError::MixedControl`].
 
@@ -465,11 +468,28 @@ fn solve_mixed(
             neg[a] = -r[a];
         }
         let mut improved = false;
-        for (k, mat) in [jac, css].into_iter().enumerate() {
-            if k == 0 && !jac_ok {
+        // Newton direction by damped least squares (J^T J + mu I) dx = -J^T r with a tiny mu: the
+        // Newton step where J is well conditioned, the minimum-norm step where it is (nearly)
+        // singular (e.g. a fully open lead under stress control leaves a mechanism: the split of the
+        // strain between the jumps is then not unique, and the step adds no motion along it)
+        let mut jtj = [[0.0; 3]; 3];
+        let mut jtr = [0.0; 3];
+        let mut trace = 0.0;
+        for a in 0..n {
+            for b in 0..n {
+                jtj[a][b] = (0..n).map(|c| jac[c][a] * jac[c][b]).sum();
+            }
+            jtr[a] = (0..n).map(|c| jac[c][a] * neg[c]).sum();
+            trace += jtj[a][a];
+        }
+        for a in 0..n {
+            jtj[a][a] += 1e-12 * trace / n as f64;
+        }
+        for (k, (mat, rhs)) in [(jtj, jtr), (css, neg)].into_iter().enumerate() {
+            if k == 0 && !(jac_ok && trace > 0.0 && trace.is_finite()) {
                 continue;
             }
-            let Some(dx) = solve_small(mat, neg, n) else {
+            let Some(dx) = solve_small(mat, rhs, n) else {
                 continue;
             };
             let mut lam = 1.0;
