@@ -324,3 +324,45 @@ fn path_file_errors_name_file_key_and_value() {
     assert!(matches!(p.material, Material::Decohesive { params, .. } if params.tau_nf == 250.0));
     assert_eq!(p.name, "p");
 }
+
+/// Increment-size convergence of `closing.toml`: every leg in `n` increments, n = 10, 100, 1000,
+/// against n = 10000. The end state (closed lead in compression) is compared; the error must
+/// decrease. The numbers are recorded in validation/point-increments.md.
+#[test]
+fn closing_path_converges_with_increment_size() {
+    let base = PointPath::load(&dir().join("closing.toml")).unwrap();
+    let with_steps = |n: usize| {
+        let mut p = base.clone();
+        for l in &mut p.legs {
+            l.steps = n;
+        }
+        p
+    };
+    let t0 = std::time::Instant::now();
+    let fine = *driver::run(&with_steps(10000)).unwrap().last().unwrap();
+    eprintln!("n = 10000 (reference): {:?}", t0.elapsed());
+    let scale = fine.state.stress.max_abs();
+    let mut errs = Vec::new();
+    eprintln!("fine crack 2 {:?}", fine.state.cracks[1]);
+    for n in [10usize, 100, 1000] {
+        let t0 = std::time::Instant::now();
+        let h = driver::run(&with_steps(n)).unwrap();
+        let dt = t0.elapsed();
+        let end = *h.last().unwrap();
+        let es = (end.state.stress - fine.state.stress).max_abs() / scale;
+        let eu = (end.state.cracks[0].ut - fine.state.cracks[0].ut).abs()
+            / fine.state.cracks[0].ut.abs();
+        assert_eq!(
+            end.state.cracks[0].un, 0.0,
+            "n = {n}: the lead did not close"
+        );
+        eprintln!(
+            "n = {n}: stress error {es:.3e} (relative to max |sigma| = {scale:.1} Pa), u_t error {eu:.3e}, cracks {}, {:.2} ms; crack 2 {:?}",
+            end.state.n_cracks,
+            dt.as_secs_f64() * 1e3,
+            end.state.cracks[1]
+        );
+        errs.push(es);
+    }
+    assert!(errs[1] < errs[0] && errs[2] < errs[1], "{errs:?}");
+}
