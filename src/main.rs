@@ -27,6 +27,35 @@ enum Cmd {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// MPM throughput on the C reference loop's scene (elastic block, 4 points per cell, in a box).
+    Bench {
+        /// Number of material points: 8 b^2 with b even (3200, 51200, 204800, 819200, 3276800).
+        #[arg(long, default_value_t = 204_800)]
+        particles: usize,
+        /// Steps per timed block (default max(10, 3e7 / N)).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Threads (1 = serial).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// `elastic` or `decohesive` (intact ice: every point takes the elastic check).
+        #[arg(long, default_value = "elastic")]
+        model: String,
+        /// Shape functions: linear, gimp, bspline2.
+        #[arg(long, default_value = "linear")]
+        shape: String,
+        /// Timed blocks (the median is reported).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Warm-up steps before timing.
+        #[arg(long, default_value_t = 20)]
+        warmup: u64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run an MPM scene (TOML); with no scene, the embedded default scene.
+    Run(cli::run::RunArgs),
     /// Trace the decohesive failure surface F = 0 (f_n = 1) and Hibler's ellipse in principal stress space.
     Envelope {
         /// Material: a preset (table2, table3) or a material TOML file.
@@ -84,6 +113,26 @@ fn main() {
     let res: anyhow::Result<()> = match cli.cmd {
         None => Ok(()),
         Some(Cmd::Point { path, out }) => cli::point::point(&path, out),
+        Some(Cmd::Bench {
+            particles,
+            steps,
+            threads,
+            model,
+            shape,
+            repeats,
+            warmup,
+            json,
+        }) => cli::bench::main(cli::bench::BenchArgs {
+            particles,
+            steps,
+            threads,
+            model,
+            shape,
+            repeats,
+            warmup,
+            json,
+        }),
+        Some(Cmd::Run(a)) => cli::run::main(a),
         Some(Cmd::Envelope {
             material,
             ellipse,
@@ -119,7 +168,16 @@ fn main() {
         ),
     };
     if let Err(e) = res {
-        eprintln!("error: {e:#}");
+        // print the chain of causes once each: a cause whose text the message already contains
+        // (typed errors that embed their source) is not repeated
+        let mut msg = e.to_string();
+        for cause in e.chain().skip(1) {
+            let c = cause.to_string();
+            if !msg.contains(&c) {
+                msg = format!("{msg}: {c}");
+            }
+        }
+        eprintln!("error: {msg}");
         std::process::exit(1);
     }
 }
