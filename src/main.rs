@@ -18,6 +18,15 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// Drive one material point along a path of legs with mixed strain/stress control
+    /// (path-file keys: material-tests/README.md); writes history.csv and SVG figures.
+    Point {
+        /// The path file (TOML).
+        path: PathBuf,
+        /// Output directory (default out/point/NAME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// MPM throughput on the C reference loop's scene (elastic block, 4 points per cell, in a box).
     Bench {
         /// Number of material points: 8 b^2 with b even (3200, 51200, 204800, 819200, 3276800).
@@ -103,6 +112,7 @@ fn main() {
     let cli = Cli::parse();
     let res: anyhow::Result<()> = match cli.cmd {
         None => Ok(()),
+        Some(Cmd::Point { path, out }) => cli::point::point(&path, out),
         Some(Cmd::Bench {
             particles,
             steps,

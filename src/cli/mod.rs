@@ -2,4 +2,5 @@
 
 pub mod bench;
 pub mod envelope;
+pub mod point;
 pub mod run;
