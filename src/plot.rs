@@ -505,6 +505,7 @@ impl MapPlot {
                 .map_err(err)?;
             chart
                 .configure_mesh()
+                .light_line_style(WHITE.mix(0.0))
                 .x_desc("x (km)")
                 .y_desc("y (km)")
                 .label_style(("sans-serif", 12))

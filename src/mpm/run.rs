@@ -106,9 +106,61 @@ fn write_snapshot(
     }
     if o.figures {
         let g = &scene.grid;
-        snapshot::write_figures(dir, &tg, p, time, (g.x0, g.x1(), g.y0, g.y1()))?;
+        let view = (g.x0, g.x1(), g.y0, g.y1());
+        // arrows averaged over cells of at least 2.5 km (one per grid cell on coarse grids)
+        snapshot::write_figures(dir, &tg, p, time, view, g.dx.max(2500.0))?;
+        if let Some(u0) = decohesive_u0(scene) {
+            super::leads::write_lead_figures(dir, &tg, p, u0, time, view)?;
+        }
     }
     Ok(tg)
+}
+
+/// `u_0` (m) of the scene's first decohesive material, if it has one (scales the lead figures).
+fn decohesive_u0(scene: &Scene) -> Option<f64> {
+    scene.materials.iter().find_map(|m| match m {
+        crate::material::Material::Decohesive { params, .. } => Some(params.u0),
+        _ => None,
+    })
+}
+
+/// Steps between two rows of `leads.csv`.
+const LEADS_EVERY: u64 = 50;
+
+/// Writes `leads.csv` and `leads.svg` (the time series of the leads).
+fn write_leads(dir: &Path, rows: &[super::leads::LeadStats], u0: f64) -> std::io::Result<()> {
+    use crate::plot::{Chart, Series};
+    crate::output::write_csv(
+        &dir.join("leads.csv"),
+        &super::leads::LeadStats::HEADER,
+        rows.iter().map(|r| r.row()),
+    )?;
+    let days = |r: &super::leads::LeadStats| r.time / 86400.0;
+    let n = rows.last().map(|r| r.ice_area).unwrap_or(0.0);
+    let mut c = Chart::new("Leads over time", "time (days)", "value (see legend)")
+        .with(Series::line(
+            "max u_n / u_0",
+            rows.iter().map(|r| (days(r), r.max_un / u0)).collect(),
+        ))
+        .with(Series::line(
+            "max |u_t| / u_0",
+            rows.iter().map(|r| (days(r), r.max_abs_ut / u0)).collect(),
+        ))
+        .with(Series::line(
+            "open-water area of the leads (km2)",
+            rows.iter()
+                .map(|r| (days(r), r.open_water_area * 1e-6))
+                .collect(),
+        ))
+        .with(Series::dashed(
+            "failed points / 100",
+            rows.iter()
+                .map(|r| (days(r), r.failed_points as f64 / 100.0))
+                .collect(),
+        ));
+    c.notes
+        .push(format!("u_0 = {u0} m; ice area {:.1} km2", n * 1e-6));
+    c.save(&dir.join("leads.svg"))
 }
 
 /// Runs `scene` to its end time.
@@ -153,6 +205,11 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
     };
     let mut step_secs = 0.0;
     let end = scene.end;
+    let lead_u0 = decohesive_u0(scene);
+    let mut lead_rows = Vec::new();
+    if lead_u0.is_some() {
+        lead_rows.push(super::leads::lead_stats(&mpm.particles, mpm.time));
+    }
     while mpm.time < end {
         let target = if next < times.len() { times[next] } else { end };
         let rem = target - mpm.time;
@@ -167,6 +224,11 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
         if let Err(source) = res {
             if let Some(b) = &bar {
                 b.abandon();
+            }
+            if opts.write
+                && let Some(u0) = lead_u0
+            {
+                write_leads(&opts.out_dir, &lead_rows, u0)?;
             }
             let last_good = if opts.write {
                 let tg = write_snapshot(&opts.out_dir, scene, &ckpt, ckpt_time, "last_good_")?;
@@ -188,6 +250,9 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
             mpm.time = target;
         }
         let steps = mpm.counters.steps;
+        if lead_u0.is_some() && (steps % LEADS_EVERY == 0 || lands) {
+            lead_rows.push(super::leads::lead_stats(&mpm.particles, mpm.time));
+        }
         if steps % scene.output.checkpoint_every == 0 {
             ckpt.copy_from(&mpm.particles);
             ckpt_time = mpm.time;
@@ -247,6 +312,11 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
         removed_particles: c.removed,
         snapshots: snaps,
     };
+    if opts.write
+        && let Some(u0) = lead_u0
+    {
+        write_leads(&opts.out_dir, &lead_rows, u0)?;
+    }
     if opts.write {
         let js = serde_json::to_string_pretty(&summary).map_err(std::io::Error::other)?;
         write_atomic(&opts.out_dir.join("summary.json"), js.as_bytes())?;

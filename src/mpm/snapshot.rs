@@ -126,6 +126,7 @@ pub fn write_figures(
     p: &Particles,
     time: f64,
     view: (f64, f64, f64, f64),
+    cell: f64,
 ) -> std::io::Result<()> {
     let days = time / 86400.0;
     let mut m = MapPlot::new(format!("sigma_yy at t = {days:.3} d"));
@@ -135,14 +136,37 @@ pub fn write_figures(
     m.value_label = "sigma_yy (Pa)".into();
     m.view = Some(view);
     m.save(&dir.join(format!("syy_{tag}.svg")))?;
-    let mut q = MapPlot::new(format!("ice velocity at t = {days:.3} d"));
-    // one arrow per ~4 points keeps the figure readable
-    let stride = if p.len() > 4000 { p.len() / 1000 } else { 1 };
-    q.arrows = (0..p.len())
-        .step_by(stride)
-        .map(|k| (p.x[k], p.y[k], p.vx[k], p.vy[k]))
-        .collect();
+    let mut q = MapPlot::new(format!(
+        "ice velocity at t = {days:.3} d (mass-weighted mean per {:.3} km cell)",
+        cell * 1e-3
+    ));
+    q.arrows = cell_mean_velocities(p, cell);
     q.arrow_unit = "m/s".into();
     q.view = Some(view);
     q.save(&dir.join(format!("velocity_{tag}.svg")))
+}
+
+/// Mass-weighted mean velocity of the points in each square cell of side `cell` (m), placed at the
+/// cells' centres of mass: `(x, y, vx, vy)`. Averaging over a cell shows the flow rather than the
+/// scatter of single points (a point cut loose by an open lead carries its own velocity).
+pub fn cell_mean_velocities(p: &Particles, cell: f64) -> Vec<(f64, f64, f64, f64)> {
+    use std::collections::BTreeMap;
+    let mut acc: BTreeMap<(i64, i64), [f64; 5]> = BTreeMap::new();
+    for k in 0..p.len() {
+        let key = (
+            (p.x[k] / cell).floor() as i64,
+            (p.y[k] / cell).floor() as i64,
+        );
+        let a = acc.entry(key).or_insert([0.0; 5]);
+        let m = p.mass[k];
+        a[0] += m;
+        a[1] += m * p.x[k];
+        a[2] += m * p.y[k];
+        a[3] += m * p.vx[k];
+        a[4] += m * p.vy[k];
+    }
+    acc.values()
+        .filter(|a| a[0] > 0.0)
+        .map(|a| (a[1] / a[0], a[2] / a[0], a[3] / a[0], a[4] / a[0]))
+        .collect()
 }
