@@ -54,7 +54,7 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
-    /// Run an MPM scene (TOML); with no scene, the embedded default scene.
+    /// Run an MPM scene (TOML); with no scene, the embedded seed calculation 2.
     Run(cli::run::RunArgs),
     /// Trace the decohesive failure surface F = 0 (f_n = 1) and Hibler's ellipse in principal stress space.
     Envelope {
@@ -111,7 +111,13 @@ enum Cmd {
 fn main() {
     let cli = Cli::parse();
     let res: anyhow::Result<()> = match cli.cmd {
-        None => Ok(()),
+        // no command: the main job, the seed's calculation 2 (embedded scene)
+        None => {
+            println!(
+                "seaice: running the seed's calculation 2 (embedded mpm/schulkes-calc2.toml); `seaice help` lists the commands"
+            );
+            cli::run::main(cli::run::RunArgs::default())
+        }
         Some(Cmd::Point { path, out }) => cli::point::point(&path, out),
         Some(Cmd::Bench {
             particles,

@@ -20,6 +20,11 @@ use std::path::{Path, PathBuf};
 pub const DEFAULT_SCENE: &str = include_str!("../mpm/schulkes-calc1.toml");
 /// Its name in messages.
 pub const DEFAULT_SCENE_NAME: &str = "<embedded mpm/schulkes-calc1.toml>";
+/// The seed's calculation 2 (leads), embedded: what `seaice run` and `cargo run --release` run
+/// with no scene.
+pub const CALC2_SCENE: &str = include_str!("../mpm/schulkes-calc2.toml");
+/// Its name in messages.
+pub const CALC2_SCENE_NAME: &str = "<embedded mpm/schulkes-calc2.toml>";
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]

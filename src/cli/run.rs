@@ -2,12 +2,12 @@
 
 use anyhow::Context;
 use seaice::mpm::run::{RunOptions, run};
-use seaice::scene::{DEFAULT_SCENE, DEFAULT_SCENE_NAME, load_scene, load_scene_text};
+use seaice::scene::{CALC2_SCENE, CALC2_SCENE_NAME, load_scene, load_scene_text};
 use std::path::PathBuf;
 
-#[derive(clap::Args, Debug)]
+#[derive(clap::Args, Debug, Default)]
 pub struct RunArgs {
-    /// Scene TOML file (default: the embedded seed calculation 1, mpm/schulkes-calc1.toml).
+    /// Scene TOML file (default: the embedded seed calculation 2, mpm/schulkes-calc2.toml).
     pub scene: Option<PathBuf>,
     /// Override a scene key: dotted path = TOML value, e.g. `--set grid.cell=1250 --set time.cfl=0.4`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -26,11 +26,7 @@ pub struct RunArgs {
 pub fn main(a: RunArgs) -> anyhow::Result<()> {
     let scene = match &a.scene {
         Some(p) => load_scene(p, &a.set)?,
-        None => load_scene_text(
-            DEFAULT_SCENE,
-            std::path::Path::new(DEFAULT_SCENE_NAME),
-            &a.set,
-        )?,
+        None => load_scene_text(CALC2_SCENE, std::path::Path::new(CALC2_SCENE_NAME), &a.set)?,
     };
     let out_dir = a.out.clone().unwrap_or_else(|| scene.default_out_dir());
     let opts = RunOptions {
