@@ -14,6 +14,7 @@ pub mod plot;
 pub mod reference;
 pub mod scene;
 pub mod tensor;
+pub mod validate;
 
 pub use error::SpecError;
 pub use material::{Material, PointState};

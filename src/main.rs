@@ -18,6 +18,15 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// Run the verification and speed-vs-error studies; writes report.md, figures and tables.
+    Validate {
+        /// Reduced studies (coarse cells, 1 day), as the test suite runs them.
+        #[arg(long)]
+        quick: bool,
+        /// Output directory (default validation/report, or validation/report-quick with --quick).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Drive one material point along a path of legs with mixed strain/stress control
     /// (path-file keys: material-tests/README.md); writes history.csv and SVG figures.
     Point {
@@ -108,6 +117,33 @@ enum Cmd {
     },
 }
 
+fn validate(quick: bool, out: Option<PathBuf>) -> anyhow::Result<()> {
+    let out_dir = out.unwrap_or_else(|| {
+        PathBuf::from(if quick {
+            "validation/report-quick"
+        } else {
+            "validation/report"
+        })
+    });
+    let rep = seaice::validate::validate(&seaice::validate::ValidateOptions {
+        quick,
+        out_dir: out_dir.clone(),
+        verbose: true,
+    })?;
+    for (what, ok) in &rep.checks {
+        println!("[{}] {what}", if *ok { "pass" } else { "FAIL" });
+    }
+    println!(
+        "report: {} ({:.1} s)",
+        out_dir.join("report.md").display(),
+        rep.wall
+    );
+    if rep.checks.iter().any(|c| !c.1) {
+        anyhow::bail!("some validation checks failed (see the report)");
+    }
+    Ok(())
+}
+
 fn main() {
     let cli = Cli::parse();
     let res: anyhow::Result<()> = match cli.cmd {
@@ -139,6 +175,7 @@ fn main() {
             json,
         }),
         Some(Cmd::Run(a)) => cli::run::main(a),
+        Some(Cmd::Validate { quick, out }) => validate(quick, out),
         Some(Cmd::Envelope {
             material,
             ellipse,

@@ -1,0 +1,588 @@
+//! `seaice validate`: the verification and speed-against-error studies, regenerated from scratch
+//! into one report (`report.md` with SVG figures and CSV tables).
+//!
+//! Studies:
+//! 1. **Calc 1 convergence**: cell size x points per cell x shape function; relative L2 error of
+//!    `sigma_yy` over all points (reference at each point's initial position) against (a) the exact
+//!    1D solution of the nu = 0 variant, `sigma_yy = (|t_a|/h)(y - 50 km)`, and (b) the static 2D
+//!    plane-stress finite-element reference of the seed's parameters ([`StaticFe`]); wall time; a
+//!    Pareto figure (error against time) and the observed order of convergence
+//!    `p = d ln(e) / d ln(dx)` (least squares over the cell sizes).
+//! 2. **Time step**: CFL factor 0.1..1.0 on the nu = 0 variant; error and the stability boundary
+//!    (the largest factor whose run stays bounded and static).
+//! 3. **Single point**: the closing path (`material-tests/closing.toml`) against increments per leg,
+//!    error of the end state against a fine run and wall time.
+//!
+//! `--quick` runs a reduced version (coarse cells, 1 simulated day, fewer variants) that the test
+//! suite runs; its checks (`Report::checks`) are asserted there.
+
+use crate::driver::{self, PointPath};
+use crate::material::Elastic;
+use crate::mpm::run::build;
+use crate::output::{ensure_dir, write_atomic, write_csv};
+use crate::plot::{Chart, Series, Style};
+use crate::reference::static_fe::StaticFe;
+use crate::reference::{rel_l2, sigma_yy_1d};
+use crate::scene::{Scene, load_scene_text};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+const CALC1: &str = include_str!("../mpm/schulkes-calc1.toml");
+const CALC1_NU0: &str = include_str!("../mpm/schulkes-calc1-nu0.toml");
+const CLOSING: &str = include_str!("../material-tests/closing.toml");
+
+/// The seed's wind stress over the ice thickness: the body force (Pa/m) of the static problem.
+fn body_force_y() -> f64 {
+    -0.0012 * 1.2 * 5.98 * 5.98 / 2.0
+}
+
+/// Errors of a validation run.
+#[derive(Debug, thiserror::Error)]
+pub enum ValidateError {
+    #[error(transparent)]
+    Spec(#[from] crate::error::SpecError),
+    #[error(transparent)]
+    Mpm(#[from] crate::mpm::MpmError),
+    #[error("single-point driver: {0}")]
+    Driver(String),
+    #[error("static FE reference: {0}")]
+    Reference(String),
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
+
+/// Options of `seaice validate`.
+#[derive(Clone, Debug)]
+pub struct ValidateOptions {
+    pub quick: bool,
+    pub out_dir: PathBuf,
+    /// Print progress lines on stderr.
+    pub verbose: bool,
+}
+
+/// One calc-1 run of the convergence study.
+#[derive(Clone, Debug)]
+pub struct Calc1Row {
+    pub cell: f64,
+    pub ppc: usize,
+    pub shape: String,
+    pub particles: usize,
+    pub steps: u64,
+    /// nu = 0 against the exact 1D solution.
+    pub err_nu0: f64,
+    /// Seed parameters against the static FE reference.
+    pub err_fe: f64,
+    /// Wall time of the two runs (s).
+    pub wall: f64,
+}
+
+/// One run of the time-step study.
+#[derive(Clone, Debug)]
+pub struct CflRow {
+    pub cfl: f64,
+    pub steps: u64,
+    pub err_nu0: Option<f64>,
+    pub max_speed: Option<f64>,
+    pub stable: bool,
+    pub note: String,
+}
+
+/// One run of the single-point increment study.
+#[derive(Clone, Debug)]
+pub struct PointRow {
+    pub increments: usize,
+    pub stress_err: f64,
+    pub ut_err: f64,
+    pub wall: f64,
+}
+
+/// The whole report.
+#[derive(Clone, Debug, Default)]
+pub struct Report {
+    pub calc1: Vec<Calc1Row>,
+    /// Observed order per (shape, ppc): `(shape, ppc, order vs exact nu = 0, order vs FE)`.
+    pub orders: Vec<(String, usize, f64, f64)>,
+    pub cfl: Vec<CflRow>,
+    pub point: Vec<PointRow>,
+    /// Checks that the quick version asserts: `(what, passed)`.
+    pub checks: Vec<(String, bool)>,
+    pub wall: f64,
+}
+
+fn scene_with(text: &str, name: &str, sets: &[String]) -> Result<Scene, ValidateError> {
+    let mut all: Vec<String> = vec![
+        "output.times=[]".into(),
+        "output.csv=false".into(),
+        "output.vtk=false".into(),
+        "output.figures=false".into(),
+    ];
+    all.extend_from_slice(sets);
+    Ok(load_scene_text(text, Path::new(name), &all)?)
+}
+
+/// Runs a scene to its end; returns sigma_yy per point with the point's initial position, the step
+/// count and the final max speed.
+fn run_syy(scene: &Scene) -> Result<(Vec<(f64, f64, f64)>, u64, f64), ValidateError> {
+    let mut m = build(scene, Some(1))?;
+    while m.time < scene.end {
+        let dt = m.stable_dt().min(scene.end - m.time);
+        m.step(dt)?;
+    }
+    let p = &m.particles;
+    let v = (0..p.len())
+        .map(|k| {
+            let i = p.id[k] as usize;
+            (scene.particles.x[i], scene.particles.y[i], p.stress[k].yy)
+        })
+        .collect();
+    Ok((v, m.counters.steps, m.max_speed()))
+}
+
+fn err_vs(values: &[(f64, f64, f64)], reference: impl Fn(f64, f64) -> f64) -> f64 {
+    let num: Vec<f64> = values.iter().map(|v| v.2).collect();
+    let r: Vec<f64> = values.iter().map(|v| reference(v.0, v.1)).collect();
+    rel_l2(&num, &r)
+}
+
+/// Least-squares slope of `ln e` against `ln h`.
+pub fn observed_order(h: &[f64], e: &[f64]) -> f64 {
+    let pts: Vec<(f64, f64)> = h
+        .iter()
+        .zip(e)
+        .filter(|(h, e)| **h > 0.0 && **e > 0.0)
+        .map(|(h, e)| (h.ln(), e.ln()))
+        .collect();
+    let n = pts.len() as f64;
+    if pts.len() < 2 {
+        return f64::NAN;
+    }
+    let (mx, my) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / n,
+        pts.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+/// Runs the studies and writes the report into `opts.out_dir`.
+pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
+    let t_all = Instant::now();
+    ensure_dir(&opts.out_dir)?;
+    let say = |s: String| {
+        if opts.verbose {
+            eprintln!("{s}");
+        }
+    };
+    let quick = opts.quick;
+    let end = if quick { 86400.0 } else { 259200.0 };
+    let end_set = format!("time.end={end}");
+    let mut rep = Report::default();
+
+    // 1. calc 1 convergence
+    let (fe_nx, fe_ny) = if quick { (40, 80) } else { (160, 320) };
+    let t = Instant::now();
+    let fe = StaticFe::solve(
+        25e3,
+        50e3,
+        fe_nx,
+        fe_ny,
+        Elastic::seed(),
+        [0.0, body_force_y()],
+    )
+    .map_err(ValidateError::Reference)?;
+    say(format!(
+        "static FE reference {fe_nx}x{fe_ny}: {:.2} s",
+        t.elapsed().as_secs_f64()
+    ));
+    let cells: &[f64] = if quick {
+        &[5000.0, 2500.0]
+    } else {
+        &[5000.0, 2500.0, 1250.0, 625.0]
+    };
+    let ppcs: &[usize] = if quick { &[1, 4] } else { &[1, 4, 9] };
+    let shapes: &[&str] = if quick {
+        &["linear"]
+    } else {
+        &["linear", "gimp", "bspline2"]
+    };
+    let by = body_force_y();
+    for &shape in shapes {
+        for &ppc in ppcs {
+            for &cell in cells {
+                let sets = vec![
+                    format!("grid.cell={cell}"),
+                    format!("ice.0.points_per_cell={ppc}"),
+                    format!("solver.shape=\"{shape}\""),
+                    end_set.clone(),
+                ];
+                let t = Instant::now();
+                let s0 = scene_with(CALC1_NU0, "mpm/schulkes-calc1-nu0.toml", &sets)?;
+                let (v0, steps, _) = run_syy(&s0)?;
+                let s1 = scene_with(CALC1, "mpm/schulkes-calc1.toml", &sets)?;
+                let (v1, _, _) = run_syy(&s1)?;
+                let row = Calc1Row {
+                    cell,
+                    ppc,
+                    shape: shape.into(),
+                    particles: v0.len(),
+                    steps,
+                    err_nu0: err_vs(&v0, |_, y| sigma_yy_1d(y, 50e3, by)),
+                    err_fe: err_vs(&v1, |x, y| fe.stress_at(x, y).yy),
+                    wall: t.elapsed().as_secs_f64(),
+                };
+                say(format!(
+                    "calc 1 {shape} ppc {ppc} cell {cell} m: err nu0 {:.4}, err FE {:.4}, {:.2} s",
+                    row.err_nu0, row.err_fe, row.wall
+                ));
+                rep.calc1.push(row);
+            }
+            let rows: Vec<&Calc1Row> = rep
+                .calc1
+                .iter()
+                .filter(|r| r.shape == shape && r.ppc == ppc)
+                .collect();
+            let h: Vec<f64> = rows.iter().map(|r| r.cell).collect();
+            let o0 = observed_order(&h, &rows.iter().map(|r| r.err_nu0).collect::<Vec<_>>());
+            let o1 = observed_order(&h, &rows.iter().map(|r| r.err_fe).collect::<Vec<_>>());
+            rep.orders.push((shape.into(), ppc, o0, o1));
+        }
+    }
+
+    // 2. time step
+    let cfls: Vec<f64> = if quick {
+        vec![0.25, 0.5, 1.0]
+    } else {
+        (1..=10).map(|k| k as f64 / 10.0).collect()
+    };
+    let cfl_cell = if quick { 5000.0 } else { 2500.0 };
+    for &cfl in &cfls {
+        let sets = vec![
+            format!("grid.cell={cfl_cell}"),
+            format!("time.cfl={cfl}"),
+            "time.end=86400".into(),
+        ];
+        let row = match scene_with(CALC1_NU0, "mpm/schulkes-calc1-nu0.toml", &sets)
+            .and_then(|s| run_syy(&s))
+        {
+            Ok((v, steps, vmax)) => {
+                let e = err_vs(&v, |_, y| sigma_yy_1d(y, 50e3, by));
+                let stable = e.is_finite() && e < 0.5 && vmax < 1e-3;
+                CflRow {
+                    cfl,
+                    steps,
+                    err_nu0: Some(e),
+                    max_speed: Some(vmax),
+                    stable,
+                    note: String::new(),
+                }
+            }
+            Err(e) => CflRow {
+                cfl,
+                steps: 0,
+                err_nu0: None,
+                max_speed: None,
+                stable: false,
+                note: e.to_string(),
+            },
+        };
+        say(format!(
+            "cfl {cfl}: stable {} err {:?}",
+            row.stable, row.err_nu0
+        ));
+        rep.cfl.push(row);
+    }
+
+    // 3. single point, closing path
+    let base = PointPath::parse(CLOSING, Path::new("material-tests/closing.toml"))?;
+    let with = |n: usize| {
+        let mut p = base.clone();
+        for l in &mut p.legs {
+            l.steps = n;
+        }
+        p
+    };
+    let n_ref = if quick { 3000 } else { 10000 };
+    let fine = *driver::run(&with(n_ref))
+        .map_err(|e| ValidateError::Driver(e.to_string()))?
+        .last()
+        .expect("a history has its initial row");
+    let scale = fine.state.stress.max_abs();
+    let incs: &[usize] = if quick {
+        &[10, 100, 1000]
+    } else {
+        &[10, 30, 100, 300, 1000, 3000]
+    };
+    for &n in incs {
+        let t = Instant::now();
+        let h = driver::run(&with(n)).map_err(|e| ValidateError::Driver(e.to_string()))?;
+        let wall = t.elapsed().as_secs_f64();
+        let end = h.last().expect("a history has its initial row");
+        rep.point.push(PointRow {
+            increments: n,
+            stress_err: (end.state.stress - fine.state.stress).max_abs() / scale,
+            ut_err: (end.state.cracks[0].ut - fine.state.cracks[0].ut).abs()
+                / fine.state.cracks[0].ut.abs().max(1e-300),
+            wall,
+        });
+    }
+
+    // checks (asserted by the test suite on the quick version)
+    // 1 point per cell is not a convergent discretisation with linear shape functions (one point
+    // cannot see the cell's hourglass mode), so the order is checked at 4 points per cell
+    let lin: Vec<&(String, usize, f64, f64)> = rep
+        .orders
+        .iter()
+        .filter(|o| o.0 == "linear" && o.1 == 4)
+        .collect();
+    for o in &lin {
+        rep.checks.push((
+            format!(
+                "observed order of calc 1 (linear, {} ppc) vs exact nu = 0 is positive: {:.2}",
+                o.1, o.2
+            ),
+            o.2 > 0.0,
+        ));
+    }
+    let finest = rep
+        .calc1
+        .iter()
+        .filter(|r| r.shape == "linear" && r.ppc == 4)
+        .min_by(|a, b| a.cell.total_cmp(&b.cell))
+        .map(|r| (r.cell, r.err_nu0, r.err_fe));
+    if let Some((cell, e0, e1)) = finest {
+        let bound = 0.03 * cell / 2500.0;
+        rep.checks.push((format!("finest linear 4-ppc error vs exact nu = 0 at {cell} m cells below {bound:.3}: {e0:.4}"), e0 < bound));
+        rep.checks.push((
+            format!(
+                "finest linear 4-ppc error vs FE at {cell} m cells below {:.3}: {e1:.4}",
+                bound * 1.25
+            ),
+            e1 < bound * 1.25,
+        ));
+    }
+    rep.checks.push((
+        "time step: the CFL factor 0.5 is stable".into(),
+        rep.cfl
+            .iter()
+            .any(|r| (r.cfl - 0.5).abs() < 1e-12 && r.stable),
+    ));
+    let pe: Vec<f64> = rep.point.iter().map(|r| r.ut_err).collect();
+    let pe_txt: Vec<String> = pe.iter().map(|e| format!("{e:.2e}")).collect();
+    rep.checks.push((
+        format!(
+            "single point: the closing path's u_t error decreases with increments: {}",
+            pe_txt.join(", ")
+        ),
+        pe.windows(2).all(|w| w[1] < w[0]),
+    ));
+    rep.wall = t_all.elapsed().as_secs_f64();
+    write_report(&rep, opts)?;
+    Ok(rep)
+}
+
+fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateError> {
+    let dir = &opts.out_dir;
+    write_csv(
+        &dir.join("calc1_convergence.csv"),
+        &[
+            "cell_m",
+            "ppc",
+            "shape",
+            "particles",
+            "steps",
+            "err_nu0_exact",
+            "err_seed_fe",
+            "wall_s",
+        ],
+        rep.calc1.iter().map(|r| {
+            let shape = match r.shape.as_str() {
+                "linear" => 0.0,
+                "gimp" => 1.0,
+                _ => 2.0,
+            };
+            vec![
+                r.cell,
+                r.ppc as f64,
+                shape,
+                r.particles as f64,
+                r.steps as f64,
+                r.err_nu0,
+                r.err_fe,
+                r.wall,
+            ]
+        }),
+    )?;
+    // Pareto: error against wall time, one series per shape and ppc
+    let mut pareto = Chart::new(
+        "Calc 1: error against wall time (nu = 0, exact 1D)",
+        "wall time of the run pair (s)",
+        "relative L2 error of sigma_yy",
+    );
+    let mut conv = Chart::new(
+        "Calc 1: error against cell size",
+        "cell size (m)",
+        "relative L2 error of sigma_yy",
+    );
+    pareto.log_x = true;
+    pareto.log_y = true;
+    conv.log_x = true;
+    conv.log_y = true;
+    for (shape, ppc, o0, o1) in &rep.orders {
+        let rows: Vec<&Calc1Row> = rep
+            .calc1
+            .iter()
+            .filter(|r| &r.shape == shape && r.ppc == *ppc)
+            .collect();
+        pareto.series.push(Series {
+            label: format!("{shape}, {ppc} ppc"),
+            points: rows.iter().map(|r| (r.wall, r.err_nu0)).collect(),
+            style: Style::LinePoints,
+        });
+        conv.series.push(Series {
+            label: format!("{shape}, {ppc} ppc vs exact nu=0 (order {o0:.2})"),
+            points: rows.iter().map(|r| (r.cell, r.err_nu0)).collect(),
+            style: Style::LinePoints,
+        });
+        conv.series.push(Series {
+            label: format!("{shape}, {ppc} ppc vs FE (order {o1:.2})"),
+            points: rows.iter().map(|r| (r.cell, r.err_fe)).collect(),
+            style: Style::Dashed,
+        });
+    }
+    pareto.size = (900, 650);
+    conv.size = (900, 650);
+    pareto.save(&dir.join("calc1_pareto.svg"))?;
+    conv.save(&dir.join("calc1_convergence.svg"))?;
+    let mut cflc = Chart::new(
+        "Time step: error against CFL factor (calc 1, nu = 0, 1 day)",
+        "CFL factor",
+        "relative L2 error of sigma_yy",
+    );
+    cflc.series.push(Series::line_points(
+        "stable runs",
+        rep.cfl
+            .iter()
+            .filter(|r| r.stable)
+            .filter_map(|r| r.err_nu0.map(|e| (r.cfl, e)))
+            .collect(),
+    ));
+    cflc.save(&dir.join("cfl.svg"))?;
+    let mut pc = Chart::new(
+        "Single point: closing path against increments per leg",
+        "increments per leg",
+        "relative error of the end state",
+    );
+    pc.log_x = true;
+    pc.log_y = true;
+    pc.series.push(Series::line_points(
+        "stress (max-norm / max |sigma|)",
+        rep.point
+            .iter()
+            .map(|r| (r.increments as f64, r.stress_err))
+            .collect(),
+    ));
+    pc.series.push(Series::line_points(
+        "u_t of the closed lead",
+        rep.point
+            .iter()
+            .map(|r| (r.increments as f64, r.ut_err))
+            .collect(),
+    ));
+    pc.save(&dir.join("point_increments.svg"))?;
+
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# seaice validation report{}\n",
+        if opts.quick { " (quick)" } else { "" }
+    );
+    let _ = writeln!(
+        md,
+        "Regenerated from scratch by `seaice validate{}` in {:.1} s (release build, one thread per run).\n",
+        if opts.quick { " --quick" } else { "" },
+        rep.wall
+    );
+    let _ = writeln!(md, "## Checks\n");
+    for (what, ok) in &rep.checks {
+        let _ = writeln!(md, "- [{}] {what}", if *ok { "x" } else { " " });
+    }
+    let _ = writeln!(md, "\n## Calc 1 convergence\n");
+    let _ = writeln!(
+        md,
+        "Relative L2 error of sigma_yy over all points at {} day(s), reference at the points' initial positions: (a) the nu = 0 variant against the exact 1D solution, (b) the seed's parameters against the static plane-stress FE reference. Figures: `calc1_convergence.svg`, `calc1_pareto.svg`; table: `calc1_convergence.csv` (shape 0 = linear, 1 = gimp, 2 = bspline2).\n",
+        if opts.quick { 1 } else { 3 }
+    );
+    let _ = writeln!(
+        md,
+        "| shape | ppc | cell (m) | points | steps | (a) err nu=0 | (b) err vs FE | wall (s) |\n|---|---|---|---|---|---|---|---|"
+    );
+    for r in &rep.calc1 {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {:.4} | {:.4} | {:.3} |",
+            r.shape, r.ppc, r.cell, r.particles, r.steps, r.err_nu0, r.err_fe, r.wall
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nObserved order of convergence (least-squares slope of ln e against ln dx):\n\n| shape | ppc | order (a) | order (b) |\n|---|---|---|---|"
+    );
+    for (s, p, a, b) in &rep.orders {
+        let _ = writeln!(md, "| {s} | {p} | {a:.2} | {b:.2} |");
+    }
+    let _ = writeln!(
+        md,
+        "\n## Time step\n\nCalc 1 (nu = 0) at {} m cells, 1 day; stable = bounded, error < 0.5 and static (max |v| < 1e-3 m/s). Figure: `cfl.svg`.\n",
+        if opts.quick { 5000 } else { 2500 }
+    );
+    let _ = writeln!(
+        md,
+        "| CFL factor | steps | err nu=0 | max abs v (m/s) | stable | note |\n|---|---|---|---|---|---|"
+    );
+    for r in &rep.cfl {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} |",
+            r.cfl,
+            r.steps,
+            r.err_nu0
+                .map(|e| format!("{e:.4}"))
+                .unwrap_or_else(|| "-".into()),
+            r.max_speed
+                .map(|e| format!("{e:.2e}"))
+                .unwrap_or_else(|| "-".into()),
+            if r.stable { "yes" } else { "no" },
+            r.note
+        );
+    }
+    let boundary = rep
+        .cfl
+        .iter()
+        .filter(|r| r.stable)
+        .map(|r| r.cfl)
+        .fold(f64::NAN, f64::max);
+    let _ = writeln!(md, "\nLargest stable CFL factor tried: {boundary}.\n");
+    let _ = writeln!(
+        md,
+        "## Single point: closing path\n\n`material-tests/closing.toml` (Table 3, L = 625 m) with n increments per leg against n = {} per leg. Figure: `point_increments.svg`.\n",
+        if opts.quick { 3000 } else { 10000 }
+    );
+    let _ = writeln!(
+        md,
+        "| increments per leg | stress error | u_t error | wall (ms) |\n|---|---|---|---|"
+    );
+    for r in &rep.point {
+        let _ = writeln!(
+            md,
+            "| {} | {:.3e} | {:.3e} | {:.3} |",
+            r.increments,
+            r.stress_err,
+            r.ut_err,
+            r.wall * 1e3
+        );
+    }
+    write_atomic(&dir.join("report.md"), md.as_bytes())?;
+    Ok(())
+}
