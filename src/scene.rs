@@ -135,6 +135,11 @@ pub struct WindSpec {
     pub air_density: Option<f64>,
     pub drag_coefficient: Option<f64>,
     pub turning_angle_deg: Option<f64>,
+    /// Time (s) at which the wind reverses (`velocity` becomes `-velocity`).
+    pub reverse_at: Option<f64>,
+    /// Piecewise-constant wind: `[[t, vx, vy], ...]` (s, m/s, m/s), increasing `t`: from `t` on the
+    /// wind is `(vx, vy)`; before the first entry it is `velocity`.
+    pub schedule: Option<Vec<[f64; 3]>>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -214,6 +219,9 @@ pub struct Scene {
     pub output: OutputConfig,
     /// Ice regions as given (m): `(x0, x1, y0, y1)`.
     pub regions: Vec<[f64; 4]>,
+    /// Changes of the wind: from time `t` (s) on, the wind stress is the paired value (N/m2);
+    /// before the first, `forcing.wind_stress`. Empty: constant wind (costs nothing).
+    pub wind_schedule: Vec<(f64, [f64; 2])>,
 }
 
 /// Sets `key` (dotted path) in `root` to `raw` parsed as TOML (or a string).
@@ -459,6 +467,7 @@ impl Scene {
 
         // forcing
         let mut forcing = Forcing::NONE;
+        let mut wind_schedule: Vec<(f64, [f64; 2])> = Vec::new();
         if let Some(w) = &s.forcing.wind {
             let v = [
                 finite(f, "forcing.wind.velocity[0]", w.velocity[0])?,
@@ -477,6 +486,35 @@ impl Scene {
             )?
             .to_radians();
             forcing.wind_stress = Forcing::wind_stress(c_a, rho_a, v, alpha);
+            if w.reverse_at.is_some() && w.schedule.is_some() {
+                return Err(SpecError::value(
+                    f,
+                    "forcing.wind.reverse_at",
+                    w.reverse_at.unwrap_or(0.0),
+                    "give either reverse_at or schedule, not both",
+                ));
+            }
+            if let Some(t) = w.reverse_at {
+                let t = positive(f, "forcing.wind.reverse_at", t)?;
+                wind_schedule.push((t, Forcing::wind_stress(c_a, rho_a, [-v[0], -v[1]], alpha)));
+            }
+            if let Some(sch) = &w.schedule {
+                let mut last = f64::NEG_INFINITY;
+                for (i, e) in sch.iter().enumerate() {
+                    let key = format!("forcing.wind.schedule[{i}]");
+                    if !(e.iter().all(|x| x.is_finite()) && e[0] >= 0.0 && e[0] > last) {
+                        return Err(SpecError::value(
+                            f,
+                            &key,
+                            format!("{e:?}"),
+                            "[t, vx, vy] (s, m/s, m/s), finite, t >= 0 and increasing",
+                        ));
+                    }
+                    last = e[0];
+                    wind_schedule
+                        .push((e[0], Forcing::wind_stress(c_a, rho_a, [e[1], e[2]], alpha)));
+                }
+            }
         }
         if let Some(w) = &s.forcing.water {
             let rho_w = non_negative(f, "forcing.water.density", w.density.unwrap_or(1026.0))?;
@@ -802,6 +840,7 @@ impl Scene {
             end,
             output,
             regions,
+            wind_schedule,
         })
     }
 

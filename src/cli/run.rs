@@ -1,9 +1,15 @@
-//! `seaice run [SCENE] [--set KEY=VALUE ...] [--out DIR] [--threads N] [--quiet]`.
+//! `seaice run [SCENE] [--set KEY=VALUE ...] [--out DIR] [--threads N] [--quiet]
+//! [--checkpoint-every N] [--resume DIR]`.
+//!
+//! Ctrl-C (SIGINT) or SIGTERM during a run writes a checkpoint into the output directory and exits
+//! with status 130 and a one-line message; `seaice run --resume DIR` continues it.
 
 use anyhow::Context;
-use seaice::mpm::run::{RunOptions, run};
-use seaice::scene::{CALC2_SCENE, CALC2_SCENE_NAME, load_scene, load_scene_text};
-use std::path::PathBuf;
+use seaice::mpm::checkpoint::{self, Checkpoint, SceneSource};
+use seaice::mpm::run::{RunControl, RunOptions, run_with};
+use seaice::scene::{CALC2_SCENE, CALC2_SCENE_NAME, load_scene_text};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(clap::Args, Debug, Default)]
 pub struct RunArgs {
@@ -12,7 +18,7 @@ pub struct RunArgs {
     /// Override a scene key: dotted path = TOML value, e.g. `--set grid.cell=1250 --set time.cfl=0.4`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Output directory (default: out/<scene name>).
+    /// Output directory (default: out/<scene name>; with --resume, the resumed directory).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Threads (0 = automatic); overrides solver.threads.
@@ -21,22 +27,87 @@ pub struct RunArgs {
     /// No progress bar and no summary on stdout.
     #[arg(long)]
     pub quiet: bool,
+    /// Write a checkpoint (checkpoint.bin, atomically) into the output directory every N steps.
+    #[arg(long, value_name = "N")]
+    pub checkpoint_every: Option<u64>,
+    /// Continue the run whose checkpoint.bin is in DIR (scene and overrides come from the checkpoint).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "set"])]
+    pub resume: Option<PathBuf>,
+}
+
+/// Set by SIGINT / SIGTERM.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+fn install_handlers() {
+    let h = on_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
+    // SAFETY: the handler only stores to an atomic (async-signal-safe).
+    unsafe {
+        libc::signal(libc::SIGINT, h);
+        libc::signal(libc::SIGTERM, h);
+    }
 }
 
 pub fn main(a: RunArgs) -> anyhow::Result<()> {
-    let scene = match &a.scene {
-        Some(p) => load_scene(p, &a.set)?,
-        None => load_scene_text(CALC2_SCENE, std::path::Path::new(CALC2_SCENE_NAME), &a.set)?,
+    if a.checkpoint_every == Some(0) {
+        anyhow::bail!("--checkpoint-every = 0: must be >= 1 step");
+    }
+    let (source, resume) = match &a.resume {
+        Some(dir) => {
+            let ck = Checkpoint::read(&dir.join(checkpoint::FILE_NAME))?;
+            (ck.scene.clone(), Some(ck))
+        }
+        None => match &a.scene {
+            Some(p) => (
+                SceneSource {
+                    file: p.display().to_string(),
+                    text: seaice::error::read_text(p)?,
+                    overrides: a.set.clone(),
+                },
+                None,
+            ),
+            None => (
+                SceneSource {
+                    file: CALC2_SCENE_NAME.to_string(),
+                    text: CALC2_SCENE.to_string(),
+                    overrides: a.set.clone(),
+                },
+                None,
+            ),
+        },
     };
-    let out_dir = a.out.clone().unwrap_or_else(|| scene.default_out_dir());
+    let scene = load_scene_text(&source.text, Path::new(&source.file), &source.overrides)?;
+    let out_dir = a
+        .out
+        .clone()
+        .or_else(|| a.resume.clone())
+        .unwrap_or_else(|| scene.default_out_dir());
     let opts = RunOptions {
         out_dir: out_dir.clone(),
         progress: !a.quiet,
         write: true,
         threads: a.threads,
     };
-    let (_, s) = run(&scene, &opts)
-        .with_context(|| format!("run of scene {} ({})", scene.name, scene.file))?;
+    install_handlers();
+    let ctl = RunControl {
+        source: Some(source),
+        checkpoint_every: a.checkpoint_every,
+        resume,
+        stop: Some(&STOP),
+    };
+    let (_, s) = match run_with(&scene, &opts, &ctl) {
+        Ok(r) => r,
+        Err(e @ seaice::mpm::run::RunError::Interrupted { .. }) => {
+            eprintln!("error: run of scene {} ({}) {e}", scene.name, scene.file);
+            std::process::exit(130);
+        }
+        Err(e) => {
+            return Err(e).with_context(|| format!("run of scene {} ({})", scene.name, scene.file));
+        }
+    };
     if !a.quiet {
         println!(
             "{}: {} points, {} steps (dt {:.3}..{:.3} s, mean {:.3} s), {:.0} s simulated in {:.3} s wall ({:.3e} particle-steps/s on {} thread(s)); max |v| {:.3e} m/s; outputs in {}",

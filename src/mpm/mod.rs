@@ -5,8 +5,10 @@
 //! - [`particles`]: material points, struct-of-arrays;
 //! - [`forcing`]: wind, water drag, Coriolis, tilt, ocean current; implicit nodal integration;
 //! - [`solver`]: the step (USL / USF / MUSL), CFL step, parallel deterministic P2G;
+//! - [`checkpoint`]: checkpoint files (bitwise resume);
 //! - [`run`]: time loop, snapshots, checkpoints, summary.
 
+pub mod checkpoint;
 pub mod forcing;
 pub mod grid;
 pub mod leads;

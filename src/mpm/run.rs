@@ -1,6 +1,7 @@
 //! Time loop of a scene: CFL steps landing exactly on the snapshot times, snapshots, in-memory
 //! checkpoints (written if a later step fails, so no output holds a NaN), progress bar, summary.
 
+use super::checkpoint::{self, Checkpoint, LoopState, SceneSource};
 use super::particles::Particles;
 use super::snapshot;
 use super::solver::{Mpm, MpmError};
@@ -8,7 +9,21 @@ use crate::output::{ensure_dir, write_atomic};
 use crate::scene::Scene;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
+
+/// Checkpoint files, resuming and interruption of a run (all off by default).
+#[derive(Clone, Debug, Default)]
+pub struct RunControl<'a> {
+    /// The scene's source, stored in checkpoint files (required with `checkpoint_every` or `stop`).
+    pub source: Option<SceneSource>,
+    /// Write `checkpoint.bin` into the output directory every this many steps.
+    pub checkpoint_every: Option<u64>,
+    /// Continue from this checkpoint instead of the scene's initial state.
+    pub resume: Option<Checkpoint>,
+    /// Checked after every step: when set, write a checkpoint and stop ([`RunError::Interrupted`]).
+    pub stop: Option<&'a AtomicBool>,
+}
 
 /// How to run.
 #[derive(Clone, Debug)]
@@ -61,6 +76,17 @@ pub enum RunError {
         error: MpmError,
         last_good: Option<String>,
     },
+    #[error(
+        "interrupted at step {step} (t = {time} s){}",
+        match .checkpoint { Some(p) => format!("; checkpoint written to {p}: continue with `seaice run --resume {}`", Path::new(p).parent().map(|d| d.display().to_string()).unwrap_or_default()), None => String::new() }
+    )]
+    Interrupted {
+        step: u64,
+        time: f64,
+        checkpoint: Option<String>,
+    },
+    #[error(transparent)]
+    Checkpoint(#[from] checkpoint::CheckpointError),
     #[error(transparent)]
     Io(#[from] std::io::Error),
 }
@@ -165,6 +191,26 @@ fn write_leads(dir: &Path, rows: &[super::leads::LeadStats], u0: f64) -> std::io
 
 /// Runs `scene` to its end time.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError> {
+    run_with(scene, opts, &RunControl::default())
+}
+
+/// The wind stress (N/m2) of the scene at time `t` (s): the last schedule entry at or before `t`.
+fn wind_at(scene: &Scene, t: f64) -> [f64; 2] {
+    let mut w = scene.forcing.wind_stress;
+    for &(ts, ws) in &scene.wind_schedule {
+        if ts <= t {
+            w = ws;
+        }
+    }
+    w
+}
+
+/// Runs `scene` to its end time with checkpoint files, resuming or interruption (`ctl`).
+pub fn run_with(
+    scene: &Scene,
+    opts: &RunOptions,
+    ctl: &RunControl,
+) -> Result<(Mpm, Summary), RunError> {
     let t_start = Instant::now();
     let mut mpm = build(scene, opts.threads).map_err(|error| RunError::Mpm {
         error,
@@ -176,7 +222,34 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
     let times = &scene.output.times;
     let mut next = 0;
     let mut snaps = Vec::new();
-    while next < times.len() && times[next] <= 0.0 {
+    let mut lead_rows = Vec::new();
+    let resumed = ctl.resume.is_some();
+    if let Some(ck) = &ctl.resume {
+        ck.restore_into(&mut mpm).map_err(|error| RunError::Mpm {
+            error,
+            last_good: None,
+        })?;
+        next = ck.run.next_snapshot.min(times.len());
+        snaps = ck.run.snapshots.clone();
+        lead_rows = ck.run.lead_rows.clone();
+    }
+    mpm.forcing.wind_stress = wind_at(scene, mpm.time);
+    let ckpt_path = opts.out_dir.join(checkpoint::FILE_NAME);
+    let source = ctl.source.clone().unwrap_or_default();
+    let write_ckpt =
+        |mpm: &Mpm, next: usize, snaps: &[String], rows: &[super::leads::LeadStats]| {
+            Checkpoint::of(
+                mpm,
+                &source,
+                &LoopState {
+                    next_snapshot: next,
+                    snapshots: snaps.to_vec(),
+                    lead_rows: rows.to_vec(),
+                },
+            )
+            .write(&ckpt_path)
+        };
+    while !resumed && next < times.len() && times[next] <= 0.0 {
         if opts.write {
             snaps.push(write_snapshot(
                 &opts.out_dir,
@@ -206,12 +279,15 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
     let mut step_secs = 0.0;
     let end = scene.end;
     let lead_u0 = decohesive_u0(scene);
-    let mut lead_rows = Vec::new();
-    if lead_u0.is_some() {
+    if lead_u0.is_some() && !resumed {
         lead_rows.push(super::leads::lead_stats(&mpm.particles, mpm.time));
     }
     while mpm.time < end {
-        let target = if next < times.len() { times[next] } else { end };
+        let mut target = if next < times.len() { times[next] } else { end };
+        // land exactly on the next change of the wind
+        if let Some(&(ts, _)) = scene.wind_schedule.iter().find(|e| e.0 > mpm.time) {
+            target = target.min(ts);
+        }
         let rem = target - mpm.time;
         let mut dt = mpm.stable_dt();
         let lands = dt >= rem;
@@ -248,6 +324,9 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
         }
         if lands {
             mpm.time = target;
+            if !scene.wind_schedule.is_empty() {
+                mpm.forcing.wind_stress = wind_at(scene, mpm.time);
+            }
         }
         let steps = mpm.counters.steps;
         if lead_u0.is_some() && (steps % LEADS_EVERY == 0 || lands) {
@@ -257,7 +336,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
             ckpt.copy_from(&mpm.particles);
             ckpt_time = mpm.time;
         }
-        if lands && next < times.len() {
+        if lands && next < times.len() && times[next] <= mpm.time {
             if opts.write {
                 snaps.push(write_snapshot(
                     &opts.out_dir,
@@ -274,6 +353,31 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
         {
             b.set_position(mpm.time.min(end) as u64);
             b.set_message(format!("step {steps}, dt {dt:.2} s"));
+        }
+        if opts.write
+            && let Some(every) = ctl.checkpoint_every
+            && steps % every == 0
+            && mpm.time < end
+        {
+            write_ckpt(&mpm, next, &snaps, &lead_rows)?;
+        }
+        if let Some(flag) = ctl.stop
+            && flag.load(Ordering::SeqCst)
+        {
+            if let Some(b) = &bar {
+                b.abandon();
+            }
+            let checkpoint = if opts.write {
+                write_ckpt(&mpm, next, &snaps, &lead_rows)?;
+                Some(ckpt_path.display().to_string())
+            } else {
+                None
+            };
+            return Err(RunError::Interrupted {
+                step: steps,
+                time: mpm.time,
+                checkpoint,
+            });
         }
     }
     if let Some(b) = &bar {

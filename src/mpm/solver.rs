@@ -302,7 +302,7 @@ pub fn advance_state(
 }
 
 /// Counters of a run.
-#[derive(Copy, Clone, Debug, Default, Serialize)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Counters {
     pub steps: u64,
     pub particle_steps: u64,
@@ -311,6 +311,21 @@ pub struct Counters {
     pub dt_sum: f64,
     pub removed: usize,
     pub sorts: u64,
+}
+
+/// Solver state of a model beyond its points ([`Mpm::solver_state`], [`Mpm::restore`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverState {
+    pub time: f64,
+    pub counters: Counters,
+    /// Largest point speed after the last step (m/s): enters the next CFL step.
+    pub vmax: f64,
+    /// Mass guard (kg) fixed at setup from the smallest point mass.
+    pub mtol: f64,
+    pub needs_sort: bool,
+    pub band_rows: usize,
+    /// First point of each band, and the point count.
+    pub bands: Vec<usize>,
 }
 
 /// An MPM model ready to step.
@@ -777,6 +792,62 @@ impl Mpm {
         if out.moved {
             self.needs_sort = true;
         }
+        Ok(())
+    }
+
+    /// The solver state beyond the particles (for checkpoints): what a resumed model needs to
+    /// continue bitwise identically (time, counters, CFL speed, mass guard, sort order/bands).
+    pub fn solver_state(&self) -> SolverState {
+        SolverState {
+            time: self.time,
+            counters: self.counters,
+            vmax: self.vmax,
+            mtol: self.mtol,
+            needs_sort: self.needs_sort,
+            band_rows: self.band_rows,
+            bands: self.bands.clone(),
+        }
+    }
+
+    /// Replaces the points and the solver state by a checkpoint's (see [`Mpm::solver_state`]).
+    /// The model must have been built from the same scene (same grid and bands).
+    pub fn restore(&mut self, mut particles: Particles, st: SolverState) -> Result<(), MpmError> {
+        if st.band_rows != self.band_rows || st.bands.len() != self.bands.len() {
+            return Err(MpmError::Setup(format!(
+                "checkpoint bands ({} of {} rows) do not match the scene's ({} of {} rows)",
+                st.bands.len().saturating_sub(1),
+                st.band_rows,
+                self.bands.len() - 1,
+                self.band_rows
+            )));
+        }
+        let n = particles.len();
+        if n == 0 || st.bands.last() != Some(&n) || st.bands.windows(2).any(|w| w[0] > w[1]) {
+            return Err(MpmError::Setup(
+                "checkpoint bands are inconsistent with its points".into(),
+            ));
+        }
+        for p in 0..n {
+            if !self.grid.contains(particles.x[p], particles.y[p])
+                || particles.mat[p] as usize >= self.materials.len()
+            {
+                return Err(MpmError::Setup(format!(
+                    "checkpoint point {} at ({}, {}) m is outside the grid or names an unknown material",
+                    particles.id[p], particles.x[p], particles.y[p]
+                )));
+            }
+        }
+        if self.cfg.order == UpdateOrder::Musl {
+            particles.gvx.resize(n, 0.0);
+            particles.gvy.resize(n, 0.0);
+        }
+        self.particles = particles;
+        self.time = st.time;
+        self.counters = st.counters;
+        self.vmax = st.vmax;
+        self.mtol = st.mtol;
+        self.needs_sort = st.needs_sort;
+        self.bands = st.bands;
         Ok(())
     }
 

@@ -1,0 +1,396 @@
+//! Checkpoint files of a run (`seaice run --checkpoint-every N`, `seaice run --resume DIR`).
+//!
+//! A checkpoint holds everything a resumed run needs to continue to a result bitwise identical to
+//! an uninterrupted one: the scene (its text, file name and `--set` overrides, so the resumed run
+//! validates exactly the same scene), every particle array in its current order, the simulated time,
+//! the step counters and dt statistics, the solver state (CFL speed of the last step, mass guard,
+//! sort order and bands), and the run loop's own state (next snapshot, snapshots written, the
+//! rows of `leads.csv` so far).
+//!
+//! Format: raw little-endian bytes (f64 as their IEEE bits, so every value round-trips exactly,
+//! NaN and infinity included): the magic `SEAICE-CKPT`, a format version (u32), then the fields in
+//! a fixed order; strings and arrays are prefixed by their length (u64). The file is written
+//! atomically ([`crate::output::write_atomic`]): a reader sees the previous checkpoint or the new
+//! one, never a half-written file.
+
+use super::leads::LeadStats;
+use super::particles::Particles;
+use super::solver::{Counters, Mpm, SolverState};
+use crate::material::{Crack, MAX_CRACKS};
+use crate::output::write_atomic;
+use crate::tensor::Sym2;
+use std::path::Path;
+
+/// File name of the checkpoint in a run's output directory.
+pub const FILE_NAME: &str = "checkpoint.bin";
+const MAGIC: &[u8; 11] = b"SEAICE-CKPT";
+const VERSION: u32 = 1;
+
+/// Where the scene of a run came from (stored in its checkpoints).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct SceneSource {
+    /// The name used in messages and to anchor relative material paths.
+    pub file: String,
+    /// The scene's TOML text.
+    pub text: String,
+    /// `--set KEY=VALUE` overrides, in order.
+    pub overrides: Vec<String>,
+}
+
+/// State of the run loop (beyond the model).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct LoopState {
+    /// Index of the next snapshot time.
+    pub next_snapshot: usize,
+    /// Tags of the snapshots written so far.
+    pub snapshots: Vec<String>,
+    /// Rows of `leads.csv` so far.
+    pub lead_rows: Vec<LeadStats>,
+}
+
+/// A checkpoint: scene, model state and loop state.
+#[derive(Clone, Debug)]
+pub struct Checkpoint {
+    pub scene: SceneSource,
+    pub particles: Particles,
+    pub solver: SolverState,
+    pub run: LoopState,
+}
+
+/// A checkpoint file that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("cannot read checkpoint {file}: {source}")]
+    Io {
+        file: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("checkpoint {file}: {message}")]
+    Format { file: String, message: String },
+}
+
+struct W(Vec<u8>);
+impl W {
+    fn u8(&mut self, v: u8) {
+        self.0.push(v)
+    }
+    fn u16(&mut self, v: u16) {
+        self.0.extend_from_slice(&v.to_le_bytes())
+    }
+    fn u32(&mut self, v: u32) {
+        self.0.extend_from_slice(&v.to_le_bytes())
+    }
+    fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes())
+    }
+    fn f64(&mut self, v: f64) {
+        self.u64(v.to_bits())
+    }
+    fn str(&mut self, s: &str) {
+        self.u64(s.len() as u64);
+        self.0.extend_from_slice(s.as_bytes());
+    }
+    fn f64s(&mut self, v: &[f64]) {
+        self.u64(v.len() as u64);
+        for &x in v {
+            self.f64(x)
+        }
+    }
+}
+
+struct R<'a> {
+    b: &'a [u8],
+    at: usize,
+}
+type Res<T> = Result<T, String>;
+impl R<'_> {
+    fn take(&mut self, n: usize) -> Res<&[u8]> {
+        if self.b.len() - self.at < n {
+            return Err(format!("truncated at byte {} (needs {n} more)", self.at));
+        }
+        let s = &self.b[self.at..self.at + n];
+        self.at += n;
+        Ok(s)
+    }
+    fn u8(&mut self) -> Res<u8> {
+        Ok(self.take(1)?[0])
+    }
+    fn u16(&mut self) -> Res<u16> {
+        Ok(u16::from_le_bytes(
+            self.take(2)?.try_into().unwrap_or([0; 2]),
+        ))
+    }
+    fn u32(&mut self) -> Res<u32> {
+        Ok(u32::from_le_bytes(
+            self.take(4)?.try_into().unwrap_or([0; 4]),
+        ))
+    }
+    fn u64(&mut self) -> Res<u64> {
+        Ok(u64::from_le_bytes(
+            self.take(8)?.try_into().unwrap_or([0; 8]),
+        ))
+    }
+    fn f64(&mut self) -> Res<f64> {
+        Ok(f64::from_bits(self.u64()?))
+    }
+    /// A length that fits in the rest of the file at `each` bytes per element.
+    fn len(&mut self, each: usize) -> Res<usize> {
+        let n = self.u64()?;
+        let rest = (self.b.len() - self.at) as u64;
+        if n.saturating_mul(each.max(1) as u64) > rest {
+            return Err(format!("length {n} at byte {} exceeds the file", self.at));
+        }
+        Ok(n as usize)
+    }
+    fn str(&mut self) -> Res<String> {
+        let n = self.len(1)?;
+        String::from_utf8(self.take(n)?.to_vec()).map_err(|_| "a string is not UTF-8".into())
+    }
+    fn f64s(&mut self) -> Res<Vec<f64>> {
+        let n = self.len(8)?;
+        (0..n).map(|_| self.f64()).collect()
+    }
+}
+
+impl Checkpoint {
+    /// The checkpoint of `mpm` in its run.
+    pub fn of(mpm: &Mpm, scene: &SceneSource, run: &LoopState) -> Checkpoint {
+        let mut particles = Particles::default();
+        particles.copy_from(&mpm.particles);
+        Checkpoint {
+            scene: scene.clone(),
+            particles,
+            solver: mpm.solver_state(),
+            run: run.clone(),
+        }
+    }
+
+    /// Serialises to bytes.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let p = &self.particles;
+        let mut w = W(Vec::with_capacity(
+            256 + p.len() * (14 * 8 + MAX_CRACKS * 40),
+        ));
+        w.0.extend_from_slice(MAGIC);
+        w.u32(VERSION);
+        w.str(&self.scene.file);
+        w.str(&self.scene.text);
+        w.u64(self.scene.overrides.len() as u64);
+        for o in &self.scene.overrides {
+            w.str(o);
+        }
+        let s = &self.solver;
+        w.f64(s.time);
+        let c = &s.counters;
+        w.u64(c.steps);
+        w.u64(c.particle_steps);
+        w.f64(c.dt_min);
+        w.f64(c.dt_max);
+        w.f64(c.dt_sum);
+        w.u64(c.removed as u64);
+        w.u64(c.sorts);
+        w.f64(s.vmax);
+        w.f64(s.mtol);
+        w.u8(s.needs_sort as u8);
+        w.u64(s.band_rows as u64);
+        w.u64(s.bands.len() as u64);
+        for &b in &s.bands {
+            w.u64(b as u64);
+        }
+        // particles
+        for a in [&p.x, &p.y, &p.vx, &p.vy, &p.mass, &p.area, &p.thick, &p.len] {
+            w.f64s(a);
+        }
+        w.u64(p.len() as u64);
+        for k in 0..p.len() {
+            let st = p.stress[k];
+            w.f64(st.xx);
+            w.f64(st.yy);
+            w.f64(st.xy);
+            w.u8(p.n_cracks[k]);
+            for c in &p.cracks[k] {
+                w.f64(c.angle);
+                w.f64(c.un);
+                w.f64(c.ut);
+                w.u8(c.broken as u8);
+                w.f64(c.dissipation);
+            }
+            w.u16(p.mat[k]);
+            w.u32(p.id[k]);
+        }
+        // loop
+        let r = &self.run;
+        w.u64(r.next_snapshot as u64);
+        w.u64(r.snapshots.len() as u64);
+        for t in &r.snapshots {
+            w.str(t);
+        }
+        w.u64(r.lead_rows.len() as u64);
+        for l in &r.lead_rows {
+            w.f64(l.time);
+            w.u64(l.failed_points as u64);
+            w.u64(l.cracks as u64);
+            w.f64(l.max_un);
+            w.f64(l.max_un_at.0);
+            w.f64(l.max_un_at.1);
+            w.f64(l.max_abs_ut);
+            w.f64(l.max_abs_ut_at.0);
+            w.f64(l.max_abs_ut_at.1);
+            w.f64(l.open_water_area);
+            w.f64(l.ice_area);
+        }
+        w.0.extend_from_slice(b"END");
+        w.0
+    }
+
+    /// Parses bytes written by [`Checkpoint::to_bytes`]; `file` names the source in errors.
+    pub fn from_bytes(b: &[u8], file: &str) -> Result<Checkpoint, CheckpointError> {
+        let fmt = |message: String| CheckpointError::Format {
+            file: file.to_string(),
+            message,
+        };
+        if b.len() < MAGIC.len() + 4 || &b[..MAGIC.len()] != MAGIC {
+            return Err(fmt("not a seaice checkpoint (bad magic)".into()));
+        }
+        let mut r = R { b, at: MAGIC.len() };
+        let v = r.u32().map_err(fmt)?;
+        if v != VERSION {
+            return Err(fmt(format!(
+                "format version {v}, this build reads {VERSION}"
+            )));
+        }
+        Self::parse(&mut r).map_err(fmt)
+    }
+
+    fn parse(r: &mut R) -> Res<Checkpoint> {
+        let file = r.str()?;
+        let text = r.str()?;
+        let no = r.len(8)?;
+        let overrides = (0..no).map(|_| r.str()).collect::<Res<Vec<_>>>()?;
+        let time = r.f64()?;
+        let counters = Counters {
+            steps: r.u64()?,
+            particle_steps: r.u64()?,
+            dt_min: r.f64()?,
+            dt_max: r.f64()?,
+            dt_sum: r.f64()?,
+            removed: r.u64()? as usize,
+            sorts: r.u64()?,
+        };
+        let vmax = r.f64()?;
+        let mtol = r.f64()?;
+        let needs_sort = r.u8()? != 0;
+        let band_rows = r.u64()? as usize;
+        let nb = r.len(8)?;
+        let bands = (0..nb)
+            .map(|_| r.u64().map(|v| v as usize))
+            .collect::<Res<Vec<_>>>()?;
+        let mut p = Particles::default();
+        p.x = r.f64s()?;
+        p.y = r.f64s()?;
+        p.vx = r.f64s()?;
+        p.vy = r.f64s()?;
+        p.mass = r.f64s()?;
+        p.area = r.f64s()?;
+        p.thick = r.f64s()?;
+        p.len = r.f64s()?;
+        let n = r.len(31 + MAX_CRACKS * 33)?;
+        for a in [&p.y, &p.vx, &p.vy, &p.mass, &p.area, &p.thick, &p.len] {
+            if a.len() != p.x.len() {
+                return Err("particle arrays of different lengths".into());
+            }
+        }
+        if n != p.x.len() {
+            return Err(format!("{n} point states for {} points", p.x.len()));
+        }
+        for _ in 0..n {
+            p.stress.push(Sym2 {
+                xx: r.f64()?,
+                yy: r.f64()?,
+                xy: r.f64()?,
+            });
+            let nc = r.u8()?;
+            if nc as usize > MAX_CRACKS {
+                return Err(format!("a point with {nc} cracks (at most {MAX_CRACKS})"));
+            }
+            p.n_cracks.push(nc);
+            let mut cr = [Crack::default(); MAX_CRACKS];
+            for c in cr.iter_mut() {
+                c.angle = r.f64()?;
+                c.un = r.f64()?;
+                c.ut = r.f64()?;
+                c.broken = r.u8()? != 0;
+                c.dissipation = r.f64()?;
+            }
+            p.cracks.push(cr);
+            p.mat.push(r.u16()?);
+            p.id.push(r.u32()?);
+        }
+        let next_snapshot = r.u64()? as usize;
+        let ns = r.len(8)?;
+        let snapshots = (0..ns).map(|_| r.str()).collect::<Res<Vec<_>>>()?;
+        let nl = r.len(88)?;
+        let mut lead_rows = Vec::with_capacity(nl);
+        for _ in 0..nl {
+            lead_rows.push(LeadStats {
+                time: r.f64()?,
+                failed_points: r.u64()? as usize,
+                cracks: r.u64()? as usize,
+                max_un: r.f64()?,
+                max_un_at: (r.f64()?, r.f64()?),
+                max_abs_ut: r.f64()?,
+                max_abs_ut_at: (r.f64()?, r.f64()?),
+                open_water_area: r.f64()?,
+                ice_area: r.f64()?,
+            });
+        }
+        if r.take(3)? != b"END" || r.at != r.b.len() {
+            return Err("trailing or missing end marker".into());
+        }
+        Ok(Checkpoint {
+            scene: SceneSource {
+                file,
+                text,
+                overrides,
+            },
+            particles: p,
+            solver: SolverState {
+                time,
+                counters,
+                vmax,
+                mtol,
+                needs_sort,
+                band_rows,
+                bands,
+            },
+            run: LoopState {
+                next_snapshot,
+                snapshots,
+                lead_rows,
+            },
+        })
+    }
+
+    /// Writes the checkpoint atomically to `path`.
+    pub fn write(&self, path: &Path) -> std::io::Result<()> {
+        write_atomic(path, &self.to_bytes())
+    }
+
+    /// Reads a checkpoint file.
+    pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
+        let file = path.display().to_string();
+        let b = std::fs::read(path).map_err(|source| CheckpointError::Io {
+            file: file.clone(),
+            source,
+        })?;
+        Self::from_bytes(&b, &file)
+    }
+
+    /// Puts the checkpoint's points and solver state into `mpm` (built from the same scene).
+    pub fn restore_into(&self, mpm: &mut Mpm) -> Result<(), super::solver::MpmError> {
+        let mut p = Particles::default();
+        p.copy_from(&self.particles);
+        mpm.restore(p, self.solver.clone())
+    }
+}
