@@ -640,8 +640,9 @@ impl Mpm {
         let force_in_p2g = cfg.order != UpdateOrder::Usf;
         // 1. P2G, coloured: even bands, then odd bands
         let np = Ptr(nodes.as_mut_ptr());
+        let mut p2g_out = BandOut::ID;
         for colour in 0..2 {
-            Self::over_bands(pool, nb, colour, 2, |b| {
+            let o = Self::over_bands(pool, nb, colour, 2, |b| {
                 // SAFETY: bands of one colour touch disjoint node rows (band_rows >= stencil width - 1)
                 // and every point lies in the domain, so its stencil is in storage.
                 unsafe {
@@ -651,8 +652,11 @@ impl Mpm {
                         p2g::<S, true, false>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
                     }
                 }
-                BandOut::ID
             });
+            p2g_out = BandOut::merge(p2g_out, o);
+        }
+        if p2g_out.err.is_some() {
+            return Err(self.fault(p2g_out));
         }
 
         let mut out = match cfg.order {
@@ -697,13 +701,15 @@ impl Mpm {
                     return Err(self.fault(o1));
                 }
                 let np = Ptr(nodes.as_mut_ptr());
+                let mut p2g_out = BandOut::ID;
                 for colour in 0..2 {
-                    Self::over_bands(pool, nb, colour, 2, |b| {
-                        unsafe {
-                            p2g::<S, false, true>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
-                        };
-                        BandOut::ID
+                    let o = Self::over_bands(pool, nb, colour, 2, |b| unsafe {
+                        p2g::<S, false, true>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
                     });
+                    p2g_out = BandOut::merge(p2g_out, o);
+                }
+                if p2g_out.err.is_some() {
+                    return Err(self.fault(p2g_out));
                 }
                 grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
                 let np = Ptr(nodes.as_mut_ptr());
@@ -975,9 +981,10 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
     lo: usize,
     hi: usize,
     inv_dx: f64,
-) {
+) -> BandOut {
     let rl = g.row_len();
     let nodes = nodes.get();
+    let mut out = BandOut::ID;
     for p in lo..hi {
         unsafe {
             let (xs, ys) = (
@@ -996,6 +1003,17 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
             } else {
                 (0.0, 0.0, 0.0)
             };
+            // a non-finite value entering the step is named here, at its point, before it
+            // spreads through the nodes to the neighbours (one test per point: the sum of finite
+            // values is finite)
+            if !(mvx + mvy + a + b + c).is_finite() && out.err.is_none() {
+                let q = if !(mvx + mvy).is_finite() {
+                    "velocity"
+                } else {
+                    "stress"
+                };
+                out.fail(p, Fault::NonFinite(q));
+            }
             let base = g.index(bi, bj);
             for jb in 0..S::N {
                 let row = nodes.add(base + jb * rl);
@@ -1018,6 +1036,7 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
             }
         }
     }
+    out
 }
 
 /// Checks a moved point: finite velocity, inside the domain, still in its band.
