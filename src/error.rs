@@ -54,9 +54,53 @@ impl SpecError {
         // start on the file name.
         SpecError::Parse {
             file: file.to_string(),
-            message: err.to_string().trim_end().to_string(),
+            message: one_line(&err.to_string()),
         }
     }
+}
+
+/// toml's multi-line message as one line: `line L, column C: MESSAGE (at `TEXT`)` for a syntax
+/// error (the source snippet and caret dropped, the offending line's text kept), `key `K`: MESSAGE`
+/// for a type or unknown-key error (toml appends "in `K`" on a line of its own).
+pub fn one_line(msg: &str) -> String {
+    let mut head = String::new();
+    let mut key = None;
+    let mut text = None;
+    let mut parts: Vec<String> = Vec::new();
+    for l in msg.lines() {
+        let t = l.trim();
+        if t.is_empty() {
+            continue;
+        }
+        if let Some(rest) = t.strip_prefix("TOML parse error at ") {
+            head = rest.to_string();
+        } else if let Some((num, src)) = t.split_once('|') {
+            // snippet lines: "  |", "2 | [grid", "  |      ^"
+            let num = num.trim();
+            if !num.is_empty() && num.chars().all(|c| c.is_ascii_digit()) && !src.trim().is_empty()
+            {
+                text = Some(src.trim().to_string());
+            }
+        } else if let Some(k) = t.strip_prefix("in `").and_then(|k| k.strip_suffix('`')) {
+            key = Some(k.to_string());
+        } else {
+            parts.push(t.to_string());
+        }
+    }
+    let mut out = String::new();
+    if !head.is_empty() {
+        out.push_str(&head);
+        out.push_str(": ");
+    }
+    if let Some(k) = key {
+        out.push_str(&format!("key `{k}`: "));
+    }
+    out.push_str(&parts.join("; "));
+    let mut out = out.trim_end_matches([':', ';', ' ']).to_string();
+    if let Some(t) = text {
+        out.push_str(&format!(" (at `{t}`)"));
+    }
+    out
 }
 
 /// Reads a whole text file, mapping the error to [`SpecError::Io`].

@@ -304,10 +304,43 @@ pub fn load_scene_text(text: &str, file: &Path, overrides: &[String]) -> Result<
             .ok_or_else(|| SpecError::value(&fname, "--set", o, "KEY=VALUE"))?;
         apply_override(&mut root, k.trim(), v.trim(), &fname)?;
     }
-    let spec: SceneSpec = root
-        .try_into()
-        .map_err(|e: toml::de::Error| SpecError::parse(&fname, e))?;
+    let spec: SceneSpec = match root.clone().try_into() {
+        Ok(s) => s,
+        Err(e) => return Err(locate_array_error(&root, &fname, e)),
+    };
     Scene::from_spec(&spec, file)
+}
+
+/// toml names a bad key inside an array of tables without its index (`ice.thickness`): find the
+/// entry of `[[ice]]` or `[[lead]]` that fails and name it (`ice.0.thickness`).
+fn locate_array_error(root: &toml::Value, fname: &str, e: toml::de::Error) -> SpecError {
+    fn entry<T: serde::de::DeserializeOwned>(v: &toml::Value) -> Option<toml::de::Error> {
+        v.clone().try_into::<T>().err()
+    }
+    for (name, check) in [
+        (
+            "ice",
+            entry::<IceSpec> as fn(&toml::Value) -> Option<toml::de::Error>,
+        ),
+        ("lead", entry::<LeadSpec>),
+    ] {
+        if let Some(toml::Value::Array(a)) = root.get(name) {
+            for (i, v) in a.iter().enumerate() {
+                if let Some(e2) = check(v) {
+                    let m = crate::error::one_line(&e2.to_string());
+                    let m = match m.strip_prefix("key `") {
+                        Some(rest) => format!("key `{name}.{i}.{rest}"),
+                        None => format!("key `{name}.{i}`: {m}"),
+                    };
+                    return SpecError::Parse {
+                        file: fname.to_string(),
+                        message: m,
+                    };
+                }
+            }
+        }
+    }
+    SpecError::parse(fname, e)
 }
 
 /// Loads a scene file.

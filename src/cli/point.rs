@@ -11,7 +11,7 @@ pub fn point(path: &Path, out: Option<PathBuf>) -> Result<()> {
     let dt = t0.elapsed();
     let dir = out.unwrap_or_else(|| PathBuf::from("out/point").join(&p.name));
     driver::write_outputs(&p, &hist, &dir)
-        .with_context(|| format!("writing the outputs to {}", dir.display()))?;
+        .with_context(|| format!("key `--out` = {}: writing the outputs", dir.display()))?;
     let last = hist.last().expect("the history holds the initial state");
     let peak = hist
         .iter()

@@ -85,6 +85,14 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
         .clone()
         .or_else(|| a.resume.clone())
         .unwrap_or_else(|| scene.default_out_dir());
+    // an output directory that cannot be created or written fails before any step is taken
+    seaice::output::ensure_dir(&out_dir)
+        .and_then(|_| {
+            let probe = out_dir.join(".seaice-write-test");
+            seaice::output::write_atomic(&probe, b"")?;
+            std::fs::remove_file(&probe)
+        })
+        .map_err(|e| anyhow::anyhow!("key `--out` = {}: {e}", out_dir.display()))?;
     let opts = RunOptions {
         out_dir: out_dir.clone(),
         progress: !a.quiet,

@@ -263,7 +263,16 @@ pub fn resolve_material(
             }
             let p = file.parent().unwrap_or(Path::new(".")).join(s);
             if s.ends_with(".toml") || p.exists() {
-                load_material_file(&p)
+                // a material file that cannot be read is named with the key that refers to it
+                load_material_file(&p).map_err(|e| match e {
+                    SpecError::Io { file: mf, source } => SpecError::value(
+                        &fname,
+                        key,
+                        format!("{s:?}"),
+                        format!("cannot read the material file {mf}: {source}"),
+                    ),
+                    other => other,
+                })
             } else {
                 Err(SpecError::value(
                     &fname,

@@ -1,0 +1,388 @@
+//! The error catalogue (validation/error-catalogue.md) through the real binary: every kind of bad
+//! input exits with a status != 0 and one line on stderr, starting with "error:", naming the file and
+//! the key (or line), with no panic.
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const SCENE: &str = include_str!("../mpm/schulkes-calc1.toml");
+const PATH: &str = include_str!("../material-tests/uniaxial-tension.toml");
+
+enum Input {
+    /// A scene file with this text, and `--set` overrides.
+    Scene(String, &'static [&'static str]),
+    /// A path file (`seaice point`) with this text.
+    Path(String),
+    /// Arguments only (after the subcommand); `{dir}` is the case's directory.
+    Args(&'static [&'static str]),
+}
+
+struct Case {
+    name: &'static str,
+    input: Input,
+    /// Every one of these must appear in the message (besides the file name).
+    must: &'static [&'static str],
+}
+
+fn sub(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "{from}");
+    text.replacen(from, to, 1)
+}
+
+fn scene(from: &str, to: &str) -> Input {
+    Input::Scene(sub(SCENE, from, to), &[])
+}
+fn set(s: &'static [&'static str]) -> Input {
+    Input::Scene(SCENE.to_string(), s)
+}
+fn path(from: &str, to: &str) -> Input {
+    Input::Path(sub(PATH, from, to))
+}
+
+fn cases() -> Vec<Case> {
+    let c = |name, input, must| Case { name, input, must };
+    vec![
+        // malformed TOML
+        c(
+            "unclosed table",
+            scene("[grid]", "[grid"),
+            &["line ", "unclosed table"],
+        ),
+        c(
+            "missing value",
+            scene("cell = 2500.0", "cell ="),
+            &["line ", "cell"],
+        ),
+        c(
+            "duplicate key",
+            scene("cell = 2500.0", "cell = 2500.0\ncell = 1.0"),
+            &["line ", "duplicate"],
+        ),
+        c("missing section", scene("[time]", "[timex]"), &["timex"]),
+        // unknown keys
+        c(
+            "unknown key in grid",
+            set(&["grid.cel=100"]),
+            &["`grid`", "cel"],
+        ),
+        c(
+            "unknown top-level key",
+            scene("[grid]", "speed = 3\n[grid]"),
+            &["speed", "unknown"],
+        ),
+        c(
+            "unknown key in wind",
+            set(&["forcing.wind.speed=3"]),
+            &["forcing.wind", "speed"],
+        ),
+        c(
+            "unknown material key",
+            set(&["ice.0.material={preset=\"table2\", foo=1.0}"]),
+            &["ice.0.material", "foo"],
+        ),
+        // wrong types
+        c(
+            "string for a number",
+            set(&["grid.cell=\"abc\""]),
+            &["grid.cell", "invalid type"],
+        ),
+        c(
+            "bool for a number",
+            set(&["ice.0.thickness=true"]),
+            &["ice.0.thickness", "invalid type"],
+        ),
+        c(
+            "short vector",
+            set(&["forcing.wind.velocity=[1.0]"]),
+            &["forcing.wind.velocity", "length"],
+        ),
+        c(
+            "table for a preset",
+            set(&["ice.0.material=3"]),
+            &["ice.0.material"],
+        ),
+        // non-positive moduli, density, thickness, strengths, u_0
+        c(
+            "zero Young's modulus",
+            set(&["ice.0.material={preset=\"table2\", youngs_modulus=0.0}"]),
+            &["youngs_modulus", "0"],
+        ),
+        c(
+            "negative shear modulus",
+            set(&["ice.0.material={model=\"elastic\", bulk_modulus=1e6, shear_modulus=-1e5}"]),
+            &["shear_modulus"],
+        ),
+        c(
+            "zero density",
+            set(&["ice.0.density=0"]),
+            &["ice.0.density", "> 0"],
+        ),
+        c(
+            "negative thickness",
+            set(&["ice.0.thickness=-2"]),
+            &["ice.0.thickness", "-2", "> 0"],
+        ),
+        c(
+            "zero tau_nf",
+            set(&["ice.0.material={preset=\"table2\", tau_nf=0.0}"]),
+            &["tau_nf", "> 0"],
+        ),
+        c(
+            "negative tau_sf",
+            set(&["ice.0.material={preset=\"table2\", tau_sf=-9e3}"]),
+            &["tau_sf"],
+        ),
+        c(
+            "zero f'_c",
+            set(&["ice.0.material={preset=\"table2\", fc=0.0}"]),
+            &["fc"],
+        ),
+        c(
+            "zero u_0",
+            set(&["ice.0.material={preset=\"table2\", u0=0.0}"]),
+            &["u0", "> 0"],
+        ),
+        c(
+            "negative cell",
+            set(&["grid.cell=-2500"]),
+            &["grid.cell", "-2500", "> 0"],
+        ),
+        c("zero end time", set(&["time.end=0"]), &["time.end"]),
+        // nu out of range, kappa vs s_m
+        c(
+            "nu above 1/2",
+            set(&["ice.0.material={preset=\"table2\", poisson_ratio=0.7}"]),
+            &["poisson_ratio", "0.7"],
+        ),
+        c(
+            "nu below -1",
+            set(&["ice.0.material={preset=\"table2\", poisson_ratio=-1.5}"]),
+            &["poisson_ratio", "-1.5"],
+        ),
+        c(
+            "kappa inconsistent with s_m",
+            set(&["ice.0.material={preset=\"table2\", kappa=0.1}"]),
+            &["kappa", "s_m"],
+        ),
+        // CFL
+        c(
+            "CFL above 1",
+            set(&["time.cfl=1.5"]),
+            &["time.cfl", "1.5", "(0, 1]"],
+        ),
+        c("CFL zero", set(&["time.cfl=0"]), &["time.cfl"]),
+        // geometry
+        c(
+            "ice outside the grid",
+            set(&["ice.0.x1=60000"]),
+            &["ice.0.x1", "60000", "inside the grid"],
+        ),
+        c("ice region inverted", set(&["ice.0.x1=-1"]), &["ice.0.x1"]),
+        c(
+            "overlapping regions",
+            Input::Scene(
+                format!(
+                    "{SCENE}\n[[ice]]\nx0 = 20000.0\nx1 = 30000.0\ny0 = 40000.0\ny1 = 60000.0\nmaterial = \"elastic\"\nthickness = 1.0\ndensity = 900.0\n"
+                ),
+                &[],
+            ),
+            &["regions 0", "overlap"],
+        ),
+        c(
+            "lead outside the ice",
+            set(&["lead=[{region=[1e5, 2e5, 0.0, 1.0], normal_deg=45.0}]"]),
+            &["lead.0.region"],
+        ),
+        c(
+            "bad points per cell",
+            set(&["ice.0.points_per_cell=3"]),
+            &["ice.0.points_per_cell", "3"],
+        ),
+        c(
+            "unknown shape",
+            set(&["solver.shape=\"cubic\""]),
+            &["solver.shape", "cubic"],
+        ),
+        c(
+            "snapshot after end",
+            set(&["output.times=[1e9]"]),
+            &["output.times[0]"],
+        ),
+        c(
+            "wind schedule not increasing",
+            set(&["forcing.wind.schedule=[[100.0, 0.0, 1.0], [50.0, 0.0, 1.0]]"]),
+            &["forcing.wind.schedule[1]", "increasing"],
+        ),
+        c(
+            "bad override syntax",
+            set(&["grid.cell"]),
+            &["--set", "KEY=VALUE"],
+        ),
+        // files
+        c(
+            "missing scene file",
+            Input::Args(&["run", "{dir}/no-such-scene.toml"]),
+            &["no-such-scene.toml", "cannot read"],
+        ),
+        c(
+            "scene is a directory",
+            Input::Args(&["run", "{dir}"]),
+            &["cannot read"],
+        ),
+        c(
+            "missing material file",
+            set(&["ice.0.material=\"no-such-material.toml\""]),
+            &["ice.0.material", "no-such-material.toml"],
+        ),
+        c(
+            "unwritable output directory",
+            Input::Args(&["run", "{dir}/case.toml", "--out", "{dir}/case.toml/out"]),
+            &["--out", "case.toml/out"],
+        ),
+        c(
+            "missing checkpoint",
+            Input::Args(&["run", "--resume", "{dir}/nothing"]),
+            &["checkpoint.bin", "cannot read"],
+        ),
+        // path files (seaice point)
+        c("path: malformed", path("[[leg]]", "[[leg]"), &["line "]),
+        c(
+            "path: unknown component",
+            path("strain = { xx = 5e-4 }", "strain = { xx = 5e-4, zz = 1.0 }"),
+            &["line ", "zz"],
+        ),
+        c(
+            "path: wrong type",
+            path("duration = 1.0", "duration = \"one\""),
+            &["line ", "invalid type"],
+        ),
+        c(
+            "path: zero steps",
+            path("steps = 500", "steps = 0"),
+            &["steps", "0"],
+        ),
+        c(
+            "path: negative length",
+            path("length = 625.0", "length = -1.0"),
+            &["length", "-1"],
+        ),
+        c(
+            "path: zero u_0",
+            path(
+                "material = \"table3\"",
+                "material = { preset = \"table3\", u0 = 0.0 }",
+            ),
+            &["material.u0"],
+        ),
+        c(
+            "path: doubly controlled component",
+            path(
+                "stress = { yy = 0.0, xy = 0.0 }",
+                "stress = { xx = 0.0, yy = 0.0, xy = 0.0 }",
+            ),
+            &["xx", "exactly one"],
+        ),
+        c(
+            "path: missing file",
+            Input::Args(&["point", "{dir}/no-such-path.toml"]),
+            &["no-such-path.toml", "cannot read"],
+        ),
+    ]
+}
+
+fn dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("seaice-errcat-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run_case(d: &Path, k: usize, case: &Case) -> Result<(), String> {
+    let cd = d.join(format!("c{k:02}"));
+    std::fs::create_dir_all(&cd).unwrap();
+    // a valid scene next to every case (the unwritable-output case runs it)
+    let good = cd.join("case.toml");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_seaice"));
+    cmd.current_dir(&cd);
+    let file_name;
+    match &case.input {
+        Input::Scene(text, sets) => {
+            std::fs::write(&good, text).unwrap();
+            cmd.args(["run", "--quiet", "--out"])
+                .arg(cd.join("out"))
+                .arg(&good);
+            for s in *sets {
+                cmd.args(["--set", s]);
+            }
+            file_name = "case.toml".to_string();
+        }
+        Input::Path(text) => {
+            let p = cd.join("path.toml");
+            std::fs::write(&p, text).unwrap();
+            cmd.args(["point", "--out"]).arg(cd.join("out")).arg(&p);
+            file_name = "path.toml".to_string();
+        }
+        Input::Args(args) => {
+            let short = SCENE
+                .replace("end = 259200.0", "end = 1000.0")
+                .replace("times = [86400.0, 172800.0, 259200.0]", "times = [1000.0]");
+            std::fs::write(&good, short).unwrap();
+            let ds = cd.display().to_string();
+            let args: Vec<String> = args.iter().map(|a| a.replace("{dir}", &ds)).collect();
+            file_name = args
+                .iter()
+                .skip(1)
+                .find(|a| a.contains(&ds))
+                .cloned()
+                .unwrap_or_default();
+            cmd.args(&args);
+        }
+    }
+    let o = cmd.output().map_err(|e| e.to_string())?;
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    let mut problems = Vec::new();
+    if o.status.success() {
+        problems.push("exit status 0".to_string());
+    }
+    if err.contains("panicked") {
+        problems.push("panicked".into());
+    }
+    if !err.starts_with("error:") {
+        problems.push("does not start with error:".into());
+    }
+    if err.trim_end().lines().count() != 1 || !err.ends_with('\n') {
+        problems.push(format!("{} lines", err.trim_end().lines().count()));
+    }
+    if !err.contains(&file_name) {
+        problems.push(format!("no file name {file_name}"));
+    }
+    for m in case.must {
+        if !err.contains(m) {
+            problems.push(format!("missing {m:?}"));
+        }
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("{}: {}: {err}", case.name, problems.join(", ")))
+    }
+}
+
+#[test]
+fn every_catalogued_error_is_one_clear_line() {
+    let d = dir();
+    let cases = cases();
+    assert!(cases.len() >= 30);
+    let fails: Vec<String> = cases
+        .iter()
+        .enumerate()
+        .filter_map(|(k, c)| run_case(&d, k, c).err())
+        .collect();
+    let _ = std::fs::remove_dir_all(&d);
+    assert!(
+        fails.is_empty(),
+        "{} of {} cases:\n{}",
+        fails.len(),
+        cases.len(),
+        fails.join("\n")
+    );
+}
