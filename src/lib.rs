@@ -7,6 +7,7 @@ pub mod calibrate;
 pub mod driver;
 pub mod envelope;
 pub mod error;
+pub mod hard_cases;
 pub mod material;
 pub mod mpm;
 pub mod output;

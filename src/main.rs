@@ -23,9 +23,14 @@ enum Cmd {
         /// Reduced studies (coarse cells, 1 day), as the test suite runs them.
         #[arg(long)]
         quick: bool,
-        /// Output directory (default validation/report, or validation/report-quick with --quick).
+        /// Output directory (default validation/report, or validation/report-quick with --quick;
+        /// with --hard validation/hard-cases, or validation/hard-cases/quick with --quick).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// The hard-case study instead (src/hard_cases.rs): strong wind, wind reversal, 30 days,
+        /// CFL 0.9, lone points and tiny nodal masses, 0.3125 km cells, both shores, 45-degree leads.
+        #[arg(long)]
+        hard: bool,
     },
     /// Drive one material point along a path of legs with mixed strain/stress control
     /// (path-file keys: material-tests/README.md); writes history.csv and SVG figures.
@@ -144,6 +149,31 @@ fn validate(quick: bool, out: Option<PathBuf>) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn validate_hard(quick: bool, out: Option<PathBuf>) -> anyhow::Result<()> {
+    let out_dir = out.unwrap_or_else(|| {
+        PathBuf::from(if quick {
+            "validation/hard-cases/quick"
+        } else {
+            "validation/hard-cases"
+        })
+    });
+    let rs = seaice::hard_cases::hard_cases(&seaice::hard_cases::HardOptions {
+        reduced: quick,
+        out_dir: Some(out_dir.clone()),
+        verbose: true,
+    })?;
+    println!("report: {}", out_dir.join("report.md").display());
+    let bad: Vec<&str> = rs
+        .iter()
+        .filter(|r| !r.ok())
+        .map(|r| r.name.as_str())
+        .collect();
+    if !bad.is_empty() {
+        anyhow::bail!("hard cases failed: {} (see the report)", bad.join(", "));
+    }
+    Ok(())
+}
+
 fn main() {
     let cli = Cli::parse();
     let res: anyhow::Result<()> = match cli.cmd {
@@ -175,7 +205,13 @@ fn main() {
             json,
         }),
         Some(Cmd::Run(a)) => cli::run::main(a),
-        Some(Cmd::Validate { quick, out }) => validate(quick, out),
+        Some(Cmd::Validate { quick, out, hard }) => {
+            if hard {
+                validate_hard(quick, out)
+            } else {
+                validate(quick, out)
+            }
+        }
         Some(Cmd::Envelope {
             material,
             ellipse,

@@ -264,6 +264,11 @@ pub fn apply_override(
                     SpecError::value(file, &here, part, "an array index (0, 1, ...)")
                 })?;
                 let n = a.len();
+                if i == n && last {
+                    // one past the end appends (`--set ice.1={...}` adds a region)
+                    a.push(value);
+                    return Ok(());
+                }
                 let slot = a.get_mut(i).ok_or_else(|| {
                     SpecError::value(
                         file,

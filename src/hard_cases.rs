@@ -1,0 +1,480 @@
+//! Hard cases (`seaice validate --hard`, report `validation/hard-cases/report.md`): runs at the edges
+//! of what the scenes allow, each checked for
+//! - no NaN / Inf and no other step failure (the solver checks every point every step);
+//! - `F <= F_TOL` at every point ([`crate::driver::point_f`]: live cracks and, while a point can take
+//!   another crack, every admissible new direction), checked every [`CHECK_EVERY`] steps and at the end;
+//! - bounded energy: kinetic + elastic energy below the stated bound
+//!   `B = 10 (E_k^fd + E_el^1D)`, with `E_k^fd = M |v_fd|^2 / 2` the kinetic energy of the whole ice
+//!   mass at the free-drift speed `|v_fd| = |t_a| / (c_w rho_w)` of the strongest wind of the run, and
+//!   `E_el^1D = W |t_a|^2 L^3 / (6 E h)` the elastic energy of the 1D static column
+//!   `sigma = (|t_a| / h)(y - L)` of the ice's width `W` and length `L` (plane-stress `E/(1-nu^2)`).
+//!   Both estimates overshoot a state the water drag and the shores hold, so exceeding ten times
+//!   their sum means energy is being created.
+//!
+//! The scenes are the shipped ones with `--set` overrides (listed in the report and written as
+//! `validation/hard-cases/*.toml` scene files); the reduced set (`reduced = true`, the tests) uses
+//! coarser cells, a smaller domain or a shorter time.
+
+use crate::driver::point_f;
+use crate::mpm::leads::lead_stats;
+use crate::mpm::run::build;
+use crate::mpm::{Mpm, WaterDrag};
+use crate::output::{ensure_dir, write_atomic};
+use crate::scene::{CALC2_SCENE, DEFAULT_SCENE, Scene, load_scene_text};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Largest failure-function value accepted at a point (-).
+pub const F_TOL: f64 = 1e-6;
+/// Steps between two checks of F over all points.
+pub const CHECK_EVERY: u64 = 100;
+
+/// One hard case: a base scene and overrides.
+#[derive(Clone, Debug)]
+pub struct HardCase {
+    pub name: &'static str,
+    pub what: &'static str,
+    /// `"calc1"` or `"calc2"`.
+    pub base: &'static str,
+    pub sets: Vec<String>,
+}
+
+/// What a case showed.
+#[derive(Clone, Debug)]
+pub struct CaseResult {
+    pub name: String,
+    pub what: String,
+    pub sets: Vec<String>,
+    pub particles: usize,
+    pub cell: f64,
+    pub steps: u64,
+    pub simulated: f64,
+    pub dt_min: f64,
+    pub dt_max: f64,
+    /// Step failure (NaN, left the grid, ...), if any.
+    pub failure: Option<String>,
+    pub max_f: f64,
+    /// Largest kinetic + elastic energy over the run (J), and the bound (J).
+    pub max_energy: f64,
+    /// Time (s) of the largest energy, its kinetic part (J) and the largest point speed (m/s)
+    /// seen over the run.
+    pub max_energy_time: f64,
+    pub max_energy_kinetic: f64,
+    pub peak_speed: f64,
+    /// Free-drift speed of the strongest wind (m/s).
+    pub free_drift: f64,
+    pub energy_bound: f64,
+    pub final_kinetic: f64,
+    pub final_elastic: f64,
+    pub max_speed: f64,
+    pub failed_points: usize,
+    pub max_un: f64,
+    pub max_abs_ut: f64,
+    pub open_water_area: f64,
+    /// Open-water area of the leads (m2) at the wind reversal, if the case has one.
+    pub open_water_at_reversal: Option<f64>,
+    pub removed: usize,
+    pub wall: f64,
+}
+
+impl CaseResult {
+    pub fn ok(&self) -> bool {
+        self.failure.is_none()
+            && self.max_f <= F_TOL
+            && self.max_energy.is_finite()
+            && self.max_energy < self.energy_bound
+    }
+}
+
+fn s(v: &[&str]) -> Vec<String> {
+    v.iter().map(|x| x.to_string()).collect()
+}
+
+/// The cases; `reduced` for the test suite.
+pub fn cases(reduced: bool) -> Vec<HardCase> {
+    let day = 86400.0;
+    let (cell2, end2) = if reduced {
+        ("grid.cell=2500", day)
+    } else {
+        ("grid.cell=1250", 3.0 * day)
+    };
+    let end = format!("time.end={end2}");
+    let times = format!("output.times=[{end2}]");
+    vec![
+        HardCase {
+            name: "wind-20",
+            what: "calc 2 with a 20 m/s wind (3.3 times the seed's)",
+            base: "calc2",
+            sets: vec![
+                cell2.into(),
+                end.clone(),
+                times.clone(),
+                "forcing.wind.velocity=[0.0, -20.0]".into(),
+            ],
+        },
+        HardCase {
+            name: "wind-reversal",
+            what: "calc 2, the wind reversed half-way (seed: after 1.5 days) so the leads close",
+            base: "calc2",
+            sets: vec![
+                cell2.into(),
+                end.clone(),
+                times.clone(),
+                format!("forcing.wind.reverse_at={}", end2 / 2.0),
+            ],
+        },
+        HardCase {
+            name: "thirty-days",
+            what: "calc 1 (intact ice) for 30 days",
+            base: "calc1",
+            sets: vec![
+                if reduced {
+                    "grid.cell=5000".into()
+                } else {
+                    "grid.cell=2500".into()
+                },
+                format!("time.end={}", 30.0 * day),
+                format!("output.times=[{}]", 30.0 * day),
+            ],
+        },
+        HardCase {
+            name: "cfl-0.9",
+            what: "calc 2 with the CFL factor 0.9",
+            base: "calc2",
+            sets: vec![cell2.into(), end.clone(), times.clone(), "time.cfl=0.9".into()],
+        },
+        HardCase {
+            name: "lone-point-tiny-mass",
+            what: "calc 2 plus a lone point in its own cell in open water and a 1 cm thick strip \
+                   along the free top edge (nodes with tiny mass)",
+            base: "calc2",
+            sets: vec![
+                cell2.into(),
+                end.clone(),
+                times.clone(),
+                if reduced {
+                    "ice.1={x0=35000.0, x1=37500.0, y0=60000.0, y1=62500.0, material=\"table3\", thickness=2.0, density=917.0, points_per_cell=1}".into()
+                } else {
+                    "ice.1={x0=35000.0, x1=36250.0, y0=60000.0, y1=61250.0, material=\"table3\", thickness=2.0, density=917.0, points_per_cell=1}".into()
+                },
+                "ice.2={x0=0.0, x1=25000.0, y0=50000.0, y1=52500.0, material=\"table3\", thickness=0.01, density=917.0, points_per_cell=4}".into(),
+            ],
+        },
+        HardCase {
+            name: "cells-0.3125km",
+            what: "calc 2 physics on 0.3125 km cells",
+            base: "calc2",
+            sets: if reduced {
+                s(&[
+                    "grid.cell=312.5",
+                    "grid.width=10000.0",
+                    "grid.height=15000.0",
+                    "ice.0.x1=5000.0",
+                    "ice.0.y1=10000.0",
+                    "time.end=21600.0",
+                    "output.times=[21600.0]",
+                ])
+            } else {
+                s(&[
+                    "grid.cell=312.5",
+                    "time.end=21600.0",
+                    "output.times=[21600.0]",
+                ])
+            },
+        },
+        HardCase {
+            name: "both-shores",
+            what: "calc 2 pushed hard into the lower-left corner: 20 m/s wind toward it",
+            base: "calc2",
+            sets: vec![
+                cell2.into(),
+                end.clone(),
+                times.clone(),
+                "forcing.wind.velocity=[-14.142135623730951, -14.142135623730951]".into(),
+            ],
+        },
+        HardCase {
+            name: "leads-45deg",
+            what: "calc 1 (intact ice) with pre-existing open leads at 45 degrees, 10 km apart",
+            base: "calc1",
+            sets: vec![
+                if reduced {
+                    "grid.cell=2500".into()
+                } else {
+                    "grid.cell=1250".into()
+                },
+                end,
+                times,
+                "lead=[{region=[0.0, 25000.0, 0.0, 50000.0], normal_deg=45.0, spacing=10000.0}]"
+                    .into(),
+            ],
+        },
+    ]
+}
+
+/// Free-drift speed `|t_a| / (c_w rho_w)` of the strongest wind of the scene (m/s).
+pub fn free_drift(scene: &Scene) -> f64 {
+    let mut ta = scene.forcing.wind_stress[0].hypot(scene.forcing.wind_stress[1]);
+    for (_, w) in &scene.wind_schedule {
+        ta = ta.max(w[0].hypot(w[1]));
+    }
+    match scene.forcing.water {
+        Some(WaterDrag::Linear { k }) => ta / k,
+        Some(WaterDrag::Quadratic { k, .. }) => (ta / k).sqrt(),
+        None => f64::INFINITY,
+    }
+}
+
+/// The energy bound of a scene (J): see the module documentation.
+pub fn energy_bound(scene: &Scene) -> f64 {
+    let mut ta = scene.forcing.wind_stress[0].hypot(scene.forcing.wind_stress[1]);
+    for (_, w) in &scene.wind_schedule {
+        ta = ta.max(w[0].hypot(w[1]));
+    }
+    let m: f64 = scene.particles.mass.iter().sum();
+    let vfd = free_drift(scene);
+    let ek = 0.5 * m * vfd * vfd;
+    let r = scene.regions[0];
+    let (w, l) = (r[1] - r[0], r[3] - r[2]);
+    let el = scene.materials[0].elastic();
+    let e = el.e / (1.0 - el.nu * el.nu);
+    let h = scene.particles.thick[0];
+    let eel = w * ta * ta * l.powi(3) / (6.0 * e * h);
+    10.0 * (ek + eel)
+}
+
+fn max_f(m: &Mpm) -> f64 {
+    let p = &m.particles;
+    (0..p.len())
+        .map(|k| point_f(&m.materials[p.mat[k] as usize], &p.state(k)))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Runs one case.
+pub fn run_case(case: &HardCase) -> Result<CaseResult, crate::SpecError> {
+    let t0 = Instant::now();
+    let (text, file) = match case.base {
+        "calc1" => (DEFAULT_SCENE, "mpm/schulkes-calc1.toml"),
+        _ => (CALC2_SCENE, "mpm/schulkes-calc2.toml"),
+    };
+    let scene = load_scene_text(text, Path::new(file), &case.sets)?;
+    let bound = energy_bound(&scene);
+    let mut r = CaseResult {
+        name: case.name.into(),
+        what: case.what.into(),
+        sets: case.sets.clone(),
+        particles: scene.particles.len(),
+        cell: scene.grid.dx,
+        steps: 0,
+        simulated: 0.0,
+        dt_min: 0.0,
+        dt_max: 0.0,
+        failure: None,
+        max_f: f64::NEG_INFINITY,
+        max_energy: 0.0,
+        max_energy_time: 0.0,
+        max_energy_kinetic: 0.0,
+        peak_speed: 0.0,
+        free_drift: free_drift(&scene),
+        energy_bound: bound,
+        final_kinetic: 0.0,
+        final_elastic: 0.0,
+        max_speed: 0.0,
+        failed_points: 0,
+        max_un: 0.0,
+        max_abs_ut: 0.0,
+        open_water_area: 0.0,
+        open_water_at_reversal: None,
+        removed: 0,
+        wall: 0.0,
+    };
+    let mut m = match build(&scene, Some(1)) {
+        Ok(m) => m,
+        Err(e) => {
+            r.failure = Some(e.to_string());
+            return Ok(r);
+        }
+    };
+    let switch = scene.wind_schedule.first().map(|e| e.0);
+    let end = scene.end;
+    while m.time < end {
+        let mut target = end;
+        if let Some(ts) = switch
+            && ts > m.time
+        {
+            target = ts;
+        }
+        let rem = target - m.time;
+        let mut dt = m.stable_dt();
+        let lands = dt >= rem;
+        if lands {
+            dt = rem;
+        }
+        if let Err(e) = m.step(dt) {
+            r.failure = Some(e.to_string());
+            break;
+        }
+        if lands {
+            m.time = target;
+            if Some(target) == switch {
+                m.forcing.wind_stress = scene.wind_schedule[0].1;
+                r.open_water_at_reversal = Some(lead_stats(&m.particles, m.time).open_water_area);
+            }
+        }
+        let ek = m.kinetic_energy();
+        let en = ek + m.elastic_energy();
+        if !en.is_finite() {
+            r.max_energy = f64::INFINITY;
+        } else if en > r.max_energy {
+            r.max_energy = en;
+            r.max_energy_time = m.time;
+            r.max_energy_kinetic = ek;
+        }
+        r.peak_speed = r.peak_speed.max(m.max_speed());
+        if m.counters.steps % CHECK_EVERY == 0 {
+            r.max_f = r.max_f.max(max_f(&m));
+        }
+    }
+    r.max_f = r.max_f.max(max_f(&m));
+    let ls = lead_stats(&m.particles, m.time);
+    r.steps = m.counters.steps;
+    r.simulated = m.time;
+    r.dt_min = m.counters.dt_min;
+    r.dt_max = m.counters.dt_max;
+    r.final_kinetic = m.kinetic_energy();
+    r.final_elastic = m.elastic_energy();
+    r.max_speed = m.max_speed();
+    r.failed_points = ls.failed_points;
+    r.max_un = ls.max_un;
+    r.max_abs_ut = ls.max_abs_ut;
+    r.open_water_area = ls.open_water_area;
+    r.removed = m.counters.removed;
+    r.wall = t0.elapsed().as_secs_f64();
+    Ok(r)
+}
+
+/// Options of the study.
+#[derive(Clone, Debug)]
+pub struct HardOptions {
+    pub reduced: bool,
+    /// Where report.md and the case scenes go (None: write nothing).
+    pub out_dir: Option<PathBuf>,
+    pub verbose: bool,
+}
+
+/// Runs every case and writes the report.
+pub fn hard_cases(opts: &HardOptions) -> anyhow::Result<Vec<CaseResult>> {
+    let mut out = Vec::new();
+    for c in cases(opts.reduced) {
+        let r = run_case(&c)?;
+        if opts.verbose {
+            println!(
+                "[{}] {}: {} steps, max F {:.3e}, max energy {:.3e} J (bound {:.3e} J), {:.1} s",
+                if r.ok() { "pass" } else { "FAIL" },
+                r.name,
+                r.steps,
+                r.max_f,
+                r.max_energy,
+                r.energy_bound,
+                r.wall
+            );
+        }
+        out.push(r);
+    }
+    if let Some(dir) = &opts.out_dir {
+        ensure_dir(dir)?;
+        for (c, r) in cases(opts.reduced).iter().zip(&out) {
+            let base = if c.base == "calc1" {
+                "schulkes-calc1.toml"
+            } else {
+                "schulkes-calc2.toml"
+            };
+            let mut t = format!(
+                "# Hard case `{}`: {}.\n# The shipped scene mpm/{base} with these overrides: run it with\n#   seaice run mpm/{base}",
+                r.name, r.what
+            );
+            for s in &c.sets {
+                t.push_str(&format!(" --set '{s}'"));
+            }
+            t.push('\n');
+            write_atomic(&dir.join(format!("{}.txt", r.name)), t.as_bytes())?;
+        }
+        write_atomic(
+            &dir.join("report.md"),
+            report(&out, opts.reduced).as_bytes(),
+        )?;
+    }
+    Ok(out)
+}
+
+fn report(rs: &[CaseResult], reduced: bool) -> String {
+    let mut md = String::new();
+    md.push_str(&format!(
+        "# Hard cases{}\n\nGenerated by `seaice validate --hard{}`. Each case must run to its end with no \
+         NaN/Inf or other step failure, keep `F <= {F_TOL:e}` at every point (checked every {CHECK_EVERY} \
+         steps and at the end, with `driver::point_f`), and keep kinetic + elastic energy below the bound \
+         `B = 10 (M |v_fd|^2 / 2 + W |t_a|^2 L^3 / (6 E' h))` (free-drift kinetic energy of the whole mass \
+         plus the elastic energy of the 1D static column, strongest wind of the run; see src/hard_cases.rs).\n\n",
+        if reduced { " (reduced set)" } else { "" },
+        if reduced { " --quick" } else { "" }
+    ));
+    md.push_str("| case | result | points | cell (m) | steps | dt min..max (s) | simulated (d) | max F | max E_k+E_el (J) | bound (J) | final E_k (J) | final E_el (J) | max speed (m/s) | failed points | max u_n (m) | max abs u_t (m) | open water (km2) | wall (s) |\n");
+    md.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for r in rs {
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {:.2}..{:.2} | {:.3} | {:.2e} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {} | {:.3e} | {:.3e} | {:.4} | {:.1} |\n",
+            r.name,
+            if r.ok() { "pass" } else { "FAIL" },
+            r.particles,
+            r.cell,
+            r.steps,
+            r.dt_min,
+            r.dt_max,
+            r.simulated / 86400.0,
+            r.max_f,
+            r.max_energy,
+            r.energy_bound,
+            r.final_kinetic,
+            r.final_elastic,
+            r.max_speed,
+            r.failed_points,
+            r.max_un,
+            r.max_abs_ut,
+            r.open_water_area * 1e-6,
+            r.wall
+        ));
+    }
+    md.push_str("\n## Cases\n\n");
+    for r in rs {
+        md.push_str(&format!(
+            "- **{}**: {}. Overrides: `{}`. Largest energy {:.3e} J at t = {:.0} s ({:.0}% kinetic); \
+             peak point speed {:.3e} m/s against the free-drift speed {:.3e} m/s ({:.2} times).",
+            r.name,
+            r.what,
+            r.sets.join("`, `"),
+            r.max_energy,
+            r.max_energy_time,
+            100.0 * r.max_energy_kinetic / r.max_energy.max(1e-300),
+            r.peak_speed,
+            r.free_drift,
+            r.peak_speed / r.free_drift
+        ));
+        if let Some(f) = &r.failure {
+            md.push_str(&format!(" Step failure: {f}."));
+        }
+        if let Some(a) = r.open_water_at_reversal {
+            md.push_str(&format!(
+                " Open water of the leads at the reversal {:.4} km2, at the end {:.4} km2 ({}).",
+                a * 1e-6,
+                r.open_water_area * 1e-6,
+                if r.open_water_area < a {
+                    "the leads closed"
+                } else {
+                    "the leads did NOT close"
+                }
+            ));
+        }
+        md.push('\n');
+    }
+    md
+}
