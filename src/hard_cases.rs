@@ -3,13 +3,15 @@
 //! - no NaN / Inf and no other step failure (the solver checks every point every step);
 //! - `F <= F_TOL` at every point ([`crate::driver::point_f`]: live cracks and, while a point can take
 //!   another crack, every admissible new direction), checked every [`CHECK_EVERY`] steps and at the end;
-//! - bounded energy: kinetic + elastic energy below the stated bound
-//!   `B = 10 (E_k^fd + E_el^1D)`, with `E_k^fd = M |v_fd|^2 / 2` the kinetic energy of the whole ice
-//!   mass at the free-drift speed `|v_fd| = |t_a| / (c_w rho_w)` of the strongest wind of the run, and
-//!   `E_el^1D = W |t_a|^2 L^3 / (6 E h)` the elastic energy of the 1D static column
-//!   `sigma = (|t_a| / h)(y - L)` of the ice's width `W` and length `L` (plane-stress `E/(1-nu^2)`).
-//!   Both estimates overshoot a state the water drag and the shores hold, so exceeding ten times
-//!   their sum means energy is being created.
+//! - bounded energy: kinetic + elastic energy `E(t)` never above [`ENERGY_RATIO_MAX`] times the work
+//!   `W(t) = int sum_p t_a . v_p A_p dt` the wind has done on the ice so far (trapezoidal in time):
+//!   the water drag, the decohesion and the free-slip shores only take energy out, so `E <= W`
+//!   holds for the continuum; a larger ratio means the discretisation created energy. The report also
+//!   gives, for scale, the static estimate `B = 10 (E_k^fd + E_el^1D)`: `E_k^fd = M |v_fd|^2 / 2` (the
+//!   whole ice mass at the free-drift speed `|v_fd| = |t_a| / (c_w rho_w)` of the strongest wind) and
+//!   `E_el^1D = W |t_a|^2 L^3 / (6 E' h)` (the 1D static column `sigma = (|t_a| / h)(y - L)`, ice width
+//!   `W`, length `L`, `E' = E/(1-nu^2)`). Failed ice can exceed `B` legitimately: it locks in residual
+//!   stress (confined compression up to `fc^2 / tau_nf` is admissible), paid for by the wind's work.
 //!
 //! The scenes are the shipped ones with `--set` overrides (listed in the report and written as
 //! `validation/hard-cases/*.toml` scene files); the reduced set (`reduced = true`, the tests) uses
@@ -26,6 +28,10 @@ use std::time::Instant;
 
 /// Largest failure-function value accepted at a point (-).
 pub const F_TOL: f64 = 1e-6;
+/// Largest accepted ratio of kinetic + elastic energy to the wind's work so far (-): the water
+/// drag, the decohesion and the free-slip shores only take energy out, so the ratio cannot exceed 1
+/// but for the time discretisation of the work (10% slack).
+pub const ENERGY_RATIO_MAX: f64 = 1.1;
 /// Steps between two checks of F over all points.
 pub const CHECK_EVERY: u64 = 100;
 
@@ -56,6 +62,12 @@ pub struct CaseResult {
     pub max_f: f64,
     /// Largest kinetic + elastic energy over the run (J), and the bound (J).
     pub max_energy: f64,
+    /// Work done on the ice by the wind up to the time of the largest energy (J).
+    pub work_at_max_energy: f64,
+    /// Largest ratio (E_k + E_el) / W_wind over the run (-): above 1, energy was created.
+    pub max_energy_ratio: f64,
+    /// Wind work over the whole run (J).
+    pub wind_work: f64,
     /// Time (s) of the largest energy, its kinetic part (J) and the largest point speed (m/s)
     /// seen over the run.
     pub max_energy_time: f64,
@@ -82,7 +94,7 @@ impl CaseResult {
         self.failure.is_none()
             && self.max_f <= F_TOL
             && self.max_energy.is_finite()
-            && self.max_energy < self.energy_bound
+            && self.max_energy_ratio <= ENERGY_RATIO_MAX
     }
 }
 
@@ -243,6 +255,15 @@ pub fn energy_bound(scene: &Scene) -> f64 {
     10.0 * (ek + eel)
 }
 
+/// Power of the wind on the ice `sum_p t_a . v_p A_p` (W).
+fn wind_power(m: &Mpm) -> f64 {
+    let [tx, ty] = m.forcing.wind_stress;
+    let p = &m.particles;
+    (0..p.len())
+        .map(|k| (tx * p.vx[k] + ty * p.vy[k]) * p.area[k])
+        .sum()
+}
+
 fn max_f(m: &Mpm) -> f64 {
     let p = &m.particles;
     (0..p.len())
@@ -272,6 +293,9 @@ pub fn run_case(case: &HardCase) -> Result<CaseResult, crate::SpecError> {
         failure: None,
         max_f: f64::NEG_INFINITY,
         max_energy: 0.0,
+        work_at_max_energy: 0.0,
+        max_energy_ratio: 0.0,
+        wind_work: 0.0,
         max_energy_time: 0.0,
         max_energy_kinetic: 0.0,
         peak_speed: 0.0,
@@ -310,6 +334,7 @@ pub fn run_case(case: &HardCase) -> Result<CaseResult, crate::SpecError> {
         if lands {
             dt = rem;
         }
+        let p0 = wind_power(&m);
         if let Err(e) = m.step(dt) {
             r.failure = Some(e.to_string());
             break;
@@ -321,14 +346,24 @@ pub fn run_case(case: &HardCase) -> Result<CaseResult, crate::SpecError> {
                 r.open_water_at_reversal = Some(lead_stats(&m.particles, m.time).open_water_area);
             }
         }
+        // trapezoidal wind work (the wind acting over the step, before any change of it)
+        let p1 = wind_power(&m);
+        r.wind_work += 0.5 * (p0 + p1) * dt;
         let ek = m.kinetic_energy();
         let en = ek + m.elastic_energy();
         if !en.is_finite() {
             r.max_energy = f64::INFINITY;
-        } else if en > r.max_energy {
-            r.max_energy = en;
-            r.max_energy_time = m.time;
-            r.max_energy_kinetic = ek;
+            r.max_energy_ratio = f64::INFINITY;
+        } else {
+            if en > r.max_energy {
+                r.max_energy = en;
+                r.max_energy_time = m.time;
+                r.max_energy_kinetic = ek;
+                r.work_at_max_energy = r.wind_work;
+            }
+            if r.wind_work > 0.0 {
+                r.max_energy_ratio = r.max_energy_ratio.max(en / r.wind_work);
+            }
         }
         r.peak_speed = r.peak_speed.max(m.max_speed());
         if m.counters.steps % CHECK_EVERY == 0 {
@@ -369,13 +404,13 @@ pub fn hard_cases(opts: &HardOptions) -> anyhow::Result<Vec<CaseResult>> {
         let r = run_case(&c)?;
         if opts.verbose {
             println!(
-                "[{}] {}: {} steps, max F {:.3e}, max energy {:.3e} J (bound {:.3e} J), {:.1} s",
+                "[{}] {}: {} steps, max F {:.3e}, max energy {:.3e} J, max E/W_wind {:.3}, {:.1} s",
                 if r.ok() { "pass" } else { "FAIL" },
                 r.name,
                 r.steps,
                 r.max_f,
                 r.max_energy,
-                r.energy_bound,
+                r.max_energy_ratio,
                 r.wall
             );
         }
@@ -384,20 +419,10 @@ pub fn hard_cases(opts: &HardOptions) -> anyhow::Result<Vec<CaseResult>> {
     if let Some(dir) = &opts.out_dir {
         ensure_dir(dir)?;
         for (c, r) in cases(opts.reduced).iter().zip(&out) {
-            let base = if c.base == "calc1" {
-                "schulkes-calc1.toml"
-            } else {
-                "schulkes-calc2.toml"
-            };
-            let mut t = format!(
-                "# Hard case `{}`: {}.\n# The shipped scene mpm/{base} with these overrides: run it with\n#   seaice run mpm/{base}",
-                r.name, r.what
-            );
-            for s in &c.sets {
-                t.push_str(&format!(" --set '{s}'"));
-            }
-            t.push('\n');
-            write_atomic(&dir.join(format!("{}.txt", r.name)), t.as_bytes())?;
+            write_atomic(
+                &dir.join(format!("{}.toml", r.name)),
+                case_scene(c)?.as_bytes(),
+            )?;
         }
         write_atomic(
             &dir.join("report.md"),
@@ -407,22 +432,53 @@ pub fn hard_cases(opts: &HardOptions) -> anyhow::Result<Vec<CaseResult>> {
     Ok(out)
 }
 
+/// The scene file of a case: the base scene with the overrides applied, as TOML (runnable with
+/// `seaice run FILE`).
+pub fn case_scene(c: &HardCase) -> anyhow::Result<String> {
+    let (text, base) = match c.base {
+        "calc1" => (DEFAULT_SCENE, "schulkes-calc1.toml"),
+        _ => (CALC2_SCENE, "schulkes-calc2.toml"),
+    };
+    let mut root = toml::Value::Table(toml::from_str::<toml::Table>(text)?);
+    for o in &c.sets {
+        let (k, v) = o.split_once('=').unwrap_or((o, ""));
+        crate::scene::apply_override(&mut root, k.trim(), v.trim(), base)?;
+    }
+    if let toml::Value::Table(t) = &mut root {
+        t.insert(
+            "name".into(),
+            toml::Value::String(format!("hard-{}", c.name)),
+        );
+    }
+    let mut out = format!(
+        "# Hard case `{}`: {}.\n# Generated by `seaice validate --hard` from mpm/{base} with: {}\n\n",
+        c.name,
+        c.what,
+        c.sets.join("; ")
+    );
+    out.push_str(&toml::to_string_pretty(&root)?);
+    Ok(out)
+}
+
 fn report(rs: &[CaseResult], reduced: bool) -> String {
     let mut md = String::new();
     md.push_str(&format!(
         "# Hard cases{}\n\nGenerated by `seaice validate --hard{}`. Each case must run to its end with no \
          NaN/Inf or other step failure, keep `F <= {F_TOL:e}` at every point (checked every {CHECK_EVERY} \
-         steps and at the end, with `driver::point_f`), and keep kinetic + elastic energy below the bound \
-         `B = 10 (M |v_fd|^2 / 2 + W |t_a|^2 L^3 / (6 E' h))` (free-drift kinetic energy of the whole mass \
-         plus the elastic energy of the 1D static column, strongest wind of the run; see src/hard_cases.rs).\n\n",
+         steps and at the end, with `driver::point_f`), and keep the kinetic + elastic energy E at most \
+         {ENERGY_RATIO_MAX} times the work W the wind has done so far (drag, decohesion and free-slip \
+         shores only remove energy, so E <= W; see src/hard_cases.rs). `B` is a static estimate for scale: \
+         10 (M v_fd^2 / 2 + W_ice t_a^2 L^3 / (6 E' h)). Scene files: `*.toml` here.\n\n",
         if reduced { " (reduced set)" } else { "" },
         if reduced { " --quick" } else { "" }
     ));
-    md.push_str("| case | result | points | cell (m) | steps | dt min..max (s) | simulated (d) | max F | max E_k+E_el (J) | bound (J) | final E_k (J) | final E_el (J) | max speed (m/s) | failed points | max u_n (m) | max abs u_t (m) | open water (km2) | wall (s) |\n");
-    md.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    md.push_str("| case | result | points | cell (m) | steps | dt min..max (s) | simulated (d) | max F | max E (J) | W at max E (J) | max E/W | B (J) | W total (J) | final E_k (J) | final E_el (J) | peak speed / v_fd | failed points | max u_n (m) | max abs u_t (m) | open water (km2) | wall (s) |\n");
+    md.push_str(
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
     for r in rs {
         md.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {:.2}..{:.2} | {:.3} | {:.2e} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {} | {:.3e} | {:.3e} | {:.4} | {:.1} |\n",
+            "| {} | {} | {} | {} | {} | {:.2}..{:.2} | {:.3} | {:.2e} | {:.3e} | {:.3e} | {:.3} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.2} | {} | {:.3e} | {:.3e} | {:.4} | {:.1} |\n",
             r.name,
             if r.ok() { "pass" } else { "FAIL" },
             r.particles,
@@ -433,10 +489,13 @@ fn report(rs: &[CaseResult], reduced: bool) -> String {
             r.simulated / 86400.0,
             r.max_f,
             r.max_energy,
+            r.work_at_max_energy,
+            r.max_energy_ratio,
             r.energy_bound,
+            r.wind_work,
             r.final_kinetic,
             r.final_elastic,
-            r.max_speed,
+            r.peak_speed / r.free_drift,
             r.failed_points,
             r.max_un,
             r.max_abs_ut,

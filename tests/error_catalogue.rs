@@ -296,7 +296,7 @@ fn dir() -> PathBuf {
     d
 }
 
-fn run_case(d: &Path, k: usize, case: &Case) -> Result<(), String> {
+fn run_case(d: &Path, k: usize, case: &Case) -> Result<String, String> {
     let cd = d.join(format!("c{k:02}"));
     std::fs::create_dir_all(&cd).unwrap();
     // a valid scene next to every case (the unwritable-output case runs it)
@@ -361,7 +361,7 @@ fn run_case(d: &Path, k: usize, case: &Case) -> Result<(), String> {
         }
     }
     if problems.is_empty() {
-        Ok(())
+        Ok(err.trim_end().replace(&format!("{}/", cd.display()), ""))
     } else {
         Err(format!("{}: {}: {err}", case.name, problems.join(", ")))
     }
@@ -372,12 +372,29 @@ fn every_catalogued_error_is_one_clear_line() {
     let d = dir();
     let cases = cases();
     assert!(cases.len() >= 30);
-    let fails: Vec<String> = cases
+    let res: Vec<Result<String, String>> = cases
         .iter()
         .enumerate()
-        .filter_map(|(k, c)| run_case(&d, k, c).err())
+        .map(|(k, c)| run_case(&d, k, c))
         .collect();
+    let fails: Vec<String> = res.iter().filter_map(|r| r.clone().err()).collect();
     let _ = std::fs::remove_dir_all(&d);
+    // SEAICE_CATALOGUE=FILE writes the table of validation/error-catalogue.md
+    if let Ok(p) = std::env::var("SEAICE_CATALOGUE") {
+        let mut md = String::from(
+            "| # | bad input | message (stderr, one line; exit status 1) |\n|---|---|---|\n",
+        );
+        for (k, (c, r)) in cases.iter().zip(&res).enumerate() {
+            let m = r.clone().unwrap_or_else(|e| e);
+            md.push_str(&format!(
+                "| {} | {} | `{}` |\n",
+                k + 1,
+                c.name,
+                m.replace('|', "\\|").replace('`', "'")
+            ));
+        }
+        std::fs::write(p, md).unwrap();
+    }
     assert!(
         fails.is_empty(),
         "{} of {} cases:\n{}",
