@@ -173,6 +173,10 @@ pub struct IceSpec {
     pub points_per_cell: Option<i64>,
     pub velocity: Option<[f64; 2]>,
     pub angular_velocity: Option<f64>,
+    /// Regularisation length `L` (m) of seed eq 7 for the points of this region. Default: the
+    /// point's size `sqrt(A_0)` (half a cell with 4 points per cell). `L` sets the energy dissipated
+    /// per unit lead area and scales every jump (`[u] = L x smeared strain`).
+    pub length: Option<f64>,
 }
 
 #[derive(Clone, Debug, Default, Deserialize)]
@@ -628,6 +632,10 @@ impl Scene {
                 &k("angular_velocity"),
                 ice.angular_velocity.unwrap_or(0.0),
             )?;
+            let len_override = match ice.length {
+                Some(v) => Some(positive(f, &k("length"), v)?),
+                None => None,
+            };
             let sp = dx / side as f64;
             let npx = ((rx1 - rx0) / sp).round().max(1.0) as usize;
             let npy = ((ry1 - ry0) / sp).round().max(1.0) as usize;
@@ -656,6 +664,9 @@ impl Scene {
                         mat: mi as u16,
                     });
                     let p = particles.len() - 1;
+                    if let Some(l) = len_override {
+                        particles.len[p] = l;
+                    }
                     particles.vx[p] = v0[0] - w0 * (y - cy);
                     particles.vy[p] = v0[1] + w0 * (x - cx);
                 }

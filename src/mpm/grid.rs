@@ -34,17 +34,23 @@ pub enum Boundary {
     Slip,
     /// Rigid wall that holds the ice: both velocity components zero.
     NoSlip,
+    /// Unilateral shoreline (a variant, not the seed's stated condition): the ice cannot move into
+    /// the shore but may leave it (`v_n <= 0` along the outward normal of the ice, i.e. away from
+    /// the shore is free); free slip along it. A node whose solved velocity points into the shore
+    /// is re-solved with the normal component fixed to 0.
+    Contact,
     /// No condition: the nodes are free. A point that leaves the grid is still an error (or
     /// removed, if the scene asks).
     Open,
 }
 
 impl Boundary {
-    pub const NAMES: &'static [&'static str] = &["slip", "no-slip", "open"];
+    pub const NAMES: &'static [&'static str] = &["slip", "no-slip", "contact", "open"];
     pub fn parse(s: &str) -> Option<Self> {
         match s {
             "slip" => Some(Boundary::Slip),
             "no-slip" | "noslip" => Some(Boundary::NoSlip),
+            "contact" => Some(Boundary::Contact),
             "open" => Some(Boundary::Open),
             _ => None,
         }
@@ -129,7 +135,7 @@ impl Grid {
                 fx = true;
                 fy = true
             }
-            Boundary::Open => {}
+            Boundary::Contact | Boundary::Open => {}
         };
         if i <= 0 {
             apply(self.sides.left, true);
@@ -144,6 +150,33 @@ impl Grid {
             apply(self.sides.top, false);
         }
         (fx, fy)
+    }
+
+    /// Unilateral (`Boundary::Contact`) constraints of node `(i, j)`: for each component, the sign
+    /// `s` such that `s v >= 0` must hold (`+1`: may not move in -x/-y, i.e. into a left/bottom
+    /// shore; `-1` for a right/top shore), or 0 for none.
+    #[inline]
+    pub fn contact(&self, i: i32, j: i32) -> (i8, i8) {
+        let (mut cx, mut cy) = (0i8, 0i8);
+        if i <= 0 && self.sides.left == Boundary::Contact {
+            cx = 1;
+        }
+        if i >= self.nx as i32 && self.sides.right == Boundary::Contact {
+            cx = -1;
+        }
+        if j <= 0 && self.sides.bottom == Boundary::Contact {
+            cy = 1;
+        }
+        if j >= self.ny as i32 && self.sides.top == Boundary::Contact {
+            cy = -1;
+        }
+        (cx, cy)
+    }
+
+    /// Whether any side is a unilateral shore.
+    pub fn has_contact(&self) -> bool {
+        let s = self.sides;
+        [s.left, s.right, s.bottom, s.top].contains(&Boundary::Contact)
     }
 }
 

@@ -834,6 +834,7 @@ fn grid_solve(
     pool: Option<&rayon::ThreadPool>,
 ) {
     let rl = grid.row_len();
+    let contact = grid.has_contact();
     let row = |(j, r): (usize, &mut [Node])| {
         for (i, nd) in r.iter_mut().enumerate() {
             let m = nd.m;
@@ -841,8 +842,18 @@ fn grid_solve(
                 let im = 1.0 / m;
                 let v = [nd.px * im, nd.py * im];
                 let f = if m > mtol { [nd.fx, nd.fy] } else { [0.0, 0.0] };
-                let w =
-                    forcing.solve_node(m, nd.a, v, f, dt, grid.fixed(i as i32 - 1, j as i32 - 1));
+                let (ii, jj) = (i as i32 - 1, j as i32 - 1);
+                let fixed = grid.fixed(ii, jj);
+                let mut w = forcing.solve_node(m, nd.a, v, f, dt, fixed);
+                if contact {
+                    // unilateral shore: re-solve with the offending normal component fixed
+                    let (cx, cy) = grid.contact(ii, jj);
+                    let fx = fixed.0 || (cx as f64) * w[0] < 0.0;
+                    let fy = fixed.1 || (cy as f64) * w[1] < 0.0;
+                    if (fx, fy) != fixed {
+                        w = forcing.solve_node(m, nd.a, v, f, dt, (fx, fy));
+                    }
+                }
                 nd.px = w[0];
                 nd.py = w[1];
                 nd.fx = w[0] - v[0];
