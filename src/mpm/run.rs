@@ -38,11 +38,16 @@ pub struct Summary {
     pub dt_min: f64,
     pub dt_mean: f64,
     pub dt_max: f64,
+    /// Smallest CFL step of the run (s). `dt_min` also counts the short steps that land exactly
+    /// on the snapshot times; this one does not (a small value means a fast point).
+    pub dt_cfl_min: f64,
     /// Simulated time (s).
     pub simulated_time: f64,
     /// Wall time of the whole run (s) and of the steps alone (s).
     pub wall_seconds: f64,
     pub step_seconds: f64,
+    /// Split of `step_seconds` over the phases of the MPM step.
+    pub phase_seconds: PhaseSeconds,
     pub particle_steps_per_second: f64,
     /// At the end (J, J, m/s, kg).
     pub kinetic_energy: f64,
@@ -51,6 +56,16 @@ pub struct Summary {
     pub total_mass: f64,
     pub removed_particles: usize,
     pub snapshots: Vec<String>,
+}
+
+/// Wall time (s) of the phases of the steps ([`super::solver::Counters`]).
+#[derive(Clone, Debug, Serialize)]
+pub struct PhaseSeconds {
+    pub sort: f64,
+    pub p2g: f64,
+    pub grid: f64,
+    /// G2P fused with the constitutive update of every point (USL).
+    pub g2p_and_material: f64,
 }
 
 /// A failed run.
@@ -204,6 +219,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
         None
     };
     let mut step_secs = 0.0;
+    let mut dt_cfl_min = f64::INFINITY;
     let end = scene.end;
     let lead_u0 = decohesive_u0(scene);
     let mut lead_rows = Vec::new();
@@ -214,6 +230,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
         let target = if next < times.len() { times[next] } else { end };
         let rem = target - mpm.time;
         let mut dt = mpm.stable_dt();
+        dt_cfl_min = dt_cfl_min.min(dt);
         let lands = dt >= rem;
         if lands {
             dt = rem;
@@ -297,9 +314,16 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
             0.0
         },
         dt_max: c.dt_max,
+        dt_cfl_min,
         simulated_time: mpm.time,
         wall_seconds: t_start.elapsed().as_secs_f64(),
         step_seconds: step_secs,
+        phase_seconds: PhaseSeconds {
+            sort: c.sort_seconds,
+            p2g: c.p2g_seconds,
+            grid: c.grid_seconds,
+            g2p_and_material: c.g2p_seconds,
+        },
         particle_steps_per_second: if step_secs > 0.0 {
             c.particle_steps as f64 / step_secs
         } else {

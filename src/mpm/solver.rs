@@ -311,6 +311,14 @@ pub struct Counters {
     pub dt_sum: f64,
     pub removed: usize,
     pub sorts: u64,
+    /// Wall time (s) of the phases of the steps: sorting the points, P2G (mass, momentum, area,
+    /// internal force), the nodal momentum solve, and G2P with the constitutive updates (USL: the
+    /// velocity/position update and `Material::update` of every point run in one fused pass; USF
+    /// and MUSL: the stress pass plus the re-map). Four clock reads per step.
+    pub sort_seconds: f64,
+    pub p2g_seconds: f64,
+    pub grid_seconds: f64,
+    pub g2p_seconds: f64,
 }
 
 /// An MPM model ready to step.
@@ -588,9 +596,13 @@ impl Mpm {
     }
 
     fn step_s<S: Shape>(&mut self, dt: f64) -> Result<(), MpmError> {
+        let t0 = std::time::Instant::now();
         if self.needs_sort {
             self.sort();
         }
+        let t1 = std::time::Instant::now();
+        let t_p2g;
+        let mut t_grid = t1;
         let nb = self.bands.len() - 1;
         let Mpm {
             grid,
@@ -640,9 +652,11 @@ impl Mpm {
             });
         }
 
+        t_p2g = std::time::Instant::now();
         let mut out = match cfg.order {
             UpdateOrder::Usl => {
                 grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                t_grid = std::time::Instant::now();
                 let np = Ptr(nodes.as_mut_ptr());
                 Self::over_bands(pool, nb, 0, 1, |b| unsafe {
                     g2p_usl::<S>(
@@ -756,6 +770,15 @@ impl Mpm {
         if out.err.is_some() {
             return Err(self.fault(out));
         }
+        let t3 = std::time::Instant::now();
+        if cfg.order != UpdateOrder::Usl {
+            t_grid = t_p2g;
+        }
+        let c = &mut self.counters;
+        c.sort_seconds += (t1 - t0).as_secs_f64();
+        c.p2g_seconds += (t_p2g - t1).as_secs_f64();
+        c.grid_seconds += (t_grid - t_p2g).as_secs_f64();
+        c.g2p_seconds += (t3 - t_grid).as_secs_f64();
         let n = self.particles.len();
         self.time += dt;
         self.counters.steps += 1;

@@ -6,7 +6,9 @@ Reads OUTDIR/particles_t0000259200s.csv (3 days), OUTDIR/summary.json and OUTDIR
 prints one row: failed fraction, max u_n/u0 and where, max |u_t|/u0 and where, the share of the
 total sum|u_n| and sum|u_t| carried by the top 5% of the points (1.0 = all in 5% of the points,
 0.05 = uniform), open-water fraction, free-edge displacement (max x - 25 km), mean and max |v|,
-the number of 'noisy' points (|v| > 10 x median |v|), dt min, steps, wall.
+the number of 'noisy' points (|v| > 10 x median |v|), smallest CFL dt (dt_min on older
+summaries, which counts the snapshot-landing steps), steps, wall, and the mean speed of the
+lower-left corner (x < 5 km, y < 10 km) over the mean speed of all the ice.
 """
 import csv, json, math, sys, glob, os
 
@@ -23,10 +25,13 @@ best_ut = (0, 0, 0)
 failed = 0
 speeds = []
 xmax = -1e30
+ll = []
 for r in rows:
     x, y = float(r['x']), float(r['y'])
     xmax = max(xmax, x)
     speeds.append(math.hypot(float(r['vx']), float(r['vy'])))
+    if x < 5000.0 and y < 10000.0:
+        ll.append(speeds[-1])
     nc = int(r['n_cracks'])
     if nc > 0:
         failed += 1
@@ -52,10 +57,11 @@ med = sp[len(sp) // 2]
 noisy = sum(1 for s in speeds if s > 10 * med)
 summ = json.load(open(os.path.join(d, 'summary.json')))
 lr = list(csv.DictReader(open(os.path.join(d, 'leads.csv'))))[-1]
-print('| %s | %d | %.0f%% | %.2f (%.1f, %.1f) | %.2f (%.1f, %.1f) | %.2f | %.2f | %.3f | %.2f | %.4f | %.3f | %d | %.2f | %d | %.1f |' % (
+ratio_ll = (sum(ll) / len(ll)) / (sum(speeds) / n) if ll else float('nan')
+print('| %s | %d | %.0f%% | %.2f (%.1f, %.1f) | %.2f (%.1f, %.1f) | %.2f | %.2f | %.3f | %.2f | %.4f | %.3f | %d | %.2f | %d | %.1f | %.2f |' % (
     label, n, 100.0 * failed / n,
     best_un[0] / U0, best_un[1] / 1e3, best_un[2] / 1e3,
     best_ut[0] / U0, best_ut[1] / 1e3, best_ut[2] / 1e3,
     top_share(un_p), top_share(ut_p), float(lr['open_water_fraction']),
     (xmax - 25000.0) / 1e3, sum(speeds) / n, sp[-1], noisy,
-    summ['dt_min'], summ['steps'], summ['wall_seconds']))
+    summ.get('dt_cfl_min', summ['dt_min']), summ['steps'], summ['wall_seconds'], ratio_ll))
