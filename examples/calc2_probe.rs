@@ -64,8 +64,24 @@ fn main() {
             );
         }
     }
+    let p = &m.particles;
+    let neg = (0..p.len())
+        .filter(|&k| {
+            p.cracks[k][..p.n_cracks[k] as usize]
+                .iter()
+                .any(|c| c.dissipation < 0.0)
+        })
+        .count();
+    let free = 0.0012 * 1.2 * 5.98 * 5.98 / (0.00536 * 1026.0);
+    let vmean = (0..p.len()).map(|k| p.vx[k].hypot(p.vy[k])).sum::<f64>() / p.len() as f64;
     println!(
-        "steps {} dt_min {:.3} max F over cracks {:.3e} min crack dissipation {:.3e}",
-        m.counters.steps, m.counters.dt_min, fmax, dmin
+        "steps {} max F over cracks {:.3e} min crack dissipation {:.3e} Pa; points with a crack of negative dissipation at the end: {} of {}; mean |v| {:.4} m/s (free drift {:.4})",
+        m.counters.steps,
+        fmax,
+        dmin,
+        neg,
+        p.len(),
+        vmean,
+        free
     );
 }
