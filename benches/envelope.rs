@@ -6,7 +6,9 @@ use seaice::material::DecohesiveParams;
 fn bench(c: &mut Criterion) {
     let p = DecohesiveParams::table3();
     let r = default_r_max(&p);
-    c.bench_function("envelope_trace_360_table3", |b| b.iter(|| trace(std::hint::black_box(&p), 360, r)));
+    c.bench_function("envelope_trace_360_table3", |b| {
+        b.iter(|| trace(std::hint::black_box(&p), 360, r))
+    });
 }
 
 criterion_group!(benches, bench);

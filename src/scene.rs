@@ -129,6 +129,9 @@ pub struct IceSpec {
     pub material: toml::Value,
     pub thickness: f64,
     pub density: f64,
+    /// Ice compactness A (-), in (0, 1], default 1 (read by the viscous-plastic strength only; the
+    /// point mass stays `density * thickness * area`).
+    pub compactness: Option<f64>,
     pub points_per_cell: Option<i64>,
     pub velocity: Option<[f64; 2]>,
     pub angular_velocity: Option<f64>,
@@ -551,6 +554,15 @@ impl Scene {
             }
             let thick = positive(f, &k("thickness"), ice.thickness)?;
             let rho = positive(f, &k("density"), ice.density)?;
+            let conc = ice.compactness.unwrap_or(1.0);
+            if !(conc.is_finite() && conc > 0.0 && conc <= 1.0) {
+                return Err(SpecError::value(
+                    f,
+                    &k("compactness"),
+                    conc,
+                    "must lie in (0, 1]",
+                ));
+            }
             let ppc = ice.points_per_cell.unwrap_or(4);
             let side = (ppc as f64).sqrt().round() as i64;
             if ppc < 1 || side * side != ppc || side > 10 {
@@ -611,6 +623,7 @@ impl Scene {
                         y,
                         area: hx * hy,
                         thick,
+                        compactness: conc,
                         density: rho,
                         mat: mi as u16,
                     });

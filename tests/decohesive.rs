@@ -89,7 +89,7 @@ fn elastic_response_equals_plane_stress_formulas() {
                 1.5e-4 * ((k as f64) * 1.1).sin(),
             ) * 0.2;
             e += de;
-            m.update(&mut st, de, 625.0).unwrap();
+            m.update(&mut st, de, 1.0, 625.0).unwrap();
             let sxx = d * (e.xx + el.nu * e.yy);
             let syy = d * (e.yy + el.nu * e.xx);
             let sxy = el.e / (1.0 + el.nu) * e.xy;
@@ -166,13 +166,14 @@ fn table3_fails_at_independent_strengths() {
         let below = (1.0 - 1e-7) * strength;
         let above = (1.0 + 1e-7) * strength;
         let mut st = PointState::default();
-        m.update(&mut st, el.strain(dir * below), 625.0).unwrap();
+        m.update(&mut st, el.strain(dir * below), 1.0, 625.0)
+            .unwrap();
         assert_eq!(
             st.n_cracks, 0,
             "{name}: cracked below the strength {strength}"
         );
         assert!((st.stress - dir * below).max_abs() < 1e-9);
-        m.update(&mut st, el.strain(dir * (above - below)), 625.0)
+        m.update(&mut st, el.strain(dir * (above - below)), 1.0, 625.0)
             .unwrap();
         // equibiaxial: every direction fails at once, so a second crack at >= 30 deg follows at once
         let expect = if name == "equibiaxial tension" { 2 } else { 1 };
@@ -207,7 +208,7 @@ fn run_path(m: &Material, path: &[Sym2], len: f64) -> Vec<PointState> {
     let mut st = PointState::default();
     let mut out = Vec::with_capacity(path.len());
     for de in path {
-        m.update(&mut st, *de, len).unwrap();
+        m.update(&mut st, *de, 1.0, len).unwrap();
         out.push(st);
     }
     out
@@ -241,7 +242,7 @@ proptest! {
         let mut diss: f64 = 0.0;
         for (k, de) in path.iter().enumerate() {
             let before = st;
-            m.update(&mut st, *de, len).map_err(|e| TestCaseError::fail(format!("step {k}: {e}")))?;
+            m.update(&mut st, *de, 1.0, len).map_err(|e| TestCaseError::fail(format!("step {k}: {e}")))?;
             if let Err(msg) = check_admissible(&p, &st) {
                 return Err(TestCaseError::fail(format!("step {k}: {msg}\nbefore {before:?}\nde {de:?}\nafter {st:?}")));
             }
@@ -295,7 +296,7 @@ fn fully_open_lead_transmits_no_traction_while_opening() {
     let mut broken_steps = 0;
     let mut last_un = 0.0;
     for _ in 0..4000 {
-        m.update(&mut st, dir * 1e-4, len).unwrap();
+        m.update(&mut st, dir * 1e-4, 1.0, len).unwrap();
         if st.n_cracks > 0 && st.cracks[0].broken {
             let c = st.cracks[0];
             let t = traction(st.stress, c.angle);

@@ -49,6 +49,9 @@ fn decohesive(material: &str) -> Result<seaice::material::DecohesiveParams> {
         Material::Elastic { .. } => bail!(
             "--material {material}: an elastic material has no failure surface; give a decohesive one (e.g. table3)"
         ),
+        Material::ViscousPlastic { .. } => bail!(
+            "--material {material}: a viscous-plastic material's yield curve is the ellipse (--ellipse); give a decohesive one (e.g. table3)"
+        ),
     }
 }
 
@@ -208,7 +211,11 @@ pub fn calibrate_cmd(
     );
     let start_rms = {
         let radii = calibrate::model_radii(&start, &rays);
-        let ss: f64 = rays.iter().zip(&radii).map(|(r, m)| r.weight * ((m.unwrap_or(f64::INFINITY) - r.radius) / r.radius).powi(2)).sum();
+        let ss: f64 = rays
+            .iter()
+            .zip(&radii)
+            .map(|(r, m)| r.weight * ((m.unwrap_or(f64::INFINITY) - r.radius) / r.radius).powi(2))
+            .sum();
         (ss / rays.len() as f64).sqrt()
     };
     println!("  the starting material ({material}) misfits the same target by rms {start_rms:.4e}");

@@ -5,13 +5,22 @@
 //!   those of [`MaterialSpec`], or
 //! - an inline table with the keys of [`MaterialSpec`].
 //!
-//! Keys (SI): `preset` (base to start from), `model` = `"elastic"` | `"decohesive"`,
+//! Keys (SI): `preset` (base to start from), `model` = `"elastic"` | `"decohesive"` |
+//! `"viscous-plastic"`,
 //! `youngs_modulus` (Pa) and `poisson_ratio`, or `bulk_modulus` and `shear_modulus` (Pa, the 3D
 //! moduli of the seed's Table 1); `tau_nf`, `tau_sf`, `fc` (Pa), `u0` (m), `s_m` (-), `kappa` (-,
 //! optional: derived from `s_m`; if given it must agree to 1e-6 relative).
+//!
+//! Viscous-plastic keys (`model = "viscous-plastic"`, or `preset = "hibler"`; defaults those of
+//! [`ViscousPlastic::hibler`]): `p_star` (Pa = N/m2, > 0), `k` (-, >= 0), `eccentricity` (-, > 0),
+//! `delta_min` (1/s, > 0), `keep_a` (bool: keep the factor A in the strength), `regularisation`
+//! (`"hibler"` | `"kreyscher"`), `evp_modulus` (Pa, > 0: P-wave modulus M of the EVP elasticity),
+//! `evp_subcycles` (integer 0..=10000; 0 = exact integration). They take no elasticity or
+//! decohesion keys. Compactness and thickness belong to the ice, not the material.
 
-use super::{DecohesiveParams, Elastic, Material};
-use crate::error::{SpecError, positive, read_text};
+use super::viscous_plastic::Regularisation;
+use super::{DecohesiveParams, Elastic, Material, ViscousPlastic};
+use crate::error::{SpecError, non_negative, positive, read_text};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -31,11 +40,33 @@ pub struct MaterialSpec {
     pub s_m: Option<f64>,
     pub kappa: Option<f64>,
     pub fc: Option<f64>,
+    pub p_star: Option<f64>,
+    pub k: Option<f64>,
+    pub eccentricity: Option<f64>,
+    pub delta_min: Option<f64>,
+    pub keep_a: Option<bool>,
+    pub regularisation: Option<String>,
+    pub evp_modulus: Option<f64>,
+    pub evp_subcycles: Option<i64>,
 }
 
 impl MaterialSpec {
     /// The spec that reproduces `m` exactly (for writing fitted materials to a file).
     pub fn from_material(m: &Material) -> Self {
+        if let Material::ViscousPlastic { vp, .. } = m {
+            return MaterialSpec {
+                model: Some("viscous-plastic".into()),
+                p_star: Some(vp.p_star),
+                k: Some(vp.k),
+                eccentricity: Some(vp.e),
+                delta_min: Some(vp.delta_min),
+                keep_a: Some(vp.keep_a),
+                regularisation: Some(vp.regularisation.name().into()),
+                evp_modulus: Some(vp.evp_modulus),
+                evp_subcycles: Some(vp.subcycles as i64),
+                ..Default::default()
+            };
+        }
         let el = m.elastic();
         let mut s = MaterialSpec {
             youngs_modulus: Some(el.e),
@@ -53,6 +84,7 @@ impl MaterialSpec {
                 s.kappa = Some(p.kappa);
                 s.fc = Some(p.fc);
             }
+            Material::ViscousPlastic { .. } => {}
         }
         s
     }
@@ -78,6 +110,39 @@ impl MaterialSpec {
             })?),
             None => None,
         };
+        let has_vp = self.p_star.is_some()
+            || self.k.is_some()
+            || self.eccentricity.is_some()
+            || self.delta_min.is_some()
+            || self.keep_a.is_some()
+            || self.regularisation.is_some()
+            || self.evp_modulus.is_some()
+            || self.evp_subcycles.is_some();
+        let is_vp = match self.model.as_deref() {
+            Some("viscous-plastic") => true,
+            Some(_) => false,
+            None => matches!(base, Some(Material::ViscousPlastic { .. })) || has_vp,
+        };
+        if is_vp {
+            return self.validate_vp(file, key, base);
+        }
+        if matches!(base, Some(Material::ViscousPlastic { .. })) {
+            return Err(SpecError::value(
+                file,
+                &k("model"),
+                format!("{:?}", self.model.as_deref().unwrap_or("")),
+                "\"viscous-plastic\" (or no `model`) with a viscous-plastic preset",
+            ));
+        }
+        if has_vp {
+            return Err(SpecError::invalid(
+                file,
+                format!(
+                    "viscous-plastic keys (p_star, k, eccentricity, delta_min, keep_a, regularisation, evp_modulus, evp_subcycles) need `{}` = \"viscous-plastic\"",
+                    k("model")
+                ),
+            ));
+        }
         let has_strength = self.tau_nf.is_some()
             || self.tau_sf.is_some()
             || self.u0.is_some()
@@ -103,17 +168,17 @@ impl MaterialSpec {
                     file,
                     &k("model"),
                     format!("{other:?}"),
-                    "\"elastic\" or \"decohesive\"",
+                    "\"elastic\", \"decohesive\" or \"viscous-plastic\"",
                 ));
             }
             None => match base {
                 Some(Material::Elastic { .. }) => has_strength,
                 Some(Material::Decohesive { .. }) => true,
-                None => has_strength,
+                Some(Material::ViscousPlastic { .. }) | None => has_strength,
             },
         };
 
-        // elasticity
+        // elasticity (a viscous-plastic base cannot get here: is_vp above)
         let mut el = base.map(|b| *b.elastic()).unwrap_or_else(Elastic::seed);
         match (
             self.youngs_modulus,
@@ -248,6 +313,104 @@ impl MaterialSpec {
     }
 }
 
+impl MaterialSpec {
+    /// The viscous-plastic branch of [`MaterialSpec::validate`].
+    fn validate_vp(
+        &self,
+        file: &str,
+        key: &str,
+        base: Option<Material>,
+    ) -> Result<Material, SpecError> {
+        let k = |name: &str| {
+            if key.is_empty() {
+                name.to_string()
+            } else {
+                format!("{key}.{name}")
+            }
+        };
+        let foreign: Vec<&str> = [
+            ("youngs_modulus", self.youngs_modulus.is_some()),
+            ("poisson_ratio", self.poisson_ratio.is_some()),
+            ("bulk_modulus", self.bulk_modulus.is_some()),
+            ("shear_modulus", self.shear_modulus.is_some()),
+            ("tau_nf", self.tau_nf.is_some()),
+            ("tau_sf", self.tau_sf.is_some()),
+            ("u0", self.u0.is_some()),
+            ("s_m", self.s_m.is_some()),
+            ("kappa", self.kappa.is_some()),
+            ("fc", self.fc.is_some()),
+        ]
+        .iter()
+        .filter(|(_, g)| *g)
+        .map(|(n, _)| *n)
+        .collect();
+        if !foreign.is_empty() {
+            return Err(SpecError::invalid(
+                file,
+                format!(
+                    "`{}` = \"viscous-plastic\" takes no elasticity or decohesion keys, got {:?} (its EVP elasticity is set by evp_modulus)",
+                    k("model"),
+                    foreign
+                ),
+            ));
+        }
+        let mut vp = match base {
+            Some(Material::ViscousPlastic { vp, .. }) => vp,
+            Some(_) => {
+                return Err(SpecError::value(
+                    file,
+                    &k("preset"),
+                    format!("{:?}", self.preset.as_deref().unwrap_or("")),
+                    "a viscous-plastic preset (\"hibler\") for `model` = \"viscous-plastic\"",
+                ));
+            }
+            None => ViscousPlastic::hibler(),
+        };
+        if let Some(v) = self.p_star {
+            vp.p_star = positive(file, &k("p_star"), v)?;
+        }
+        if let Some(v) = self.k {
+            vp.k = non_negative(file, &k("k"), v)?;
+        }
+        if let Some(v) = self.eccentricity {
+            vp.e = positive(file, &k("eccentricity"), v)?;
+        }
+        if let Some(v) = self.delta_min {
+            vp.delta_min = positive(file, &k("delta_min"), v)?;
+        }
+        if let Some(v) = self.keep_a {
+            vp.keep_a = v;
+        }
+        if let Some(r) = &self.regularisation {
+            vp.regularisation = Regularisation::parse(r).ok_or_else(|| {
+                SpecError::value(
+                    file,
+                    &k("regularisation"),
+                    format!("{r:?}"),
+                    format!("one of {:?}", Regularisation::NAMES),
+                )
+            })?;
+        }
+        if let Some(v) = self.evp_modulus {
+            vp.evp_modulus = positive(file, &k("evp_modulus"), v)?;
+        }
+        if let Some(n) = self.evp_subcycles {
+            if !(0..=10_000).contains(&n) {
+                return Err(SpecError::value(
+                    file,
+                    &k("evp_subcycles"),
+                    n,
+                    "an integer in 0..=10000 (0 = exact integration)",
+                ));
+            }
+            vp.subcycles = n as u32;
+        }
+        vp.validate()
+            .map_err(|m| SpecError::invalid(file, format!("viscous-plastic material: {m}")))?;
+        Ok(Material::viscous_plastic(vp))
+    }
+}
+
 /// Resolves a material given as a TOML value (preset name, file path or inline table) in `file`
 /// (whose directory anchors relative paths) under key `key`.
 pub fn resolve_material(
@@ -377,5 +540,57 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("missing"), "{e}");
+    }
+
+    #[test]
+    fn viscous_plastic_keys() {
+        let m = parse("model = \"viscous-plastic\"").unwrap();
+        assert_eq!(m, Material::preset("hibler").unwrap());
+        let m = parse("preset = \"hibler\"\np_star = 2.75e4\nregularisation = \"kreyscher\"\nevp_subcycles = 120").unwrap();
+        match m {
+            Material::ViscousPlastic { vp, .. } => {
+                assert_eq!(vp.p_star, 2.75e4);
+                assert_eq!(vp.regularisation, Regularisation::Kreyscher);
+                assert_eq!(vp.subcycles, 120);
+            }
+            _ => panic!("{m:?}"),
+        }
+        // round trip through the spec
+        let s = MaterialSpec::from_material(&m);
+        assert_eq!(s.validate("t.toml", "").unwrap(), m);
+        for (text, names) in [
+            (
+                "model = \"viscous-plastic\"\np_star = -1.0",
+                ["p_star", "-1"],
+            ),
+            (
+                "model = \"viscous-plastic\"\ndelta_min = 0.0",
+                ["delta_min", "0"],
+            ),
+            (
+                "model = \"viscous-plastic\"\nregularisation = \"foo\"",
+                ["foo", "kreyscher"],
+            ),
+            (
+                "model = \"viscous-plastic\"\nevp_subcycles = -2",
+                ["evp_subcycles", "-2"],
+            ),
+            (
+                "model = \"viscous-plastic\"\ntau_nf = 3.0",
+                ["tau_nf", "viscous-plastic"],
+            ),
+            (
+                "model = \"decohesive\"\np_star = 3.0",
+                ["p_star", "viscous-plastic"],
+            ),
+            (
+                "preset = \"table3\"\nmodel = \"viscous-plastic\"",
+                ["preset", "hibler"],
+            ),
+        ] {
+            let e = parse(text).unwrap_err().to_string();
+            assert!(names.iter().all(|n| e.contains(n)), "{text}: {e}");
+            assert!(e.contains("t.toml"), "{e}");
+        }
     }
 }

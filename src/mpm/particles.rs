@@ -2,7 +2,8 @@
 //!
 //! Each point carries position `x, y` (m), velocity `vx, vy` (m/s), mass `m = rho h A` (kg, constant),
 //! area `A` (m2, updated with the areal strain), thickness `h` (m, constant: the seed neglects its
-//! variation), the constitutive state (stress (Pa) and cracks, split so that an uncracked point
+//! variation), compactness `c` (-, in (0, 1], constant here; the viscous-plastic strength depends on
+//! it), the constitutive state (stress (Pa) and cracks, split so that an uncracked point
 //! moves only its stress through memory; together they are a [`PointState`]), the material's
 //! regularisation length `L` (m, the point's initial size `sqrt(A_0)`), the index of its material
 //! and a stable id (its index at seeding), which names it in errors and outputs.
@@ -20,6 +21,8 @@ pub struct Particles {
     pub mass: Vec<f64>,
     pub area: Vec<f64>,
     pub thick: Vec<f64>,
+    /// Ice compactness (-), in (0, 1].
+    pub conc: Vec<f64>,
     pub len: Vec<f64>,
     pub stress: Vec<Sym2>,
     pub n_cracks: Vec<u8>,
@@ -38,6 +41,8 @@ pub struct NewPoint {
     pub y: f64,
     pub area: f64,
     pub thick: f64,
+    /// Ice compactness (-), in (0, 1].
+    pub compactness: f64,
     pub density: f64,
     pub mat: u16,
 }
@@ -45,7 +50,8 @@ pub struct NewPoint {
 macro_rules! each_array {
     ($s:ident, $f:ident $(, $a:expr)*) => {{
         $s.x.$f($($a),*); $s.y.$f($($a),*); $s.vx.$f($($a),*); $s.vy.$f($($a),*);
-        $s.mass.$f($($a),*); $s.area.$f($($a),*); $s.thick.$f($($a),*); $s.len.$f($($a),*);
+        $s.mass.$f($($a),*); $s.area.$f($($a),*); $s.thick.$f($($a),*); $s.conc.$f($($a),*);
+        $s.len.$f($($a),*);
         $s.stress.$f($($a),*); $s.n_cracks.$f($($a),*); $s.cracks.$f($($a),*); $s.mat.$f($($a),*);
         $s.id.$f($($a),*);
     }};
@@ -69,6 +75,7 @@ impl Particles {
         self.mass.push(p.density * p.thick * p.area);
         self.area.push(p.area);
         self.thick.push(p.thick);
+        self.conc.push(p.compactness);
         self.len.push(p.area.sqrt());
         self.stress.push(Sym2::ZERO);
         self.n_cracks.push(0);
@@ -89,6 +96,8 @@ impl Particles {
             } else {
                 Default::default()
             },
+            compactness: self.conc[p],
+            thickness: self.thick[p],
         }
     }
 
@@ -98,7 +107,7 @@ impl Particles {
             ($($f:ident),*) => { $( self.$f.clear(); self.$f.extend_from_slice(&src.$f); )* };
         }
         cp!(
-            x, y, vx, vy, mass, area, thick, len, stress, n_cracks, cracks, mat, id
+            x, y, vx, vy, mass, area, thick, conc, len, stress, n_cracks, cracks, mat, id
         );
     }
 
@@ -112,7 +121,7 @@ impl Particles {
             )* };
         }
         pm!(
-            x, y, vx, vy, mass, area, thick, len, stress, n_cracks, cracks, mat, id
+            x, y, vx, vy, mass, area, thick, conc, len, stress, n_cracks, cracks, mat, id
         );
     }
 
@@ -122,7 +131,7 @@ impl Particles {
             ($($f:ident),*) => { $( { let mut k = 0; self.$f.retain(|_| { let r = keep[k]; k += 1; r }); } )* };
         }
         rt!(
-            x, y, vx, vy, mass, area, thick, len, stress, n_cracks, cracks, mat, id
+            x, y, vx, vy, mass, area, thick, conc, len, stress, n_cracks, cracks, mat, id
         );
     }
 

@@ -23,6 +23,7 @@ pub fn csv_header() -> Vec<String> {
         "mass",
         "area",
         "thickness",
+        "compactness",
         "n_cracks",
     ]
     .iter()
@@ -50,6 +51,7 @@ fn row(p: &Particles, k: usize) -> Vec<f64> {
         p.mass[k],
         p.area[k],
         p.thick[k],
+        p.conc[k],
         p.n_cracks[k] as f64,
     ];
     for c in 0..MAX_CRACKS {

@@ -209,6 +209,7 @@ struct PView {
     mass: Ptr<f64>,
     area: Ptr<f64>,
     thick: Ptr<f64>,
+    conc: Ptr<f64>,
     len: Ptr<f64>,
     stress: Ptr<Sym2>,
     ncr: Ptr<u8>,
@@ -228,6 +229,7 @@ impl PView {
             mass: Ptr(p.mass.as_mut_ptr()),
             area: Ptr(p.area.as_mut_ptr()),
             thick: Ptr(p.thick.as_mut_ptr()),
+            conc: Ptr(p.conc.as_mut_ptr()),
             len: Ptr(p.len.as_mut_ptr()),
             stress: Ptr(p.stress.as_mut_ptr()),
             ncr: Ptr(p.n_cracks.as_mut_ptr()),
@@ -251,7 +253,9 @@ pub fn strain_and_spin(l: [f64; 4], dt: f64) -> (Sym2, f64) {
 }
 
 /// The constitutive step of one point: rotate by the spin increment (if `objective`), then
-/// [`Material::update`] with the strain increment. Only the live cracks are read and written.
+/// [`Material::update`] with the strain increment over `dt`. Only the live cracks are read and
+/// written; compactness `conc` and thickness `thick` are passed in (read by the viscous-plastic
+/// model) and not written back (nothing evolves them yet).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn point_update(
@@ -260,6 +264,8 @@ fn point_update(
     ncr: &mut u8,
     cracks: &mut [Crack; MAX_CRACKS],
     len: f64,
+    conc: f64,
+    thick: f64,
     l: [f64; 4],
     dt: f64,
     objective: bool,
@@ -270,11 +276,13 @@ fn point_update(
         stress: *stress,
         n_cracks: n0,
         cracks: if n0 > 0 { *cracks } else { Default::default() },
+        compactness: conc,
+        thickness: thick,
     };
     if objective {
         st.rotate(dth);
     }
-    mat.update(&mut st, de, len)?;
+    mat.update(&mut st, de, dt, len)?;
     *stress = st.stress;
     *ncr = st.n_cracks;
     if n0 > 0 || st.n_cracks > 0 {
@@ -293,7 +301,18 @@ pub fn advance_state(
     objective: bool,
 ) -> Result<(), MaterialError> {
     let (mut s, mut n, mut c) = (st.stress, st.n_cracks, st.cracks);
-    point_update(mat, &mut s, &mut n, &mut c, len, l, dt, objective)?;
+    point_update(
+        mat,
+        &mut s,
+        &mut n,
+        &mut c,
+        len,
+        st.compactness,
+        st.thickness,
+        l,
+        dt,
+        objective,
+    )?;
     st.stress = s;
     st.n_cracks = n;
     st.cracks = c;
@@ -322,7 +341,8 @@ pub struct Mpm {
     pub materials: Vec<Material>,
     pub forcing: Forcing,
     pub cfg: SolverConfig,
-    /// Largest plane-stress wave speed over the points' materials (m/s).
+    /// Largest wave speed over the points' materials (m/s): plane-stress elastic, or the EVP
+    /// speed of a viscous-plastic material ([`Material::wave_speed`]).
     pub wave_speed: f64,
     /// Simulated time (s) and step count.
     pub time: f64,
@@ -341,7 +361,8 @@ pub struct Mpm {
 
 impl Mpm {
     /// Builds the model. `densities[k]` is the density (kg/m3) paired with `materials[k]` for the
-    /// wave speed `sqrt(E/((1-nu^2) rho))` of the CFL condition.
+    /// wave speed of the CFL condition ([`Material::wave_speed`]: `sqrt(E/((1-nu^2) rho))`, or the
+    /// EVP speed `sqrt(M (1 + (1+e^-2)^-1/2) / rho)` of a viscous-plastic material).
     pub fn new(
         grid: Grid,
         mut particles: Particles,
@@ -381,7 +402,7 @@ impl Mpm {
         let wave_speed = materials
             .iter()
             .zip(densities)
-            .map(|(m, &rho)| m.elastic().wave_speed(rho))
+            .map(|(m, &rho)| m.wave_speed(rho))
             .fold(0.0, f64::max);
         if !(wave_speed.is_finite() && wave_speed > 0.0) {
             return Err(MpmError::Setup(format!(
@@ -1055,6 +1076,8 @@ unsafe fn g2p_usl<S: Shape>(
                 &mut *pv.ncr.get().add(p),
                 &mut *pv.cracks.get().add(p),
                 *pv.len.get().add(p),
+                *pv.conc.get().add(p),
+                *pv.thick.get().add(p),
                 l,
                 dt,
                 cfg.objective,
@@ -1237,6 +1260,8 @@ unsafe fn stress_pass<S: Shape, const MOVE: bool>(
                 &mut *pv.ncr.get().add(p),
                 &mut *pv.cracks.get().add(p),
                 *pv.len.get().add(p),
+                *pv.conc.get().add(p),
+                *pv.thick.get().add(p),
                 l,
                 dt,
                 cfg.objective,
