@@ -1,0 +1,399 @@
+//! Hibler's viscous-plastic rectangle (mpm/schulkes-vp.toml) against the elastic-decohesive calc 2
+//! (mpm/schulkes-calc1.toml with 1.25 km cells and material "table3"), side by side (issue 6).
+//!
+//! `cargo run --release --example vp_compare [-- OUT_DIR [--reuse]]` (default OUT_DIR out/vp-compare)
+//! runs both scenes (or, with `--reuse`, reads their earlier outputs), then writes
+//! - `validation/figures/vp_vs_calc2.svg`: velocity (colour = speed, arrows) at days 1, 2, 3 for
+//!   both runs, and the free-edge displacement profiles (right edge u_x(y0), top edge u_y(x0));
+//! - `OUT_DIR/vp_compare.json`: the numbers quoted in validation/vp.md (max speeds, edge
+//!   displacements, shear zone location and width, areal strain, cost).
+//!
+//! Both runs use the same solver settings (MUSL: calc 2 fails under USL at t = 0.81 d with a
+//! return-mapping NaN; see validation/vp.md).
+
+use anyhow::{Context, Result, bail};
+use seaice::material::Material;
+use seaice::mpm::run::{RunOptions, run};
+use seaice::plot::{Chart, MapPlot, Series};
+use seaice::scene::{Scene, load_scene};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+const TIMES: [f64; 3] = [86400.0, 172800.0, 259200.0];
+
+/// Points of one snapshot, indexed by id.
+struct Snap {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    vx: Vec<f64>,
+    vy: Vec<f64>,
+    area: Vec<f64>,
+    /// Largest crack opening / |tangential jump| of the point (m), 0 without cracks.
+    un: Vec<f64>,
+    ut: Vec<f64>,
+}
+
+fn read_snap(path: &Path, n: usize) -> Result<Snap> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().context("empty csv")?.split(',').collect();
+    let col = |name: &str| -> Result<usize> {
+        head.iter()
+            .position(|h| *h == name)
+            .with_context(|| format!("{}: no column {name}", path.display()))
+    };
+    let (ci, cx, cy, cvx, cvy, ca) = (
+        col("id")?,
+        col("x")?,
+        col("y")?,
+        col("vx")?,
+        col("vy")?,
+        col("area")?,
+    );
+    let (u1, t1, u2, t2) = (
+        col("crack1_un")?,
+        col("crack1_ut")?,
+        col("crack2_un")?,
+        col("crack2_ut")?,
+    );
+    let nan = vec![f64::NAN; n];
+    let mut s = Snap {
+        x: nan.clone(),
+        y: nan.clone(),
+        vx: nan.clone(),
+        vy: nan.clone(),
+        area: nan.clone(),
+        un: vec![0.0; n],
+        ut: vec![0.0; n],
+    };
+    for (ln, l) in lines.enumerate() {
+        let v: Vec<f64> = l
+            .split(',')
+            .map(|t| t.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .with_context(|| format!("{} line {}", path.display(), ln + 2))?;
+        let id = v[ci] as usize;
+        if id >= n {
+            bail!("{}: id {id} >= {n}", path.display());
+        }
+        s.x[id] = v[cx];
+        s.y[id] = v[cy];
+        s.vx[id] = v[cvx];
+        s.vy[id] = v[cvy];
+        s.area[id] = v[ca];
+        s.un[id] = v[u1].max(v[u2]);
+        s.ut[id] = v[t1].abs().max(v[t2].abs());
+    }
+    Ok(s)
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug)]
+struct Cost {
+    steps: u64,
+    dt_mean: f64,
+    wall_seconds: f64,
+    step_seconds: f64,
+    /// EVP stress subcycles per MPM step (0 = exact integration; not applicable to calc 2).
+    subcycles: Option<u32>,
+}
+
+#[derive(Serialize, Debug)]
+struct RunNumbers {
+    name: String,
+    cost: Cost,
+    /// Max point speed at days 1, 2, 3 (m/s).
+    max_speed: [f64; 3],
+    /// Mean speed at days 1, 2, 3 (m/s).
+    mean_speed: [f64; 3],
+    /// Right edge x-displacement at day 3 (m): min, mean, max, and at the bottom and top rows.
+    right_ux: [f64; 5],
+    /// Top edge y-displacement at day 3 (m): min, mean, max, and at the left and right ends.
+    top_uy: [f64; 5],
+    /// Shear zone at day 3: per-row location of the largest max-shear strain (x0, m) and its
+    /// full width at half maximum (m), for rows at y0 = 5, 10, ..., 45 km.
+    shear_rows: Vec<[f64; 4]>,
+    /// Largest max-shear strain (-) and its initial position (m).
+    shear_max: [f64; 3],
+    /// Areal strain A/A0 - 1 at day 3: max, its initial position, and the fraction of points
+    /// with more than 5% (opening).
+    areal: [f64; 4],
+    /// Largest crack opening and tangential jump (m) and their positions (calc 2 only).
+    cracks: [f64; 6],
+}
+
+fn lattice(scene: &Scene) -> (usize, usize, f64) {
+    let p = &scene.particles;
+    let sp = p.area[0].sqrt();
+    // points are seeded row by row: the first row has the points with the first y
+    let npx =
+        p.y.iter()
+            .take_while(|&&y| (y - p.y[0]).abs() < 1e-6)
+            .count();
+    (npx, p.len() / npx, sp)
+}
+
+fn numbers(scene: &Scene, snaps: &[Snap], cost: Cost) -> RunNumbers {
+    let p0 = &scene.particles;
+    let n = p0.len();
+    let (npx, npy, sp) = lattice(scene);
+    let idx = |i: usize, j: usize| j * npx + i;
+    let speed = |s: &Snap, k: usize| s.vx[k].hypot(s.vy[k]);
+    let mut max_speed = [0.0; 3];
+    let mut mean_speed = [0.0; 3];
+    for (t, s) in snaps.iter().enumerate() {
+        max_speed[t] = (0..n).map(|k| speed(s, k)).fold(0.0, f64::max);
+        mean_speed[t] = (0..n).map(|k| speed(s, k)).sum::<f64>() / n as f64;
+    }
+    let s = &snaps[2];
+    let stats = |v: &[f64]| {
+        let mn = v.iter().cloned().fold(f64::INFINITY, f64::min);
+        let mx = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        (mn, v.iter().sum::<f64>() / v.len() as f64, mx)
+    };
+    let right: Vec<f64> = (0..npy)
+        .map(|j| s.x[idx(npx - 1, j)] - p0.x[idx(npx - 1, j)])
+        .collect();
+    let top: Vec<f64> = (0..npx)
+        .map(|i| s.y[idx(i, npy - 1)] - p0.y[idx(i, npy - 1)])
+        .collect();
+    let (a, b, c) = stats(&right);
+    let right_ux = [a, b, c, right[0], right[npy - 1]];
+    let (a, b, c) = stats(&top);
+    let top_uy = [a, b, c, top[0], top[npx - 1]];
+    // max-shear strain of the displacement field on the initial lattice (central differences)
+    let mut gam = vec![0.0; n];
+    for j in 0..npy {
+        for i in 0..npx {
+            let (il, ir) = (i.saturating_sub(1), (i + 1).min(npx - 1));
+            let (jl, jr) = (j.saturating_sub(1), (j + 1).min(npy - 1));
+            let hx = (ir - il) as f64 * sp;
+            let hy = (jr - jl) as f64 * sp;
+            let dxdx = (s.x[idx(ir, j)] - s.x[idx(il, j)]) / hx - 1.0;
+            let dydy = (s.y[idx(i, jr)] - s.y[idx(i, jl)]) / hy - 1.0;
+            let dxdy = (s.x[idx(i, jr)] - s.x[idx(i, jl)]) / hy;
+            let dydx = (s.y[idx(ir, j)] - s.y[idx(il, j)]) / hx;
+            let exy = 0.5 * (dxdy + dydx);
+            gam[idx(i, j)] = ((dxdx - dydy).powi(2) + 4.0 * exy * exy).sqrt();
+        }
+    }
+    let kmax = (0..n)
+        .max_by(|&a, &b| gam[a].total_cmp(&gam[b]))
+        .unwrap_or(0);
+    let shear_max = [gam[kmax], p0.x[kmax], p0.y[kmax]];
+    let mut shear_rows = Vec::new();
+    for yk in (5..50).step_by(5) {
+        let j = (((yk as f64) * 1000.0 / sp) as usize).min(npy - 1);
+        let row: Vec<f64> = (0..npx).map(|i| gam[idx(i, j)]).collect();
+        let (im, gm) = row
+            .iter()
+            .enumerate()
+            .fold((0, 0.0), |a, (i, &g)| if g > a.1 { (i, g) } else { a });
+        let w = row.iter().filter(|&&g| g > 0.5 * gm).count() as f64 * sp;
+        shear_rows.push([p0.y[idx(0, j)], p0.x[idx(im, j)], gm, w]);
+    }
+    let ar: Vec<f64> = (0..n).map(|k| s.area[k] / p0.area[k] - 1.0).collect();
+    let ka = (0..n).max_by(|&a, &b| ar[a].total_cmp(&ar[b])).unwrap_or(0);
+    let open = ar.iter().filter(|&&a| a > 0.05).count() as f64 / n as f64;
+    let ku = (0..n)
+        .max_by(|&a, &b| s.un[a].total_cmp(&s.un[b]))
+        .unwrap_or(0);
+    let kt = (0..n)
+        .max_by(|&a, &b| s.ut[a].total_cmp(&s.ut[b]))
+        .unwrap_or(0);
+    RunNumbers {
+        name: scene.name.clone(),
+        cost,
+        max_speed,
+        mean_speed,
+        right_ux,
+        top_uy,
+        shear_rows,
+        shear_max,
+        areal: [ar[ka], p0.x[ka], p0.y[ka], open],
+        cracks: [s.un[ku], p0.x[ku], p0.y[ku], s.ut[kt], p0.x[kt], p0.y[kt]],
+    }
+}
+
+/// Places SVG panels (rendered documents) on a grid of `cols` columns, row heights and column
+/// widths from the largest panel of each.
+fn compose(panels: &[String], cols: usize, title: &str) -> String {
+    let dim = |svg: &str, key: &str| -> f64 {
+        let head = &svg[..svg.find('>').unwrap_or(svg.len())];
+        head.find(&format!("{key}=\""))
+            .and_then(|i| {
+                let r = &head[i + key.len() + 2..];
+                r[..r.find('"')?].parse().ok()
+            })
+            .unwrap_or(400.0)
+    };
+    let rows = panels.len().div_ceil(cols);
+    let mut cw = vec![0.0f64; cols];
+    let mut rh = vec![0.0f64; rows];
+    for (k, p) in panels.iter().enumerate() {
+        cw[k % cols] = cw[k % cols].max(dim(p, "width"));
+        rh[k / cols] = rh[k / cols].max(dim(p, "height"));
+    }
+    let top = 30.0;
+    let w: f64 = cw.iter().sum();
+    let h: f64 = rh.iter().sum::<f64>() + top;
+    let mut out = format!(
+        "<svg width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" xmlns=\"http://www.w3.org/2000/svg\">\n<rect x=\"0\" y=\"0\" width=\"{w}\" height=\"{h}\" fill=\"#FFFFFF\"/>\n<text x=\"{}\" y=\"20\" text-anchor=\"middle\" font-family=\"sans-serif\" font-size=\"16\">{title}</text>\n",
+        w / 2.0
+    );
+    for (k, p) in panels.iter().enumerate() {
+        let x: f64 = cw[..k % cols].iter().sum();
+        let y: f64 = top + rh[..k / cols].iter().sum::<f64>();
+        let body = p.trim_start_matches(|c| c != '<');
+        out.push_str(&body.replacen("<svg ", &format!("<svg x=\"{x}\" y=\"{y}\" "), 1));
+        out.push('\n');
+    }
+    out.push_str("</svg>\n");
+    out
+}
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let reuse = args.iter().any(|a| a == "--reuse");
+    let out = PathBuf::from(
+        args.iter()
+            .find(|a| !a.starts_with("--"))
+            .cloned()
+            .unwrap_or_else(|| "out/vp-compare".into()),
+    );
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let vp_scene = load_scene(&root.join("mpm/schulkes-vp.toml"), &[])?;
+    let c2_scene = load_scene(
+        &root.join("mpm/schulkes-calc1.toml"),
+        &[
+            "name=\"schulkes-calc2\"".into(),
+            "grid.cell=1250".into(),
+            "ice.0.material=\"table3\"".into(),
+            "solver.update=\"musl\"".into(),
+        ],
+    )?;
+    let subcycles = match vp_scene.materials[0] {
+        Material::ViscousPlastic { vp, .. } => vp.subcycles,
+        _ => bail!("mpm/schulkes-vp.toml: material is not viscous-plastic"),
+    };
+    let mut all = Vec::new();
+    for (scene, sub) in [(&vp_scene, Some(subcycles)), (&c2_scene, None)] {
+        let dir = out.join(&scene.name);
+        let cost_file = dir.join("cost.json");
+        let cost = if reuse && cost_file.exists() {
+            serde_json::from_str(&std::fs::read_to_string(&cost_file)?)?
+        } else {
+            eprintln!("running {} ...", scene.name);
+            let opts = RunOptions {
+                out_dir: dir.clone(),
+                progress: false,
+                write: true,
+                threads: Some(1),
+            };
+            let (_, s) = run(scene, &opts).with_context(|| format!("run of {}", scene.name))?;
+            let c = Cost {
+                steps: s.steps,
+                dt_mean: s.dt_mean,
+                wall_seconds: s.wall_seconds,
+                step_seconds: s.step_seconds,
+                subcycles: sub,
+            };
+            seaice::output::write_atomic(&cost_file, serde_json::to_string_pretty(&c)?.as_bytes())?;
+            c
+        };
+        let n = scene.particles.len();
+        let snaps: Vec<Snap> = TIMES
+            .iter()
+            .map(|t| read_snap(&dir.join(format!("particles_t{t:010.0}s.csv")), n))
+            .collect::<Result<_>>()?;
+        let nums = numbers(scene, &snaps, cost);
+        all.push((scene, snaps, nums));
+    }
+
+    // figure: rows = days, columns = VP | calc 2; then the edge profiles
+    let view = (0.0, 40000.0, 0.0, 55000.0);
+    let mut panels = Vec::new();
+    for t in 0..3 {
+        let vmax = all
+            .iter()
+            .map(|(_, _, nm)| nm.max_speed[t])
+            .fold(0.0, f64::max);
+        for (scene, snaps, nm) in &all {
+            let s = &snaps[t];
+            let (npx, npy, _) = lattice(scene);
+            let mut m = MapPlot::new(format!(
+                "{}: velocity at day {} (max {:.3} m/s)",
+                scene.name,
+                t + 1,
+                nm.max_speed[t]
+            ));
+            let n = s.x.len();
+            m.markers = (0..n)
+                .map(|k| (s.x[k], s.y[k], s.vx[k].hypot(s.vy[k])))
+                .collect();
+            m.marker_px = 2;
+            m.value_label = "speed (m/s)".into();
+            m.value_range = Some((0.0, vmax));
+            m.arrows = (0..npy)
+                .step_by(4)
+                .flat_map(|j| (0..npx).step_by(4).map(move |i| j * npx + i))
+                .map(|k| (s.x[k], s.y[k], s.vx[k], s.vy[k]))
+                .collect();
+            m.arrow_unit = "m/s".into();
+            m.view = Some(view);
+            panels.push(m.render()?);
+        }
+    }
+    let mut right = Chart::new(
+        "right edge: x-displacement (m) vs initial y",
+        "initial y (km)",
+        "u_x (m)",
+    );
+    let mut top = Chart::new(
+        "top edge: y-displacement (m) vs initial x",
+        "initial x (km)",
+        "u_y (m)",
+    );
+    for (scene, snaps, _) in &all {
+        let (npx, npy, _) = lattice(scene);
+        let p0 = &scene.particles;
+        for (t, s) in snaps.iter().enumerate() {
+            let lab = format!("{} day {}", scene.name, t + 1);
+            let rp: Vec<(f64, f64)> = (0..npy)
+                .map(|j| j * npx + npx - 1)
+                .map(|k| (p0.y[k] * 1e-3, s.x[k] - p0.x[k]))
+                .collect();
+            let tp: Vec<(f64, f64)> = (0..npx)
+                .map(|i| (npy - 1) * npx + i)
+                .map(|k| (p0.x[k] * 1e-3, s.y[k] - p0.y[k]))
+                .collect();
+            if scene.name == "schulkes-vp" {
+                right.series.push(Series::line(lab.clone(), rp));
+                top.series.push(Series::line(lab, tp));
+            } else {
+                right.series.push(Series::dashed(lab.clone(), rp));
+                top.series.push(Series::dashed(lab, tp));
+            }
+        }
+    }
+    right.size = (560, 420);
+    top.size = (560, 420);
+    panels.push(right.render()?);
+    panels.push(top.render()?);
+    let fig = compose(
+        &panels,
+        2,
+        "Hibler VP (left, A = 0.9, P* = 5 kPa) vs elastic-decohesive calc 2 (right, Table 3), 1.25 km cells",
+    );
+    let fig_path = root.join("validation/figures/vp_vs_calc2.svg");
+    seaice::output::write_atomic(&fig_path, fig.as_bytes())?;
+
+    let nums: HashMap<String, &RunNumbers> =
+        all.iter().map(|(s, _, n)| (s.name.clone(), n)).collect();
+    let js = serde_json::to_string_pretty(&nums)?;
+    seaice::output::write_atomic(&out.join("vp_compare.json"), js.as_bytes())?;
+    println!("{js}");
+    eprintln!("figure: {}", fig_path.display());
+    Ok(())
+}
