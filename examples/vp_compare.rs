@@ -1,5 +1,5 @@
 //! Hibler's viscous-plastic rectangle (mpm/schulkes-vp.toml) against the elastic-decohesive calc 2
-//! (mpm/schulkes-calc1.toml with 1.25 km cells and material "table3"), side by side (issue 6).
+//! (mpm/schulkes-calc2.toml: 1.25 km cells, material "table3"), side by side (issue 6).
 //!
 //! `cargo run --release --example vp_compare [-- OUT_DIR [--reuse]]` (default OUT_DIR out/vp-compare)
 //! runs both scenes (or, with `--reuse`, reads their earlier outputs), then writes
@@ -265,13 +265,8 @@ fn main() -> Result<()> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let vp_scene = load_scene(&root.join("mpm/schulkes-vp.toml"), &[])?;
     let c2_scene = load_scene(
-        &root.join("mpm/schulkes-calc1.toml"),
-        &[
-            "name=\"schulkes-calc2\"".into(),
-            "grid.cell=1250".into(),
-            "ice.0.material=\"table3\"".into(),
-            "solver.update=\"musl\"".into(),
-        ],
+        &root.join("mpm/schulkes-calc2.toml"),
+        &["solver.update=\"musl\"".into()],
     )?;
     let subcycles = match vp_scene.materials[0] {
         Material::ViscousPlastic { vp, .. } => vp.subcycles,

@@ -206,6 +206,7 @@ mod tests {
                 y: 0.0,
                 area: 625.0 * 625.0,
                 thick: 2.0,
+                compactness: 1.0,
                 density: 917.0,
                 mat: 0,
             });
