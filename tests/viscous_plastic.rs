@@ -163,9 +163,15 @@ fn viscous_regime_is_the_linear_law_with_capped_viscosities() {
                 "{reg:?} {d:?}: {:?} vs {exact:?}",
                 st.stress
             );
-            // strictly inside the ellipse
+            // inside the ellipse: strictly, except pure divergence, whose flow stress is the
+            // vertex at the origin (zero stress) whatever the rate
             let (s1, s2) = principal(st.stress);
-            assert!(vp.ellipse(A, 2.0).yield_value(s1, s2) < 0.0);
+            let f = vp.ellipse(A, 2.0).yield_value(s1, s2);
+            if d.xx == d.yy && d.xy == 0.0 {
+                assert!(f.abs() < 1e-9 && st.stress.norm() < 1e-9 * p, "{f}");
+            } else {
+                assert!(f < 0.0, "{f}");
+            }
         }
     }
 }

@@ -153,9 +153,11 @@ mod tests {
             water: Some(WaterDrag::Linear { k: 5.5 }),
             ..Forcing::NONE
         };
-        // huge step: the implicit drag lands on the balance t_a = k v
+        // huge step: the implicit drag lands on the balance t_a = k v (exactly
+        // v = t_a / (k + m/dt); m/dt = 1.8e-9 shifts it by 3e-12 m/s from t_a/k)
         let v = f.solve_node(1834.0, 1.0, [0.0, 0.0], [0.0, 0.0], 1e12, (false, false));
-        assert!((v[1] + 0.05 / 5.5).abs() < 1e-12 && v[0].abs() < 1e-15);
+        assert!((v[1] + 0.05 / (5.5 + 1834.0 / 1e12)).abs() < 1e-15 && v[0].abs() < 1e-15);
+        assert!((v[1] + 0.05 / 5.5).abs() < 1e-11);
         // pure Coriolis: |v| decays only by the implicit (A-stable) factor, direction turns clockwise for f > 0
         let c = Forcing {
             coriolis: 1.46e-4,
