@@ -111,11 +111,15 @@ struct RunNumbers {
     right_ux: [f64; 5],
     /// Top edge y-displacement at day 3 (m): min, mean, max, and at the left and right ends.
     top_uy: [f64; 5],
-    /// Shear zone at day 3: per-row location of the largest max-shear strain (x0, m) and its
-    /// full width at half maximum (m), for rows at y0 = 5, 10, ..., 45 km.
-    shear_rows: Vec<[f64; 4]>,
-    /// Largest max-shear strain (-) and its initial position (m).
+    /// Edge of the slow lower-left ice: speed (mean of days 1-3) transects. Rows (kind 0, at
+    /// initial y) and columns (kind 1, at initial x): [kind, y0 or x0 (m), corner speed, peak speed
+    /// (m/s), position of the half-way rise (m, x0 or y0), 25-75% rise width (m)].
+    shear_rows: Vec<[f64; 6]>,
+    /// Largest accumulated max-shear strain at day 3 (interior points) and its initial position (m).
     shear_max: [f64; 3],
+    /// Bottom shear layer: largest row-mean of the max-shear strain (-) and the initial y (m) where
+    /// the row mean first drops below half of it.
+    shear_layer: [f64; 2],
     /// Areal strain A/A0 - 1 at day 3: max, its initial position, and the fraction of points
     /// with more than 5% (opening).
     areal: [f64; 4],
@@ -162,36 +166,53 @@ fn numbers(scene: &Scene, snaps: &[Snap], cost: Cost) -> RunNumbers {
     let right_ux = [a, b, c, right[0], right[npy - 1]];
     let (a, b, c) = stats(&top);
     let top_uy = [a, b, c, top[0], top[npx - 1]];
-    // max-shear strain of the displacement field on the initial lattice (central differences)
-    let mut gam = vec![0.0; n];
-    for j in 0..npy {
-        for i in 0..npx {
-            let (il, ir) = (i.saturating_sub(1), (i + 1).min(npx - 1));
-            let (jl, jr) = (j.saturating_sub(1), (j + 1).min(npy - 1));
-            let hx = (ir - il) as f64 * sp;
-            let hy = (jr - jl) as f64 * sp;
-            let dxdx = (s.x[idx(ir, j)] - s.x[idx(il, j)]) / hx - 1.0;
-            let dydy = (s.y[idx(i, jr)] - s.y[idx(i, jl)]) / hy - 1.0;
-            let dxdy = (s.x[idx(i, jr)] - s.x[idx(i, jl)]) / hy;
-            let dydx = (s.y[idx(ir, j)] - s.y[idx(il, j)]) / hx;
-            let exy = 0.5 * (dxdy + dydx);
-            gam[idx(i, j)] = ((dxdx - dydy).powi(2) + 4.0 * exy * exy).sqrt();
-        }
-    }
+    let gam = shear_strain(scene, s);
     let kmax = (0..n)
+        .filter(|&k| gam[k].is_finite())
         .max_by(|&a, &b| gam[a].total_cmp(&gam[b]))
         .unwrap_or(0);
     let shear_max = [gam[kmax], p0.x[kmax], p0.y[kmax]];
+    // shear strain of the bottom shear layer: mean over x of each row, its half-width in y
+    let row_mean: Vec<f64> = (1..npy - 1)
+        .map(|j| {
+            let v: Vec<f64> = (1..npx - 1).map(|i| gam[idx(i, j)]).collect();
+            v.iter().sum::<f64>() / v.len() as f64
+        })
+        .collect();
+    let rm = row_mean.iter().cloned().fold(0.0, f64::max);
+    let half = row_mean
+        .iter()
+        .position(|&g| g < 0.5 * rm)
+        .map(|j| p0.y[idx(0, j + 1)])
+        .unwrap_or(f64::NAN);
+    // the slow lower-left corner: speed transects at day 3 (time-averaged over days 1-3)
+    let mean_speed_at = |k: usize| snaps.iter().map(|s| speed(s, k)).sum::<f64>() / 3.0;
+    let transect = |ks: Vec<usize>, coord: &dyn Fn(usize) -> f64| -> [f64; 4] {
+        let v: Vec<f64> = ks.iter().map(|&k| mean_speed_at(k)).collect();
+        let (lo, hi) = (v[0], v.iter().cloned().fold(0.0, f64::max));
+        let cross = |f: f64| {
+            let lev = lo + f * (hi - lo);
+            (1..v.len())
+                .find(|&m| v[m] >= lev)
+                .map(|m| {
+                    let (a, b) = (v[m - 1], v[m]);
+                    let w = if b > a { (lev - a) / (b - a) } else { 0.0 };
+                    coord(ks[m - 1]) + w * (coord(ks[m]) - coord(ks[m - 1]))
+                })
+                .unwrap_or(f64::NAN)
+        };
+        [lo, hi, cross(0.5), cross(0.75) - cross(0.25)]
+    };
     let mut shear_rows = Vec::new();
-    for yk in (5..50).step_by(5) {
-        let j = (((yk as f64) * 1000.0 / sp) as usize).min(npy - 1);
-        let row: Vec<f64> = (0..npx).map(|i| gam[idx(i, j)]).collect();
-        let (im, gm) = row
-            .iter()
-            .enumerate()
-            .fold((0, 0.0), |a, (i, &g)| if g > a.1 { (i, g) } else { a });
-        let w = row.iter().filter(|&&g| g > 0.5 * gm).count() as f64 * sp;
-        shear_rows.push([p0.y[idx(0, j)], p0.x[idx(im, j)], gm, w]);
+    for yk in [1.5625, 3.125, 6.25, 9.375, 12.5] {
+        let j = ((yk * 1000.0 / sp) as usize).min(npy - 1);
+        let t = transect((0..npx).map(|i| idx(i, j)).collect(), &|k| p0.x[k]);
+        shear_rows.push([0.0, p0.y[idx(0, j)], t[0], t[1], t[2], t[3]]);
+    }
+    for xk in [1.5625, 3.125, 6.25, 9.375] {
+        let i = ((xk * 1000.0 / sp) as usize).min(npx - 1);
+        let t = transect((0..npy / 2).map(|j| idx(i, j)).collect(), &|k| p0.y[k]);
+        shear_rows.push([1.0, p0.x[idx(i, 0)], t[0], t[1], t[2], t[3]]);
     }
     let ar: Vec<f64> = (0..n).map(|k| s.area[k] / p0.area[k] - 1.0).collect();
     let ka = (0..n).max_by(|&a, &b| ar[a].total_cmp(&ar[b])).unwrap_or(0);
@@ -211,9 +232,30 @@ fn numbers(scene: &Scene, snaps: &[Snap], cost: Cost) -> RunNumbers {
         top_uy,
         shear_rows,
         shear_max,
+        shear_layer: [rm, half],
         areal: [ar[ka], p0.x[ka], p0.y[ka], open],
         cracks: [s.un[ku], p0.x[ku], p0.y[ku], s.ut[kt], p0.x[kt], p0.y[kt]],
     }
+}
+
+/// Accumulated max-shear strain `sqrt((e_xx - e_yy)^2 + 4 e_xy^2)` (-) of the displacement
+/// field on the initial lattice, central differences; NaN on the outermost rows and columns.
+fn shear_strain(scene: &Scene, s: &Snap) -> Vec<f64> {
+    let (npx, npy, sp) = lattice(scene);
+    let idx = |i: usize, j: usize| j * npx + i;
+    let mut gam = vec![f64::NAN; scene.particles.len()];
+    for j in 1..npy - 1 {
+        for i in 1..npx - 1 {
+            let h = 2.0 * sp;
+            let exx = (s.x[idx(i + 1, j)] - s.x[idx(i - 1, j)]) / h - 1.0;
+            let eyy = (s.y[idx(i, j + 1)] - s.y[idx(i, j - 1)]) / h - 1.0;
+            let exy = 0.5
+                * ((s.x[idx(i, j + 1)] - s.x[idx(i, j - 1)]) / h
+                    + (s.y[idx(i + 1, j)] - s.y[idx(i - 1, j)]) / h);
+            gam[idx(i, j)] = ((exx - eyy).powi(2) + 4.0 * exy * exy).sqrt();
+        }
+    }
+    gam
 }
 
 /// Places SVG panels (rendered documents) on a grid of `cols` columns, row heights and column
@@ -310,10 +352,16 @@ fn main() -> Result<()> {
     let view = (0.0, 40000.0, 0.0, 55000.0);
     let mut panels = Vec::new();
     for t in 0..3 {
-        let vmax = all
+        // colour range: the 99.5th percentile over both runs (a few edge points move faster)
+        let mut sp: Vec<f64> = all
             .iter()
-            .map(|(_, _, nm)| nm.max_speed[t])
-            .fold(0.0, f64::max);
+            .flat_map(|(_, snaps, _)| {
+                let s = &snaps[t];
+                (0..s.x.len()).map(move |k| s.vx[k].hypot(s.vy[k]))
+            })
+            .collect();
+        sp.sort_by(f64::total_cmp);
+        let vmax = sp[(0.995 * sp.len() as f64) as usize];
         for (scene, snaps, nm) in &all {
             let s = &snaps[t];
             let (npx, npy, _) = lattice(scene);
@@ -339,6 +387,40 @@ fn main() -> Result<()> {
             m.view = Some(view);
             panels.push(m.render()?);
         }
+    }
+    // accumulated max-shear strain and areal strain at day 3
+    for (scene, snaps, _) in &all {
+        let s = &snaps[2];
+        let gam = shear_strain(scene, s);
+        let mut m = MapPlot::new(format!(
+            "{}: accumulated max-shear strain, day 3",
+            scene.name
+        ));
+        m.markers = (0..s.x.len())
+            .filter(|&k| gam[k].is_finite())
+            .map(|k| (s.x[k], s.y[k], gam[k]))
+            .collect();
+        m.marker_px = 2;
+        m.value_label = "max-shear strain (-)".into();
+        m.value_range = Some((0.0, 0.25));
+        m.view = Some(view);
+        panels.push(m.render()?);
+    }
+    for (scene, snaps, _) in &all {
+        let s = &snaps[2];
+        let p0 = &scene.particles;
+        let mut m = MapPlot::new(format!(
+            "{}: areal strain A/A0 - 1, day 3 (clipped at 0.25)",
+            scene.name
+        ));
+        m.markers = (0..s.x.len())
+            .map(|k| (s.x[k], s.y[k], (s.area[k] / p0.area[k] - 1.0).min(0.25)))
+            .collect();
+        m.marker_px = 2;
+        m.value_label = "areal strain (-)".into();
+        m.value_range = Some((-0.05, 0.25));
+        m.view = Some(view);
+        panels.push(m.render()?);
     }
     let mut right = Chart::new(
         "right edge: x-displacement (m) vs initial y",
