@@ -357,3 +357,36 @@ fn mpm_vp_rectangle_runs_without_nan_inside_the_ellipse() {
     assert!(s.max_speed > 1e-3 && s.max_speed < 1.0, "{}", s.max_speed);
     assert!(worst > -0.05, "no point near yield: max F = {worst}");
 }
+
+#[test]
+fn driver_uniaxial_stress_compression_flows_at_2p_over_1_plus_e2() {
+    // The single-point driver with mixed control (shipped path material-tests/
+    // vp-uniaxial-compression.toml): e_yy prescribed at -1e-6 1/s, sigma_xx = sigma_xy = 0. No
+    // flow direction is assumed here: the lateral strain rate comes out of the driver.
+    use seaice::driver::{PointPath, point_f, run};
+    let path = PointPath::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("material-tests/vp-uniaxial-compression.toml"),
+    )
+    .unwrap();
+    assert_eq!(path.compactness, 0.9);
+    let h = run(&path).unwrap();
+    let q = 2.0 * p_analytic() / 5.0;
+    let last = h.last().unwrap();
+    let s = last.state.stress;
+    assert!(
+        (s.yy + q).abs() < 1e-6 * q,
+        "sigma_yy = {} Pa, 2P/(1+e^2) = {q} Pa",
+        s.yy
+    );
+    assert!(s.xx.abs() < 1e-6 && s.xy.abs() < 1e-6, "{s:?}");
+    // on the yield curve, and the lateral flow is the normality rule's 2.2 |e_yy|
+    assert!(point_f(&path.material, &last.state).abs() < 1e-6);
+    let prev = &h[h.len() - 2];
+    let rate_xx = (last.strain.xx - prev.strain.xx) / (last.time - prev.time);
+    assert!((rate_xx - 2.2e-6).abs() < 1e-9, "{rate_xx}");
+    // every recorded state is inside or on the ellipse
+    for r in &h {
+        assert!(point_f(&path.material, &r.state) <= 1e-9);
+    }
+}

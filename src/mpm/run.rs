@@ -56,10 +56,9 @@ pub struct Summary {
 /// A failed run.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    #[error("{source}{}", match .last_good { Some(p) => format!("; last good state written to {p}"), None => String::new() })]
+    #[error("{error}{}", match .last_good { Some(p) => format!("; last good state written to {p}"), None => String::new() })]
     Mpm {
-        #[source]
-        source: MpmError,
+        error: MpmError,
         last_good: Option<String>,
     },
     #[error(transparent)]
@@ -115,8 +114,8 @@ fn write_snapshot(
 /// Runs `scene` to its end time.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError> {
     let t_start = Instant::now();
-    let mut mpm = build(scene, opts.threads).map_err(|source| RunError::Mpm {
-        source,
+    let mut mpm = build(scene, opts.threads).map_err(|error| RunError::Mpm {
+        error,
         last_good: None,
     })?;
     if opts.write {
@@ -180,7 +179,10 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
             } else {
                 None
             };
-            return Err(RunError::Mpm { source, last_good });
+            return Err(RunError::Mpm {
+                error: source,
+                last_good,
+            });
         }
         if lands {
             mpm.time = target;
