@@ -8,8 +8,8 @@
 //! - `OUT_DIR/vp_compare.json`: the numbers quoted in validation/vp.md (max speeds, edge
 //!   displacements, shear zone location and width, areal strain, cost).
 //!
-//! Both runs use the same solver settings (MUSL: calc 2 fails under USL at t = 0.81 d with a
-//! return-mapping NaN; see validation/vp.md).
+//! Both runs use the same solver settings (those of mpm/schulkes-calc2.toml: USL, bilinear shape
+//! functions, CFL 0.5) and one thread, so their wall times compare.
 
 use anyhow::{Context, Result, bail};
 use seaice::material::Material;
@@ -306,10 +306,7 @@ fn main() -> Result<()> {
     );
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let vp_scene = load_scene(&root.join("mpm/schulkes-vp.toml"), &[])?;
-    let c2_scene = load_scene(
-        &root.join("mpm/schulkes-calc2.toml"),
-        &["solver.update=\"musl\"".into()],
-    )?;
+    let c2_scene = load_scene(&root.join("mpm/schulkes-calc2.toml"), &[])?;
     let subcycles = match vp_scene.materials[0] {
         Material::ViscousPlastic { vp, .. } => vp.subcycles,
         _ => bail!("mpm/schulkes-vp.toml: material is not viscous-plastic"),
