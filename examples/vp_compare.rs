@@ -105,15 +105,17 @@ struct RunNumbers {
     cost: Cost,
     /// Max point speed at days 1, 2, 3 (m/s).
     max_speed: [f64; 3],
-    /// Mean speed at days 1, 2, 3 (m/s).
+    /// Mean and 99th-percentile speed at days 1, 2, 3 (m/s).
     mean_speed: [f64; 3],
+    p99_speed: [f64; 3],
     /// Right edge x-displacement at day 3 (m): min, mean, max, and at the bottom and top rows.
     right_ux: [f64; 5],
     /// Top edge y-displacement at day 3 (m): min, mean, max, and at the left and right ends.
     top_uy: [f64; 5],
     /// Edge of the slow lower-left ice: speed (mean of days 1-3) transects. Rows (kind 0, at
     /// initial y) and columns (kind 1, at initial x): [kind, y0 or x0 (m), corner speed, peak speed
-    /// (m/s), position of the half-way rise (m, x0 or y0), 25-75% rise width (m)].
+    /// (m/s, 90th percentile along the transect), position of the half-way rise (m, x0 or y0),
+    /// 25-75% rise width (m)].
     shear_rows: Vec<[f64; 6]>,
     /// Largest accumulated max-shear strain at day 3 (interior points) and its initial position (m).
     shear_max: [f64; 3],
@@ -146,7 +148,11 @@ fn numbers(scene: &Scene, snaps: &[Snap], cost: Cost) -> RunNumbers {
     let speed = |s: &Snap, k: usize| s.vx[k].hypot(s.vy[k]);
     let mut max_speed = [0.0; 3];
     let mut mean_speed = [0.0; 3];
+    let mut p99_speed = [0.0; 3];
     for (t, s) in snaps.iter().enumerate() {
+        let mut v: Vec<f64> = (0..n).map(|k| speed(s, k)).collect();
+        v.sort_by(f64::total_cmp);
+        p99_speed[t] = v[(0.99 * (n - 1) as f64) as usize];
         max_speed[t] = (0..n).map(|k| speed(s, k)).fold(0.0, f64::max);
         mean_speed[t] = (0..n).map(|k| speed(s, k)).sum::<f64>() / n as f64;
     }
@@ -189,7 +195,11 @@ fn numbers(scene: &Scene, snaps: &[Snap], cost: Cost) -> RunNumbers {
     let mean_speed_at = |k: usize| snaps.iter().map(|s| speed(s, k)).sum::<f64>() / 3.0;
     let transect = |ks: Vec<usize>, coord: &dyn Fn(usize) -> f64| -> [f64; 4] {
         let v: Vec<f64> = ks.iter().map(|&k| mean_speed_at(k)).collect();
-        let (lo, hi) = (v[0], v.iter().cloned().fold(0.0, f64::max));
+        // corner speed at the shore; main-flow speed: the 90th percentile along the transect (a
+        // few edge points move much faster)
+        let mut srt = v.clone();
+        srt.sort_by(f64::total_cmp);
+        let (lo, hi) = (v[0], srt[(0.9 * (srt.len() - 1) as f64) as usize]);
         let cross = |f: f64| {
             let lev = lo + f * (hi - lo);
             (1..v.len())
@@ -228,6 +238,7 @@ fn numbers(scene: &Scene, snaps: &[Snap], cost: Cost) -> RunNumbers {
         cost,
         max_speed,
         mean_speed,
+        p99_speed,
         right_ux,
         top_uy,
         shear_rows,
