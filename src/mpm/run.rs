@@ -32,7 +32,8 @@ pub struct Summary {
     pub shape: String,
     pub update: String,
     pub cfl: f64,
-    /// Largest plane-stress wave speed sqrt(E/((1-nu^2) rho)) (m/s).
+    /// Largest wave speed of the CFL condition (m/s): plane-stress sqrt(E/((1-nu^2) rho)), or the
+    /// EVP speed of a viscous-plastic material (`Material::wave_speed`).
     pub wave_speed: f64,
     pub steps: u64,
     pub dt_min: f64,

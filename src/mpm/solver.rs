@@ -499,7 +499,9 @@ impl Mpm {
             .sum()
     }
 
-    /// Elastic energy `sum_p A_p h_p sigma_p : E^-1 : sigma_p / 2` (J).
+    /// Elastic energy `sum_p A_p h_p sigma_p : E^-1 : sigma_p / 2` (J); for a viscous-plastic
+    /// material `E` is the linear part of its EVP artificial elasticity
+    /// ([`crate::material::ViscousPlastic::linear_elastic`]), so this is a diagnostic only.
     pub fn elastic_energy(&self) -> f64 {
         let p = &self.particles;
         (0..p.len())
