@@ -390,3 +390,45 @@ fn driver_uniaxial_stress_compression_flows_at_2p_over_1_plus_e2() {
         assert!(point_f(&path.material, &r.state) <= 1e-9);
     }
 }
+
+#[test]
+fn bad_compactness_is_named_in_scene_and_path_errors() {
+    use seaice::driver::PointPath;
+    use seaice::scene::load_scene;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for bad in ["1.5", "0.0", "-0.2", "nan"] {
+        let e = load_scene(
+            &root.join("mpm/schulkes-vp.toml"),
+            &[format!("ice.0.compactness={bad}")],
+        )
+        .err()
+        .unwrap_or_else(|| panic!("compactness {bad} accepted"))
+        .to_string();
+        assert!(
+            e.contains("schulkes-vp.toml")
+                && e.contains("ice.0.compactness")
+                && e.contains("(0, 1]"),
+            "{e}"
+        );
+    }
+    let text = "material = \"hibler\"\nlength = 625.0\ncompactness = 2.0\n[[leg]]\nduration = 1.0\nsteps = 1\nstrain = { yy = -1e-6 }\n";
+    let e = PointPath::parse(text, std::path::Path::new("p.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("p.toml") && e.contains("compactness") && e.contains("2"),
+        "{e}"
+    );
+    // an inline viscous-plastic material table in a scene, with a bad key value
+    let e = load_scene(
+        &root.join("mpm/schulkes-vp.toml"),
+        &["ice.0.material={ model = \"viscous-plastic\", eccentricity = -2.0 }".into()],
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(
+        e.contains("ice.0.material.eccentricity") && e.contains("-2"),
+        "{e}"
+    );
+}
