@@ -540,7 +540,11 @@ fn crack_correction(
     if c.is_broken(p) {
         return Ok(broken_correction(p, fr, tr, c.un));
     }
-    let f0 = failure::f_traction(p, tr, c.softening(p));
+    let fs = c.softening(p);
+    if failure::f_traction_upper(p, tr, fs) <= TOL_F {
+        return Ok(None); // admissible, proven without an exp
+    }
+    let f0 = failure::f_traction(p, tr, fs);
     if !(f0 > TOL_F) {
         if f0.is_nan() {
             return Err(MaterialError::NonFinite {

@@ -107,6 +107,20 @@ pub fn f_n(p: &DecohesiveParams, s: Sym2, angle: f64, fn_soft: f64) -> f64 {
     f_traction(p, traction(s, angle), fn_soft)
 }
 
+/// A cheap upper bound of `F_n` (no `exp`): `exp(x) <= 1/(1 - x)` for `x < 1`, so
+/// `F_n <= (tau_t/(s_m tau_sf))^2 + kappa B_n / (1 - kappa B_n)`; `+inf` when `kappa B_n >= 1`.
+#[inline]
+pub fn f_traction_upper(p: &DecohesiveParams, t: Traction, fn_soft: f64) -> f64 {
+    let a = p.s_m * p.tau_sf;
+    let r = t.tt / a;
+    let kb = kappa_b(p, t.tn, t.stt, fn_soft);
+    if kb < 1.0 {
+        r * r + kb / (1.0 - kb)
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// `F_n` and its partial derivatives with respect to `tau_n`, `tau_t`, `sigma_tt` (the flow rule,
 /// seed eq 9, uses the first two).
 #[inline]
@@ -329,9 +343,15 @@ pub fn elastic_bound(prm: &DecohesiveParams, s: Sym2, fn_soft: f64) -> f64 {
     let s1 = p + q;
     let m2 = (q - p).max(0.0); // <-s2>
     let inv_fc2 = 1.0 / (prm.fc * prm.fc);
-    let e1 = (prm.kappa * (s1 / prm.tau_nf - fn_soft + fn_soft * m2 * m2 * inv_fc2))
-        .max(MIN_KB)
-        .exp();
+    let kb1 = (prm.kappa * (s1 / prm.tau_nf - fn_soft + fn_soft * m2 * m2 * inv_fc2)).max(MIN_KB);
+    // exp(x) <= 1/(1 - x) for x < 1: a division instead of an exp when that already proves it
+    if kb1 < 1.0 {
+        let r = a + kb1 / (1.0 - kb1);
+        if r < 0.0 {
+            return r;
+        }
+    }
+    let e1 = kb1.exp();
     let b1 = a + e1 - 1.0;
     if b1 < 0.0 {
         return b1;
@@ -497,6 +517,24 @@ mod tests {
                 prop_assert!((dyy - gs.yy).abs() <= tol(gs.yy) + 1e-9 / p.tau_nf, "dyy {} vs {}", dyy, gs.yy);
                 prop_assert!((dxy - 2.0 * gs.xy).abs() <= tol(2.0 * gs.xy) + 1e-9 / p.tau_nf, "dxy {} vs {}", dxy, 2.0 * gs.xy);
             }
+        }
+    }
+
+    #[test]
+    fn cheap_upper_bound_of_f() {
+        let p = DecohesiveParams::table3();
+        for i in 0..2000 {
+            let x = i as f64 * 0.618;
+            let t = Traction {
+                tn: 900.0 * x.sin(),
+                tt: 500.0 * (1.3 * x).cos(),
+                stt: 2000.0 * (0.7 * x).sin(),
+            };
+            let f = (i % 11) as f64 / 10.0;
+            assert!(
+                f_traction_upper(&p, t, f) >= f_traction(&p, t, f) - 1e-15,
+                "{t:?}"
+            );
         }
     }
 
