@@ -25,13 +25,15 @@
 //!    `F > TOL_F` a crack is created at the maximising normal.
 //! 3. Every crack is brought back to its admissible set ("sweeps", Gauss-Seidel over the cracks of the
 //!    point, each correction starting from the stress left by the previous one, repeated until no crack
-//!    needs a correction; at most [`MAX_SWEEPS`]):
+//!    needs a correction; at most [`MAX_SWEEPS`], accelerated by Aitken extrapolation when two cracks
+//!    interact; a single crack needs one correction):
 //!    - **cohesive crack** (`u_n < u_0`, never fully open): if `F_n > TOL_F`, normal flow rule
 //!      (seed eq 9) integrated by backward Euler, `du_n = dw dF/dtau_n`, `du_t = dw dF/dtau_t`
 //!      evaluated at the end state, with the consistency condition `F_n = 0`. With `x = du_n` as the
 //!      unknown, `dw = x tau_nf / (kappa exp(kappa B_n))` and `tau_t = tau_t,tr / (1 + 2 G dw /
 //!      (L (s_m tau_sf)^2))` are explicit, so consistency is one scalar equation `R(x) = F_n = 0`, solved
-//!      by Newton's method with the analytical `R'(x)`, safeguarded by a bracket and bisection, to
+//!      by Newton's method on `ln(1 + R)` with the analytical `R'(x)`, safeguarded by a bracket and
+//!      bisection (`R` need not be monotone: see `Cohesive::solve`), to
 //!      `|F_n| <= SOLVE_TOL`; a typed [`MaterialError::NoConvergence`] if that fails in
 //!      [`MAX_NEWTON`] iterations. Since `dF/dtau_n > 0`, the flow rule only opens (`du_n >= 0`).
 //!      If the solution would pass `u_n = u_0`, the crack is opened to exactly `u_n = u_0` along the
@@ -41,7 +43,7 @@
 //!      `sigma_tt` more compressive), the crack loses its cohesion at once (fully open, jumps
 //!      unchanged) and the fully-open rules below apply.
 //!    - **fully open crack** (`broken`): see "Closing model" below.
-//! 4. New crack (crack branching), if fewer than [`MAX_CRACKS`](super::MAX_CRACKS): after returning
+//! 4. New crack (crack branching), if fewer than [`MAX_CRACKS`]: after returning
 //!    the existing cracks, a new crack is admitted when `max F_n` with `f_n = 1`, over the directions
 //!    at least [`MIN_SEPARATION`] (30 deg) away from every existing crack, exceeds `TOL_F`
 //!    ([`failure::max_over_directions_excluding`], preceded by the cheap bound); then step 3 repeats.
@@ -85,7 +87,10 @@
 //! seed is not dissipative by construction there.
 //!
 //! # Tolerances
-//! `TOL_F = 1e-10` (dimensionless, on `F_n`; stresses of fully open cracks to `TOL_F tau_nf`).
+//! `TOL_F = 1e-10` (dimensionless, on `F_n`; stresses of fully open cracks to `TOL_F tau_nf`);
+//! consistency solved to `SOLVE_TOL = 1e-12`. Cheap exp-free upper bounds
+//! ([`failure::f_traction_upper`], the first stage of [`failure::elastic_bound`]) let admissible
+//! states skip the exact evaluations.
 
 use super::failure::{self, MIN_KB, Traction, line_distance, traction_sc};
 use super::{Elastic, MAX_CRACKS, MaterialError, PointState};
