@@ -230,7 +230,8 @@ fn closing_path_ends_closed_with_compression() {
     let t = traction(end.state.stress, c.angle);
     assert!(t.tn < -10.0, "normal traction {t:?}");
     // F_n <= tol throughout (fully open: f_n = 0), the open lead traction free, u_n shrinking on closing
-    let reverse_start = p.legs[0].steps + p.legs[1].steps;
+    // the last leg reverses the load
+    let reverse_start: usize = p.legs[..p.legs.len() - 1].iter().map(|l| l.steps).sum();
     let mut last_un = f64::INFINITY;
     for (k, r) in h.iter().enumerate().filter(|(_, r)| r.state.n_cracks > 0) {
         let c = r.state.cracks[0];

@@ -22,7 +22,9 @@
 //! 1. Trial stress `sigma_tr = sigma + E : de`.
 //! 2. Point without cracks: if [`failure::elastic_bound`]`(sigma_tr) < TOL_F` the step is elastic
 //!    (no search). Otherwise `F = max_n F_n` ([`failure::max_over_directions`], `f_n = 1`); if
-//!    `F > TOL_F` a crack is created at the maximising normal.
+//!    `F > TOL_F` a crack is created at the normal that maximises `F_n` where the elastic stress path
+//!    of the increment crosses `F = 0` (a few regula-falsi steps, [`initiation_angle`]; not at the
+//!    overshooting trial stress, which would make the orientation first-order in the increment).
 //! 3. Every crack is brought back to its admissible set ("sweeps", Gauss-Seidel over the cracks of the
 //!    point, each correction starting from the stress left by the previous one, repeated until no crack
 //!    needs a correction; at most [`MAX_SWEEPS`], accelerated by Aitken extrapolation when two cracks
@@ -106,6 +108,8 @@ pub const SOLVE_TOL: f64 = 1e-12;
 pub const MAX_NEWTON: usize = 100;
 /// Maximum Gauss-Seidel sweeps over the cracks of a point.
 pub const MAX_SWEEPS: usize = 5000;
+/// Maximum regula-falsi steps locating where an increment leaves the intact surface.
+pub const INITIATION_ITER: usize = 8;
 /// Minimum angle (rad) between a new crack and every existing crack of the point: 30 deg.
 pub const MIN_SEPARATION: f64 = std::f64::consts::PI / 6.0;
 
@@ -664,6 +668,62 @@ fn extrapolate(st: &mut PointState, hist: &mut [Option<PointState>; 2]) {
     hist[1] = Some(cur);
 }
 
+/// Orientation of a new lead in an increment whose stress path `s0 -> s1` leaves the intact
+/// surface (`F(s1) = f1 > 0`, maximiser `a1`; `F = max F_n` with `f_n = 1` over the directions at least
+/// [`MIN_SEPARATION`] from the angles `ex` of the existing cracks): the maximiser at the stress
+/// `s0 + lam (s1 - s0)` where `F` reaches 0 (for a first crack the path is the elastic trial path;
+/// for a second one, from the stress at the start of the increment to the stress after the existing
+/// cracks were returned, a linear approximation of the returned path), found by a few Illinois (safeguarded regula falsi) steps on `lam`
+/// (at most [`INITIATION_ITER`], to `|F| <= 1e-9`). This removes the first-order error of orienting the
+/// lead at the overshooting trial stress; the return mapping then starts from the trial stress as
+/// usual. If the start of the increment is itself outside the surface, the trial maximiser is used.
+fn initiation_angle(p: &DecohesiveParams, s0: Sym2, s1: Sym2, f1: f64, a1: f64, ex: &[f64]) -> f64 {
+    let fmax = |s: Sym2| {
+        failure::max_over_directions_excluding(p, s, 1.0, ex, MIN_SEPARATION)
+            .unwrap_or((f64::NAN, a1))
+    };
+    let (f0, a0) = fmax(s0);
+    if !(f0 < 0.0) || !f0.is_finite() {
+        return if f0.abs() <= TOL_F { a0 } else { a1 };
+    }
+    let ds = s1 - s0;
+    let (mut lo, mut flo, mut hi, mut fhi) = (0.0, f0, 1.0, f1);
+    let mut best = a1;
+    let mut side = 0i8;
+    for _ in 0..INITIATION_ITER {
+        let lam = (lo * fhi - hi * flo) / (fhi - flo);
+        let lam = if lam > lo && lam < hi {
+            lam
+        } else {
+            0.5 * (lo + hi)
+        };
+        let (f, a) = fmax(s0 + ds * lam);
+        if !f.is_finite() {
+            break;
+        }
+        best = a;
+        if f.abs() <= 1e-9 {
+            break;
+        }
+        if f < 0.0 {
+            lo = lam;
+            flo = f;
+            if side == -1 {
+                fhi *= 0.5;
+            }
+            side = -1;
+        } else {
+            hi = lam;
+            fhi = f;
+            if side == 1 {
+                flo *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    best
+}
+
 /// One elastic-decohesive update of `state` by the strain increment `de` (tensor components) at a
 /// point of regularisation length `length` (m). On error `state` is left unchanged.
 pub fn update(
@@ -695,7 +755,7 @@ pub fn update(
             state.stress = trial;
             return Ok(());
         }
-        first = Some(a);
+        first = Some(initiation_angle(p, state.stress, trial, f, a, &[]));
     }
     if !(length.is_finite() && length > 0.0) {
         return Err(MaterialError::InvalidLength { length });
@@ -733,6 +793,7 @@ pub fn update(
                         .iter()
                         .all(|&e| line_distance(a, e) >= MIN_SEPARATION * (1.0 - 1e-9))
                 );
+                let a = initiation_angle(p, state.stress, st.stress, f, a, &ex[..n]);
                 st.cracks[n] = Crack::new(a);
                 st.n_cracks += 1;
                 relax(el, p, fr, &mut st)?;
