@@ -99,7 +99,7 @@ impl Default for SolverConfig {
             flip: 1.0,
             cfl: 0.5,
             dt_max: None,
-            mass_guard: 0.05,
+            mass_guard: 0.5,
             objective: true,
             threads: 0,
             on_exit: ExitPolicy::Error,
@@ -148,6 +148,7 @@ pub enum MpmError {
 /// Per-band result of a pass that moves points.
 #[derive(Clone, Debug)]
 struct BandOut {
+    /// Largest squared point speed (m2/s2).
     vmax: f64,
     moved: bool,
     n_out: usize,
@@ -494,10 +495,14 @@ impl Mpm {
     fn stencil_key(&self, x: f64, y: f64) -> u32 {
         let inv = 1.0 / self.grid.dx;
         let (bx, by) = ((x - self.grid.x0) * inv, (y - self.grid.y0) * inv);
-        let (bi, bj) = match self.cfg.shape {
-            ShapeKind::Linear => (Linear::eval(bx).0, Linear::eval(by).0),
-            ShapeKind::Gimp => (Gimp::eval(bx).0, Gimp::eval(by).0),
-            ShapeKind::Bspline2 => (Bspline2::eval(bx).0, Bspline2::eval(by).0),
+        debug_assert!(self.grid.contains(x, y));
+        // SAFETY: every point lies in the domain (checked at setup and after every move)
+        let (bi, bj) = unsafe {
+            match self.cfg.shape {
+                ShapeKind::Linear => (Linear::eval(bx).0, Linear::eval(by).0),
+                ShapeKind::Gimp => (Gimp::eval(bx).0, Gimp::eval(by).0),
+                ShapeKind::Bspline2 => (Bspline2::eval(bx).0, Bspline2::eval(by).0),
+            }
         };
         self.grid.index(bi, bj) as u32
     }
@@ -768,7 +773,7 @@ impl Mpm {
                 )));
             }
         }
-        self.vmax = out.vmax;
+        self.vmax = out.vmax.sqrt();
         if out.moved {
             self.needs_sort = true;
         }
@@ -965,7 +970,8 @@ fn check_moved<S: Shape>(
         out.fail(p, Fault::NonFinite("velocity"));
         return;
     }
-    out.vmax = out.vmax.max(sp.sqrt());
+    // squared speed; the root is taken once per step
+    out.vmax = out.vmax.max(sp);
     if !g.contains(x, y) {
         if !(x.is_finite() && y.is_finite()) {
             out.fail(p, Fault::NonFinite("position"));
@@ -976,8 +982,11 @@ fn check_moved<S: Shape>(
         }
         return;
     }
-    let bj = S::eval((y - g.y0) * inv_dx).0;
-    if (bj + 1) as usize / band_rows != band {
+    // SAFETY: (x, y) is in the domain
+    let row = (unsafe { S::eval((y - g.y0) * inv_dx).0 } + 1) as usize;
+    // in band `band` iff band * band_rows <= row < (band + 1) * band_rows (no integer division)
+    let lo = band * band_rows;
+    if row < lo || row >= lo + band_rows {
         out.moved = true;
     }
 }
