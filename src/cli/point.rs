@@ -2,6 +2,7 @@
 
 use anyhow::{Context, Result};
 use seaice::driver::{self, PointPath};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 pub fn point(path: &Path, out: Option<PathBuf>) -> Result<()> {
@@ -12,12 +13,15 @@ pub fn point(path: &Path, out: Option<PathBuf>) -> Result<()> {
     let dir = out.unwrap_or_else(|| PathBuf::from("out/point").join(&p.name));
     driver::write_outputs(&p, &hist, &dir)
         .with_context(|| format!("writing the outputs to {}", dir.display()))?;
+    // a closed stdout (e.g. piped into `head`) is not an error of the run
+    let mut out = std::io::stdout().lock();
     let last = hist.last().expect("the history holds the initial state");
     let peak = hist
         .iter()
         .map(|r| r.state.stress.principal().s1)
         .fold(f64::NEG_INFINITY, f64::max);
-    println!(
+    let _ = writeln!(
+        out,
         "{}: {} increments in {:.1} ms; end: stress ({:.4}, {:.4}, {:.4}) Pa, {} crack(s), dissipation {:.6e} J/m3; largest s1 {:.4} Pa",
         p.name,
         hist.len() - 1,
@@ -30,7 +34,8 @@ pub fn point(path: &Path, out: Option<PathBuf>) -> Result<()> {
         peak
     );
     for (i, c) in last.state.live_cracks().iter().enumerate() {
-        println!(
+        let _ = writeln!(
+            out,
             "  crack {}: normal {:.3} deg, u_n = {:.6e} m, u_t = {:.6e} m{}",
             i + 1,
             c.angle.to_degrees(),
@@ -39,7 +44,8 @@ pub fn point(path: &Path, out: Option<PathBuf>) -> Result<()> {
             if c.broken { ", fully open" } else { "" }
         );
     }
-    println!(
+    let _ = writeln!(
+        out,
         "wrote {}/history.csv, stress-strain.svg, jumps.svg, failure.svg",
         dir.display()
     );
