@@ -23,7 +23,7 @@
 //! 2. Point without cracks: if [`failure::elastic_bound`]`(sigma_tr) < TOL_F` the step is elastic
 //!    (no search). Otherwise `F = max_n F_n` ([`failure::max_over_directions`], `f_n = 1`); if
 //!    `F > TOL_F` a crack is created at the normal that maximises `F_n` where the elastic stress path
-//!    of the increment crosses `F = 0` (a few regula-falsi steps, [`initiation_angle`]; not at the
+//!    of the increment crosses `F = 0` (one or two Newton steps, [`initiation_angle`]; not at the
 //!    overshooting trial stress, which would make the orientation first-order in the increment).
 //! 3. Every crack is brought back to its admissible set ("sweeps", Gauss-Seidel over the cracks of the
 //!    point, each correction starting from the stress left by the previous one, repeated until no crack
@@ -108,8 +108,8 @@ pub const SOLVE_TOL: f64 = 1e-12;
 pub const MAX_NEWTON: usize = 100;
 /// Maximum Gauss-Seidel sweeps over the cracks of a point.
 pub const MAX_SWEEPS: usize = 5000;
-/// Maximum regula-falsi steps locating where an increment leaves the intact surface.
-pub const INITIATION_ITER: usize = 8;
+/// Maximum Newton steps locating where an increment leaves the intact surface.
+pub const INITIATION_ITER: usize = 4;
 /// Minimum angle (rad) between a new crack and every existing crack of the point: 30 deg.
 pub const MIN_SEPARATION: f64 = std::f64::consts::PI / 6.0;
 
@@ -673,55 +673,38 @@ fn extrapolate(st: &mut PointState, hist: &mut [Option<PointState>; 2]) {
 /// [`MIN_SEPARATION`] from the angles `ex` of the existing cracks): the maximiser at the stress
 /// `s0 + lam (s1 - s0)` where `F` reaches 0 (for a first crack the path is the elastic trial path;
 /// for a second one, from the stress at the start of the increment to the stress after the existing
-/// cracks were returned, a linear approximation of the returned path), found by a few Illinois (safeguarded regula falsi) steps on `lam`
-/// (at most [`INITIATION_ITER`], to `|F| <= 1e-9`). This removes the first-order error of orienting the
-/// lead at the overshooting trial stress; the return mapping then starts from the trial stress as
-/// usual. If the start of the increment is itself outside the surface, the trial maximiser is used.
+/// cracks were returned, a linear approximation of the returned path). `phi(lam) = F(s0 + lam ds)` is
+/// convex (each `F_n` is convex in the stress, a maximum of convex functions is convex) and its
+/// derivative is `dF_n/ds : ds` at the maximiser (Danskin), so Newton's method from `lam = 1`
+/// approaches the crossing monotonically from above; at most [`INITIATION_ITER`] steps, to
+/// `|F| <= 1e-7`. This removes the first-order error of orienting the lead at the overshooting trial
+/// stress; the return mapping then starts from the trial stress as usual.
 fn initiation_angle(p: &DecohesiveParams, s0: Sym2, s1: Sym2, f1: f64, a1: f64, ex: &[f64]) -> f64 {
-    let fmax = |s: Sym2| {
-        failure::max_over_directions_excluding(p, s, 1.0, ex, MIN_SEPARATION)
-            .unwrap_or((f64::NAN, a1))
-    };
-    let (f0, a0) = fmax(s0);
-    if !(f0 < 0.0) || !f0.is_finite() {
-        return if f0.abs() <= TOL_F { a0 } else { a1 };
+    if f1 <= 1e-7 {
+        return a1;
     }
     let ds = s1 - s0;
-    let (mut lo, mut flo, mut hi, mut fhi) = (0.0, f0, 1.0, f1);
-    let mut best = a1;
-    let mut side = 0i8;
+    let (mut lam, mut f, mut a) = (1.0, f1, a1);
     for _ in 0..INITIATION_ITER {
-        let lam = (lo * fhi - hi * flo) / (fhi - flo);
-        let lam = if lam > lo && lam < hi {
-            lam
-        } else {
-            0.5 * (lo + hi)
-        };
-        let (f, a) = fmax(s0 + ds * lam);
-        if !f.is_finite() {
+        let (_, g) = failure::f_grad_stress(p, s0 + ds * lam, a, 1.0);
+        let df = g.ddot(&ds);
+        if !(df > 0.0) {
             break;
         }
-        best = a;
-        if f.abs() <= 1e-9 {
-            break;
+        let ln = (lam - f / df).clamp(0.0, lam);
+        match failure::max_over_directions_excluding(p, s0 + ds * ln, 1.0, ex, MIN_SEPARATION) {
+            Some((fnew, anew)) if fnew.is_finite() => {
+                lam = ln;
+                f = fnew;
+                a = anew;
+            }
+            _ => break,
         }
-        if f < 0.0 {
-            lo = lam;
-            flo = f;
-            if side == -1 {
-                fhi *= 0.5;
-            }
-            side = -1;
-        } else {
-            hi = lam;
-            fhi = f;
-            if side == 1 {
-                flo *= 0.5;
-            }
-            side = 1;
+        if f.abs() <= 1e-7 || ln == 0.0 {
+            break;
         }
     }
-    best
+    a
 }
 
 /// One elastic-decohesive update of `state` by the strain increment `de` (tensor components) at a
