@@ -11,7 +11,7 @@ const L: f64 = 625.0;
 fn prepared(m: &Material, path: &[Sym2]) -> PointState {
     let mut st = PointState::default();
     for de in path {
-        m.update(&mut st, *de, L).unwrap();
+        m.update(&mut st, *de, 1.0, L).unwrap();
     }
     st
 }
@@ -22,7 +22,8 @@ fn bench(c: &mut Criterion) {
     let run = |st0: PointState, de: Sym2| {
         move || {
             let mut s = st0;
-            m.update(&mut s, black_box(de), black_box(L)).unwrap();
+            m.update(&mut s, black_box(de), black_box(1.0), black_box(L))
+                .unwrap();
             s
         }
     };
@@ -64,7 +65,7 @@ fn bench(c: &mut Criterion) {
     // 2b. existing crack, opening further: flow rule + Newton consistency; new crack excluded by the bound
     let de_open = Sym2::new(1e-6, 0.0, 0.0);
     let mut o = cracked;
-    m.update(&mut o, de_open, L).unwrap();
+    m.update(&mut o, de_open, 1.0, L).unwrap();
     assert!(o.n_cracks == 1 && o.cracks[0].un > 50.0);
     c.bench_function("update_existing_crack_opening", |b| {
         b.iter(run(cracked, de_open))

@@ -49,6 +49,9 @@ fn decohesive(material: &str) -> Result<seaice::material::DecohesiveParams> {
         Material::Elastic { .. } => bail!(
             "--material {material}: an elastic material has no failure surface; give a decohesive one (e.g. table3)"
         ),
+        Material::ViscousPlastic { .. } => bail!(
+            "--material {material}: a viscous-plastic material's yield curve is the ellipse (--ellipse); give a decohesive one (e.g. table3)"
+        ),
     }
 }
 

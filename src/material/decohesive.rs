@@ -22,16 +22,20 @@
 //! 1. Trial stress `sigma_tr = sigma + E : de`.
 //! 2. Point without cracks: if [`failure::elastic_bound`]`(sigma_tr) < TOL_F` the step is elastic
 //!    (no search). Otherwise `F = max_n F_n` ([`failure::max_over_directions`], `f_n = 1`); if
-//!    `F > TOL_F` a crack is created at the maximising normal.
+//!    `F > TOL_F` a crack is created at the normal that maximises `F_n` where the elastic stress path
+//!    of the increment crosses `F = 0` (one or two Newton steps, [`initiation_angle`]; not at the
+//!    overshooting trial stress, which would make the orientation first-order in the increment).
 //! 3. Every crack is brought back to its admissible set ("sweeps", Gauss-Seidel over the cracks of the
 //!    point, each correction starting from the stress left by the previous one, repeated until no crack
-//!    needs a correction; at most [`MAX_SWEEPS`]):
+//!    needs a correction; at most [`MAX_SWEEPS`], accelerated by Aitken extrapolation when two cracks
+//!    interact; a single crack needs one correction):
 //!    - **cohesive crack** (`u_n < u_0`, never fully open): if `F_n > TOL_F`, normal flow rule
 //!      (seed eq 9) integrated by backward Euler, `du_n = dw dF/dtau_n`, `du_t = dw dF/dtau_t`
 //!      evaluated at the end state, with the consistency condition `F_n = 0`. With `x = du_n` as the
 //!      unknown, `dw = x tau_nf / (kappa exp(kappa B_n))` and `tau_t = tau_t,tr / (1 + 2 G dw /
 //!      (L (s_m tau_sf)^2))` are explicit, so consistency is one scalar equation `R(x) = F_n = 0`, solved
-//!      by Newton's method with the analytical `R'(x)`, safeguarded by a bracket and bisection, to
+//!      by Newton's method on `ln(1 + R)` with the analytical `R'(x)`, safeguarded by a bracket and
+//!      bisection (`R` need not be monotone: see `Cohesive::solve`), to
 //!      `|F_n| <= SOLVE_TOL`; a typed [`MaterialError::NoConvergence`] if that fails in
 //!      [`MAX_NEWTON`] iterations. Since `dF/dtau_n > 0`, the flow rule only opens (`du_n >= 0`).
 //!      If the solution would pass `u_n = u_0`, the crack is opened to exactly `u_n = u_0` along the
@@ -41,7 +45,7 @@
 //!      `sigma_tt` more compressive), the crack loses its cohesion at once (fully open, jumps
 //!      unchanged) and the fully-open rules below apply.
 //!    - **fully open crack** (`broken`): see "Closing model" below.
-//! 4. New crack (crack branching), if fewer than [`MAX_CRACKS`](super::MAX_CRACKS): after returning
+//! 4. New crack (crack branching), if fewer than [`MAX_CRACKS`]: after returning
 //!    the existing cracks, a new crack is admitted when `max F_n` with `f_n = 1`, over the directions
 //!    at least [`MIN_SEPARATION`] (30 deg) away from every existing crack, exceeds `TOL_F`
 //!    ([`failure::max_over_directions_excluding`], preceded by the cheap bound); then step 3 repeats.
@@ -85,7 +89,10 @@
 //! seed is not dissipative by construction there.
 //!
 //! # Tolerances
-//! `TOL_F = 1e-10` (dimensionless, on `F_n`; stresses of fully open cracks to `TOL_F tau_nf`).
+//! `TOL_F = 1e-10` (dimensionless, on `F_n`; stresses of fully open cracks to `TOL_F tau_nf`);
+//! consistency solved to `SOLVE_TOL = 1e-12`. Cheap exp-free upper bounds
+//! ([`failure::f_traction_upper`], the first stage of [`failure::elastic_bound`]) let admissible
+//! states skip the exact evaluations.
 
 use super::failure::{self, MIN_KB, Traction, line_distance, traction_sc};
 use super::{Elastic, MAX_CRACKS, MaterialError, PointState};
@@ -101,6 +108,8 @@ pub const SOLVE_TOL: f64 = 1e-12;
 pub const MAX_NEWTON: usize = 100;
 /// Maximum Gauss-Seidel sweeps over the cracks of a point.
 pub const MAX_SWEEPS: usize = 5000;
+/// Maximum Newton steps locating where an increment leaves the intact surface.
+pub const INITIATION_ITER: usize = 4;
 /// Minimum angle (rad) between a new crack and every existing crack of the point: 30 deg.
 pub const MIN_SEPARATION: f64 = std::f64::consts::PI / 6.0;
 
@@ -540,7 +549,11 @@ fn crack_correction(
     if c.is_broken(p) {
         return Ok(broken_correction(p, fr, tr, c.un));
     }
-    let f0 = failure::f_traction(p, tr, c.softening(p));
+    let fs = c.softening(p);
+    if failure::f_traction_upper(p, tr, fs) <= TOL_F {
+        return Ok(None); // admissible, proven without an exp
+    }
+    let f0 = failure::f_traction(p, tr, fs);
     if !(f0 > TOL_F) {
         if f0.is_nan() {
             return Err(MaterialError::NonFinite {
@@ -655,6 +668,45 @@ fn extrapolate(st: &mut PointState, hist: &mut [Option<PointState>; 2]) {
     hist[1] = Some(cur);
 }
 
+/// Orientation of a new lead in an increment whose stress path `s0 -> s1` leaves the intact
+/// surface (`F(s1) = f1 > 0`, maximiser `a1`; `F = max F_n` with `f_n = 1` over the directions at least
+/// [`MIN_SEPARATION`] from the angles `ex` of the existing cracks): the maximiser at the stress
+/// `s0 + lam (s1 - s0)` where `F` reaches 0 (for a first crack the path is the elastic trial path;
+/// for a second one, from the stress at the start of the increment to the stress after the existing
+/// cracks were returned, a linear approximation of the returned path). `phi(lam) = F(s0 + lam ds)` is
+/// convex (each `F_n` is convex in the stress, a maximum of convex functions is convex) and its
+/// derivative is `dF_n/ds : ds` at the maximiser (Danskin), so Newton's method from `lam = 1`
+/// approaches the crossing monotonically from above; at most [`INITIATION_ITER`] steps, to
+/// `|F| <= 1e-7`. This removes the first-order error of orienting the lead at the overshooting trial
+/// stress; the return mapping then starts from the trial stress as usual.
+fn initiation_angle(p: &DecohesiveParams, s0: Sym2, s1: Sym2, f1: f64, a1: f64, ex: &[f64]) -> f64 {
+    if f1 <= 1e-7 {
+        return a1;
+    }
+    let ds = s1 - s0;
+    let (mut lam, mut f, mut a) = (1.0, f1, a1);
+    for _ in 0..INITIATION_ITER {
+        let (_, g) = failure::f_grad_stress(p, s0 + ds * lam, a, 1.0);
+        let df = g.ddot(&ds);
+        if !(df > 0.0) {
+            break;
+        }
+        let ln = (lam - f / df).clamp(0.0, lam);
+        match failure::max_over_directions_excluding(p, s0 + ds * ln, 1.0, ex, MIN_SEPARATION) {
+            Some((fnew, anew)) if fnew.is_finite() => {
+                lam = ln;
+                f = fnew;
+                a = anew;
+            }
+            _ => break,
+        }
+        if f.abs() <= 1e-7 || ln == 0.0 {
+            break;
+        }
+    }
+    a
+}
+
 /// One elastic-decohesive update of `state` by the strain increment `de` (tensor components) at a
 /// point of regularisation length `length` (m). On error `state` is left unchanged.
 pub fn update(
@@ -686,7 +738,7 @@ pub fn update(
             state.stress = trial;
             return Ok(());
         }
-        first = Some(a);
+        first = Some(initiation_angle(p, state.stress, trial, f, a, &[]));
     }
     if !(length.is_finite() && length > 0.0) {
         return Err(MaterialError::InvalidLength { length });
@@ -724,6 +776,7 @@ pub fn update(
                         .iter()
                         .all(|&e| line_distance(a, e) >= MIN_SEPARATION * (1.0 - 1e-9))
                 );
+                let a = initiation_angle(p, state.stress, st.stress, f, a, &ex[..n]);
                 st.cracks[n] = Crack::new(a);
                 st.n_cracks += 1;
                 relax(el, p, fr, &mut st)?;
