@@ -30,6 +30,8 @@ fn state(m: &Mpm, k: usize) -> PointState {
         stress: p.stress[k],
         n_cracks: p.n_cracks[k],
         cracks: p.cracks[k],
+        compactness: p.conc[k],
+        thickness: p.thick[k],
     }
 }
 
