@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Regenerates validation/performance.md: `seaice bench` beside the C reference loop
+# (shared/anchors/mpm2d.c) built and run in the same session, at 3,200 / 204,800 / 819,200 / 3,276,800
+# particles, 1 and 2 threads, elastic and decohesive (intact ice). Each C run is followed at once by
+# the seaice runs of the same size, so both see the machine's drift alike. Medians of 3 timed blocks.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+C_SRC=${C_SRC:-../shared/anchors/mpm2d.c}
+SIZES=${SIZES:-"3200 204800 819200 3276800"}
+gcc -O3 -march=native -o /tmp/mpm2d "$C_SRC" -lm
+cargo build --release -q
+out=$(mktemp)
+for n in $SIZES; do
+  c=$(/tmp/mpm2d "$n" | awk '/^RESULT/ {for (k = 1; k <= NF; k++) if ($k ~ /^median=/) {sub("median=", "", $k); print $k}}')
+  echo "c $n 1 c $c" >> "$out"
+  for model in elastic decohesive; do
+    for t in 1 2; do
+      r=$(./target/release/seaice bench --particles "$n" --threads "$t" --model "$model" --json |
+        python3 -c "import json,sys; d=json.load(sys.stdin); print(d['particle_steps_per_s'], d['bytes_per_particle'])")
+      echo "seaice $n $t $model $r" >> "$out"
+    done
+  done
+done
+python3 - "$out" > validation/performance.md.tmp <<'PY'
+import sys, subprocess, datetime
+rows = [l.split() for l in open(sys.argv[1])]
+c = {int(r[1]): float(r[4]) for r in rows if r[0] == 'c'}
+s = [r for r in rows if r[0] == 'seaice']
+el = {(int(r[1]), int(r[2])): float(r[4]) for r in s if r[3] == 'elastic'}
+print("# Performance: `seaice bench` beside the C reference loop\n")
+print(f"Measured {datetime.datetime.utcnow():%Y-%m-%d %H:%M} UTC on this 2-core machine by `validation/performance.sh`")
+print("(C loop built with `gcc -O3 -march=native`, run in the same session, just before the seaice rows of the same size).")
+print("Scene: the C loop's elastic block of 2b x b cells, 4 points per cell, in a box of 2.5b cells; bilinear")
+print("shape functions, USL, FLIP/PIC 0.95, CFL 0.3; decohesive = intact ice (every point takes the elastic check).")
+print("Medians of 3 timed blocks of max(10, 3e7/N) steps after 20 warm-up steps, in particle-steps per second.\n")
+print("| particles | threads | model | seaice (particle-steps/s) | C loop, 1 thread | seaice / C | decohesive / elastic | bytes per particle | command |")
+print("|---|---|---|---|---|---|---|---|---|")
+for r in s:
+    n, t, m, v, b = int(r[1]), int(r[2]), r[3], float(r[4]), r[5]
+    ratio_el = f"{v / el[(n, t)]:.2f}" if m == 'decohesive' else "-"
+    print(f"| {n:,} | {t} | {m} | {v:.3e} | {c[n]:.3e} | {v / c[n]:.2f} | {ratio_el} | {b} | `seaice bench --particles {n} --threads {t} --model {m}` |")
+PY
+mv validation/performance.md.tmp validation/performance.md
+rm -f "$out"
+cat validation/performance.md
