@@ -124,7 +124,8 @@ fn scene_with(text: &str, name: &str, sets: &[String]) -> Result<Scene, Validate
 /// Runs a scene to its end; returns sigma_yy per point with the point's initial position, the step
 /// count and the final max speed.
 fn run_syy(scene: &Scene) -> Result<(Vec<(f64, f64, f64)>, u64, f64), ValidateError> {
-    let mut m = build(scene, Some(1))?;
+    // automatic threads: serial below 10,000 points; results are identical on any thread count
+    let mut m = build(scene, None)?;
     while m.time < scene.end {
         let dt = m.stable_dt().min(scene.end - m.time);
         m.step(dt)?;
@@ -500,7 +501,7 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
     );
     let _ = writeln!(
         md,
-        "Regenerated from scratch by `seaice validate{}` in {:.1} s (release build, one thread per run).\n",
+        "Regenerated from scratch by `seaice validate{}` in {:.1} s (release build; runs of 10,000 points or more use both cores, with results identical to one thread).\n",
         if opts.quick { " --quick" } else { "" },
         rep.wall
     );
