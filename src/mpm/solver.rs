@@ -907,42 +907,51 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
 ) {
     let rl = g.row_len();
     let nodes = nodes.get();
-    for p in lo..hi {
-        unsafe {
-            let (xs, ys) = (
-                (*pv.x.get().add(p) - g.x0) * inv_dx,
-                (*pv.y.get().add(p) - g.y0) * inv_dx,
-            );
-            let (bi, wx, dwx) = S::eval(xs);
-            let (bj, wy, dwy) = S::eval(ys);
-            let m = *pv.mass.get().add(p);
-            let (mvx, mvy) = (m * *pv.vx.get().add(p), m * *pv.vy.get().add(p));
-            let area = *pv.area.get().add(p);
-            let (a, b, c) = if FORCE {
-                let s = *pv.stress.get().add(p);
-                let v = area * *pv.thick.get().add(p) * inv_dx;
-                (s.xx * v, s.yy * v, s.xy * v)
-            } else {
-                (0.0, 0.0, 0.0)
-            };
-            let base = g.index(bi, bj);
-            for jb in 0..S::N {
-                let row = nodes.add(base + jb * rl);
-                for ia in 0..S::N {
-                    let nd = &mut *row.add(ia);
-                    if MOM {
-                        let w = wx[ia] * wy[jb];
-                        nd.m += w * m;
-                        nd.px += w * mvx;
-                        nd.py += w * mvy;
-                        nd.a += w * area;
-                    }
-                    if FORCE {
-                        let gx = dwx[ia] * wy[jb];
-                        let gy = wx[ia] * dwy[jb];
-                        nd.fx -= a * gx + c * gy;
-                        nd.fy -= c * gx + b * gy;
-                    }
+    let n = hi - lo;
+    // SAFETY: the points lo..hi exist and are only read here
+    let (xs, ys, vxs, vys, ms, areas, th, st) = unsafe {
+        (
+            std::slice::from_raw_parts(pv.x.get().add(lo), n),
+            std::slice::from_raw_parts(pv.y.get().add(lo), n),
+            std::slice::from_raw_parts(pv.vx.get().add(lo), n),
+            std::slice::from_raw_parts(pv.vy.get().add(lo), n),
+            std::slice::from_raw_parts(pv.mass.get().add(lo), n),
+            std::slice::from_raw_parts(pv.area.get().add(lo), n),
+            std::slice::from_raw_parts(pv.thick.get().add(lo), n),
+            std::slice::from_raw_parts(pv.stress.get().add(lo), n),
+        )
+    };
+    for p in 0..n {
+        let (bi, wx, dwx) = unsafe { S::eval((xs[p] - g.x0) * inv_dx) };
+        let (bj, wy, dwy) = unsafe { S::eval((ys[p] - g.y0) * inv_dx) };
+        let m = ms[p];
+        let (mvx, mvy) = (m * vxs[p], m * vys[p]);
+        let area = areas[p];
+        let (a, b, c) = if FORCE {
+            let s = st[p];
+            let v = area * th[p] * inv_dx;
+            (s.xx * v, s.yy * v, s.xy * v)
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        let base = g.index(bi, bj);
+        for jb in 0..S::N {
+            // SAFETY: the stencil of a point in the domain is in storage; no other thread writes it
+            let row = unsafe { nodes.add(base + jb * rl) };
+            for ia in 0..S::N {
+                let nd = unsafe { &mut *row.add(ia) };
+                if MOM {
+                    let w = wx[ia] * wy[jb];
+                    nd.m += w * m;
+                    nd.px += w * mvx;
+                    nd.py += w * mvy;
+                    nd.a += w * area;
+                }
+                if FORCE {
+                    let gx = dwx[ia] * wy[jb];
+                    let gy = wx[ia] * dwy[jb];
+                    nd.fx -= a * gx + c * gy;
+                    nd.fy -= c * gx + b * gy;
                 }
             }
         }
@@ -1020,64 +1029,87 @@ unsafe fn g2p_usl<S: Shape>(
     let alpha = cfg.flip;
     let remove = cfg.on_exit == ExitPolicy::Remove;
     let mut out = BandOut::ID;
-    for p in lo..hi {
-        unsafe {
-            let px = &mut *pv.x.get().add(p);
-            let py = &mut *pv.y.get().add(p);
-            let (xs, ys) = ((*px - g.x0) * inv_dx, (*py - g.y0) * inv_dx);
-            let (bi, wx, dwx) = S::eval(xs);
-            let (bj, wy, dwy) = S::eval(ys);
-            let base = g.index(bi, bj);
-            let (mut ux, mut uy, mut dux, mut duy) = (0.0, 0.0, 0.0, 0.0);
-            let mut l = [0.0; 4];
-            for jb in 0..S::N {
-                let row = nodes.add(base + jb * rl);
-                for ia in 0..S::N {
-                    let nd = &*row.add(ia);
-                    let w = wx[ia] * wy[jb];
-                    let gx = dwx[ia] * wy[jb];
-                    let gy = wx[ia] * dwy[jb];
-                    ux += w * nd.px;
-                    uy += w * nd.py;
-                    dux += w * nd.fx;
-                    duy += w * nd.fy;
-                    l[0] += nd.px * gx;
-                    l[1] += nd.px * gy;
-                    l[2] += nd.py * gx;
-                    l[3] += nd.py * gy;
-                }
+    let n = hi - lo;
+    // SAFETY: the points lo..hi exist and are written by this call only
+    let (xs, ys, vxs, vys, areas, lens, st, ncr, cracks, mat) = unsafe {
+        (
+            std::slice::from_raw_parts_mut(pv.x.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.y.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.vx.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.vy.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.area.get().add(lo), n),
+            std::slice::from_raw_parts(pv.len.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.stress.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.ncr.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.cracks.get().add(lo), n),
+            std::slice::from_raw_parts(pv.mat.get().add(lo), n),
+        )
+    };
+    for p in 0..n {
+        let (bi, wx, dwx) = unsafe { S::eval((xs[p] - g.x0) * inv_dx) };
+        let (bj, wy, dwy) = unsafe { S::eval((ys[p] - g.y0) * inv_dx) };
+        let base = g.index(bi, bj);
+        let (mut ux, mut uy, mut dux, mut duy) = (0.0, 0.0, 0.0, 0.0);
+        let mut l = [0.0; 4];
+        for jb in 0..S::N {
+            // SAFETY: the stencil of a point in the domain is in storage; nodes are only read
+            let row = unsafe { nodes.add(base + jb * rl) };
+            for ia in 0..S::N {
+                let nd = unsafe { &*row.add(ia) };
+                let w = wx[ia] * wy[jb];
+                let gx = dwx[ia] * wy[jb];
+                let gy = wx[ia] * dwy[jb];
+                ux += w * nd.px;
+                uy += w * nd.py;
+                dux += w * nd.fx;
+                duy += w * nd.fy;
+                l[0] += nd.px * gx;
+                l[1] += nd.px * gy;
+                l[2] += nd.py * gx;
+                l[3] += nd.py * gy;
             }
-            for v in &mut l {
-                *v *= inv_dx;
-            }
-            let vx = &mut *pv.vx.get().add(p);
-            let vy = &mut *pv.vy.get().add(p);
-            *vx = alpha * (*vx + dux) + (1.0 - alpha) * ux;
-            *vy = alpha * (*vy + duy) + (1.0 - alpha) * uy;
-            *px += dt * ux;
-            *py += dt * uy;
-            let s = &mut *pv.stress.get().add(p);
-            let mat = &mats[*pv.mat.get().add(p) as usize];
-            match point_update(
-                mat,
-                s,
-                &mut *pv.ncr.get().add(p),
-                &mut *pv.cracks.get().add(p),
-                *pv.len.get().add(p),
-                l,
-                dt,
-                cfg.objective,
-            ) {
-                Ok(tr) => *pv.area.get().add(p) *= 1.0 + tr,
-                Err(e) => out.fail(p, Fault::Material(e)),
-            }
-            if !stress_ok(s) {
-                out.fail(p, Fault::NonFinite("stress"));
-            }
-            check_moved::<S>(
-                g, &mut out, p, *px, *py, *vx, *vy, band, band_rows, inv_dx, remove,
-            );
         }
+        for v in &mut l {
+            *v *= inv_dx;
+        }
+        let vx = alpha * (vxs[p] + dux) + (1.0 - alpha) * ux;
+        let vy = alpha * (vys[p] + duy) + (1.0 - alpha) * uy;
+        vxs[p] = vx;
+        vys[p] = vy;
+        let x = xs[p] + dt * ux;
+        let y = ys[p] + dt * uy;
+        xs[p] = x;
+        ys[p] = y;
+        let m = &mats[mat[p] as usize];
+        match point_update(
+            m,
+            &mut st[p],
+            &mut ncr[p],
+            &mut cracks[p],
+            lens[p],
+            l,
+            dt,
+            cfg.objective,
+        ) {
+            Ok(tr) => areas[p] *= 1.0 + tr,
+            Err(e) => out.fail(lo + p, Fault::Material(e)),
+        }
+        if !stress_ok(&st[p]) {
+            out.fail(lo + p, Fault::NonFinite("stress"));
+        }
+        check_moved::<S>(
+            g,
+            &mut out,
+            lo + p,
+            x,
+            y,
+            vx,
+            vy,
+            band,
+            band_rows,
+            inv_dx,
+            remove,
+        );
     }
     out
 }
