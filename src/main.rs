@@ -1,14 +1,15 @@
-//! `seaice` command line.
+//! `seaice` command line. Library errors are typed (thiserror); here they are reported with anyhow.
 
 mod cli;
 
 use clap::{Parser, Subcommand};
+use std::path::PathBuf;
 
 #[derive(Parser)]
 #[command(
     name = "seaice",
     version,
-    about = "Elastic-decohesive sea ice: single-point driver and MPM runs (SI units)"
+    about = "Elastic-decohesive sea ice: single-point driver, failure envelopes and MPM runs (SI units)"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -17,18 +18,172 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Run an MPM scene (TOML); with no scene, the embedded seed calculation 1.
+    /// Drive one material point along a path of legs with mixed strain/stress control
+    /// (path-file keys: material-tests/README.md); writes history.csv and SVG figures.
+    Point {
+        /// The path file (TOML).
+        path: PathBuf,
+        /// Output directory (default out/point/NAME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// MPM throughput on the C reference loop's scene (elastic block, 4 points per cell, in a box).
+    Bench {
+        /// Number of material points: 8 b^2 with b even (3200, 51200, 204800, 819200, 3276800).
+        #[arg(long, default_value_t = 204_800)]
+        particles: usize,
+        /// Steps per timed block (default max(10, 3e7 / N)).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Threads (1 = serial).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// `elastic` or `decohesive` (intact ice: every point takes the elastic check).
+        #[arg(long, default_value = "elastic")]
+        model: String,
+        /// Shape functions: linear, gimp, bspline2.
+        #[arg(long, default_value = "linear")]
+        shape: String,
+        /// Timed blocks (the median is reported).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Warm-up steps before timing.
+        #[arg(long, default_value_t = 20)]
+        warmup: u64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run an MPM scene (TOML); with no scene, the embedded seed calculation 2.
     Run(cli::run::RunArgs),
+    /// Trace the decohesive failure surface F = 0 (f_n = 1) and Hibler's ellipse in principal stress space.
+    Envelope {
+        /// Material: a preset (table2, table3) or a material TOML file.
+        #[arg(long, default_value = "table3")]
+        material: String,
+        /// Ellipse parameters KEY=VALUE,... (p_star N/m2 [5e3], k [15], a [0.9], h m [2], e [2], keep_a [false]).
+        #[arg(long)]
+        ellipse: Option<String>,
+        /// Number of loading directions over the full circle.
+        #[arg(long, default_value_t = 720)]
+        directions: usize,
+        /// Output directory (default out/envelope/NAME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Fit tau_nf, tau_sf, f'_c (and s_m) to the ellipse, a CSV of failure stresses, or named strengths.
+    Calibrate {
+        /// `ellipse`, `strengths`, or the path of a CSV with columns sigma1,sigma2[,weight] (Pa).
+        target: String,
+        /// Parameters to fit, comma separated: tau_nf, tau_sf, fc, sm.
+        #[arg(long, default_value = "tau_nf,tau_sf,fc")]
+        fit: String,
+        /// Starting material (preset or file); parameters not fitted keep its values.
+        #[arg(long, default_value = "table3")]
+        material: String,
+        /// Ellipse parameters for the `ellipse` target (as for `envelope`).
+        #[arg(long)]
+        ellipse: Option<String>,
+        /// Arc of loading directions FROM:TO (deg) for the `ellipse` target; default the compressive quadrant.
+        #[arg(long, default_value = "180:270")]
+        arc: String,
+        /// Number of sample directions on the arc.
+        #[arg(long, default_value_t = 46)]
+        samples: usize,
+        /// Target uniaxial tensile strength (Pa), for the `strengths` target.
+        #[arg(long)]
+        uniaxial_tension: Option<f64>,
+        /// Target uniaxial compressive strength (Pa, positive).
+        #[arg(long)]
+        uniaxial_compression: Option<f64>,
+        /// Target pure-shear strength (Pa).
+        #[arg(long)]
+        pure_shear: Option<f64>,
+        /// Target equibiaxial tensile strength (Pa).
+        #[arg(long)]
+        equibiaxial_tension: Option<f64>,
+        /// Output directory (default out/calibrate).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() {
     let cli = Cli::parse();
     let res: anyhow::Result<()> = match cli.cmd {
-        None => Ok(()),
+        // no command: the main job, the seed's calculation 2 (embedded scene)
+        None => {
+            println!(
+                "seaice: running the seed's calculation 2 (embedded mpm/schulkes-calc2.toml); `seaice help` lists the commands"
+            );
+            cli::run::main(cli::run::RunArgs::default())
+        }
+        Some(Cmd::Point { path, out }) => cli::point::point(&path, out),
+        Some(Cmd::Bench {
+            particles,
+            steps,
+            threads,
+            model,
+            shape,
+            repeats,
+            warmup,
+            json,
+        }) => cli::bench::main(cli::bench::BenchArgs {
+            particles,
+            steps,
+            threads,
+            model,
+            shape,
+            repeats,
+            warmup,
+            json,
+        }),
         Some(Cmd::Run(a)) => cli::run::main(a),
+        Some(Cmd::Envelope {
+            material,
+            ellipse,
+            directions,
+            out,
+        }) => cli::envelope::envelope(&material, ellipse.as_deref(), directions, out),
+        Some(Cmd::Calibrate {
+            target,
+            fit,
+            material,
+            ellipse,
+            arc,
+            samples,
+            uniaxial_tension,
+            uniaxial_compression,
+            pure_shear,
+            equibiaxial_tension,
+            out,
+        }) => cli::envelope::calibrate_cmd(
+            &target,
+            &fit,
+            &material,
+            ellipse.as_deref(),
+            &arc,
+            samples,
+            [
+                uniaxial_tension,
+                uniaxial_compression,
+                pure_shear,
+                equibiaxial_tension,
+            ],
+            out,
+        ),
     };
     if let Err(e) = res {
-        eprintln!("error: {e:#}");
+        // print the chain of causes once each: a cause whose text the message already contains
+        // (typed errors that embed their source) is not repeated
+        let mut msg = e.to_string();
+        for cause in e.chain().skip(1) {
+            let c = cause.to_string();
+            if !msg.contains(&c) {
+                msg = format!("{msg}: {c}");
+            }
+        }
+        eprintln!("error: {msg}");
         std::process::exit(1);
     }
 }

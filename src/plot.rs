@@ -203,6 +203,13 @@ impl Chart {
             .label_style(("sans-serif", 13))
             .draw()
             .map_err(err)?;
+        let (xr, yr) = (chart.x_range(), chart.y_range());
+        let bbox = (
+            xr.start.min(xr.end),
+            xr.start.max(xr.end),
+            yr.start.min(yr.end),
+            yr.start.max(yr.end),
+        );
         for (k, s) in self.series.iter().enumerate() {
             let color = PALETTE[k % PALETTE.len()];
             let pts: Vec<(f64, f64)> = s
@@ -211,36 +218,45 @@ impl Chart {
                 .copied()
                 .filter(|p| p.0.is_finite() && p.1.is_finite())
                 .collect();
+            let inside: Vec<(f64, f64)> = pts
+                .iter()
+                .copied()
+                .filter(|p| p.0 >= bbox.0 && p.0 <= bbox.1 && p.1 >= bbox.2 && p.1 <= bbox.3)
+                .collect();
+            let pieces = clip_polyline(&s.points, bbox);
             let legend_style = color.stroke_width(2);
             match s.style {
-                Style::Line | Style::LinePoints => {
-                    let a = chart
-                        .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-                        .map_err(err)?;
-                    if !s.label.is_empty() {
-                        a.label(&s.label).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], legend_style)
-                        });
+                Style::Line | Style::LinePoints | Style::Dashed => {
+                    for (i, piece) in pieces.into_iter().enumerate() {
+                        let a = if s.style == Style::Dashed {
+                            chart
+                                .draw_series(DashedLineSeries::new(
+                                    piece,
+                                    8,
+                                    5,
+                                    color.stroke_width(2),
+                                ))
+                                .map_err(err)?
+                        } else {
+                            chart
+                                .draw_series(LineSeries::new(piece, color.stroke_width(2)))
+                                .map_err(err)?
+                        };
+                        if i == 0 && !s.label.is_empty() {
+                            a.label(&s.label).legend(move |(x, y)| {
+                                PathElement::new(vec![(x, y), (x + 20, y)], legend_style)
+                            });
+                        }
                     }
                     if s.style == Style::LinePoints {
                         chart
-                            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                            .draw_series(inside.iter().map(|&p| Circle::new(p, 3, color.filled())))
                             .map_err(err)?;
-                    }
-                }
-                Style::Dashed => {
-                    let a = chart
-                        .draw_series(DashedLineSeries::new(pts, 8, 5, color.stroke_width(2)))
-                        .map_err(err)?;
-                    if !s.label.is_empty() {
-                        a.label(&s.label).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], legend_style)
-                        });
                     }
                 }
                 Style::Points => {
                     let a = chart
-                        .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                        .draw_series(inside.iter().map(|&p| Circle::new(p, 3, color.filled())))
                         .map_err(err)?;
                     if !s.label.is_empty() {
                         a.label(&s.label)
@@ -275,6 +291,81 @@ impl Chart {
     pub fn save(&self, path: &Path) -> std::io::Result<()> {
         write_atomic(path, self.render()?.as_bytes())
     }
+}
+
+/// Clips a polyline to the box `(x0, x1, y0, y1)` (Liang-Barsky per segment), returning the
+/// visible pieces; non-finite points break the line.
+pub fn clip_polyline(points: &[(f64, f64)], b: (f64, f64, f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    let clip = |p: (f64, f64), q: (f64, f64)| -> Option<((f64, f64), (f64, f64))> {
+        let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        for (pp, qq) in [
+            (-dx, p.0 - b.0),
+            (dx, b.1 - p.0),
+            (-dy, p.1 - b.2),
+            (dy, b.3 - p.1),
+        ] {
+            if pp == 0.0 {
+                if qq < 0.0 {
+                    return None;
+                }
+            } else {
+                let r = qq / pp;
+                if pp < 0.0 {
+                    t0 = t0.max(r);
+                } else {
+                    t1 = t1.min(r);
+                }
+            }
+        }
+        (t0 <= t1).then(|| {
+            (
+                (p.0 + t0 * dx, p.1 + t0 * dy),
+                (p.0 + t1 * dx, p.1 + t1 * dy),
+            )
+        })
+    };
+    let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
+    for w in points.windows(2) {
+        let (p, q) = (w[0], w[1]);
+        if !(finite(&p) && finite(&q)) {
+            if !cur.is_empty() {
+                out.push(std::mem::take(&mut cur));
+            }
+            continue;
+        }
+        match clip(p, q) {
+            Some((a, c)) => {
+                if cur.last() != Some(&a) {
+                    if !cur.is_empty() {
+                        out.push(std::mem::take(&mut cur));
+                    }
+                    cur.push(a);
+                }
+                cur.push(c);
+                if c != q {
+                    out.push(std::mem::take(&mut cur));
+                }
+            }
+            None => {
+                if !cur.is_empty() {
+                    out.push(std::mem::take(&mut cur));
+                }
+            }
+        }
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    if points.len() == 1 && finite(&points[0]) {
+        let p = points[0];
+        if p.0 >= b.0 && p.0 <= b.1 && p.1 >= b.2 && p.1 <= b.3 {
+            out.push(vec![p]);
+        }
+    }
+    out
 }
 
 /// A quick line chart of several series.
@@ -414,6 +505,7 @@ impl MapPlot {
                 .map_err(err)?;
             chart
                 .configure_mesh()
+                .light_line_style(WHITE.mix(0.0))
                 .x_desc("x (km)")
                 .y_desc("y (km)")
                 .label_style(("sans-serif", 12))
@@ -578,6 +670,9 @@ mod tests {
         let svg = m.render().unwrap();
         assert!(svg.contains("v (Pa)") && svg.contains("y (km)"));
         assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
+        // clipping: a segment crossing the box is cut at its edges
+        let pieces = clip_polyline(&[(-1.0, 0.5), (2.0, 0.5), (2.0, 3.0)], (0.0, 1.0, 0.0, 1.0));
+        assert_eq!(pieces, vec![vec![(0.0, 0.5), (1.0, 0.5)]]);
         assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
     }
 }

@@ -1,3 +1,6 @@
-//! Command-line glue (anyhow here; the library uses typed errors).
+//! Command-line glue, one module per subcommand group (anyhow here; the library uses typed errors).
 
+pub mod bench;
+pub mod envelope;
+pub mod point;
 pub mod run;
