@@ -423,10 +423,16 @@ impl Scene {
                 "must lie in [0, 1]",
             ));
         }
+        // default: 0.5 for linear and GIMP, 0 for the B-spline (see SolverConfig::mass_guard)
+        let default_guard = if shape == ShapeKind::Bspline2 {
+            0.0
+        } else {
+            d.mass_guard
+        };
         let mass_guard = non_negative(
             f,
             "solver.mass_guard",
-            sv.mass_guard.unwrap_or(d.mass_guard),
+            sv.mass_guard.unwrap_or(default_guard),
         )?;
         if mass_guard >= 1.0 {
             return Err(SpecError::value(

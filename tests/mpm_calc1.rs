@@ -27,16 +27,21 @@ fn syy_error(text: &str, sets: &[&str], reference: impl Fn(f64, f64) -> f64) -> 
 }
 
 /// nu = 0: the 1D solution sigma_yy = (|t_a|/h)(y - 50 km) is exact. At 5 km cells (200 points)
-/// the MPM is within 5% (2.5 km: 2.2%, see validation/calc1.md) and static to 1e-6 m/s.
+/// linear and GIMP are within 5% (measured 4.3%; 2.5 km: 2.2%, see validation/calc1.md), the
+/// B-spline with mirrored ghost nodes within 12% (measured 9.5%; 2.5 km: 6.7%), all static to 1e-6 m/s.
 #[test]
 fn coarse_calc1_nu0_matches_the_exact_solution() {
     let by = -0.0012 * 1.2 * 5.98 * 5.98 / 2.0;
-    for shape in ["\"linear\"", "\"gimp\""] {
+    for (shape, tol) in [
+        ("\"linear\"", 0.05),
+        ("\"gimp\"", 0.05),
+        ("\"bspline2\"", 0.12),
+    ] {
         let sh = format!("solver.shape={shape}");
         let (e, v) = syy_error(NU0, &["grid.cell=5000", &sh], |_, y| {
             sigma_yy_1d(y, 50e3, by)
         });
-        assert!(e < 0.05, "{shape}: rel L2 {e}");
+        assert!(e < tol, "{shape}: rel L2 {e}");
         assert!(v < 1e-6, "{shape}: max |v| {v} m/s: not static");
     }
 }

@@ -82,7 +82,9 @@ pub struct SolverConfig {
     pub cfl: f64,
     /// Upper bound of dt (s), if any.
     pub dt_max: Option<f64>,
-    /// Nodes with `m_i < mass_guard * min_p m_p` get no internal force.
+    /// Nodes with `m_i < mass_guard * min_p m_p` get no internal force. Scene default: 0.5 for the
+    /// linear and GIMP shapes (whose gradient does not vanish with the weight), 0 for the B-spline
+    /// (whose does; a guard there only removes the restoring force of the edge nodes).
     pub mass_guard: f64,
     /// Rotate the state by the spin increment before the constitutive update.
     pub objective: bool,
@@ -640,9 +642,40 @@ impl Mpm {
             });
         }
 
+        let ghosts = cfg.shape == ShapeKind::Bspline2;
+        let mirror_nodes = |nodes: &mut [Node]| {
+            if ghosts {
+                let ptr = nodes.as_mut_ptr();
+                // SAFETY: serial; indices from grid.index are in storage
+                mirror_ghosts(
+                    &grid,
+                    |k| unsafe { [(*ptr.add(k)).px, (*ptr.add(k)).py] },
+                    |k, w| unsafe {
+                        let nd = &mut *ptr.add(k);
+                        // keep v^n = px - fx, so the FLIP increment stays v^{n+1} - v^n
+                        let vn = [nd.px - nd.fx, nd.py - nd.fy];
+                        nd.px = w[0];
+                        nd.py = w[1];
+                        nd.fx = w[0] - vn[0];
+                        nd.fy = w[1] - vn[1];
+                    },
+                );
+            }
+        };
+        let mirror_g2 = |g2: &mut [[f64; 2]]| {
+            if ghosts {
+                let ptr = g2.as_mut_ptr();
+                mirror_ghosts(
+                    &grid,
+                    |k| unsafe { *ptr.add(k) },
+                    |k, w| unsafe { *ptr.add(k) = w },
+                );
+            }
+        };
         let mut out = match cfg.order {
             UpdateOrder::Usl => {
                 grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                mirror_nodes(nodes);
                 let np = Ptr(nodes.as_mut_ptr());
                 Self::over_bands(pool, nb, 0, 1, |b| unsafe {
                     g2p_usl::<S>(
@@ -662,6 +695,7 @@ impl Mpm {
             }
             UpdateOrder::Usf => {
                 grid_velocity(nodes, grid2, &grid, false, pool);
+                mirror_g2(grid2);
                 let gp = Ptr(grid2.as_mut_ptr());
                 let o1 = Self::over_bands(pool, nb, 0, 1, |b| unsafe {
                     stress_pass::<S, false>(
@@ -691,6 +725,7 @@ impl Mpm {
                     });
                 }
                 grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                mirror_nodes(nodes);
                 let np = Ptr(nodes.as_mut_ptr());
                 Self::over_bands(pool, nb, 0, 1, |b| unsafe {
                     g2p_move::<S>(
@@ -709,6 +744,7 @@ impl Mpm {
             }
             UpdateOrder::Musl => {
                 grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                mirror_nodes(nodes);
                 match pool {
                     Some(pool) => {
                         pool.install(|| grid2.par_chunks_mut(4096).for_each(|c| c.fill([0.0; 2])))
@@ -735,6 +771,7 @@ impl Mpm {
                     });
                 }
                 grid_velocity(nodes, grid2, &grid, true, pool);
+                mirror_g2(grid2);
                 let gp = Ptr(grid2.as_mut_ptr());
                 Self::over_bands(pool, nb, 0, 1, |b| unsafe {
                     stress_pass::<S, true>(
@@ -888,6 +925,49 @@ fn grid_velocity(
     match pool {
         Some(pool) => pool.install(|| grid2.par_chunks_mut(rl).enumerate().for_each(row)),
         None => grid2.chunks_mut(rl).enumerate().for_each(row),
+    }
+}
+
+/// Ghost-node condition at walls for the quadratic B-spline (whose stencil reaches the ghost layer):
+/// the ghost velocity mirrors the first interior node's, antisymmetric in the normal component (and,
+/// at a no-slip wall, in the tangential one), so that the spline field itself, not only its nodal
+/// values, vanishes on the wall: `N_{-1}(0) = N_1(0)` makes `v(0) = (v_{-1} + v_1)/8 + 3 v_0/4 = 0`.
+/// `get`/`set` read and write a node's velocity by storage index.
+fn mirror_ghosts(
+    grid: &Grid,
+    mut get: impl FnMut(usize) -> [f64; 2],
+    mut set: impl FnMut(usize, [f64; 2]),
+) {
+    use super::grid::Boundary;
+    let (nx, ny) = (grid.nx as i32, grid.ny as i32);
+    // (side, ghost index, mirror index, normal component) along each wall
+    let sides = [
+        (grid.sides.left, true, -1, 1),
+        (grid.sides.right, true, nx + 1, nx - 1),
+        (grid.sides.bottom, false, -1, 1),
+        (grid.sides.top, false, ny + 1, ny - 1),
+    ];
+    for (b, vertical, ghost, mirror) in sides {
+        let (sn, st) = match b {
+            Boundary::Slip => (-1.0, 1.0),
+            Boundary::NoSlip => (-1.0, -1.0),
+            Boundary::Open => continue,
+        };
+        let len = if vertical { ny + 1 } else { nx + 1 };
+        for k in -1..=len {
+            let (g, m) = if vertical {
+                (grid.index(ghost, k), grid.index(mirror, k))
+            } else {
+                (grid.index(k, ghost), grid.index(k, mirror))
+            };
+            let v = get(m);
+            let w = if vertical {
+                [sn * v[0], st * v[1]]
+            } else {
+                [st * v[0], sn * v[1]]
+            };
+            set(g, w);
+        }
     }
 }
 
