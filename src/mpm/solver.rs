@@ -512,27 +512,55 @@ impl Mpm {
     /// Sorts the points by stencil base node (stable) and recomputes the band offsets.
     fn sort(&mut self) {
         let n = self.particles.len();
+        let rl = self.grid.row_len();
+        let per_band = (self.band_rows * rl) as u32;
+        let nb = self.bands.len() - 1;
         self.keys.clear();
         for p in 0..n {
             let k = self.stencil_key(self.particles.x[p], self.particles.y[p]);
             self.keys.push(k);
         }
-        let sorted = self.keys.windows(2).all(|w| w[0] <= w[1]);
-        if !sorted {
+        // Correctness (race-free P2G) needs each band's points contiguous; the order inside a band
+        // only matters for cache locality. So: a stable counting sort by band when the bands are out
+        // of order (O(n)), and a full stable sort by stencil node every 64th time for locality.
+        let band_sorted = self
+            .keys
+            .windows(2)
+            .all(|w| w[0] / per_band <= w[1] / per_band);
+        if !band_sorted {
             self.perm.clear();
-            self.perm.extend(0..n as u32);
-            let keys = &self.keys;
-            self.perm.sort_by_key(|&k| keys[k as usize]);
+            if self.counters.sorts % 64 == 0 {
+                self.perm.extend(0..n as u32);
+                let keys = &self.keys;
+                self.perm.sort_by_key(|&k| keys[k as usize]);
+            } else {
+                // counting sort by band; bands[] is reused as the histogram
+                self.bands.iter_mut().for_each(|c| *c = 0);
+                for &k in &self.keys {
+                    self.bands[(k / per_band) as usize + 1] += 1;
+                }
+                for b in 0..nb {
+                    self.bands[b + 1] += self.bands[b];
+                }
+                self.perm.resize(n, 0);
+                for (p, &k) in self.keys.iter().enumerate() {
+                    let b = (k / per_band) as usize;
+                    self.perm[self.bands[b]] = p as u32;
+                    self.bands[b] += 1;
+                }
+            }
             self.particles.permute(&self.perm, &mut self.scratch);
-            self.keys.sort_unstable();
+            self.scratch.id.clear();
+            self.scratch
+                .id
+                .extend(self.perm.iter().map(|&k| self.keys[k as usize]));
+            std::mem::swap(&mut self.keys, &mut self.scratch.id);
             self.counters.sorts += 1;
         }
-        let rl = self.grid.row_len();
-        let nb = self.bands.len() - 1;
         let mut p = 0;
         for b in 0..nb {
             self.bands[b] = p;
-            let end_key = ((b + 1) * self.band_rows * rl) as u32;
+            let end_key = (b as u32 + 1) * per_band;
             while p < n && self.keys[p] < end_key {
                 p += 1;
             }
