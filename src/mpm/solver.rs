@@ -277,13 +277,27 @@ fn point_update(
     if objective {
         st.rotate(dth);
     }
-    mat.update(&mut st, de, len)?;
+    // the elastic update inline, any other model out of line: keeps the hot loop small
+    match mat {
+        Material::Elastic { .. } => mat.update(&mut st, de, len)?,
+        _ => update_out_of_line(mat, &mut st, de, len)?,
+    }
     *stress = st.stress;
     *ncr = st.n_cracks;
     if n0 > 0 || st.n_cracks > 0 {
         *cracks = st.cracks;
     }
     Ok(de.trace())
+}
+
+#[inline(never)]
+fn update_out_of_line(
+    mat: &Material,
+    st: &mut PointState,
+    de: Sym2,
+    len: f64,
+) -> Result<(), MaterialError> {
+    mat.update(st, de, len)
 }
 
 /// One constitutive step of a state, as the MPM applies it (for tests and the single-point driver).
