@@ -11,6 +11,8 @@
 pub trait Shape: Copy + Send + Sync + 'static {
     /// Nodes per dimension in the stencil.
     const N: usize;
+    /// Linear hats: `dw = [-1, 1]`, so gradients are differences of nodal values.
+    const LINEAR: bool = false;
     /// `(base, w, dw)` at `X` (cell units); entries `>= N` are zero.
     ///
     /// # Safety
@@ -26,6 +28,7 @@ pub struct Linear;
 
 impl Shape for Linear {
     const N: usize = 2;
+    const LINEAR: bool = true;
     #[inline(always)]
     unsafe fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
         // truncation of x + 1 is floor for x >= -1 (every point lies in the domain, x >= 0) and

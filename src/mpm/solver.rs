@@ -1173,26 +1173,48 @@ unsafe fn g2p_usl<S: Shape>(
         let base = g.index(bi, bj);
         let (mut ux, mut uy, mut dux, mut duy) = (0.0, 0.0, 0.0, 0.0);
         let mut l = [0.0; 4];
-        for jb in 0..S::N {
+        if S::LINEAR {
+            // bilinear: the gradient is a weighted difference of the nodal values (as the C loop)
             // SAFETY: the stencil of a point in the domain is in storage; nodes are only read
-            let row = unsafe { nodes.add(base + jb * rl) };
-            for ia in 0..S::N {
-                let nd = unsafe { &*row.add(ia) };
-                let w = wx[ia] * wy[jb];
-                let gx = dwx[ia] * wy[jb];
-                let gy = wx[ia] * dwy[jb];
-                ux += w * nd.px;
-                uy += w * nd.py;
-                dux += w * nd.fx;
-                duy += w * nd.fy;
-                l[0] += nd.px * gx;
-                l[1] += nd.px * gy;
-                l[2] += nd.py * gx;
-                l[3] += nd.py * gy;
+            let (n00, n10, n01, n11) = unsafe {
+                (
+                    &*nodes.add(base),
+                    &*nodes.add(base + 1),
+                    &*nodes.add(base + rl),
+                    &*nodes.add(base + rl + 1),
+                )
+            };
+            let (w00, w10, w01, w11) = (wx[0] * wy[0], wx[1] * wy[0], wx[0] * wy[1], wx[1] * wy[1]);
+            ux = w00 * n00.px + w10 * n10.px + w01 * n01.px + w11 * n11.px;
+            uy = w00 * n00.py + w10 * n10.py + w01 * n01.py + w11 * n11.py;
+            dux = w00 * n00.fx + w10 * n10.fx + w01 * n01.fx + w11 * n11.fx;
+            duy = w00 * n00.fy + w10 * n10.fy + w01 * n01.fy + w11 * n11.fy;
+            l[0] = ((n10.px - n00.px) * wy[0] + (n11.px - n01.px) * wy[1]) * inv_dx;
+            l[1] = ((n01.px - n00.px) * wx[0] + (n11.px - n10.px) * wx[1]) * inv_dx;
+            l[2] = ((n10.py - n00.py) * wy[0] + (n11.py - n01.py) * wy[1]) * inv_dx;
+            l[3] = ((n01.py - n00.py) * wx[0] + (n11.py - n10.py) * wx[1]) * inv_dx;
+        } else {
+            for jb in 0..S::N {
+                // SAFETY: the stencil of a point in the domain is in storage; nodes are only read
+                let row = unsafe { nodes.add(base + jb * rl) };
+                for ia in 0..S::N {
+                    let nd = unsafe { &*row.add(ia) };
+                    let w = wx[ia] * wy[jb];
+                    let gx = dwx[ia] * wy[jb];
+                    let gy = wx[ia] * dwy[jb];
+                    ux += w * nd.px;
+                    uy += w * nd.py;
+                    dux += w * nd.fx;
+                    duy += w * nd.fy;
+                    l[0] += nd.px * gx;
+                    l[1] += nd.px * gy;
+                    l[2] += nd.py * gx;
+                    l[3] += nd.py * gy;
+                }
             }
-        }
-        for v in &mut l {
-            *v *= inv_dx;
+            for v in &mut l {
+                *v *= inv_dx;
+            }
         }
         let vx = alpha * (vxs[p] + dux) + (1.0 - alpha) * ux;
         let vy = alpha * (vys[p] + duy) + (1.0 - alpha) * uy;
