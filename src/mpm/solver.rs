@@ -212,6 +212,7 @@ struct PView {
     mass: Ptr<f64>,
     area: Ptr<f64>,
     thick: Ptr<f64>,
+    conc: Ptr<f64>,
     len: Ptr<f64>,
     stress: Ptr<Sym2>,
     ncr: Ptr<u8>,
@@ -231,6 +232,7 @@ impl PView {
             mass: Ptr(p.mass.as_mut_ptr()),
             area: Ptr(p.area.as_mut_ptr()),
             thick: Ptr(p.thick.as_mut_ptr()),
+            conc: Ptr(p.conc.as_mut_ptr()),
             len: Ptr(p.len.as_mut_ptr()),
             stress: Ptr(p.stress.as_mut_ptr()),
             ncr: Ptr(p.n_cracks.as_mut_ptr()),
@@ -254,7 +256,9 @@ pub fn strain_and_spin(l: [f64; 4], dt: f64) -> (Sym2, f64) {
 }
 
 /// The constitutive step of one point: rotate by the spin increment (if `objective`), then
-/// [`Material::update`] with the strain increment. Only the live cracks are read and written.
+/// [`Material::update`] with the strain increment over `dt`. Only the live cracks are read and
+/// written; compactness `conc` and thickness `thick` are passed in (read by the viscous-plastic
+/// model) and not written back (nothing evolves them yet).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn point_update(
@@ -263,6 +267,8 @@ fn point_update(
     ncr: &mut u8,
     cracks: &mut [Crack; MAX_CRACKS],
     len: f64,
+    conc: f64,
+    thick: f64,
     l: [f64; 4],
     dt: f64,
     objective: bool,
@@ -273,14 +279,16 @@ fn point_update(
         stress: *stress,
         n_cracks: n0,
         cracks: if n0 > 0 { *cracks } else { Default::default() },
+        compactness: conc,
+        thickness: thick,
     };
     if objective {
         st.rotate(dth);
     }
     // the elastic update inline, any other model out of line: keeps the hot loop small
     match mat {
-        Material::Elastic { .. } => mat.update(&mut st, de, len)?,
-        _ => update_out_of_line(mat, &mut st, de, len)?,
+        Material::Elastic { .. } => mat.update(&mut st, de, dt, len)?,
+        _ => update_out_of_line(mat, &mut st, de, dt, len)?,
     }
     *stress = st.stress;
     *ncr = st.n_cracks;
@@ -295,9 +303,10 @@ fn update_out_of_line(
     mat: &Material,
     st: &mut PointState,
     de: Sym2,
+    dt: f64,
     len: f64,
 ) -> Result<(), MaterialError> {
-    mat.update(st, de, len)
+    mat.update(st, de, dt, len)
 }
 
 /// One constitutive step of a state, as the MPM applies it (for tests and the single-point driver).
@@ -310,7 +319,18 @@ pub fn advance_state(
     objective: bool,
 ) -> Result<(), MaterialError> {
     let (mut s, mut n, mut c) = (st.stress, st.n_cracks, st.cracks);
-    point_update(mat, &mut s, &mut n, &mut c, len, l, dt, objective)?;
+    point_update(
+        mat,
+        &mut s,
+        &mut n,
+        &mut c,
+        len,
+        st.compactness,
+        st.thickness,
+        l,
+        dt,
+        objective,
+    )?;
     st.stress = s;
     st.n_cracks = n;
     st.cracks = c;
@@ -339,7 +359,8 @@ pub struct Mpm {
     pub materials: Vec<Material>,
     pub forcing: Forcing,
     pub cfg: SolverConfig,
-    /// Largest plane-stress wave speed over the points' materials (m/s).
+    /// Largest wave speed over the points' materials (m/s): plane-stress elastic, or the EVP
+    /// speed of a viscous-plastic material ([`Material::wave_speed`]).
     pub wave_speed: f64,
     /// Simulated time (s) and step count.
     pub time: f64,
@@ -358,7 +379,8 @@ pub struct Mpm {
 
 impl Mpm {
     /// Builds the model. `densities[k]` is the density (kg/m3) paired with `materials[k]` for the
-    /// wave speed `sqrt(E/((1-nu^2) rho))` of the CFL condition.
+    /// wave speed of the CFL condition ([`Material::wave_speed`]: `sqrt(E/((1-nu^2) rho))`, or the
+    /// EVP speed `sqrt(M (1 + (1+e^-2)^-1/2) / rho)` of a viscous-plastic material).
     pub fn new(
         grid: Grid,
         mut particles: Particles,
@@ -398,7 +420,7 @@ impl Mpm {
         let wave_speed = materials
             .iter()
             .zip(densities)
-            .map(|(m, &rho)| m.elastic().wave_speed(rho))
+            .map(|(m, &rho)| m.wave_speed(rho))
             .fold(0.0, f64::max);
         if !(wave_speed.is_finite() && wave_speed > 0.0) {
             return Err(MpmError::Setup(format!(
@@ -494,7 +516,9 @@ impl Mpm {
             .sum()
     }
 
-    /// Elastic energy `sum_p A_p h_p sigma_p : E^-1 : sigma_p / 2` (J).
+    /// Elastic energy `sum_p A_p h_p sigma_p : E^-1 : sigma_p / 2` (J); for a viscous-plastic
+    /// material `E` is the linear part of its EVP artificial elasticity
+    /// ([`crate::material::ViscousPlastic::linear_elastic`]), so this is a diagnostic only.
     pub fn elastic_energy(&self) -> f64 {
         let p = &self.particles;
         (0..p.len())
@@ -1153,7 +1177,7 @@ unsafe fn g2p_usl<S: Shape>(
     let mut out = BandOut::ID;
     let n = hi - lo;
     // SAFETY: the points lo..hi exist and are written by this call only
-    let (xs, ys, vxs, vys, areas, lens, st, ncr, cracks, mat) = unsafe {
+    let (xs, ys, vxs, vys, areas, lens, st, ncr, cracks, mat, conc, thick) = unsafe {
         (
             std::slice::from_raw_parts_mut(pv.x.get().add(lo), n),
             std::slice::from_raw_parts_mut(pv.y.get().add(lo), n),
@@ -1165,6 +1189,8 @@ unsafe fn g2p_usl<S: Shape>(
             std::slice::from_raw_parts_mut(pv.ncr.get().add(lo), n),
             std::slice::from_raw_parts_mut(pv.cracks.get().add(lo), n),
             std::slice::from_raw_parts(pv.mat.get().add(lo), n),
+            std::slice::from_raw_parts(pv.conc.get().add(lo), n),
+            std::slice::from_raw_parts(pv.thick.get().add(lo), n),
         )
     };
     for p in 0..n {
@@ -1231,6 +1257,8 @@ unsafe fn g2p_usl<S: Shape>(
             &mut ncr[p],
             &mut cracks[p],
             lens[p],
+            conc[p],
+            thick[p],
             l,
             dt,
             cfg.objective,
@@ -1422,6 +1450,8 @@ unsafe fn stress_pass<S: Shape, const MOVE: bool>(
                 &mut *pv.ncr.get().add(p),
                 &mut *pv.cracks.get().add(p),
                 *pv.len.get().add(p),
+                *pv.conc.get().add(p),
+                *pv.thick.get().add(p),
                 l,
                 dt,
                 cfg.objective,
