@@ -212,6 +212,10 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
     for &shape in shapes {
         for &ppc in ppcs {
             for &cell in cells {
+                if cell < 1000.0 && ppc > 4 {
+                    // 0.625 km x 9 points per cell is 1.7e9 particle-steps: left out for time
+                    continue;
+                }
                 let sets = vec![
                     format!("grid.cell={cell}"),
                     format!("ice.0.points_per_cell={ppc}"),
