@@ -516,7 +516,7 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
     let _ = writeln!(md, "\n## Calc 1 convergence\n");
     let _ = writeln!(
         md,
-        "Relative L2 error of sigma_yy over all points at {} day(s), reference at the points' initial positions: (a) the nu = 0 variant against the exact 1D solution, (b) the seed's parameters against the static plane-stress FE reference. Figures: `calc1_convergence.svg`, `calc1_pareto.svg`; table: `calc1_convergence.csv` (shape 0 = linear, 1 = gimp, 2 = bspline2).\n",
+        "Relative L2 error of sigma_yy over all points at {} day(s), reference at the points' initial positions: (a) the nu = 0 variant against the exact 1D solution, (b) the seed's parameters against the static plane-stress FE reference. Figures: `calc1_convergence.svg`, `calc1_pareto.svg`; table: `calc1_convergence.csv` (shape 0 = linear, 1 = gimp, 2 = bspline2). The full study leaves out 0.625 km x 9 points per cell (1.7e9 particle-steps) for time.\n",
         if opts.quick { 1 } else { 3 }
     );
     let _ = writeln!(
