@@ -82,7 +82,9 @@ pub struct SolverConfig {
     pub cfl: f64,
     /// Upper bound of dt (s), if any.
     pub dt_max: Option<f64>,
-    /// Nodes with `m_i < mass_guard * min_p m_p` get no internal force.
+    /// Nodes with `m_i < mass_guard * min_p m_p` get no internal force. Scene default: 0.5 for the
+    /// linear and GIMP shapes (whose gradient does not vanish with the weight), 0 for the B-spline
+    /// (whose does; a guard there only removes the restoring force of the edge nodes).
     pub mass_guard: f64,
     /// Rotate the state by the spin increment before the constitutive update.
     pub objective: bool,
@@ -283,13 +285,28 @@ fn point_update(
     if objective {
         st.rotate(dth);
     }
-    mat.update(&mut st, de, dt, len)?;
+    // the elastic update inline, any other model out of line: keeps the hot loop small
+    match mat {
+        Material::Elastic { .. } => mat.update(&mut st, de, dt, len)?,
+        _ => update_out_of_line(mat, &mut st, de, dt, len)?,
+    }
     *stress = st.stress;
     *ncr = st.n_cracks;
     if n0 > 0 || st.n_cracks > 0 {
         *cracks = st.cracks;
     }
     Ok(de.trace())
+}
+
+#[inline(never)]
+fn update_out_of_line(
+    mat: &Material,
+    st: &mut PointState,
+    de: Sym2,
+    dt: f64,
+    len: f64,
+) -> Result<(), MaterialError> {
+    mat.update(st, de, dt, len)
 }
 
 /// One constitutive step of a state, as the MPM applies it (for tests and the single-point driver).
@@ -541,27 +558,55 @@ impl Mpm {
     /// Sorts the points by stencil base node (stable) and recomputes the band offsets.
     fn sort(&mut self) {
         let n = self.particles.len();
+        let rl = self.grid.row_len();
+        let per_band = (self.band_rows * rl) as u32;
+        let nb = self.bands.len() - 1;
         self.keys.clear();
         for p in 0..n {
             let k = self.stencil_key(self.particles.x[p], self.particles.y[p]);
             self.keys.push(k);
         }
-        let sorted = self.keys.windows(2).all(|w| w[0] <= w[1]);
-        if !sorted {
+        // Correctness (race-free P2G) needs each band's points contiguous; the order inside a band
+        // only matters for cache locality. So: a stable counting sort by band when the bands are out
+        // of order (O(n)), and a full stable sort by stencil node every 64th time for locality.
+        let band_sorted = self
+            .keys
+            .windows(2)
+            .all(|w| w[0] / per_band <= w[1] / per_band);
+        if !band_sorted {
             self.perm.clear();
-            self.perm.extend(0..n as u32);
-            let keys = &self.keys;
-            self.perm.sort_by_key(|&k| keys[k as usize]);
+            if self.counters.sorts % 64 == 0 {
+                self.perm.extend(0..n as u32);
+                let keys = &self.keys;
+                self.perm.sort_by_key(|&k| keys[k as usize]);
+            } else {
+                // counting sort by band; bands[] is reused as the histogram
+                self.bands.iter_mut().for_each(|c| *c = 0);
+                for &k in &self.keys {
+                    self.bands[(k / per_band) as usize + 1] += 1;
+                }
+                for b in 0..nb {
+                    self.bands[b + 1] += self.bands[b];
+                }
+                self.perm.resize(n, 0);
+                for (p, &k) in self.keys.iter().enumerate() {
+                    let b = (k / per_band) as usize;
+                    self.perm[self.bands[b]] = p as u32;
+                    self.bands[b] += 1;
+                }
+            }
             self.particles.permute(&self.perm, &mut self.scratch);
-            self.keys.sort_unstable();
+            self.scratch.id.clear();
+            self.scratch
+                .id
+                .extend(self.perm.iter().map(|&k| self.keys[k as usize]));
+            std::mem::swap(&mut self.keys, &mut self.scratch.id);
             self.counters.sorts += 1;
         }
-        let rl = self.grid.row_len();
-        let nb = self.bands.len() - 1;
         let mut p = 0;
         for b in 0..nb {
             self.bands[b] = p;
-            let end_key = ((b + 1) * self.band_rows * rl) as u32;
+            let end_key = (b as u32 + 1) * per_band;
             while p < n && self.keys[p] < end_key {
                 p += 1;
             }
@@ -675,10 +720,41 @@ impl Mpm {
             });
         }
 
+        let ghosts = cfg.shape == ShapeKind::Bspline2;
+        let mirror_nodes = |nodes: &mut [Node]| {
+            if ghosts {
+                let ptr = nodes.as_mut_ptr();
+                // SAFETY: serial; indices from grid.index are in storage
+                mirror_ghosts(
+                    &grid,
+                    |k| unsafe { [(*ptr.add(k)).px, (*ptr.add(k)).py] },
+                    |k, w| unsafe {
+                        let nd = &mut *ptr.add(k);
+                        // keep v^n = px - fx, so the FLIP increment stays v^{n+1} - v^n
+                        let vn = [nd.px - nd.fx, nd.py - nd.fy];
+                        nd.px = w[0];
+                        nd.py = w[1];
+                        nd.fx = w[0] - vn[0];
+                        nd.fy = w[1] - vn[1];
+                    },
+                );
+            }
+        };
+        let mirror_g2 = |g2: &mut [[f64; 2]]| {
+            if ghosts {
+                let ptr = g2.as_mut_ptr();
+                mirror_ghosts(
+                    &grid,
+                    |k| unsafe { *ptr.add(k) },
+                    |k, w| unsafe { *ptr.add(k) = w },
+                );
+            }
+        };
         t_p2g = std::time::Instant::now();
         let mut out = match cfg.order {
             UpdateOrder::Usl => {
                 grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                mirror_nodes(nodes);
                 t_grid = std::time::Instant::now();
                 let np = Ptr(nodes.as_mut_ptr());
                 Self::over_bands(pool, nb, 0, 1, |b| unsafe {
@@ -699,6 +775,7 @@ impl Mpm {
             }
             UpdateOrder::Usf => {
                 grid_velocity(nodes, grid2, &grid, false, pool);
+                mirror_g2(grid2);
                 let gp = Ptr(grid2.as_mut_ptr());
                 let o1 = Self::over_bands(pool, nb, 0, 1, |b| unsafe {
                     stress_pass::<S, false>(
@@ -728,6 +805,7 @@ impl Mpm {
                     });
                 }
                 grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                mirror_nodes(nodes);
                 let np = Ptr(nodes.as_mut_ptr());
                 Self::over_bands(pool, nb, 0, 1, |b| unsafe {
                     g2p_move::<S>(
@@ -746,6 +824,7 @@ impl Mpm {
             }
             UpdateOrder::Musl => {
                 grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                mirror_nodes(nodes);
                 match pool {
                     Some(pool) => {
                         pool.install(|| grid2.par_chunks_mut(4096).for_each(|c| c.fill([0.0; 2])))
@@ -772,6 +851,7 @@ impl Mpm {
                     });
                 }
                 grid_velocity(nodes, grid2, &grid, true, pool);
+                mirror_g2(grid2);
                 let gp = Ptr(grid2.as_mut_ptr());
                 Self::over_bands(pool, nb, 0, 1, |b| unsafe {
                     stress_pass::<S, true>(
@@ -948,6 +1028,49 @@ fn grid_velocity(
     }
 }
 
+/// Ghost-node condition at walls for the quadratic B-spline (whose stencil reaches the ghost layer):
+/// the ghost velocity mirrors the first interior node's, antisymmetric in the normal component (and,
+/// at a no-slip wall, in the tangential one), so that the spline field itself, not only its nodal
+/// values, vanishes on the wall: `N_{-1}(0) = N_1(0)` makes `v(0) = (v_{-1} + v_1)/8 + 3 v_0/4 = 0`.
+/// `get`/`set` read and write a node's velocity by storage index.
+fn mirror_ghosts(
+    grid: &Grid,
+    mut get: impl FnMut(usize) -> [f64; 2],
+    mut set: impl FnMut(usize, [f64; 2]),
+) {
+    use super::grid::Boundary;
+    let (nx, ny) = (grid.nx as i32, grid.ny as i32);
+    // (side, ghost index, mirror index, normal component) along each wall
+    let sides = [
+        (grid.sides.left, true, -1, 1),
+        (grid.sides.right, true, nx + 1, nx - 1),
+        (grid.sides.bottom, false, -1, 1),
+        (grid.sides.top, false, ny + 1, ny - 1),
+    ];
+    for (b, vertical, ghost, mirror) in sides {
+        let (sn, st) = match b {
+            Boundary::Slip => (-1.0, 1.0),
+            Boundary::NoSlip => (-1.0, -1.0),
+            Boundary::Open => continue,
+        };
+        let len = if vertical { ny + 1 } else { nx + 1 };
+        for k in -1..=len {
+            let (g, m) = if vertical {
+                (grid.index(ghost, k), grid.index(mirror, k))
+            } else {
+                (grid.index(k, ghost), grid.index(k, mirror))
+            };
+            let v = get(m);
+            let w = if vertical {
+                [sn * v[0], st * v[1]]
+            } else {
+                [st * v[0], sn * v[1]]
+            };
+            set(g, w);
+        }
+    }
+}
+
 /// P2G of the points `lo..hi`: mass, momentum, area (`MOM`) and internal force (`FORCE`).
 ///
 /// # Safety
@@ -964,42 +1087,51 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
 ) {
     let rl = g.row_len();
     let nodes = nodes.get();
-    for p in lo..hi {
-        unsafe {
-            let (xs, ys) = (
-                (*pv.x.get().add(p) - g.x0) * inv_dx,
-                (*pv.y.get().add(p) - g.y0) * inv_dx,
-            );
-            let (bi, wx, dwx) = S::eval(xs);
-            let (bj, wy, dwy) = S::eval(ys);
-            let m = *pv.mass.get().add(p);
-            let (mvx, mvy) = (m * *pv.vx.get().add(p), m * *pv.vy.get().add(p));
-            let area = *pv.area.get().add(p);
-            let (a, b, c) = if FORCE {
-                let s = *pv.stress.get().add(p);
-                let v = area * *pv.thick.get().add(p) * inv_dx;
-                (s.xx * v, s.yy * v, s.xy * v)
-            } else {
-                (0.0, 0.0, 0.0)
-            };
-            let base = g.index(bi, bj);
-            for jb in 0..S::N {
-                let row = nodes.add(base + jb * rl);
-                for ia in 0..S::N {
-                    let nd = &mut *row.add(ia);
-                    if MOM {
-                        let w = wx[ia] * wy[jb];
-                        nd.m += w * m;
-                        nd.px += w * mvx;
-                        nd.py += w * mvy;
-                        nd.a += w * area;
-                    }
-                    if FORCE {
-                        let gx = dwx[ia] * wy[jb];
-                        let gy = wx[ia] * dwy[jb];
-                        nd.fx -= a * gx + c * gy;
-                        nd.fy -= c * gx + b * gy;
-                    }
+    let n = hi - lo;
+    // SAFETY: the points lo..hi exist and are only read here
+    let (xs, ys, vxs, vys, ms, areas, th, st) = unsafe {
+        (
+            std::slice::from_raw_parts(pv.x.get().add(lo), n),
+            std::slice::from_raw_parts(pv.y.get().add(lo), n),
+            std::slice::from_raw_parts(pv.vx.get().add(lo), n),
+            std::slice::from_raw_parts(pv.vy.get().add(lo), n),
+            std::slice::from_raw_parts(pv.mass.get().add(lo), n),
+            std::slice::from_raw_parts(pv.area.get().add(lo), n),
+            std::slice::from_raw_parts(pv.thick.get().add(lo), n),
+            std::slice::from_raw_parts(pv.stress.get().add(lo), n),
+        )
+    };
+    for p in 0..n {
+        let (bi, wx, dwx) = unsafe { S::eval((xs[p] - g.x0) * inv_dx) };
+        let (bj, wy, dwy) = unsafe { S::eval((ys[p] - g.y0) * inv_dx) };
+        let m = ms[p];
+        let (mvx, mvy) = (m * vxs[p], m * vys[p]);
+        let area = areas[p];
+        let (a, b, c) = if FORCE {
+            let s = st[p];
+            let v = area * th[p] * inv_dx;
+            (s.xx * v, s.yy * v, s.xy * v)
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        let base = g.index(bi, bj);
+        for jb in 0..S::N {
+            // SAFETY: the stencil of a point in the domain is in storage; no other thread writes it
+            let row = unsafe { nodes.add(base + jb * rl) };
+            for ia in 0..S::N {
+                let nd = unsafe { &mut *row.add(ia) };
+                if MOM {
+                    let w = wx[ia] * wy[jb];
+                    nd.m += w * m;
+                    nd.px += w * mvx;
+                    nd.py += w * mvy;
+                    nd.a += w * area;
+                }
+                if FORCE {
+                    let gx = dwx[ia] * wy[jb];
+                    let gy = wx[ia] * dwy[jb];
+                    nd.fx -= a * gx + c * gy;
+                    nd.fy -= c * gx + b * gy;
                 }
             }
         }
@@ -1077,20 +1209,56 @@ unsafe fn g2p_usl<S: Shape>(
     let alpha = cfg.flip;
     let remove = cfg.on_exit == ExitPolicy::Remove;
     let mut out = BandOut::ID;
-    for p in lo..hi {
-        unsafe {
-            let px = &mut *pv.x.get().add(p);
-            let py = &mut *pv.y.get().add(p);
-            let (xs, ys) = ((*px - g.x0) * inv_dx, (*py - g.y0) * inv_dx);
-            let (bi, wx, dwx) = S::eval(xs);
-            let (bj, wy, dwy) = S::eval(ys);
-            let base = g.index(bi, bj);
-            let (mut ux, mut uy, mut dux, mut duy) = (0.0, 0.0, 0.0, 0.0);
-            let mut l = [0.0; 4];
+    let n = hi - lo;
+    // SAFETY: the points lo..hi exist and are written by this call only
+    let (xs, ys, vxs, vys, areas, lens, st, ncr, cracks, mat, conc, thick) = unsafe {
+        (
+            std::slice::from_raw_parts_mut(pv.x.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.y.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.vx.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.vy.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.area.get().add(lo), n),
+            std::slice::from_raw_parts(pv.len.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.stress.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.ncr.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.cracks.get().add(lo), n),
+            std::slice::from_raw_parts(pv.mat.get().add(lo), n),
+            std::slice::from_raw_parts(pv.conc.get().add(lo), n),
+            std::slice::from_raw_parts(pv.thick.get().add(lo), n),
+        )
+    };
+    for p in 0..n {
+        let (bi, wx, dwx) = unsafe { S::eval((xs[p] - g.x0) * inv_dx) };
+        let (bj, wy, dwy) = unsafe { S::eval((ys[p] - g.y0) * inv_dx) };
+        let base = g.index(bi, bj);
+        let (mut ux, mut uy, mut dux, mut duy) = (0.0, 0.0, 0.0, 0.0);
+        let mut l = [0.0; 4];
+        if S::LINEAR {
+            // bilinear: the gradient is a weighted difference of the nodal values (as the C loop)
+            // SAFETY: the stencil of a point in the domain is in storage; nodes are only read
+            let (n00, n10, n01, n11) = unsafe {
+                (
+                    &*nodes.add(base),
+                    &*nodes.add(base + 1),
+                    &*nodes.add(base + rl),
+                    &*nodes.add(base + rl + 1),
+                )
+            };
+            let (w00, w10, w01, w11) = (wx[0] * wy[0], wx[1] * wy[0], wx[0] * wy[1], wx[1] * wy[1]);
+            ux = w00 * n00.px + w10 * n10.px + w01 * n01.px + w11 * n11.px;
+            uy = w00 * n00.py + w10 * n10.py + w01 * n01.py + w11 * n11.py;
+            dux = w00 * n00.fx + w10 * n10.fx + w01 * n01.fx + w11 * n11.fx;
+            duy = w00 * n00.fy + w10 * n10.fy + w01 * n01.fy + w11 * n11.fy;
+            l[0] = ((n10.px - n00.px) * wy[0] + (n11.px - n01.px) * wy[1]) * inv_dx;
+            l[1] = ((n01.px - n00.px) * wx[0] + (n11.px - n10.px) * wx[1]) * inv_dx;
+            l[2] = ((n10.py - n00.py) * wy[0] + (n11.py - n01.py) * wy[1]) * inv_dx;
+            l[3] = ((n01.py - n00.py) * wx[0] + (n11.py - n10.py) * wx[1]) * inv_dx;
+        } else {
             for jb in 0..S::N {
-                let row = nodes.add(base + jb * rl);
+                // SAFETY: the stencil of a point in the domain is in storage; nodes are only read
+                let row = unsafe { nodes.add(base + jb * rl) };
                 for ia in 0..S::N {
-                    let nd = &*row.add(ia);
+                    let nd = unsafe { &*row.add(ia) };
                     let w = wx[ia] * wy[jb];
                     let gx = dwx[ia] * wy[jb];
                     let gy = wx[ia] * dwy[jb];
@@ -1107,36 +1275,47 @@ unsafe fn g2p_usl<S: Shape>(
             for v in &mut l {
                 *v *= inv_dx;
             }
-            let vx = &mut *pv.vx.get().add(p);
-            let vy = &mut *pv.vy.get().add(p);
-            *vx = alpha * (*vx + dux) + (1.0 - alpha) * ux;
-            *vy = alpha * (*vy + duy) + (1.0 - alpha) * uy;
-            *px += dt * ux;
-            *py += dt * uy;
-            let s = &mut *pv.stress.get().add(p);
-            let mat = &mats[*pv.mat.get().add(p) as usize];
-            match point_update(
-                mat,
-                s,
-                &mut *pv.ncr.get().add(p),
-                &mut *pv.cracks.get().add(p),
-                *pv.len.get().add(p),
-                *pv.conc.get().add(p),
-                *pv.thick.get().add(p),
-                l,
-                dt,
-                cfg.objective,
-            ) {
-                Ok(tr) => *pv.area.get().add(p) *= 1.0 + tr,
-                Err(e) => out.fail(p, Fault::Material(e)),
-            }
-            if !stress_ok(s) {
-                out.fail(p, Fault::NonFinite("stress"));
-            }
-            check_moved::<S>(
-                g, &mut out, p, *px, *py, *vx, *vy, band, band_rows, inv_dx, remove,
-            );
         }
+        let vx = alpha * (vxs[p] + dux) + (1.0 - alpha) * ux;
+        let vy = alpha * (vys[p] + duy) + (1.0 - alpha) * uy;
+        vxs[p] = vx;
+        vys[p] = vy;
+        let x = xs[p] + dt * ux;
+        let y = ys[p] + dt * uy;
+        xs[p] = x;
+        ys[p] = y;
+        let m = &mats[mat[p] as usize];
+        match point_update(
+            m,
+            &mut st[p],
+            &mut ncr[p],
+            &mut cracks[p],
+            lens[p],
+            conc[p],
+            thick[p],
+            l,
+            dt,
+            cfg.objective,
+        ) {
+            Ok(tr) => areas[p] *= 1.0 + tr,
+            Err(e) => out.fail(lo + p, Fault::Material(e)),
+        }
+        if !stress_ok(&st[p]) {
+            out.fail(lo + p, Fault::NonFinite("stress"));
+        }
+        check_moved::<S>(
+            g,
+            &mut out,
+            lo + p,
+            x,
+            y,
+            vx,
+            vy,
+            band,
+            band_rows,
+            inv_dx,
+            remove,
+        );
     }
     out
 }
