@@ -1051,7 +1051,8 @@ fn mirror_ghosts(
         let (sn, st) = match b {
             Boundary::Slip => (-1.0, 1.0),
             Boundary::NoSlip => (-1.0, -1.0),
-            Boundary::Open => continue,
+            // a unilateral shore has no fixed mirror condition: its ghosts are left as mapped
+            Boundary::Contact | Boundary::Open => continue,
         };
         let len = if vertical { ny + 1 } else { nx + 1 };
         for k in -1..=len {
