@@ -6,8 +6,11 @@
 //! name = "uniaxial-tension"   # optional: default the file stem
 //! material = "table3"         # preset | material file path | inline table (crate::material::spec)
 //! length = 625.0              # regularisation length L of the point (m)
+//! compactness = 0.9           # optional, default 1: ice compactness A (-), read by "viscous-plastic"
+//! thickness = 2.0             # optional, default 1: ice thickness h (m)
 //! [[leg]]
-//! duration = 1.0              # s (only labels the time axis: the model is rate independent)
+//! duration = 1.0              # s: labels the time axis for the rate-independent models; for the
+//!                             # viscous-plastic model it sets the strain rate (de/dt, dt = duration/steps)
 //! steps = 200                 # increments in this leg
 //! strain = { xx = 1e-3 }      # total strain targets at the leg's end (tensor components, -)
 //! stress = { yy = 0.0, xy = 0.0 }   # stress targets at the leg's end (Pa)
@@ -50,6 +53,8 @@ pub struct PathSpec {
     pub name: Option<String>,
     pub material: toml::Value,
     pub length: f64,
+    pub compactness: Option<f64>,
+    pub thickness: Option<f64>,
     pub leg: Vec<LegSpec>,
 }
 
@@ -99,6 +104,9 @@ pub struct PointPath {
     pub material: Material,
     /// Regularisation length L of the point (m).
     pub length: f64,
+    /// Ice compactness A (-, in (0, 1]) and thickness h (m) of the point (constant).
+    pub compactness: f64,
+    pub thickness: f64,
     pub legs: Vec<Leg>,
 }
 
@@ -110,6 +118,16 @@ impl PathSpec {
         let fname = file.display().to_string();
         let material = resolve_material(&self.material, file, "material")?;
         let length = crate::error::positive(&fname, "length", self.length)?;
+        let compactness = self.compactness.unwrap_or(1.0);
+        if !(compactness.is_finite() && compactness > 0.0 && compactness <= 1.0) {
+            return Err(SpecError::value(
+                &fname,
+                "compactness",
+                compactness,
+                "must lie in (0, 1]",
+            ));
+        }
+        let thickness = crate::error::positive(&fname, "thickness", self.thickness.unwrap_or(1.0))?;
         if self.leg.is_empty() {
             return Err(SpecError::invalid(
                 &fname,
@@ -176,6 +194,8 @@ impl PathSpec {
             name,
             material,
             length,
+            compactness,
+            thickness,
             legs,
         })
     }
@@ -233,8 +253,16 @@ pub struct Record {
 /// their `f_n`, fully open ones with `f_n = 0`) and, while the point can take another crack, over the
 /// directions a new crack may take (`f_n = 1`, at least [`decohesive::MIN_SEPARATION`] from the
 /// existing cracks). For a fully open crack with an open gap the value reported is `F_n` at its
-/// (zero) tractions, `exp(0) - 1 = 0`. An elastic material reports -1.
+/// (zero) tractions, `exp(0) - 1 = 0`. An elastic material reports -1; a viscous-plastic one the
+/// ellipse's yield value `((s1+s2+P)/P)^2 + ((s1-s2) e/P)^2 - 1` at the point's compactness (0 on
+/// the yield curve, < 0 inside).
 pub fn point_f(material: &Material, st: &PointState) -> f64 {
+    if let Material::ViscousPlastic { vp, .. } = material {
+        let p = st.stress.principal();
+        return vp
+            .ellipse(st.compactness, st.thickness)
+            .yield_value(p.s1, p.s2);
+    }
     let Material::Decohesive { params: p, .. } = material else {
         return -1.0; // elastic: never fails
     };
@@ -312,7 +340,11 @@ pub fn run(path: &PointPath) -> Result<Vec<Record>, DriverError> {
     let m = &path.material;
     let el = *m.elastic();
     let cmat = el.matrix();
-    let mut st = PointState::default();
+    let mut st = PointState {
+        compactness: path.compactness,
+        thickness: path.thickness,
+        ..Default::default()
+    };
     let mut strain = Sym2::ZERO;
     let mut time = 0.0;
     let total: usize = path.legs.iter().map(|l| l.steps).sum();
@@ -331,6 +363,8 @@ pub fn run(path: &PointPath) -> Result<Vec<Record>, DriverError> {
             .filter(|&j| matches!(leg.control[j], Control::Stress(_)))
             .collect();
         let ns = stress_idx.len();
+        // time step of the increments (s): the rate-dependent (viscous-plastic) model's de/dt
+        let dt = leg.duration / leg.steps as f64;
         for k in 1..=leg.steps {
             let frac = k as f64 / leg.steps as f64;
             // prescribed strain increments, stress targets of this increment
@@ -354,8 +388,8 @@ pub fn run(path: &PointPath) -> Result<Vec<Record>, DriverError> {
                 source,
             };
             if ns > 0 {
-                de = solve_mixed(m, &st, de, &stress_idx, &target, path.length, &cmat).map_err(
-                    |e| match e {
+                de = solve_mixed(m, &st, de, &stress_idx, &target, dt, path.length, &cmat)
+                    .map_err(|e| match e {
                         MixedFail::Material(source) => DriverError::Material {
                             leg: li + 1,
                             step: k,
@@ -370,10 +404,9 @@ pub fn run(path: &PointPath) -> Result<Vec<Record>, DriverError> {
                             iterations,
                             residual,
                         },
-                    },
-                )?;
+                    })?;
             }
-            m.update(&mut st, de, path.length).map_err(err)?;
+            m.update(&mut st, de, dt, path.length).map_err(err)?;
             strain += de;
             time = t0 + leg.duration * frac;
             hist.push(Record {
@@ -393,20 +426,23 @@ enum MixedFail {
 }
 
 /// Finds the strain increments of the stress-controlled components `idx` so that one update from
-/// `st` reaches `target` on them; the other components of `de` are prescribed.
+/// `st` reaches `target` on them; the other components of `de` are prescribed; `dt` (s) is the
+/// increment's time step.
+#[allow(clippy::too_many_arguments)]
 fn solve_mixed(
     m: &Material,
     st: &PointState,
     mut de: Sym2,
     idx: &[usize],
     target: &[f64; 3],
+    dt: f64,
     len: f64,
     cmat: &[[f64; 3]; 3],
 ) -> Result<Sym2, MixedFail> {
     let n = idx.len();
     let eval = |de: Sym2| -> Result<[f64; 3], MixedFail> {
         let mut s = *st;
-        m.update(&mut s, de, len).map_err(MixedFail::Material)?;
+        m.update(&mut s, de, dt, len).map_err(MixedFail::Material)?;
         let mut r = [0.0; 3];
         for (a, &j) in idx.iter().enumerate() {
             r[a] = comp(&s.stress, j) - target[j];

@@ -175,9 +175,16 @@ pub struct IceSpec {
     pub material: toml::Value,
     pub thickness: f64,
     pub density: f64,
+    /// Ice compactness A (-), in (0, 1], default 1 (read by the viscous-plastic strength only; the
+    /// point mass stays `density * thickness * area`).
+    pub compactness: Option<f64>,
     pub points_per_cell: Option<i64>,
     pub velocity: Option<[f64; 2]>,
     pub angular_velocity: Option<f64>,
+    /// Regularisation length `L` (m) of seed eq 7 for the points of this region. Default: the
+    /// point's size `sqrt(A_0)` (half a cell with 4 points per cell). `L` sets the energy dissipated
+    /// per unit lead area and scales every jump (`[u] = L x smeared strain`).
+    pub length: Option<f64>,
 }
 
 #[derive(Clone, Debug, Default, Deserialize)]
@@ -469,10 +476,16 @@ impl Scene {
                 "must lie in [0, 1]",
             ));
         }
+        // default: 0.5 for linear and GIMP, 0 for the B-spline (see SolverConfig::mass_guard)
+        let default_guard = if shape == ShapeKind::Bspline2 {
+            0.0
+        } else {
+            d.mass_guard
+        };
         let mass_guard = non_negative(
             f,
             "solver.mass_guard",
-            sv.mass_guard.unwrap_or(d.mass_guard),
+            sv.mass_guard.unwrap_or(default_guard),
         )?;
         if mass_guard >= 1.0 {
             return Err(SpecError::value(
@@ -668,6 +681,15 @@ impl Scene {
             }
             let thick = positive(f, &k("thickness"), ice.thickness)?;
             let rho = positive(f, &k("density"), ice.density)?;
+            let conc = ice.compactness.unwrap_or(1.0);
+            if !(conc.is_finite() && conc > 0.0 && conc <= 1.0) {
+                return Err(SpecError::value(
+                    f,
+                    &k("compactness"),
+                    conc,
+                    "must lie in (0, 1]",
+                ));
+            }
             let ppc = ice.points_per_cell.unwrap_or(4);
             let side = (ppc as f64).sqrt().round() as i64;
             if ppc < 1 || side * side != ppc || side > 10 {
@@ -704,6 +726,10 @@ impl Scene {
                 &k("angular_velocity"),
                 ice.angular_velocity.unwrap_or(0.0),
             )?;
+            let len_override = match ice.length {
+                Some(v) => Some(positive(f, &k("length"), v)?),
+                None => None,
+            };
             let sp = dx / side as f64;
             let npx = ((rx1 - rx0) / sp).round().max(1.0) as usize;
             let npy = ((ry1 - ry0) / sp).round().max(1.0) as usize;
@@ -728,10 +754,14 @@ impl Scene {
                         y,
                         area: hx * hy,
                         thick,
+                        compactness: conc,
                         density: rho,
                         mat: mi as u16,
                     });
                     let p = particles.len() - 1;
+                    if let Some(l) = len_override {
+                        particles.len[p] = l;
+                    }
                     particles.vx[p] = v0[0] - w0 * (y - cy);
                     particles.vy[p] = v0[1] + w0 * (x - cx);
                 }

@@ -124,7 +124,8 @@ fn scene_with(text: &str, name: &str, sets: &[String]) -> Result<Scene, Validate
 /// Runs a scene to its end; returns sigma_yy per point with the point's initial position, the step
 /// count and the final max speed.
 fn run_syy(scene: &Scene) -> Result<(Vec<(f64, f64, f64)>, u64, f64), ValidateError> {
-    let mut m = build(scene, Some(1))?;
+    // automatic threads: serial below 10,000 points; results are identical on any thread count
+    let mut m = build(scene, None)?;
     while m.time < scene.end {
         let dt = m.stable_dt().min(scene.end - m.time);
         m.step(dt)?;
@@ -211,6 +212,10 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
     for &shape in shapes {
         for &ppc in ppcs {
             for &cell in cells {
+                if cell < 1000.0 && ppc > 4 {
+                    // 0.625 km x 9 points per cell is 1.7e9 particle-steps: left out for time
+                    continue;
+                }
                 let sets = vec![
                     format!("grid.cell={cell}"),
                     format!("ice.0.points_per_cell={ppc}"),
@@ -500,7 +505,7 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
     );
     let _ = writeln!(
         md,
-        "Regenerated from scratch by `seaice validate{}` in {:.1} s (release build, one thread per run).\n",
+        "Regenerated from scratch by `seaice validate{}` in {:.1} s (release build; runs of 10,000 points or more use both cores, with results identical to one thread).\n",
         if opts.quick { " --quick" } else { "" },
         rep.wall
     );
@@ -511,7 +516,7 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
     let _ = writeln!(md, "\n## Calc 1 convergence\n");
     let _ = writeln!(
         md,
-        "Relative L2 error of sigma_yy over all points at {} day(s), reference at the points' initial positions: (a) the nu = 0 variant against the exact 1D solution, (b) the seed's parameters against the static plane-stress FE reference. Figures: `calc1_convergence.svg`, `calc1_pareto.svg`; table: `calc1_convergence.csv` (shape 0 = linear, 1 = gimp, 2 = bspline2).\n",
+        "Relative L2 error of sigma_yy over all points at {} day(s), reference at the points' initial positions: (a) the nu = 0 variant against the exact 1D solution, (b) the seed's parameters against the static plane-stress FE reference. Figures: `calc1_convergence.svg`, `calc1_pareto.svg`; table: `calc1_convergence.csv` (shape 0 = linear, 1 = gimp, 2 = bspline2). The full study leaves out 0.625 km x 9 points per cell (1.7e9 particle-steps) for time.\n",
         if opts.quick { 1 } else { 3 }
     );
     let _ = writeln!(

@@ -29,6 +29,7 @@ fn assert_bitwise(a: &Particles, b: &Particles) {
         ("mass", &a.mass, &b.mass),
         ("area", &a.area, &b.area),
         ("thick", &a.thick, &b.thick),
+        ("conc", &a.conc, &b.conc),
         ("len", &a.len, &b.len),
     ] {
         assert!(bits(x) == bits(y), "particle array {name} differs");
@@ -90,8 +91,15 @@ fn resume_from_checkpoint_bytes_is_bitwise_identical() {
     }
     assert_bitwise(&a.particles, &c.particles);
     assert_eq!(a.time.to_bits(), c.time.to_bits());
-    assert_eq!(a.counters, c.counters);
-    assert_eq!(a.solver_state(), c.solver_state());
+    // everything but the wall-clock phase timings
+    let strip = |mut s: seaice::mpm::solver::SolverState| {
+        s.counters.sort_seconds = 0.0;
+        s.counters.p2g_seconds = 0.0;
+        s.counters.grid_seconds = 0.0;
+        s.counters.g2p_seconds = 0.0;
+        s
+    };
+    assert_eq!(strip(a.solver_state()), strip(c.solver_state()));
     // a damaged file is an error, not a panic
     for cut in [0, 5, 20, bytes.len() / 2, bytes.len() - 1] {
         assert!(Checkpoint::from_bytes(&bytes[..cut], "cut").is_err());

@@ -3,7 +3,7 @@
 //! A checkpoint holds everything a resumed run needs to continue to a result bitwise identical to
 //! an uninterrupted one: the scene (its text, file name and `--set` overrides, so the resumed run
 //! validates exactly the same scene), every particle array in its current order, the simulated time,
-//! the step counters and dt statistics, the solver state (CFL speed of the last step, mass guard,
+//! the step counters, dt statistics and phase timings, the solver state (CFL speed of the last step, mass guard,
 //! sort order and bands), and the run loop's own state (next snapshot, snapshots written, the
 //! rows of `leads.csv` so far).
 //!
@@ -24,7 +24,7 @@ use std::path::Path;
 /// File name of the checkpoint in a run's output directory.
 pub const FILE_NAME: &str = "checkpoint.bin";
 const MAGIC: &[u8; 11] = b"SEAICE-CKPT";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 /// Where the scene of a run came from (stored in its checkpoints).
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -46,6 +46,8 @@ pub struct LoopState {
     pub snapshots: Vec<String>,
     /// Rows of `leads.csv` so far.
     pub lead_rows: Vec<LeadStats>,
+    /// Smallest CFL step so far (s).
+    pub dt_cfl_min: f64,
 }
 
 /// A checkpoint: scene, model state and loop state.
@@ -190,6 +192,9 @@ impl Checkpoint {
         w.f64(c.dt_sum);
         w.u64(c.removed as u64);
         w.u64(c.sorts);
+        for v in [c.sort_seconds, c.p2g_seconds, c.grid_seconds, c.g2p_seconds] {
+            w.f64(v);
+        }
         w.f64(s.vmax);
         w.f64(s.mtol);
         w.u8(s.needs_sort as u8);
@@ -199,7 +204,9 @@ impl Checkpoint {
             w.u64(b as u64);
         }
         // particles
-        for a in [&p.x, &p.y, &p.vx, &p.vy, &p.mass, &p.area, &p.thick, &p.len] {
+        for a in [
+            &p.x, &p.y, &p.vx, &p.vy, &p.mass, &p.area, &p.thick, &p.conc, &p.len,
+        ] {
             w.f64s(a);
         }
         w.u64(p.len() as u64);
@@ -221,6 +228,7 @@ impl Checkpoint {
         }
         // loop
         let r = &self.run;
+        w.f64(r.dt_cfl_min);
         w.u64(r.next_snapshot as u64);
         w.u64(r.snapshots.len() as u64);
         for t in &r.snapshots {
@@ -277,6 +285,10 @@ impl Checkpoint {
             dt_sum: r.f64()?,
             removed: r.u64()? as usize,
             sorts: r.u64()?,
+            sort_seconds: r.f64()?,
+            p2g_seconds: r.f64()?,
+            grid_seconds: r.f64()?,
+            g2p_seconds: r.f64()?,
         };
         let vmax = r.f64()?;
         let mtol = r.f64()?;
@@ -294,9 +306,12 @@ impl Checkpoint {
         p.mass = r.f64s()?;
         p.area = r.f64s()?;
         p.thick = r.f64s()?;
+        p.conc = r.f64s()?;
         p.len = r.f64s()?;
         let n = r.len(31 + MAX_CRACKS * 33)?;
-        for a in [&p.y, &p.vx, &p.vy, &p.mass, &p.area, &p.thick, &p.len] {
+        for a in [
+            &p.y, &p.vx, &p.vy, &p.mass, &p.area, &p.thick, &p.conc, &p.len,
+        ] {
             if a.len() != p.x.len() {
                 return Err("particle arrays of different lengths".into());
             }
@@ -327,6 +342,7 @@ impl Checkpoint {
             p.mat.push(r.u16()?);
             p.id.push(r.u32()?);
         }
+        let dt_cfl_min = r.f64()?;
         let next_snapshot = r.u64()? as usize;
         let ns = r.len(8)?;
         let snapshots = (0..ns).map(|_| r.str()).collect::<Res<Vec<_>>>()?;
@@ -368,6 +384,7 @@ impl Checkpoint {
                 next_snapshot,
                 snapshots,
                 lead_rows,
+                dt_cfl_min,
             },
         })
     }

@@ -47,17 +47,23 @@ pub struct Summary {
     pub shape: String,
     pub update: String,
     pub cfl: f64,
-    /// Largest plane-stress wave speed sqrt(E/((1-nu^2) rho)) (m/s).
+    /// Largest wave speed of the CFL condition (m/s): plane-stress sqrt(E/((1-nu^2) rho)), or the
+    /// EVP speed of a viscous-plastic material (`Material::wave_speed`).
     pub wave_speed: f64,
     pub steps: u64,
     pub dt_min: f64,
     pub dt_mean: f64,
     pub dt_max: f64,
+    /// Smallest CFL step of the run (s). `dt_min` also counts the short steps that land exactly
+    /// on the snapshot times; this one does not (a small value means a fast point).
+    pub dt_cfl_min: f64,
     /// Simulated time (s).
     pub simulated_time: f64,
     /// Wall time of the whole run (s) and of the steps alone (s).
     pub wall_seconds: f64,
     pub step_seconds: f64,
+    /// Split of `step_seconds` over the phases of the MPM step.
+    pub phase_seconds: PhaseSeconds,
     pub particle_steps_per_second: f64,
     /// At the end (J, J, m/s, kg).
     pub kinetic_energy: f64,
@@ -66,6 +72,16 @@ pub struct Summary {
     pub total_mass: f64,
     pub removed_particles: usize,
     pub snapshots: Vec<String>,
+}
+
+/// Wall time (s) of the phases of the steps ([`super::solver::Counters`]).
+#[derive(Clone, Debug, Serialize)]
+pub struct PhaseSeconds {
+    pub sort: f64,
+    pub p2g: f64,
+    pub grid: f64,
+    /// G2P fused with the constitutive update of every point (USL).
+    pub g2p_and_material: f64,
 }
 
 /// A failed run.
@@ -236,19 +252,23 @@ pub fn run_with(
     mpm.forcing.wind_stress = wind_at(scene, mpm.time);
     let ckpt_path = opts.out_dir.join(checkpoint::FILE_NAME);
     let source = ctl.source.clone().unwrap_or_default();
-    let write_ckpt =
-        |mpm: &Mpm, next: usize, snaps: &[String], rows: &[super::leads::LeadStats]| {
-            Checkpoint::of(
-                mpm,
-                &source,
-                &LoopState {
-                    next_snapshot: next,
-                    snapshots: snaps.to_vec(),
-                    lead_rows: rows.to_vec(),
-                },
-            )
-            .write(&ckpt_path)
-        };
+    let write_ckpt = |mpm: &Mpm,
+                      next: usize,
+                      snaps: &[String],
+                      rows: &[super::leads::LeadStats],
+                      dt_cfl_min: f64| {
+        Checkpoint::of(
+            mpm,
+            &source,
+            &LoopState {
+                next_snapshot: next,
+                snapshots: snaps.to_vec(),
+                lead_rows: rows.to_vec(),
+                dt_cfl_min,
+            },
+        )
+        .write(&ckpt_path)
+    };
     while !resumed && next < times.len() && times[next] <= 0.0 {
         if opts.write {
             snaps.push(write_snapshot(
@@ -277,6 +297,11 @@ pub fn run_with(
         None
     };
     let mut step_secs = 0.0;
+    let mut dt_cfl_min = ctl
+        .resume
+        .as_ref()
+        .map(|c| c.run.dt_cfl_min)
+        .unwrap_or(f64::INFINITY);
     let end = scene.end;
     let lead_u0 = decohesive_u0(scene);
     if lead_u0.is_some() && !resumed {
@@ -290,6 +315,7 @@ pub fn run_with(
         }
         let rem = target - mpm.time;
         let mut dt = mpm.stable_dt();
+        dt_cfl_min = dt_cfl_min.min(dt);
         let lands = dt >= rem;
         if lands {
             dt = rem;
@@ -359,7 +385,7 @@ pub fn run_with(
             && steps % every == 0
             && mpm.time < end
         {
-            write_ckpt(&mpm, next, &snaps, &lead_rows)?;
+            write_ckpt(&mpm, next, &snaps, &lead_rows, dt_cfl_min)?;
         }
         if let Some(flag) = ctl.stop
             && flag.load(Ordering::SeqCst)
@@ -368,7 +394,7 @@ pub fn run_with(
                 b.abandon();
             }
             let checkpoint = if opts.write {
-                write_ckpt(&mpm, next, &snaps, &lead_rows)?;
+                write_ckpt(&mpm, next, &snaps, &lead_rows, dt_cfl_min)?;
                 Some(ckpt_path.display().to_string())
             } else {
                 None
@@ -401,9 +427,16 @@ pub fn run_with(
             0.0
         },
         dt_max: c.dt_max,
+        dt_cfl_min,
         simulated_time: mpm.time,
         wall_seconds: t_start.elapsed().as_secs_f64(),
         step_seconds: step_secs,
+        phase_seconds: PhaseSeconds {
+            sort: c.sort_seconds,
+            p2g: c.p2g_seconds,
+            grid: c.grid_seconds,
+            g2p_and_material: c.g2p_seconds,
+        },
         particle_steps_per_second: if step_secs > 0.0 {
             c.particle_steps as f64 / step_secs
         } else {
