@@ -192,6 +192,25 @@ pub fn unit(theta: f64) -> [f64; 2] {
     [c, s]
 }
 
+/// `(sin theta, cos theta)`, trig-free for the small angles of a spin increment: for
+/// `|theta| < 2^-8` the Taylor polynomials to `theta^7` (sine) and `theta^8` (cosine), whose
+/// truncation errors (`< theta^8/40320` relative, below 1e-19) lie under the f64 round-off, so the
+/// rotation stays orthogonal to round-off; larger angles take `f64::sin_cos`.
+#[inline(always)]
+pub fn small_sin_cos(theta: f64) -> (f64, f64) {
+    if theta.abs() < 0.00390625 {
+        let x2 = theta * theta;
+        let s = theta
+            * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0))));
+        let c = 1.0
+            - x2 * 0.5
+                * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0))));
+        (s, c)
+    } else {
+        theta.sin_cos()
+    }
+}
+
 /// Wraps an angle of an undirected line (a crack normal `n` and `-n` are the same lead)
 /// into (-pi/2, pi/2].
 #[inline]

@@ -68,12 +68,16 @@ impl PointState {
 
     /// Rotates the state by a rigid rotation `dtheta` (rad, counter-clockwise): stress `R s R^T`,
     /// crack normals turned by `dtheta`, jumps unchanged (they are in the crack's own frame).
+    /// The exact rotation of the spin increment (objective; a zero increment is skipped), with
+    /// `sin`, `cos` from [`crate::tensor::small_sin_cos`] (trig-free for small increments, exact to
+    /// round-off).
     #[inline]
     pub fn rotate(&mut self, dtheta: f64) {
         if dtheta == 0.0 {
             return;
         }
-        self.stress = self.stress.rotated(dtheta);
+        let (s, c) = crate::tensor::small_sin_cos(dtheta);
+        self.stress = self.stress.rotated_sc(s, c);
         for c in &mut self.cracks[..self.n_cracks as usize] {
             c.angle = crate::tensor::wrap_line_angle(c.angle + dtheta);
         }

@@ -275,26 +275,61 @@ fn point_update(
 ) -> Result<f64, MaterialError> {
     let (de, dth) = strain_and_spin(l, dt);
     let n0 = *ncr;
+    if n0 == 0 {
+        // intact point (the common case): no crack arrays touched; the elastic model and the
+        // elastic check of an intact decohesive point inline, on the rotated stress
+        let mut s = *stress;
+        if objective && dth != 0.0 {
+            let (sn, cs) = crate::tensor::small_sin_cos(dth);
+            s = s.rotated_sc(sn, cs);
+        }
+        match mat {
+            Material::Elastic { elastic } => {
+                *stress = s + elastic.stress(de);
+                return Ok(de.trace());
+            }
+            Material::Decohesive { elastic, params } => {
+                // the first test of `decohesive::update` on an intact point, bit for bit
+                let trial = s + elastic.stress(de);
+                if trial.is_finite()
+                    && crate::material::failure::elastic_bound(params, trial, 1.0)
+                        < crate::material::decohesive::TOL_F
+                {
+                    *stress = trial;
+                    return Ok(de.trace());
+                }
+            }
+            _ => {}
+        }
+        let mut st = PointState {
+            stress: s,
+            n_cracks: 0,
+            cracks: Default::default(),
+            compactness: conc,
+            thickness: thick,
+        };
+        update_out_of_line(mat, &mut st, de, dt, len)?;
+        *stress = st.stress;
+        *ncr = st.n_cracks;
+        if st.n_cracks > 0 {
+            *cracks = st.cracks;
+        }
+        return Ok(de.trace());
+    }
     let mut st = PointState {
         stress: *stress,
         n_cracks: n0,
-        cracks: if n0 > 0 { *cracks } else { Default::default() },
+        cracks: *cracks,
         compactness: conc,
         thickness: thick,
     };
     if objective {
         st.rotate(dth);
     }
-    // the elastic update inline, any other model out of line: keeps the hot loop small
-    match mat {
-        Material::Elastic { .. } => mat.update(&mut st, de, dt, len)?,
-        _ => update_out_of_line(mat, &mut st, de, dt, len)?,
-    }
+    update_out_of_line(mat, &mut st, de, dt, len)?;
     *stress = st.stress;
     *ncr = st.n_cracks;
-    if n0 > 0 || st.n_cracks > 0 {
-        *cracks = st.cracks;
-    }
+    *cracks = st.cracks;
     Ok(de.trace())
 }
 
@@ -1174,6 +1209,7 @@ unsafe fn g2p_usl<S: Shape>(
     let nodes = nodes.get() as *const Node;
     let alpha = cfg.flip;
     let remove = cfg.on_exit == ExitPolicy::Remove;
+    let single = mats.len() == 1;
     let mut out = BandOut::ID;
     let n = hi - lo;
     // SAFETY: the points lo..hi exist and are written by this call only
@@ -1250,7 +1286,12 @@ unsafe fn g2p_usl<S: Shape>(
         let y = ys[p] + dt * uy;
         xs[p] = x;
         ys[p] = y;
-        let m = &mats[mat[p] as usize];
+        // one material (the common case): no per-point material index load
+        let m = if single {
+            &mats[0]
+        } else {
+            &mats[mat[p] as usize]
+        };
         match point_update(
             m,
             &mut st[p],
