@@ -193,12 +193,20 @@ pub fn unit(theta: f64) -> [f64; 2] {
 }
 
 /// `(sin theta, cos theta)`, trig-free for the small angles of a spin increment: for
-/// `|theta| < 2^-8` the Taylor polynomials to `theta^7` (sine) and `theta^8` (cosine), whose
+/// `|theta| < 1e-4` the Taylor polynomials to `theta^3` and `theta^4`, for `|theta| < 2^-8` those to `theta^7` (sine) and `theta^8` (cosine), whose
 /// truncation errors (`< theta^8/40320` relative, below 1e-19) lie under the f64 round-off, so the
 /// rotation stays orthogonal to round-off; larger angles take `f64::sin_cos`.
 #[inline(always)]
 pub fn small_sin_cos(theta: f64) -> (f64, f64) {
-    if theta.abs() < 0.00390625 {
+    let a = theta.abs();
+    if a < 1e-4 {
+        // truncation errors below theta^4/120 < 1e-18 (sine) and theta^6/720 (cosine), relative
+        let x2 = theta * theta;
+        (
+            theta * (1.0 - x2 * (1.0 / 6.0)),
+            1.0 - x2 * 0.5 * (1.0 - x2 * (1.0 / 12.0)),
+        )
+    } else if a < 0.00390625 {
         let x2 = theta * theta;
         let s = theta
             * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0))));

@@ -255,6 +255,36 @@ pub fn strain_and_spin(l: [f64; 4], dt: f64) -> (Sym2, f64) {
     )
 }
 
+/// Plane-stress stiffness coefficients of an [`crate::material::Elastic`], taken once per band
+/// (the plate modulus costs a division): `stress(de)` is bit for bit `Elastic::stress(de)`.
+#[derive(Copy, Clone)]
+struct Stiff {
+    /// `D (1 - nu)`, `D nu` with `D = E / (1 - nu^2)`.
+    a: f64,
+    dnu: f64,
+}
+
+impl Stiff {
+    #[inline(always)]
+    fn of(m: &Material) -> Stiff {
+        let el = m.elastic();
+        let d = el.plate_modulus();
+        Stiff {
+            a: d * (1.0 - el.nu),
+            dnu: d * el.nu,
+        }
+    }
+    #[inline(always)]
+    fn stress(&self, e: Sym2) -> Sym2 {
+        let tr = e.xx + e.yy;
+        Sym2::new(
+            self.a * e.xx + self.dnu * tr,
+            self.a * e.yy + self.dnu * tr,
+            self.a * e.xy,
+        )
+    }
+}
+
 /// The constitutive step of one point: rotate by the spin increment (if `objective`), then
 /// [`Material::update`] with the strain increment over `dt`. Only the live cracks are read and
 /// written; compactness `conc` and thickness `thick` are passed in (read by the viscous-plastic
@@ -263,12 +293,13 @@ pub fn strain_and_spin(l: [f64; 4], dt: f64) -> (Sym2, f64) {
 #[allow(clippy::too_many_arguments)]
 fn point_update(
     mat: &Material,
+    k: &Stiff,
     stress: &mut Sym2,
     ncr: &mut u8,
     cracks: &mut [Crack; MAX_CRACKS],
-    len: f64,
-    conc: f64,
-    thick: f64,
+    len: &f64,
+    conc: &f64,
+    thick: &f64,
     l: [f64; 4],
     dt: f64,
     objective: bool,
@@ -284,13 +315,13 @@ fn point_update(
             s = s.rotated_sc(sn, cs);
         }
         match mat {
-            Material::Elastic { elastic } => {
-                *stress = s + elastic.stress(de);
+            Material::Elastic { .. } => {
+                *stress = s + k.stress(de);
                 return Ok(de.trace());
             }
-            Material::Decohesive { elastic, params } => {
+            Material::Decohesive { params, .. } => {
                 // the first test of `decohesive::update` on an intact point, bit for bit
-                let trial = s + elastic.stress(de);
+                let trial = s + k.stress(de);
                 if trial.is_finite()
                     && crate::material::failure::elastic_bound(params, trial, 1.0)
                         < crate::material::decohesive::TOL_F
@@ -305,10 +336,10 @@ fn point_update(
             stress: s,
             n_cracks: 0,
             cracks: Default::default(),
-            compactness: conc,
-            thickness: thick,
+            compactness: *conc,
+            thickness: *thick,
         };
-        update_out_of_line(mat, &mut st, de, dt, len)?;
+        update_out_of_line(mat, &mut st, de, dt, *len)?;
         *stress = st.stress;
         *ncr = st.n_cracks;
         if st.n_cracks > 0 {
@@ -320,13 +351,13 @@ fn point_update(
         stress: *stress,
         n_cracks: n0,
         cracks: *cracks,
-        compactness: conc,
-        thickness: thick,
+        compactness: *conc,
+        thickness: *thick,
     };
     if objective {
         st.rotate(dth);
     }
-    update_out_of_line(mat, &mut st, de, dt, len)?;
+    update_out_of_line(mat, &mut st, de, dt, *len)?;
     *stress = st.stress;
     *ncr = st.n_cracks;
     *cracks = st.cracks;
@@ -356,12 +387,13 @@ pub fn advance_state(
     let (mut s, mut n, mut c) = (st.stress, st.n_cracks, st.cracks);
     point_update(
         mat,
+        &Stiff::of(mat),
         &mut s,
         &mut n,
         &mut c,
-        len,
-        st.compactness,
-        st.thickness,
+        &len,
+        &st.compactness,
+        &st.thickness,
         l,
         dt,
         objective,
@@ -1154,9 +1186,11 @@ fn check_moved<S: Shape>(
     band_rows: usize,
     inv_dx: f64,
     remove: bool,
+    finite: bool,
 ) {
     let sp = vx * vx + vy * vy;
-    if !sp.is_finite() {
+    // `finite`: the caller has proved `sp` finite
+    if !finite && !sp.is_finite() {
         out.fail(p, Fault::NonFinite("velocity"));
         return;
     }
@@ -1210,6 +1244,7 @@ unsafe fn g2p_usl<S: Shape>(
     let alpha = cfg.flip;
     let remove = cfg.on_exit == ExitPolicy::Remove;
     let single = mats.len() == 1;
+    let k0 = Stiff::of(&mats[0]);
     let mut out = BandOut::ID;
     let n = hi - lo;
     // SAFETY: the points lo..hi exist and are written by this call only
@@ -1287,19 +1322,21 @@ unsafe fn g2p_usl<S: Shape>(
         xs[p] = x;
         ys[p] = y;
         // one material (the common case): no per-point material index load
-        let m = if single {
-            &mats[0]
+        let (m, k) = if single {
+            (&mats[0], k0)
         } else {
-            &mats[mat[p] as usize]
+            let m = &mats[mat[p] as usize];
+            (m, Stiff::of(m))
         };
         match point_update(
             m,
+            &k,
             &mut st[p],
             &mut ncr[p],
             &mut cracks[p],
-            lens[p],
-            conc[p],
-            thick[p],
+            &lens[p],
+            &conc[p],
+            &thick[p],
             l,
             dt,
             cfg.objective,
@@ -1307,7 +1344,11 @@ unsafe fn g2p_usl<S: Shape>(
             Ok(tr) => areas[p] *= 1.0 + tr,
             Err(e) => out.fail(lo + p, Fault::Material(e)),
         }
-        if !stress_ok(&st[p]) {
+        // one test of the stress and speed on the common path: a finite sum proves every term
+        // finite; otherwise the checks one by one, in the order of the faults
+        let s = st[p];
+        let finite = (vx * vx + vy * vy + (s.xx + s.yy + s.xy)).is_finite();
+        if !finite && !stress_ok(&s) {
             out.fail(lo + p, Fault::NonFinite("stress"));
         }
         check_moved::<S>(
@@ -1322,6 +1363,7 @@ unsafe fn g2p_usl<S: Shape>(
             band_rows,
             inv_dx,
             remove,
+            finite,
         );
     }
     out
@@ -1374,7 +1416,7 @@ unsafe fn g2p_move<S: Shape>(
             *px += dt * ux;
             *py += dt * uy;
             check_moved::<S>(
-                g, &mut out, p, *px, *py, *vx, *vy, band, band_rows, inv_dx, false,
+                g, &mut out, p, *px, *py, *vx, *vy, band, band_rows, inv_dx, false, false,
             );
         }
     }
@@ -1487,12 +1529,13 @@ unsafe fn stress_pass<S: Shape, const MOVE: bool>(
             let mat = &mats[*pv.mat.get().add(p) as usize];
             match point_update(
                 mat,
+                &Stiff::of(mat),
                 s,
                 &mut *pv.ncr.get().add(p),
                 &mut *pv.cracks.get().add(p),
-                *pv.len.get().add(p),
-                *pv.conc.get().add(p),
-                *pv.thick.get().add(p),
+                &*pv.len.get().add(p),
+                &*pv.conc.get().add(p),
+                &*pv.thick.get().add(p),
                 l,
                 dt,
                 cfg.objective,
@@ -1518,6 +1561,7 @@ unsafe fn stress_pass<S: Shape, const MOVE: bool>(
                     band_rows,
                     inv_dx,
                     remove,
+                    false,
                 );
             }
         }
