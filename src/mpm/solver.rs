@@ -414,6 +414,14 @@ pub struct Counters {
     pub dt_sum: f64,
     pub removed: usize,
     pub sorts: u64,
+    /// Wall time (s) of the phases of the steps: sorting the points, P2G (mass, momentum, area,
+    /// internal force), the nodal momentum solve, and G2P with the constitutive updates (USL: the
+    /// velocity/position update and `Material::update` of every point run in one fused pass; USF
+    /// and MUSL: the stress pass plus the re-map). Four clock reads per step.
+    pub sort_seconds: f64,
+    pub p2g_seconds: f64,
+    pub grid_seconds: f64,
+    pub g2p_seconds: f64,
 }
 
 /// An MPM model ready to step.
@@ -723,9 +731,13 @@ impl Mpm {
     }
 
     fn step_s<S: Shape>(&mut self, dt: f64) -> Result<(), MpmError> {
+        let t0 = std::time::Instant::now();
         if self.needs_sort {
             self.sort();
         }
+        let t1 = std::time::Instant::now();
+        let t_p2g;
+        let mut t_grid = t1;
         let nb = self.bands.len() - 1;
         let Mpm {
             grid,
@@ -805,10 +817,12 @@ impl Mpm {
                 );
             }
         };
+        t_p2g = std::time::Instant::now();
         let mut out = match cfg.order {
             UpdateOrder::Usl => {
                 grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
                 mirror_nodes(nodes);
+                t_grid = std::time::Instant::now();
                 let np = Ptr(nodes.as_mut_ptr());
                 Self::over_bands(pool, nb, 0, 1, |b| unsafe {
                     g2p_usl::<S>(
@@ -926,6 +940,15 @@ impl Mpm {
         if out.err.is_some() {
             return Err(self.fault(out));
         }
+        let t3 = std::time::Instant::now();
+        if cfg.order != UpdateOrder::Usl {
+            t_grid = t_p2g;
+        }
+        let c = &mut self.counters;
+        c.sort_seconds += (t1 - t0).as_secs_f64();
+        c.p2g_seconds += (t_p2g - t1).as_secs_f64();
+        c.grid_seconds += (t_grid - t_p2g).as_secs_f64();
+        c.g2p_seconds += (t3 - t_grid).as_secs_f64();
         let n = self.particles.len();
         self.time += dt;
         self.counters.steps += 1;
@@ -1004,6 +1027,7 @@ fn grid_solve(
     pool: Option<&rayon::ThreadPool>,
 ) {
     let rl = grid.row_len();
+    let contact = grid.has_contact();
     let row = |(j, r): (usize, &mut [Node])| {
         for (i, nd) in r.iter_mut().enumerate() {
             let m = nd.m;
@@ -1011,8 +1035,18 @@ fn grid_solve(
                 let im = 1.0 / m;
                 let v = [nd.px * im, nd.py * im];
                 let f = if m > mtol { [nd.fx, nd.fy] } else { [0.0, 0.0] };
-                let w =
-                    forcing.solve_node(m, nd.a, v, f, dt, grid.fixed(i as i32 - 1, j as i32 - 1));
+                let (ii, jj) = (i as i32 - 1, j as i32 - 1);
+                let fixed = grid.fixed(ii, jj);
+                let mut w = forcing.solve_node(m, nd.a, v, f, dt, fixed);
+                if contact {
+                    // unilateral shore: re-solve with the offending normal component fixed
+                    let (cx, cy) = grid.contact(ii, jj);
+                    let fx = fixed.0 || (cx as f64) * w[0] < 0.0;
+                    let fy = fixed.1 || (cy as f64) * w[1] < 0.0;
+                    if (fx, fy) != fixed {
+                        w = forcing.solve_node(m, nd.a, v, f, dt, (fx, fy));
+                    }
+                }
                 nd.px = w[0];
                 nd.py = w[1];
                 nd.fx = w[0] - v[0];
@@ -1084,7 +1118,8 @@ fn mirror_ghosts(
         let (sn, st) = match b {
             Boundary::Slip => (-1.0, 1.0),
             Boundary::NoSlip => (-1.0, -1.0),
-            Boundary::Open => continue,
+            // a unilateral shore has no fixed mirror condition: its ghosts are left as mapped
+            Boundary::Contact | Boundary::Open => continue,
         };
         let len = if vertical { ny + 1 } else { nx + 1 };
         for k in -1..=len {
