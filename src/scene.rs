@@ -700,6 +700,17 @@ impl Scene {
                     "a square number of points per cell: 1, 4, 9, ..., 100",
                 ));
             }
+            if solver.shape == ShapeKind::Gimp && ppc != 4 {
+                // uGIMP's particle half-width is fixed at cell/4 (src/mpm/shape.rs): with another
+                // point count the particle domains overlap or leave gaps and the stress is wrong
+                // (validation/report: 1 or 9 points per cell give errors of several hundred percent)
+                return Err(SpecError::value(
+                    f,
+                    &k("points_per_cell"),
+                    ppc,
+                    "4 with solver.shape = \"gimp\" (its particle half-width is fixed at cell/4); use \"linear\" or \"bspline2\" for other counts",
+                ));
+            }
             let mat = resolve_material(&ice.material, file, &k("material"))?;
             let mi = match materials
                 .iter()
