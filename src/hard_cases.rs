@@ -157,7 +157,7 @@ pub fn cases(reduced: bool) -> Vec<HardCase> {
         },
         HardCase {
             name: "lone-point-tiny-mass",
-            what: "calc 2 plus a lone point in its own cell in open water and a 1 cm thick strip \
+            what: "calc 2 plus a lone point (a quarter-cell region at 4 points per cell: one point, as GIMP needs) in its own cell in open water and a 1 cm thick strip \
                    along the free top edge (nodes with tiny mass)",
             base: "calc2",
             sets: vec![
@@ -165,9 +165,9 @@ pub fn cases(reduced: bool) -> Vec<HardCase> {
                 end.clone(),
                 times.clone(),
                 if reduced {
-                    "ice.1={x0=35000.0, x1=37500.0, y0=60000.0, y1=62500.0, material=\"table3\", thickness=2.0, density=917.0, points_per_cell=1}".into()
+                    "ice.1={x0=35000.0, x1=36250.0, y0=60000.0, y1=61250.0, material=\"table3\", thickness=2.0, density=917.0, points_per_cell=4}".into()
                 } else {
-                    "ice.1={x0=35000.0, x1=36250.0, y0=60000.0, y1=61250.0, material=\"table3\", thickness=2.0, density=917.0, points_per_cell=1}".into()
+                    "ice.1={x0=35000.0, x1=35625.0, y0=60000.0, y1=60625.0, material=\"table3\", thickness=2.0, density=917.0, points_per_cell=4}".into()
                 },
                 "ice.2={x0=0.0, x1=25000.0, y0=50000.0, y1=52500.0, material=\"table3\", thickness=0.01, density=917.0, points_per_cell=4}".into(),
             ],
