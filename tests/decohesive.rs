@@ -8,7 +8,9 @@ use seaice::material::decohesive::{self, TOL_F};
 use seaice::material::failure::{self, line_distance, traction};
 use seaice::material::{DecohesiveParams, Elastic, MAX_CRACKS, Material, PointState};
 use seaice::tensor::{Sym2, wrap_line_angle};
-use std::f64::consts::{FRAC_PI_2, PI};
+
+mod brute;
+use brute::{brute_max, brute_strength};
 
 const F_TOL: f64 = 1e-9;
 
@@ -102,47 +104,6 @@ fn elastic_response_equals_plane_stress_formulas() {
             assert_eq!(st.n_cracks, 0);
         }
     }
-}
-
-/// Failure stress along the stress ray `l * dir` by bisection of a brute-force angular maximum
-/// (0.005 deg scan + golden refinement), independent of the model's search.
-fn brute_max(p: &DecohesiveParams, s: Sym2) -> (f64, f64) {
-    let n = 36000;
-    let mut best = (f64::NEG_INFINITY, 0.0);
-    for i in 0..n {
-        let a = -FRAC_PI_2 + (i as f64 + 0.5) * PI / n as f64;
-        let v = failure::f_n(p, s, a, 1.0);
-        if v > best.0 {
-            best = (v, a);
-        }
-    }
-    let h = PI / n as f64;
-    let (mut lo, mut hi) = (best.1 - h, best.1 + h);
-    let gr = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..60 {
-        let x1 = hi - gr * (hi - lo);
-        let x2 = lo + gr * (hi - lo);
-        if failure::f_n(p, s, x1, 1.0) >= failure::f_n(p, s, x2, 1.0) {
-            hi = x2
-        } else {
-            lo = x1
-        }
-    }
-    let a = 0.5 * (lo + hi);
-    (failure::f_n(p, s, a, 1.0).max(best.0), a)
-}
-
-fn brute_strength(p: &DecohesiveParams, dir: Sym2) -> f64 {
-    let (mut lo, mut hi) = (0.0, 2.0 * p.fc);
-    for _ in 0..45 {
-        let m = 0.5 * (lo + hi);
-        if brute_max(p, dir * m).0 < 0.0 {
-            lo = m
-        } else {
-            hi = m
-        }
-    }
-    0.5 * (lo + hi)
 }
 
 #[test]

@@ -3,36 +3,15 @@
 use seaice::calibrate::{self, Param, Ray};
 use seaice::envelope::{self, Strengths, default_r_max, ray_stress};
 use seaice::material::DecohesiveParams;
-use seaice::material::failure::f_n;
 use seaice::material::viscous_plastic::Ellipse;
 use seaice::tensor::Sym2;
 
-/// max_n F_n by a 0.01 deg scan over [-90, 90) deg, then golden-section refinement around the best
-/// sample: independent of the library's orientation search.
+mod brute;
+
+/// The brute-force maximum of F_n over directions (tests/brute): independent of the library's
+/// orientation search.
 fn brute_max(p: &DecohesiveParams, s: Sym2) -> f64 {
-    let n = 18_000;
-    let step = std::f64::consts::PI / n as f64;
-    let (mut best, mut arg) = (f64::NEG_INFINITY, 0.0);
-    for i in 0..n {
-        let a = -std::f64::consts::FRAC_PI_2 + i as f64 * step;
-        let f = f_n(p, s, a, 1.0);
-        if f > best {
-            best = f;
-            arg = a;
-        }
-    }
-    let (mut a, mut b) = (arg - step, arg + step);
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..80 {
-        let c = b - g * (b - a);
-        let d = a + g * (b - a);
-        if f_n(p, s, c, 1.0) > f_n(p, s, d, 1.0) {
-            b = d
-        } else {
-            a = c
-        }
-    }
-    best.max(f_n(p, s, 0.5 * (a + b), 1.0))
+    brute::brute_max(p, s).0
 }
 
 /// Bisection along the ray for the first sign change of the brute-force max (after a fine march).
