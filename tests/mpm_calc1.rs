@@ -133,6 +133,21 @@ fn leaving_the_grid_is_reported_or_counted() {
     let removed = m.counters.removed;
     assert_eq!(removed, 20, "removed {removed} of {n0}");
     assert_eq!(m.particles.len() + removed, n0);
+
+    // every update order honours the policy (USF moves the points in its own pass)
+    for order in ["\"usf\"", "\"musl\""] {
+        let mut sets3 = sets2.clone();
+        let o = format!("solver.update={order}");
+        sets3.push(&o);
+        let s = scene(DRIFT, &sets3);
+        let mut m = model(&s);
+        advance(&mut m, s.end);
+        assert_eq!(
+            m.counters.removed, 20,
+            "{order}: removed {}",
+            m.counters.removed
+        );
+    }
 }
 
 /// A step far beyond the CFL limit blows up; the failure is caught the step it appears and names

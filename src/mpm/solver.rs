@@ -907,6 +907,7 @@ impl Mpm {
                         inv_dx,
                         dt,
                         cfg.flip,
+                        cfg.on_exit == ExitPolicy::Remove,
                     )
                 })
             }
@@ -1511,6 +1512,7 @@ unsafe fn g2p_move<S: Shape>(
     inv_dx: f64,
     dt: f64,
     alpha: f64,
+    remove: bool,
 ) -> BandOut {
     let rl = g.row_len();
     let nodes = nodes.get() as *const Node;
@@ -1541,7 +1543,7 @@ unsafe fn g2p_move<S: Shape>(
             *px += dt * ux;
             *py += dt * uy;
             check_moved::<S>(
-                g, &mut out, p, *px, *py, *vx, *vy, band, band_rows, inv_dx, false, false,
+                g, &mut out, p, *px, *py, *vx, *vy, band, band_rows, inv_dx, remove, false,
             );
         }
     }
