@@ -122,6 +122,8 @@ pub fn cases(reduced: bool) -> Vec<HardCase> {
                 end.clone(),
                 times.clone(),
                 "forcing.wind.velocity=[0.0, -20.0]".into(),
+                "grid.width=100000.0".into(),
+                "ice.0.material={preset=\"table3\", flow=\"dissipative\"}".into(),
             ],
         },
         HardCase {
@@ -203,6 +205,7 @@ pub fn cases(reduced: bool) -> Vec<HardCase> {
                 end.clone(),
                 times.clone(),
                 "forcing.wind.velocity=[-14.142135623730951, -14.142135623730951]".into(),
+                "ice.0.material={preset=\"table3\", flow=\"dissipative\"}".into(),
             ],
         },
         HardCase {

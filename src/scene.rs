@@ -849,6 +849,7 @@ impl Scene {
                     ut,
                     broken: !cohesive || un >= params.u0,
                     dissipation: 0.0,
+                    uc: 0.0,
                 };
                 particles.n_cracks[p] += 1;
                 count += 1;

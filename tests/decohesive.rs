@@ -4,7 +4,7 @@
 //! `1e-6 tau_nf`.
 
 use proptest::prelude::*;
-use seaice::material::decohesive::{self, TOL_F};
+use seaice::material::decohesive::{self, Flow, TOL_F};
 use seaice::material::failure::{self, line_distance, traction};
 use seaice::material::{DecohesiveParams, Elastic, MAX_CRACKS, Material, PointState};
 use seaice::tensor::{Sym2, wrap_line_angle};
@@ -338,4 +338,81 @@ fn closing_path_converges_with_increments() {
     }
     assert!(errs[1] < errs[0] && errs[2] < errs[1], "{errs:?}");
     let _ = TOL_F;
+}
+
+fn with_flow(m: &Material, flow: Flow) -> Material {
+    let mut p = params(m);
+    p.flow = flow;
+    Material::Decohesive {
+        elastic: *m.elastic(),
+        params: p,
+    }
+}
+
+/// Strain paths biased towards biaxial compression (beyond f'_c along the leads) with shear.
+fn compressive_path() -> impl Strategy<Value = Vec<Sym2>> {
+    prop::collection::vec(
+        (
+            -1.0f64..0.3,
+            -1.0f64..0.3,
+            -1.0f64..1.0,
+            prop_oneof![Just(1e-4), Just(1e-3), Just(3e-3)],
+        ),
+        5..40,
+    )
+    .prop_map(|v| {
+        v.into_iter()
+            .map(|(a, b, c, s)| Sym2::new(a * s, b * s, c * s))
+            .collect()
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// `flow = "dissipative"`: every increment dissipates (no exemption), and the state stays
+    /// admissible, on random paths through tension and through strong compression.
+    #[test]
+    fn dissipative_flow_dissipates_every_increment(path in prop_oneof![strain_path(), compressive_path()], len in prop_oneof![Just(625.0), Just(50.0), Just(2500.0)], u0 in prop_oneof![Just(100.0), Just(0.5)]) {
+        let m = with_flow(&table3_with_u0(u0), Flow::Dissipative);
+        let p = params(&m);
+        let mut st = PointState::default();
+        let mut diss: f64 = 0.0;
+        for (k, de) in path.iter().enumerate() {
+            let before = st;
+            m.update(&mut st, *de, 1.0, len).map_err(|e| TestCaseError::fail(format!("step {k}: {e}")))?;
+            if let Err(msg) = check_admissible(&p, &st) {
+                return Err(TestCaseError::fail(format!("step {k}: {msg}\nbefore {before:?}\nde {de:?}\nafter {st:?}")));
+            }
+            let d = st.dissipation();
+            prop_assert!(d >= diss - 1e-12 * (1.0 + diss.abs()), "step {}: dissipation {} after {}\nbefore {:?}\nafter {:?}", k, d, diss, before, st);
+            for c in st.live_cracks() {
+                prop_assert!(c.uc >= 0.0 && c.un >= 0.0, "{:?}", c);
+            }
+            diss = d;
+        }
+    }
+
+    /// Where the printed flow's increment ends with tension (or no traction) across the new lead, the
+    /// dissipative flow is the same increment.
+    #[test]
+    fn dissipative_flow_equals_printed_in_tension(s in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0), scale in 250.0f64..600.0, len in prop_oneof![Just(625.0), Just(50.0), Just(2500.0)]) {
+        let printed = table3_with_u0(100.0);
+        let diss = with_flow(&printed, Flow::Dissipative);
+        let el = *printed.elastic();
+        let target = Sym2::new(s.0, s.1, s.2) * (scale / Sym2::new(s.0, s.1, s.2).max_abs().max(1e-3));
+        let de = el.strain(target);
+        let mut a = PointState::default();
+        let mut b = PointState::default();
+        printed.update(&mut a, de, 1.0, len).unwrap();
+        diss.update(&mut b, de, 1.0, len).unwrap();
+        let tension = a.live_cracks().iter().all(|c| traction(a.stress, c.angle).tn >= 0.0);
+        if tension {
+            prop_assert!((a.stress - b.stress).max_abs() <= 1e-9 * (1.0 + a.stress.max_abs()), "{:?} vs {:?}", a, b);
+            for (c, d) in a.live_cracks().iter().zip(b.live_cracks()) {
+                prop_assert!((c.un - d.un).abs() <= 1e-9 * (1e-3 + c.un), "{:?} vs {:?}", c, d);
+                prop_assert_eq!(d.uc, 0.0);
+            }
+        }
+    }
 }

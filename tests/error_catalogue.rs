@@ -163,6 +163,16 @@ fn cases() -> Vec<Case> {
             set(&["ice.0.material={preset=\"table2\", kappa=0.1}"]),
             &["kappa", "s_m"],
         ),
+        c(
+            "unknown flow rule",
+            set(&["ice.0.material={preset=\"table3\", flow=\"associated\"}"]),
+            &["flow", "associated", "printed", "dissipative"],
+        ),
+        c(
+            "flow rule on an elastic material",
+            set(&["ice.0.material={model=\"elastic\", flow=\"printed\"}"]),
+            &["elastic", "flow"],
+        ),
         // CFL
         c(
             "CFL above 1",

@@ -225,14 +225,27 @@ fn small_steps_see_the_stated_evp_stiffness_and_wave_speed() {
     let mut st = state();
     m.update(&mut st, de * -1.0, dt, 625.0).unwrap();
     assert!((st.stress.xx / (-mm * de.xx) - (2.0 - k)).abs() < 1e-4);
-    // the CFL speed: equal to Table 1's elastic speed, sqrt(E/((1-nu^2) rho)) = 35.4 m/s
-    let c = m.wave_speed(917.0);
-    let c_el = Material::preset("table3").unwrap().wave_speed(917.0);
+    // a pure-shear step sees the shear modulus G_vp = M e^-2/(1 + e^-2) = 0.2 M
+    let mut st = state();
+    let g = Sym2::new(0.0, 0.0, -1e-9 * dt);
+    m.update(&mut st, g, dt, 625.0).unwrap();
     assert!(
-        (c - c_el).abs() < 1e-9 * c_el && (c - 35.396).abs() < 1e-3,
-        "{c}"
+        (st.stress.xy / (2.0 * mm * g.xy) - 0.2).abs() < 1e-4,
+        "{}",
+        st.stress.xy / (2.0 * mm * g.xy)
     );
-    assert!((c - (mm * k / 917.0).sqrt()).abs() < 1e-9 * c);
+    // the CFL speed combines both, sqrt(M (k_p + k_s)/rho), and equals that of Table 1's
+    // elasticity, sqrt((D + G)/rho) = 40.667 m/s; the plane P-wave speed is sqrt(M k_p/rho)
+    let c = m.cfl_speed(917.0);
+    let c_el = Material::preset("table3").unwrap().cfl_speed(917.0);
+    let (d, gm): (f64, f64) = (1.0e6 / (1.0 - 0.36 * 0.36), 1.0e6 / (2.0 * 1.36));
+    assert!(
+        (c - c_el).abs() < 1e-9 * c_el && (c_el - ((d + gm) / 917.0).sqrt()).abs() < 1e-4 * c_el,
+        "{c} {c_el}"
+    );
+    assert!((c - 40.667).abs() < 1e-3, "{c}");
+    assert!((c - (mm * (k + 0.2) / 917.0).sqrt()).abs() < 1e-9 * c);
+    assert!((m.wave_speed(917.0) - (mm * k / 917.0).sqrt()).abs() < 1e-9 * c);
 }
 
 #[test]
@@ -302,7 +315,7 @@ fn explicit_vp_step_is_four_orders_below_the_cfl_step() {
     let exact = 917.0 * 1250.0f64.powi(2) * 2e-9 / p_analytic();
     assert!((dt_vp - exact).abs() < 1e-12 * exact);
     assert!((dt_vp - 2.854e-3).abs() < 1e-5, "{dt_vp}");
-    let dt_cfl = 0.5 * 1250.0 / vp.wave_speed(917.0);
+    let dt_cfl = 0.5 * 1250.0 / vp.cfl_speed(917.0);
     let ratio = dt_cfl / dt_vp;
     assert!((5e3..1e4).contains(&ratio), "{ratio}");
 }
@@ -333,10 +346,10 @@ fn mpm_vp_rectangle_runs_without_nan_inside_the_ellipse() {
         threads: Some(1),
     };
     let (mpm, s) = run(&scene, &opts).unwrap();
-    // CFL on the EVP wave speed: 35.4 m/s, dt = 0.5 * 2500 / 35.4 = 35.3 s
-    assert!((s.wave_speed - 35.396).abs() < 1e-3, "{}", s.wave_speed);
-    assert!(s.dt_max <= 0.5 * 2500.0 / s.wave_speed + 1e-9);
-    assert!(s.steps >= 1224 && s.steps < 1300, "{}", s.steps);
+    // CFL on the EVP scheme's speed: 40.667 m/s, dt = 0.5 * 2500 / 40.667 = 30.7 s
+    assert!((s.cfl_speed - 40.667).abs() < 1e-3, "{}", s.cfl_speed);
+    assert!(s.dt_max <= 0.5 * 2500.0 / s.cfl_speed + 1e-9);
+    assert!(s.steps >= 1406 && s.steps < 1500, "{}", s.steps);
     let p = &mpm.particles;
     let Material::ViscousPlastic { vp, .. } = scene.materials[0] else {
         unreachable!()

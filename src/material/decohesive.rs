@@ -86,7 +86,21 @@
 //! The flow rule makes this `dw (tau_n dF/dtau_n + tau_t dF/dtau_t) / L`, which is positive except when
 //! the crack opens against a compressive `tau_n` with little shear (possible only with
 //! `sigma_tt < -f'_c`, axial splitting beyond the uniaxial compressive strength): the model of the
-//! seed is not dissipative by construction there.
+//! seed is not dissipative by construction there. (Proof of the rest: with `F_n = 0`,
+//! `(tau_t/a)^2 = 1 - exp(z)`, `z = kappa B_n`; if `<-sigma_tt> <= f'_c` then `kappa tau_n / tau_nf
+//! >= z`, and the rate is `>= dw (z e^z + 2 (1 - e^z)) >= 0` for `z <= 0`; for `tau_n >= 0` both terms
+//! are `>= 0`.) Opening against compression also raises the compression (`d tau_n = -D du_n / L`):
+//! in an MPM run where whole regions fail in strong compression (20 m/s wind, ice pushed into a
+//! corner) this creates energy without bound (validation/hard-cases/report.md).
+//!
+//! The material key `flow` chooses ([`Flow`]): `"printed"` (default, the seed's eq 9) or
+//! `"dissipative"`: the cohesive crack opens (kinematically, `u_n`) only until `tau_n = 0` is
+//! reached (`x_k = <tau_n,tr> L / D` of the unknown `x = du_n` of the flow rule); the rest of `x`
+//! softens the crack without opening it (`u_c`, crushing/loss of cohesion under compression:
+//! `f_n = <1 - (u_n + u_c)/u_0>`). The consistency equation is then piecewise smooth in `x` (a kink
+//! at `x_k`), solved piece by piece. Every increment dissipates `tau_n du_n + tau_t du_t >= 0`
+//! (`tau_n >= 0` wherever `u_n` grows, `tau_t du_t >= 0` always), and where the printed increment
+//! ends with tension across the crack both flows give the same increment (tests/decohesive.rs).
 //!
 //! # Tolerances
 //! `TOL_F = 1e-10` (dimensionless, on `F_n`; stresses of fully open cracks to `TOL_F tau_nf`);
@@ -128,6 +142,45 @@ pub struct DecohesiveParams {
     pub kappa: f64,
     /// Uniaxial compressive failure stress f'_c (Pa).
     pub fc: f64,
+    /// Flow rule of cohesive cracks (default [`Flow::Printed`]).
+    #[serde(default)]
+    pub flow: Flow,
+}
+
+/// Flow rule of a cohesive crack: seed eq 9 as printed, or with its non-dissipative increments
+/// replaced (a choice the paper leaves open; see "Dissipation" in the module documentation).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Flow {
+    /// Seed eq 9 for every increment: `du_n = dw dF/dtau_n` is kinematic opening, also against a
+    /// compressive `tau_n` (which, with `sigma_tt < -f'_c`, can release more elastic energy than the
+    /// crack dissipates: the model then creates energy).
+    #[default]
+    Printed,
+    /// Seed eq 9 wherever its increment dissipates (`tau_n du_n + tau_t du_t >= 0`); otherwise the
+    /// crack opens only until `tau_n = 0` and the rest of `du_n` softens it without opening
+    /// (crushing: `u_c` grows, `f_n = <1 - (u_n + u_c)/u_0>`). Every increment then dissipates.
+    Dissipative,
+}
+
+impl Flow {
+    /// The names accepted in material files.
+    pub const NAMES: [&'static str; 2] = ["printed", "dissipative"];
+
+    pub fn parse(s: &str) -> Option<Flow> {
+        match s {
+            "printed" => Some(Flow::Printed),
+            "dissipative" => Some(Flow::Dissipative),
+            _ => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Flow::Printed => "printed",
+            Flow::Dissipative => "dissipative",
+        }
+    }
 }
 
 impl DecohesiveParams {
@@ -146,6 +199,7 @@ impl DecohesiveParams {
             s_m,
             kappa: Self::kappa_from_sm(s_m),
             fc: 75.0e3,
+            flow: Flow::default(),
         }
     }
 
@@ -159,6 +213,7 @@ impl DecohesiveParams {
             s_m,
             kappa: Self::kappa_from_sm(s_m),
             fc: 1500.0,
+            flow: Flow::default(),
         }
     }
 }
@@ -179,6 +234,11 @@ pub struct Crack {
     /// Energy density dissipated on this crack so far (J/m3 = Pa).
     #[serde(default)]
     pub dissipation: f64,
+    /// Softening without opening u_c (m, >= 0; [`Flow::Dissipative`] only): the part of the flow
+    /// rule's `du_n` taken as loss of cohesion under compression instead of kinematic opening.
+    /// `f_n = <1 - (u_n + u_c)/u_0>`; `u_c` does not enter the decohesion strain.
+    #[serde(default)]
+    pub uc: f64,
 }
 
 impl Crack {
@@ -196,14 +256,14 @@ impl Crack {
         if self.is_broken(p) {
             0.0
         } else {
-            (1.0 - self.un / p.u0).max(0.0)
+            (1.0 - (self.un + self.uc) / p.u0).max(0.0)
         }
     }
 
     /// Fully open now or in the past.
     #[inline]
     pub fn is_broken(&self, p: &DecohesiveParams) -> bool {
-        self.broken || self.un >= p.u0
+        self.broken || self.un + self.uc >= p.u0
     }
 
     /// `F_n` of this crack at stress `s` (-).
@@ -226,8 +286,11 @@ struct Frame {
 /// A correction of one crack: jump increments (m) and end tractions (Pa).
 #[derive(Copy, Clone, Debug)]
 struct Correction {
+    /// Kinematic normal jump increment (m).
     dun: f64,
     dut: f64,
+    /// Softening without opening (m, [`Flow::Dissipative`]).
+    duc: f64,
     tn: f64,
     tt: f64,
     /// The crack reached `u_n = u_0` in this correction.
@@ -244,7 +307,11 @@ struct Cohesive<'a> {
     p: &'a DecohesiveParams,
     fr: Frame,
     tr: Traction,
+    /// Softening opening `u_n + u_c` at the start (m).
     un0: f64,
+    /// Kinematic cap (m): of the unknown `x`, `min(x, xk)` is opening and the rest softening
+    /// without opening (`INFINITY` for the printed flow).
+    xk: f64,
     /// `2 G / (L (s_m tau_sf)^2)` (1/(Pa m)): `tau_t = tau_t,tr / (1 + beta dw)`.
     beta: f64,
     inv_a2: f64,
@@ -261,7 +328,7 @@ struct Cohesive<'a> {
 }
 
 impl<'a> Cohesive<'a> {
-    fn new(p: &'a DecohesiveParams, fr: Frame, tr: Traction, un0: f64) -> Self {
+    fn new(p: &'a DecohesiveParams, fr: Frame, tr: Traction, un0: f64, xk: f64) -> Self {
         let a = p.s_m * p.tau_sf;
         let inv_a2 = 1.0 / (a * a);
         let inv_nf = 1.0 / p.tau_nf;
@@ -270,6 +337,7 @@ impl<'a> Cohesive<'a> {
             fr,
             tr,
             un0,
+            xk,
             beta: 2.0 * fr.g_l * inv_a2,
             inv_a2,
             inv_u0: 1.0 / p.u0,
@@ -281,12 +349,18 @@ impl<'a> Cohesive<'a> {
         }
     }
 
-    /// `(R, dR/dx, dw, tau_t)` at `x`; `left`: the derivative of `f_n` from the left at `u_n = u_0`.
+    /// `(R, dR/dx, dw, tau_t)` at `x`; `left`: derivatives from the left at the breakpoints
+    /// (`u_n = u_0` for `f_n`, `x = xk` for the opening).
     #[inline]
     fn eval(&self, x: f64, left: bool) -> (f64, f64, f64, f64) {
         let p = self.p;
-        let tn = self.tr.tn - self.fr.d_l * x;
-        let stt = self.tr.stt - self.nu_dl * x;
+        let (k, dk) = if x < self.xk || (left && x <= self.xk) {
+            (x, 1.0)
+        } else {
+            (self.xk, 0.0)
+        };
+        let tn = self.tr.tn - self.fr.d_l * k;
+        let stt = self.tr.stt - self.nu_dl * k;
         let un = self.un0 + x;
         let (f, dfdx) = if un < p.u0 || left {
             ((1.0 - un * self.inv_u0).max(0.0), -self.inv_u0)
@@ -294,10 +368,10 @@ impl<'a> Cohesive<'a> {
             (0.0, 0.0)
         };
         let m = (-stt).max(0.0);
-        let dmdx = if stt < 0.0 { self.nu_dl } else { 0.0 };
+        let dmdx = if stt < 0.0 { self.nu_dl * dk } else { 0.0 };
         let r = 1.0 - m * m * self.inv_fc2;
         let b = tn * self.inv_nf - f * r;
-        let db = -self.dl_nf - dfdx * r + 2.0 * f * m * dmdx * self.inv_fc2;
+        let db = -self.dl_nf * dk - dfdx * r + 2.0 * f * m * dmdx * self.inv_fc2;
         let kb = p.kappa * b;
         let (e, de) = if kb > MIN_KB {
             let e = kb.exp();
@@ -328,10 +402,15 @@ impl<'a> Cohesive<'a> {
         let un = self.un0;
         let dfdx = if un < p.u0 { -self.inv_u0 } else { 0.0 };
         let f = (1.0 - un * self.inv_u0).max(0.0);
+        let dk = if self.xk > 0.0 { 1.0 } else { 0.0 };
         let m = (-self.tr.stt).max(0.0);
-        let dmdx = if self.tr.stt < 0.0 { self.nu_dl } else { 0.0 };
-        let db =
-            -self.dl_nf - dfdx * (1.0 - m * m * self.inv_fc2) + 2.0 * f * m * dmdx * self.inv_fc2;
+        let dmdx = if self.tr.stt < 0.0 {
+            self.nu_dl * dk
+        } else {
+            0.0
+        };
+        let db = -self.dl_nf * dk - dfdx * (1.0 - m * m * self.inv_fc2)
+            + 2.0 * f * m * dmdx * self.inv_fc2;
         // dw/dx at 0 = tau_nf / (kappa e); d tau_t/dx = -tau_t beta dw/dx
         let ddw = self.nf_k / e;
         -2.0 * tt * tt * self.beta * ddw * self.inv_a2 + p.kappa * e * db
@@ -344,10 +423,12 @@ impl<'a> Cohesive<'a> {
 
     #[inline]
     fn correction_with(&self, x: f64, dw: f64, tt: f64, breaks: bool) -> Correction {
+        let dun = x.min(self.xk);
         Correction {
-            dun: x,
+            dun,
             dut: dw * 2.0 * tt * self.inv_a2,
-            tn: self.tr.tn - self.fr.d_l * x,
+            duc: x - dun,
+            tn: self.tr.tn - self.fr.d_l * dun,
             tt,
             breaks,
             closes: false,
@@ -360,6 +441,7 @@ impl<'a> Cohesive<'a> {
         Correction {
             dun: 0.0,
             dut: 0.0,
+            duc: 0.0,
             tn: self.tr.tn,
             tt: self.tr.tt,
             breaks: true,
@@ -388,7 +470,9 @@ impl<'a> Cohesive<'a> {
     /// decreasing, the crack opens along the flow rule to exactly `u_n = u_0` and becomes fully open.
     fn solve(&self, r0: f64) -> Result<Correction, MaterialError> {
         let xc = self.p.u0 - self.un0; // opening left until fully open (> 0)
-        let (mut lo, mut hi) = (0.0f64, xc);
+        // R is smooth on [0, xk] and on [xk, xc]: search the first piece, then the second
+        let mut kink = self.xk > 0.0 && self.xk < xc;
+        let (mut lo, mut hi) = (0.0f64, if kink { self.xk } else { xc });
         let mut bracketed = false;
         let mut xc_tested = false;
         let (mut x, mut r) = (0.0, r0);
@@ -408,6 +492,34 @@ impl<'a> Cohesive<'a> {
             };
             let xn = if newton > lo && newton < hi {
                 newton
+            } else if kink && !bracketed && newton >= hi && hi == self.xk {
+                // Newton points beyond the end of the opening (tau_n = 0): test it
+                kink = false;
+                let (rk, drk, _, _) = self.eval(self.xk, true);
+                if rk.is_nan() {
+                    return Err(MaterialError::NonFinite {
+                        what: "failure function in the return mapping",
+                    });
+                }
+                if rk <= 0.0 {
+                    bracketed = true;
+                    0.5 * (lo + hi)
+                } else if drk < 0.0 {
+                    // the root is beyond: continue on the softening piece from xk
+                    let (_, drr, _, _) = self.eval(self.xk, false);
+                    if !(drr < 0.0) {
+                        // softening without opening raises F_n: no consistent cohesive state
+                        return Ok(self.lose_cohesion());
+                    }
+                    lo = self.xk;
+                    hi = xc;
+                    x = self.xk;
+                    r = rk;
+                    dr = drr;
+                    continue;
+                } else {
+                    0.5 * (lo + hi) // past a valley: the first root, if any, is to the left
+                }
             } else if !xc_tested && !bracketed && newton >= hi && hi == xc {
                 // Newton points beyond full opening: test the end of the cohesive range
                 xc_tested = true;
@@ -496,6 +608,7 @@ fn broken_correction(p: &DecohesiveParams, fr: Frame, tr: Traction, un: f64) -> 
             return Some(Correction {
                 dun,
                 dut: tr.tt / fr.g_l,
+                duc: 0.0,
                 tn: 0.0,
                 tt: 0.0,
                 breaks: false,
@@ -510,6 +623,7 @@ fn broken_correction(p: &DecohesiveParams, fr: Frame, tr: Traction, un: f64) -> 
         return Some(Correction {
             dun: -un,
             dut: (tr.tt - tt) / fr.g_l,
+            duc: 0.0,
             tn,
             tt,
             breaks: false,
@@ -528,6 +642,7 @@ fn broken_correction(p: &DecohesiveParams, fr: Frame, tr: Traction, un: f64) -> 
     Some(Correction {
         dun: 0.0,
         dut: (tr.tt - tt) / fr.g_l,
+        duc: 0.0,
         tn: tr.tn,
         tt,
         breaks: false,
@@ -562,8 +677,15 @@ fn crack_correction(
         }
         return Ok(None);
     }
-    let coh = Cohesive::new(p, fr, tr, c.un);
-    coh.solve(f0).map(Some)
+    // kinematic cap: the printed flow opens without limit; the dissipative one opens only until
+    // tau_n = 0 (never against compression), the rest of du_n softens without opening
+    let xk = match p.flow {
+        Flow::Printed => f64::INFINITY,
+        Flow::Dissipative => tr.tn.max(0.0) / fr.d_l,
+    };
+    Cohesive::new(p, fr, tr, c.un + c.uc, xk)
+        .solve(f0)
+        .map(Some)
 }
 
 /// Applies correction `k` to crack `c` and the stress `s`.
@@ -579,6 +701,7 @@ fn apply(el: &Elastic, fr: Frame, s: &mut Sym2, c: &mut Crack, sc: (f64, f64), k
         (c.un + k.dun).max(0.0)
     };
     c.ut += k.dut;
+    c.uc += k.duc;
     if k.breaks {
         c.broken = true;
     }
@@ -652,9 +775,11 @@ fn extrapolate(st: &mut PointState, hist: &mut [Option<PointState>; 2]) {
                     let (ci, hi) = (&cur.cracks[i], &h1.cracks[i]);
                     x.cracks[i].un = ci.un + w * (ci.un - hi.un);
                     x.cracks[i].ut = ci.ut + w * (ci.ut - hi.ut);
+                    x.cracks[i].uc = ci.uc + w * (ci.uc - hi.uc);
                     x.cracks[i].dissipation =
                         ci.dissipation + w * (ci.dissipation - hi.dissipation);
                     ok &= x.cracks[i].un >= 0.0 && (ci.un > 0.0 || x.cracks[i].un == 0.0);
+                    ok &= x.cracks[i].uc >= 0.0;
                 }
                 if ok && x.stress.is_finite() {
                     *st = x;

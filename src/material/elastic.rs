@@ -80,6 +80,17 @@ impl Elastic {
         (self.plate_modulus() / rho).sqrt()
     }
 
+    /// Speed of the explicit MPM's CFL condition on a 2D grid, `sqrt((D + G) / rho)` (m/s) with
+    /// `D = E/(1-nu^2)`, `G = E/(2(1+nu))`: the P- and S-wave speeds combined, `sqrt(c_p^2 + c_s^2)`
+    /// (40.67 m/s for Table 1 at 917 kg/m3, 1.149 `c_p`). The 1D bound `dx / c_p` is not a stable step
+    /// in 2D: measured with it, calc 1 (bilinear, 4 points per cell) is stable at 0.8 of it and not at
+    /// 0.9, and calc 2 gains energy at 0.9 (validation/hard-cases/report.md). With this speed the
+    /// CFL factor is the fraction of a step that is stable in the studies (validation/report).
+    #[inline]
+    pub fn cfl_speed(&self, rho: f64) -> f64 {
+        ((self.plate_modulus() + self.shear_modulus()) / rho).sqrt()
+    }
+
     /// Stress (Pa) from strain: `sigma = E/(1-nu^2) [ (1-nu) e + nu tr(e) I ]`.
     #[inline]
     pub fn stress(&self, e: Sym2) -> Sym2 {

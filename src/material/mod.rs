@@ -147,13 +147,22 @@ impl Material {
         }
     }
 
-    /// Largest wave speed (m/s) at density `rho` (kg/m3), for the CFL condition: the plane-stress
+    /// Largest plane-wave speed (m/s) at density `rho` (kg/m3): the plane-stress
     /// `sqrt(E/((1-nu^2) rho))` of the elasticity, or for the viscous-plastic model the EVP speed
     /// [`ViscousPlastic::wave_speed`].
     pub fn wave_speed(&self, rho: f64) -> f64 {
         match self {
             Material::ViscousPlastic { vp, .. } => vp.wave_speed(rho),
             m => m.elastic().wave_speed(rho),
+        }
+    }
+
+    /// Speed of the MPM's CFL condition (m/s) at density `rho` (kg/m3): P- and S-wave speeds
+    /// combined, [`Elastic::cfl_speed`] `sqrt((D + G)/rho)`, or [`ViscousPlastic::cfl_speed`].
+    pub fn cfl_speed(&self, rho: f64) -> f64 {
+        match self {
+            Material::ViscousPlastic { vp, .. } => vp.cfl_speed(rho),
+            m => m.elastic().cfl_speed(rho),
         }
     }
 

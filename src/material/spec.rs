@@ -9,7 +9,8 @@
 //! `"viscous-plastic"`,
 //! `youngs_modulus` (Pa) and `poisson_ratio`, or `bulk_modulus` and `shear_modulus` (Pa, the 3D
 //! moduli of the seed's Table 1); `tau_nf`, `tau_sf`, `fc` (Pa), `u0` (m), `s_m` (-), `kappa` (-,
-//! optional: derived from `s_m`; if given it must agree to 1e-6 relative).
+//! optional: derived from `s_m`; if given it must agree to 1e-6 relative); `flow` = `"dissipative"`
+//! (default) | `"printed"` (the cohesive flow rule, [`crate::material::decohesive::Flow`]).
 //!
 //! Viscous-plastic keys (`model = "viscous-plastic"`, or `preset = "hibler"`; defaults those of
 //! [`ViscousPlastic::hibler`]): `p_star` (Pa = N/m2, > 0), `k` (-, >= 0), `eccentricity` (-, > 0),
@@ -40,6 +41,7 @@ pub struct MaterialSpec {
     pub s_m: Option<f64>,
     pub kappa: Option<f64>,
     pub fc: Option<f64>,
+    pub flow: Option<String>,
     pub p_star: Option<f64>,
     pub k: Option<f64>,
     pub eccentricity: Option<f64>,
@@ -83,6 +85,7 @@ impl MaterialSpec {
                 s.s_m = Some(p.s_m);
                 s.kappa = Some(p.kappa);
                 s.fc = Some(p.fc);
+                s.flow = Some(p.flow.name().into());
             }
             Material::ViscousPlastic { .. } => {}
         }
@@ -148,14 +151,15 @@ impl MaterialSpec {
             || self.u0.is_some()
             || self.s_m.is_some()
             || self.kappa.is_some()
-            || self.fc.is_some();
+            || self.fc.is_some()
+            || self.flow.is_some();
         let decohesive = match self.model.as_deref() {
             Some("elastic") => {
                 if has_strength {
                     return Err(SpecError::invalid(
                         file,
                         format!(
-                            "`{}` = \"elastic\" takes no strength keys (tau_nf, tau_sf, u0, s_m, kappa, fc)",
+                            "`{}` = \"elastic\" takes no strength keys (tau_nf, tau_sf, u0, s_m, kappa, fc, flow)",
                             k("model")
                         ),
                     ));
@@ -306,6 +310,16 @@ impl MaterialSpec {
             }
             p.kappa = derived;
         }
+        if let Some(f) = &self.flow {
+            p.flow = super::decohesive::Flow::parse(f).ok_or_else(|| {
+                SpecError::value(
+                    file,
+                    &k("flow"),
+                    format!("{f:?}"),
+                    format!("one of {:?}", super::decohesive::Flow::NAMES),
+                )
+            })?;
+        }
         Ok(Material::Decohesive {
             elastic: el,
             params: p,
@@ -339,6 +353,7 @@ impl MaterialSpec {
             ("s_m", self.s_m.is_some()),
             ("kappa", self.kappa.is_some()),
             ("fc", self.fc.is_some()),
+            ("flow", self.flow.is_some()),
         ]
         .iter()
         .filter(|(_, g)| *g)

@@ -241,8 +241,9 @@ impl ViscousPlastic {
 
     /// Hibler's values as used by Schulkes et al. (1998) and the seed: P* = 5e3 Pa, K = 15, e = 2,
     /// Delta_min = 2e-9 1/s (Hibler cap), A kept, exact integration, and
-    /// `M = E/((1 - nu^2) (1 + (1 + e^-2)^-1/2))` with Table 1's E, nu (6.066e5 Pa), so that the EVP
-    /// wave speed equals the Table 1 elastic wave speed.
+    /// `M = (D + G) / (k_p + k_s)` with Table 1's `D = E/(1 - nu^2)`, `G = E/(2(1+nu))` and the
+    /// factors [`Self::stiffness_factor`], [`Self::shear_stiffness_factor`] (7.242e5 Pa), so that the
+    /// CFL speed of the EVP scheme equals that of the Table 1 elasticity: the VP run steps at calc 2's step.
     pub fn hibler() -> Self {
         let el = super::Elastic::seed();
         let e = 2.0;
@@ -253,7 +254,8 @@ impl ViscousPlastic {
             delta_min: 2.0e-9,
             keep_a: true,
             regularisation: Regularisation::Hibler,
-            evp_modulus: el.plate_modulus() / Self::stiffness_factor(e),
+            evp_modulus: (el.plate_modulus() + el.shear_modulus())
+                / (Self::stiffness_factor(e) + Self::shear_stiffness_factor(e)),
             subcycles: 0,
         }
     }
@@ -342,6 +344,23 @@ impl ViscousPlastic {
     /// density `rho` (kg/m3).
     pub fn wave_speed(&self, rho: f64) -> f64 {
         (self.evp_modulus * Self::stiffness_factor(self.e) / rho).sqrt()
+    }
+
+    /// `e^-2 / (1 + e^-2)`: the incremental shear modulus of the scheme in units of `M`
+    /// (`d sigma_12 = 2 G_vp d e_12`, `G_vp = M e^-2/(1 + e^-2)`, 0.2 M for e = 2).
+    #[inline]
+    pub fn shear_stiffness_factor(e: f64) -> f64 {
+        let ie2 = 1.0 / (e * e);
+        ie2 / (1.0 + ie2)
+    }
+
+    /// Speed of the MPM's CFL condition, `sqrt(M (k_p + k_s) / rho)` (m/s): the P-wave stiffness
+    /// [`Self::stiffness_factor`] and the shear stiffness [`Self::shear_stiffness_factor`] combined,
+    /// as [`super::Elastic::cfl_speed`] combines `D` and `G`.
+    pub fn cfl_speed(&self, rho: f64) -> f64 {
+        (self.evp_modulus * (Self::stiffness_factor(self.e) + Self::shear_stiffness_factor(self.e))
+            / rho)
+            .sqrt()
     }
 
     /// Step of an explicit (non-EVP) VP scheme at cell size `dx` (m): the viscous diffusion limit

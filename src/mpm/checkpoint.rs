@@ -24,7 +24,7 @@ use std::path::Path;
 /// File name of the checkpoint in a run's output directory.
 pub const FILE_NAME: &str = "checkpoint.bin";
 const MAGIC: &[u8; 11] = b"SEAICE-CKPT";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 
 /// Where the scene of a run came from (stored in its checkpoints).
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -222,6 +222,7 @@ impl Checkpoint {
                 w.f64(c.ut);
                 w.u8(c.broken as u8);
                 w.f64(c.dissipation);
+                w.f64(c.uc);
             }
             w.u16(p.mat[k]);
             w.u32(p.id[k]);
@@ -337,6 +338,7 @@ impl Checkpoint {
                 c.ut = r.f64()?;
                 c.broken = r.u8()? != 0;
                 c.dissipation = r.f64()?;
+                c.uc = r.f64()?;
             }
             p.cracks.push(cr);
             p.mat.push(r.u16()?);

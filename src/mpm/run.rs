@@ -47,9 +47,8 @@ pub struct Summary {
     pub shape: String,
     pub update: String,
     pub cfl: f64,
-    /// Largest wave speed of the CFL condition (m/s): plane-stress sqrt(E/((1-nu^2) rho)), or the
-    /// EVP speed of a viscous-plastic material (`Material::wave_speed`).
-    pub wave_speed: f64,
+    /// Speed of the CFL condition (m/s, `Material::cfl_speed`: sqrt((D + G)/rho) for elastic ice).
+    pub cfl_speed: f64,
     pub steps: u64,
     pub dt_min: f64,
     pub dt_mean: f64,
@@ -418,7 +417,7 @@ pub fn run_with(
         shape: scene.solver.shape.name().into(),
         update: format!("{:?}", scene.solver.order).to_lowercase(),
         cfl: scene.solver.cfl,
-        wave_speed: mpm.wave_speed,
+        cfl_speed: mpm.cfl_speed,
         steps: c.steps,
         dt_min: c.dt_min,
         dt_mean: if c.steps > 0 {

@@ -449,9 +449,8 @@ pub struct Mpm {
     pub materials: Vec<Material>,
     pub forcing: Forcing,
     pub cfg: SolverConfig,
-    /// Largest wave speed over the points' materials (m/s): plane-stress elastic, or the EVP
-    /// speed of a viscous-plastic material ([`Material::wave_speed`]).
-    pub wave_speed: f64,
+    /// Largest CFL speed over the points' materials (m/s, [`Material::cfl_speed`]).
+    pub cfl_speed: f64,
     /// Simulated time (s) and step count.
     pub time: f64,
     pub counters: Counters,
@@ -469,8 +468,8 @@ pub struct Mpm {
 
 impl Mpm {
     /// Builds the model. `densities[k]` is the density (kg/m3) paired with `materials[k]` for the
-    /// wave speed of the CFL condition ([`Material::wave_speed`]: `sqrt(E/((1-nu^2) rho))`, or the
-    /// EVP speed `sqrt(M (1 + (1+e^-2)^-1/2) / rho)` of a viscous-plastic material).
+    /// speed of the CFL condition ([`Material::cfl_speed`]: `sqrt((D + G)/rho)`, or the EVP
+    /// scheme's `sqrt(M (k_p + k_s) / rho)` for a viscous-plastic material).
     pub fn new(
         grid: Grid,
         mut particles: Particles,
@@ -507,14 +506,14 @@ impl Mpm {
         if grid.len() >= u32::MAX as usize {
             return Err(MpmError::Setup("grid too large".into()));
         }
-        let wave_speed = materials
+        let cfl_speed = materials
             .iter()
             .zip(densities)
-            .map(|(m, &rho)| m.wave_speed(rho))
+            .map(|(m, &rho)| m.cfl_speed(rho))
             .fold(0.0, f64::max);
-        if !(wave_speed.is_finite() && wave_speed > 0.0) {
+        if !(cfl_speed.is_finite() && cfl_speed > 0.0) {
             return Err(MpmError::Setup(format!(
-                "wave speed {wave_speed} m/s is not finite and positive"
+                "CFL wave speed {cfl_speed} m/s is not finite and positive"
             )));
         }
         let n = particles.len();
@@ -552,7 +551,7 @@ impl Mpm {
             materials,
             forcing,
             cfg,
-            wave_speed,
+            cfl_speed,
             time: 0.0,
             counters: Counters {
                 dt_min: f64::INFINITY,
@@ -579,9 +578,9 @@ impl Mpm {
             .unwrap_or(1)
     }
 
-    /// The CFL step `cfl dx / (c + max_p |v_p|)` (s), bounded by `dt_max`.
+    /// The CFL step `cfl dx / (c + max_p |v_p|)` (s), `c` = [`Mpm::cfl_speed`], bounded by `dt_max`.
     pub fn stable_dt(&self) -> f64 {
-        let dt = self.cfg.cfl * self.grid.dx / (self.wave_speed + self.vmax);
+        let dt = self.cfg.cfl * self.grid.dx / (self.cfl_speed + self.vmax);
         match self.cfg.dt_max {
             Some(m) => dt.min(m),
             None => dt,
