@@ -35,6 +35,24 @@ pub const ENERGY_RATIO_MAX: f64 = 1.1;
 /// Steps between two checks of F over all points.
 pub const CHECK_EVERY: u64 = 100;
 
+/// What a case must show beyond the common checks.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Expect {
+    /// The common checks only.
+    Stable,
+    /// The common checks, and the leads close after the wind reversal: their open-water area at
+    /// the end is at most [`CLOSED_FRACTION`] of that at the reversal (and that is > 0).
+    LeadsClose,
+    /// A model finding, not a stability check: the seed's printed flow rule creates energy here
+    /// (`E/W > ENERGY_RATIO_MAX`); the case passes when it reproduces that and stays finite or
+    /// stops with a clean error (the same scene with `flow = "dissipative"` is a stability case).
+    EnergyCreated,
+}
+
+/// Largest ratio of the leads' open water at the end to that at the reversal for
+/// [`Expect::LeadsClose`] (-).
+pub const CLOSED_FRACTION: f64 = 0.5;
+
 /// One hard case: a base scene and overrides.
 #[derive(Clone, Debug)]
 pub struct HardCase {
@@ -43,6 +61,7 @@ pub struct HardCase {
     /// `"calc1"` or `"calc2"`.
     pub base: &'static str,
     pub sets: Vec<String>,
+    pub expect: Expect,
 }
 
 /// What a case showed.
@@ -87,14 +106,45 @@ pub struct CaseResult {
     pub open_water_at_reversal: Option<f64>,
     pub removed: usize,
     pub wall: f64,
+    pub expect: Expect,
 }
 
 impl CaseResult {
-    pub fn ok(&self) -> bool {
+    /// The common checks: no step failure, `F <= F_TOL`, finite energy below
+    /// `ENERGY_RATIO_MAX` times the wind's work.
+    pub fn stable(&self) -> bool {
         self.failure.is_none()
             && self.max_f <= F_TOL
             && self.max_energy.is_finite()
             && self.max_energy_ratio <= ENERGY_RATIO_MAX
+    }
+
+    /// Did the leads close after the reversal ([`Expect::LeadsClose`])?
+    pub fn leads_closed(&self) -> bool {
+        matches!(self.open_water_at_reversal, Some(a) if a > 0.0
+            && self.open_water_area <= CLOSED_FRACTION * a)
+    }
+
+    /// `pass`, `FAIL`, or for a model finding `finding` (reproduced) / `FAIL`.
+    pub fn verdict(&self) -> &'static str {
+        match (self.ok(), self.expect) {
+            (true, Expect::EnergyCreated) => "finding",
+            (true, _) => "pass",
+            (false, _) => "FAIL",
+        }
+    }
+
+    /// The case showed what it must ([`Expect`]).
+    pub fn ok(&self) -> bool {
+        match self.expect {
+            Expect::Stable => self.stable(),
+            Expect::LeadsClose => self.stable() && self.leads_closed(),
+            Expect::EnergyCreated => {
+                self.max_energy_ratio > ENERGY_RATIO_MAX
+                    && self.max_f <= F_TOL
+                    && self.failure.as_deref().is_none_or(|f| f.contains("step"))
+            }
+        }
     }
 }
 
@@ -112,10 +162,12 @@ pub fn cases(reduced: bool) -> Vec<HardCase> {
     };
     let end = format!("time.end={end2}");
     let times = format!("output.times=[{end2}]");
+    let dissipative = "ice.0.material={preset=\"table3\", flow=\"dissipative\"}";
     vec![
         HardCase {
             name: "wind-20",
-            what: "calc 2 with a 20 m/s wind (3.3 times the seed's)",
+            what: "calc 2 with a 20 m/s wind (3.3 times the seed's), the dissipative flow rule \
+                   (`flow = \"dissipative\"`) and a grid twice as wide (the ice spreads out by 25 km)",
             base: "calc2",
             sets: vec![
                 cell2.into(),
@@ -123,12 +175,43 @@ pub fn cases(reduced: bool) -> Vec<HardCase> {
                 times.clone(),
                 "forcing.wind.velocity=[0.0, -20.0]".into(),
                 "grid.width=100000.0".into(),
-                "ice.0.material={preset=\"table3\", flow=\"dissipative\"}".into(),
+                dissipative.into(),
             ],
+            expect: Expect::Stable,
+        },
+        HardCase {
+            name: "wind-20-printed",
+            what: "wind-20 with the seed's printed flow rule (model finding: cohesive leads open \
+                   against compression beyond f'_c and create energy)",
+            base: "calc2",
+            sets: vec![
+                cell2.into(),
+                end.clone(),
+                times.clone(),
+                "forcing.wind.velocity=[0.0, -20.0]".into(),
+                "grid.width=100000.0".into(),
+            ],
+            expect: Expect::EnergyCreated,
         },
         HardCase {
             name: "wind-reversal",
-            what: "calc 2, the wind reversed half-way (seed: after 1.5 days) so the leads close",
+            what: "calc 2 with the wind first offshore, (0, +5.98) m/s, pulling the ice off the bottom \
+                   shore, then reversed half-way (seed: after 1.5 days) to the seed's onshore wind, so \
+                   that the leads close",
+            base: "calc2",
+            sets: vec![
+                cell2.into(),
+                end.clone(),
+                times.clone(),
+                "forcing.wind.velocity=[0.0, 5.98]".into(),
+                format!("forcing.wind.reverse_at={}", end2 / 2.0),
+            ],
+            expect: Expect::LeadsClose,
+        },
+        HardCase {
+            name: "wind-reversal-seed",
+            what: "calc 2 with the seed's onshore wind reversed half-way: the reversed wind pulls the \
+                   ice off the shore, the leads open further (no closing expected)",
             base: "calc2",
             sets: vec![
                 cell2.into(),
@@ -136,6 +219,7 @@ pub fn cases(reduced: bool) -> Vec<HardCase> {
                 times.clone(),
                 format!("forcing.wind.reverse_at={}", end2 / 2.0),
             ],
+            expect: Expect::Stable,
         },
         HardCase {
             name: "thirty-days",
@@ -150,12 +234,14 @@ pub fn cases(reduced: bool) -> Vec<HardCase> {
                 format!("time.end={}", 30.0 * day),
                 format!("output.times=[{}]", 30.0 * day),
             ],
+            expect: Expect::Stable,
         },
         HardCase {
             name: "cfl-0.9",
             what: "calc 2 with the CFL factor 0.9",
             base: "calc2",
             sets: vec![cell2.into(), end.clone(), times.clone(), "time.cfl=0.9".into()],
+            expect: Expect::Stable,
         },
         HardCase {
             name: "lone-point-tiny-mass",
@@ -173,6 +259,7 @@ pub fn cases(reduced: bool) -> Vec<HardCase> {
                 },
                 "ice.2={x0=0.0, x1=25000.0, y0=50000.0, y1=52500.0, material=\"table3\", thickness=0.01, density=917.0, points_per_cell=4}".into(),
             ],
+            expect: Expect::Stable,
         },
         HardCase {
             name: "cells-0.3125km",
@@ -195,18 +282,21 @@ pub fn cases(reduced: bool) -> Vec<HardCase> {
                     "output.times=[21600.0]",
                 ])
             },
+            expect: Expect::Stable,
         },
         HardCase {
             name: "both-shores",
-            what: "calc 2 pushed hard into the lower-left corner: 20 m/s wind toward it",
+            what: "calc 2 pushed hard into the lower-left corner: 20 m/s wind toward it, the \
+                   dissipative flow rule",
             base: "calc2",
             sets: vec![
                 cell2.into(),
                 end.clone(),
                 times.clone(),
                 "forcing.wind.velocity=[-14.142135623730951, -14.142135623730951]".into(),
-                "ice.0.material={preset=\"table3\", flow=\"dissipative\"}".into(),
+                dissipative.into(),
             ],
+            expect: Expect::Stable,
         },
         HardCase {
             name: "leads-45deg",
@@ -223,6 +313,7 @@ pub fn cases(reduced: bool) -> Vec<HardCase> {
                 "lead=[{region=[0.0, 25000.0, 0.0, 50000.0], normal_deg=45.0, spacing=10000.0}]"
                     .into(),
             ],
+            expect: Expect::Stable,
         },
     ]
 }
@@ -314,6 +405,7 @@ pub fn run_case(case: &HardCase) -> Result<CaseResult, crate::SpecError> {
         open_water_at_reversal: None,
         removed: 0,
         wall: 0.0,
+        expect: case.expect,
     };
     let mut m = match build(&scene, Some(1)) {
         Ok(m) => m,
@@ -408,7 +500,7 @@ pub fn hard_cases(opts: &HardOptions) -> anyhow::Result<Vec<CaseResult>> {
         if opts.verbose {
             println!(
                 "[{}] {}: {} steps, max F {:.3e}, max energy {:.3e} J, max E/W_wind {:.3}, {:.1} s",
-                if r.ok() { "pass" } else { "FAIL" },
+                r.verdict(),
                 r.name,
                 r.steps,
                 r.max_f,
@@ -470,7 +562,11 @@ fn report(rs: &[CaseResult], reduced: bool) -> String {
          NaN/Inf or other step failure, keep `F <= {F_TOL:e}` at every point (checked every {CHECK_EVERY} \
          steps and at the end, with `driver::point_f`), and keep the kinetic + elastic energy E at most \
          {ENERGY_RATIO_MAX} times the work W the wind has done so far (drag, decohesion and free-slip \
-         shores only remove energy, so E <= W; see src/hard_cases.rs). `B` is a static estimate for scale: \
+         shores only remove energy, so E <= W; see src/hard_cases.rs). `wind-reversal` must also show the \
+         leads closing (open water at the end at most {CLOSED_FRACTION} of that at the reversal). \
+         `wind-20-printed` is a model finding, not a stability case: with the seed's printed flow rule \
+         the energy must be seen to grow beyond W (result `finding`), which the same scene with \
+         `flow = \"dissipative\"` (`wind-20`) does not. `B` is a static estimate for scale: \
          10 (M v_fd^2 / 2 + W_ice t_a^2 L^3 / (6 E' h)). Scene files: `*.toml` here.\n\n",
         if reduced { " (reduced set)" } else { "" },
         if reduced { " --quick" } else { "" }
@@ -483,7 +579,7 @@ fn report(rs: &[CaseResult], reduced: bool) -> String {
         md.push_str(&format!(
             "| {} | {} | {} | {} | {} | {:.2}..{:.2} | {:.3} | {:.2e} | {:.3e} | {:.3e} | {:.3} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.2} | {} | {:.3e} | {:.3e} | {:.4} | {:.1} |\n",
             r.name,
-            if r.ok() { "pass" } else { "FAIL" },
+            r.verdict(),
             r.particles,
             r.cell,
             r.steps,
@@ -524,15 +620,34 @@ fn report(rs: &[CaseResult], reduced: bool) -> String {
         if let Some(f) = &r.failure {
             md.push_str(&format!(" Step failure: {f}."));
         }
+        if r.expect == Expect::EnergyCreated {
+            md.push_str(&format!(
+                " Model finding (expected): E/W reached {:.3e}, {}.",
+                r.max_energy_ratio,
+                if r.ok() {
+                    "the printed flow rule creates energy as predicted (module doc of src/material/decohesive.rs)"
+                } else {
+                    "NOT reproduced"
+                }
+            ));
+        }
         if let Some(a) = r.open_water_at_reversal {
             md.push_str(&format!(
                 " Open water of the leads at the reversal {:.4} km2, at the end {:.4} km2 ({}).",
                 a * 1e-6,
                 r.open_water_area * 1e-6,
-                if r.open_water_area < a {
-                    "the leads closed"
+                if r.leads_closed() {
+                    format!(
+                        "the leads closed to {:.0}% of their opening",
+                        100.0 * r.open_water_area / a
+                    )
+                } else if r.open_water_area < a {
+                    format!(
+                        "the leads closed only to {:.0}% of their opening",
+                        100.0 * r.open_water_area / a
+                    )
                 } else {
-                    "the leads did NOT close"
+                    "the leads did not close".to_string()
                 }
             ));
         }

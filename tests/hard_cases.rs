@@ -1,15 +1,11 @@
-//! The reduced hard-case study (`seaice validate --hard --quick`): every case runs to its end with no
-//! NaN or step failure and F <= F_TOL at every point; kinetic + elastic energy stays below
-//! ENERGY_RATIO_MAX times the wind's work so far, except in the cases listed in KNOWN_ENERGY_EXCESS
-//! (a finding of the study, see validation/hard-cases/report.md), where it must still stay finite.
-use seaice::hard_cases::{ENERGY_RATIO_MAX, F_TOL, HardOptions, cases, hard_cases, run_case};
-
-/// Broken ice driven hard (20 m/s wind, or CFL 0.9): in the first hours, when the whole rectangle
-/// fails, E reaches about 1000 times the wind's work and points tens of times the free-drift speed
-/// (energy created by the discretisation in wholesale failure); with the merged material update,
-/// both-shores then stops at step 65 on a return mapping that meets |F| = NaN. Remove a name here
-/// when it is fixed.
-const KNOWN_ENERGY_EXCESS: &[&str] = &["wind-20", "cfl-0.9", "both-shores"];
+//! The reduced hard-case study (`seaice validate --hard --quick`): every stability case runs to its
+//! end with no NaN or step failure, F <= F_TOL at every point, and kinetic + elastic energy below
+//! ENERGY_RATIO_MAX times the wind's work so far; the wind reversal closes the leads; and the model
+//! finding (the seed's printed flow rule creates energy under strong compression) is reproduced,
+//! while the same scene with the dissipative flow rule is stable.
+use seaice::hard_cases::{
+    CLOSED_FRACTION, ENERGY_RATIO_MAX, Expect, F_TOL, HardOptions, cases, hard_cases, run_case,
+};
 
 #[test]
 fn reduced_hard_cases() {
@@ -21,37 +17,47 @@ fn reduced_hard_cases() {
         verbose: false,
     })
     .unwrap();
-    assert_eq!(rs.len(), 8);
+    assert_eq!(rs.len(), 10);
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     for r in &rs {
-        let known = KNOWN_ENERGY_EXCESS.contains(&r.name.as_str());
-        if known && let Some(f) = &r.failure {
-            // the energy blow-up may end the run: then with a clean error naming point and step
-            assert!(
-                f.contains("material point") && f.contains("step"),
-                "{}: {f}",
-                r.name
-            );
-            continue;
-        }
-        assert!(r.failure.is_none(), "{}: {:?}", r.name, r.failure);
         assert!(r.max_f <= F_TOL, "{}: max F {}", r.name, r.max_f);
-        assert!(r.max_energy.is_finite(), "{}", r.name);
-        if !known {
-            assert!(
-                r.max_energy_ratio <= ENERGY_RATIO_MAX && r.ok(),
-                "{}: energy {} J, {} times the wind's work",
-                r.name,
-                r.max_energy,
-                r.max_energy_ratio
-            );
-        }
         assert!(report.contains(&format!("| {} |", r.name)));
+        match r.expect {
+            Expect::Stable | Expect::LeadsClose => {
+                assert!(r.failure.is_none(), "{}: {:?}", r.name, r.failure);
+                assert!(
+                    r.max_energy.is_finite() && r.max_energy_ratio <= ENERGY_RATIO_MAX,
+                    "{}: energy {} J, {} times the wind's work",
+                    r.name,
+                    r.max_energy,
+                    r.max_energy_ratio
+                );
+            }
+            Expect::EnergyCreated => {
+                // the printed flow rule opens cohesive leads against compression: energy grows far
+                // beyond the wind's work (a run that ends early must end with a clean step error)
+                assert!(r.max_energy_ratio > 10.0, "{}: {}", r.name, r.max_energy_ratio);
+                if let Some(f) = &r.failure {
+                    assert!(f.contains("step"), "{}: {f}", r.name);
+                }
+            }
+        }
+        assert!(r.ok(), "{}: {}", r.name, r.verdict());
     }
     // the cases do what they say
     let by = |n: &str| rs.iter().find(|r| r.name == n).unwrap();
     assert!(by("thirty-days").simulated >= 30.0 * 86400.0 - 1e-6);
-    assert!(by("wind-reversal").open_water_at_reversal.is_some());
+    let rev = by("wind-reversal");
+    let at = rev.open_water_at_reversal.unwrap();
+    assert!(
+        at > 1e6 && rev.open_water_area <= CLOSED_FRACTION * at,
+        "leads opened to {at} m2 and closed only to {} m2",
+        rev.open_water_area
+    );
+    assert!(by("wind-reversal-seed").open_water_at_reversal.is_some());
+    // same scene, only the flow rule differs: the dissipative one keeps E below the wind's work
+    assert!(by("wind-20").max_energy_ratio <= ENERGY_RATIO_MAX);
+    assert!(by("wind-20-printed").max_energy_ratio > 10.0);
     assert!(by("leads-45deg").failed_points > 0);
     assert_eq!(by("cells-0.3125km").cell, 312.5);
     let lone = by("lone-point-tiny-mass");
