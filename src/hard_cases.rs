@@ -13,6 +13,13 @@
 //!   `W`, length `L`, `E' = E/(1-nu^2)`). Failed ice can exceed `B` legitimately: it locks in residual
 //!   stress (confined compression up to `fc^2 / tau_nf` is admissible), paid for by the wind's work.
 //!
+//!
+//! Beyond these common checks a case can demand more ([`Expect`]): the wind reversal must close the
+//! leads it opened, and `wind-20-printed` is a *model finding*: with the seed's printed flow rule the
+//! energy must be seen to grow beyond the wind's work (cohesive leads opening against compression
+//! beyond `f'_c`, see src/material/decohesive.rs), while the same scene with `flow = "dissipative"`
+//! (`wind-20`) passes the common checks.
+//!
 //! The scenes are the shipped ones with `--set` overrides (listed in the report and written as
 //! `validation/hard-cases/*.toml` scene files); the reduced set (`reduced = true`, the tests) uses
 //! coarser cells, a smaller domain or a shorter time.

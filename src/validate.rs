@@ -12,6 +12,10 @@
 //!    (the largest factor whose run stays bounded and static).
 //! 3. **Single point**: the closing path (`material-tests/closing.toml`) against increments per leg,
 //!    error of the end state against a fine run and wall time.
+//! 4. **Calc 2 against resolution, and the VP run's cost**: the calc-2 scene (GIMP, Table 3,
+//!    `L` = point size) at several cell sizes: failed fraction, largest `u_n/u_0` and `|u_t|/u_0`,
+//!    open-water fraction, steps and wall time; and the viscous-plastic scene at the finest of them
+//!    beside calc 2 (the cost of the two models at the same step).
 //!
 //! `--quick` runs a reduced version (coarse cells, 1 simulated day, fewer variants) that the test
 //! suite runs; its checks (`Report::checks`) are asserted there.
@@ -31,6 +35,8 @@ use std::time::Instant;
 const CALC1: &str = include_str!("../mpm/schulkes-calc1.toml");
 const CALC1_NU0: &str = include_str!("../mpm/schulkes-calc1-nu0.toml");
 const CLOSING: &str = include_str!("../material-tests/closing.toml");
+const CALC2: &str = include_str!("../mpm/schulkes-calc2.toml");
+const VP: &str = include_str!("../mpm/schulkes-vp.toml");
 
 /// The seed's wind stress over the ice thickness: the body force (Pa/m) of the static problem.
 fn body_force_y() -> f64 {
@@ -97,6 +103,26 @@ pub struct PointRow {
     pub wall: f64,
 }
 
+/// One run of the calc-2 resolution study (or the VP run).
+#[derive(Clone, Debug)]
+pub struct Calc2Row {
+    /// `"decohesive"` (calc 2) or `"viscous-plastic"`.
+    pub model: String,
+    pub cell: f64,
+    pub particles: usize,
+    pub steps: u64,
+    /// Points with a crack over all points (-).
+    pub failed_fraction: f64,
+    /// Largest `u_n / u_0` and `|u_t| / u_0` (-).
+    pub max_un: f64,
+    pub max_ut: f64,
+    /// Open-water area of the leads over the ice area (-).
+    pub open_water: f64,
+    /// Largest F over the points at the end (-).
+    pub max_f: f64,
+    pub wall: f64,
+}
+
 /// The whole report.
 #[derive(Clone, Debug, Default)]
 pub struct Report {
@@ -105,6 +131,7 @@ pub struct Report {
     pub orders: Vec<(String, usize, f64, f64)>,
     pub cfl: Vec<CflRow>,
     pub point: Vec<PointRow>,
+    pub calc2: Vec<Calc2Row>,
     /// Checks that the quick version asserts: `(what, passed)`.
     pub checks: Vec<(String, bool)>,
     pub wall: f64,
@@ -337,6 +364,57 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
         });
     }
 
+    // 4. calc 2 against resolution; the VP run's cost beside calc 2 at the finest cell
+    let cells2: &[f64] = if quick {
+        &[5000.0, 2500.0]
+    } else {
+        &[5000.0, 2500.0, 1250.0]
+    };
+    let finest2 = cells2[cells2.len() - 1];
+    let mut runs2: Vec<(&str, &str, f64)> =
+        cells2.iter().map(|&c| ("decohesive", CALC2, c)).collect();
+    runs2.push(("viscous-plastic", VP, finest2));
+    for (model, text, cell) in runs2 {
+        let scene = scene_with(
+            text,
+            "mpm/schulkes-calc2.toml",
+            &[format!("grid.cell={cell}"), end_set.clone()],
+        )?;
+        let t = Instant::now();
+        let mut m = build(&scene, None)?;
+        while m.time < scene.end {
+            let dt = m.stable_dt().min(scene.end - m.time);
+            m.step(dt)?;
+        }
+        let wall = t.elapsed().as_secs_f64();
+        let ls = crate::mpm::leads::lead_stats(&m.particles, m.time);
+        let p = &m.particles;
+        let max_f = (0..p.len())
+            .map(|k| driver::point_f(&m.materials[p.mat[k] as usize], &p.state(k)))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let u0 = match m.materials[0] {
+            crate::material::Material::Decohesive { params, .. } => params.u0,
+            _ => 1.0, // no cracks: the jumps are 0
+        };
+        let row = Calc2Row {
+            model: model.into(),
+            cell,
+            particles: p.len(),
+            steps: m.counters.steps,
+            failed_fraction: ls.failed_points as f64 / p.len() as f64,
+            max_un: ls.max_un / u0,
+            max_ut: ls.max_abs_ut / u0,
+            open_water: ls.open_water_area / ls.ice_area,
+            max_f,
+            wall,
+        };
+        say(format!(
+            "calc 2 {model} cell {cell} m: failed {:.2}, u_n/u0 {:.3}, u_t/u0 {:.3}, {wall:.2} s",
+            row.failed_fraction, row.max_un, row.max_ut
+        ));
+        rep.calc2.push(row);
+    }
+
     // checks (asserted by the test suite on the quick version)
     // 1 point per cell is not a convergent discretisation with linear shape functions (one point
     // cannot see the cell's hourglass mode), so the order is checked at 4 points per cell
@@ -386,6 +464,23 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
         ),
         pe.windows(2).all(|w| w[1] < w[0]),
     ));
+    let c2 = rep.calc2.iter().filter(|r| r.model == "decohesive");
+    let c2_ok: Vec<bool> = c2
+        .map(|r| {
+            r.max_f <= 1e-6
+                && r.failed_fraction > 0.0
+                && r.max_un.is_finite()
+                && r.max_ut.is_finite()
+                && r.open_water.is_finite()
+        })
+        .collect();
+    rep.checks.push((
+        format!(
+            "calc 2 at {} cell sizes: every run completes with F <= 1e-6 at every point and finite lead measures",
+            c2_ok.len()
+        ),
+        !c2_ok.is_empty() && c2_ok.iter().all(|&o| o),
+    ));
     rep.wall = t_all.elapsed().as_secs_f64();
     write_report(&rep, opts)?;
     Ok(rep)
@@ -393,6 +488,35 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
 
 fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateError> {
     let dir = &opts.out_dir;
+    write_csv(
+        &dir.join("calc2_resolution.csv"),
+        &[
+            "model",
+            "cell_m",
+            "points",
+            "steps",
+            "failed_fraction",
+            "max_un_over_u0",
+            "max_abs_ut_over_u0",
+            "open_water_fraction",
+            "max_f",
+            "wall_s",
+        ],
+        rep.calc2.iter().map(|r| {
+            vec![
+                if r.model == "decohesive" { 0.0 } else { 1.0 },
+                r.cell,
+                r.particles as f64,
+                r.steps as f64,
+                r.failed_fraction,
+                r.max_un,
+                r.max_ut,
+                r.open_water,
+                r.max_f,
+                r.wall,
+            ]
+        }),
+    )?;
     write_csv(
         &dir.join("calc1_convergence.csv"),
         &[
@@ -590,6 +714,59 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
             r.stress_err,
             r.ut_err,
             r.wall * 1e3
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n## Calc 2 against resolution, and the viscous-plastic run's cost\n\n`mpm/schulkes-calc2.toml` (GIMP, Table 3, L = point size) for {} day(s) at each cell size, and `mpm/schulkes-vp.toml` (Hibler VP, EVP) at the finest, same CFL step. u_n, u_t: largest jumps over the points at the end, scaled by u_0 = 100 m; open water: sum of u_n x lead length over the ice area. Wall times are on the (shared) machine of the run; ratios between rows of one report are the meaningful figure. Table: `calc2_resolution.csv` (model 0 = decohesive, 1 = viscous-plastic, which has no jumps).\n",
+        if opts.quick { 1 } else { 3 }
+    );
+    let _ = writeln!(
+        md,
+        "| model | cell (m) | points | steps | failed | max u_n/u_0 | max abs u_t/u_0 | open water | max F | wall (s) | wall per step (ms) |\n|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for r in &rep.calc2 {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.2e} | {:.2} | {:.3} |",
+            r.model,
+            r.cell,
+            r.particles,
+            r.steps,
+            if r.model == "decohesive" {
+                format!("{:.0}%", 100.0 * r.failed_fraction)
+            } else {
+                "-".into()
+            },
+            if r.model == "decohesive" {
+                format!("{:.3}", r.max_un)
+            } else {
+                "-".into()
+            },
+            if r.model == "decohesive" {
+                format!("{:.3}", r.max_ut)
+            } else {
+                "-".into()
+            },
+            format!("{:.2e}", r.open_water),
+            r.max_f,
+            r.wall,
+            1e3 * r.wall / r.steps.max(1) as f64
+        );
+    }
+    if let (Some(vp), Some(c2)) = (
+        rep.calc2.iter().find(|r| r.model == "viscous-plastic"),
+        rep.calc2.iter().rfind(|r| {
+            r.model == "decohesive" && r.cell == rep.calc2.last().map_or(0.0, |l| l.cell)
+        }),
+    ) {
+        let _ = writeln!(
+            md,
+            "\nAt {} m cells the viscous-plastic run costs {:.2} times the decohesive calc 2 per step ({} and {} steps).",
+            vp.cell,
+            (vp.wall / vp.steps.max(1) as f64) / (c2.wall / c2.steps.max(1) as f64),
+            vp.steps,
+            c2.steps
         );
     }
     write_atomic(&dir.join("report.md"), md.as_bytes())?;

@@ -36,7 +36,12 @@ fn reduced_hard_cases() {
             Expect::EnergyCreated => {
                 // the printed flow rule opens cohesive leads against compression: energy grows far
                 // beyond the wind's work (a run that ends early must end with a clean step error)
-                assert!(r.max_energy_ratio > 10.0, "{}: {}", r.name, r.max_energy_ratio);
+                assert!(
+                    r.max_energy_ratio > 10.0,
+                    "{}: {}",
+                    r.name,
+                    r.max_energy_ratio
+                );
                 if let Some(f) = &r.failure {
                     assert!(f.contains("step"), "{}: {f}", r.name);
                 }
