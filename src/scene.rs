@@ -504,7 +504,7 @@ impl Scene {
                 "0 (automatic) or a thread count 1..=1024",
             ));
         }
-        let solver = SolverConfig {
+        let mut solver = SolverConfig {
             shape,
             order,
             flip,
@@ -514,7 +514,9 @@ impl Scene {
             objective: sv.objective_rate.unwrap_or(true),
             threads: threads as usize,
             on_exit,
+            gimp_side: 2,
         };
+        let mut gimp_side: Option<(usize, i64)> = None;
 
         // forcing
         let mut forcing = Forcing::NONE;
@@ -700,16 +702,35 @@ impl Scene {
                     "a square number of points per cell: 1, 4, 9, ..., 100",
                 ));
             }
-            if solver.shape == ShapeKind::Gimp && ppc != 4 {
-                // uGIMP's particle half-width is fixed at cell/4 (src/mpm/shape.rs): with another
-                // point count the particle domains overlap or leave gaps and the stress is wrong
-                // (validation/report: 1 or 9 points per cell give errors of several hundred percent)
-                return Err(SpecError::value(
-                    f,
-                    &k("points_per_cell"),
-                    ppc,
-                    "4 with solver.shape = \"gimp\" (its particle half-width is fixed at cell/4); use \"linear\" or \"bspline2\" for other counts",
-                ));
+            if solver.shape == ShapeKind::Gimp {
+                // uGIMP's particle half-width is cell / (2 sqrt(ppc)), one value per scene
+                // (src/mpm/shape.rs): every region needs the same point count
+                if !crate::mpm::shape::GIMP_SIDES.contains(&(side as usize)) {
+                    return Err(SpecError::value(
+                        f,
+                        &k("points_per_cell"),
+                        ppc,
+                        "1, 4, 9 or 16 with solver.shape = \"gimp\" (its particle half-width is cell / (2 sqrt(points_per_cell)))",
+                    ));
+                }
+                match gimp_side {
+                    Some((q, first)) if first != side => {
+                        return Err(SpecError::value(
+                            f,
+                            &k("points_per_cell"),
+                            ppc,
+                            format!(
+                                "{} as in ice.{q} (with solver.shape = \"gimp\" every region needs the same points per cell: one particle half-width per scene)",
+                                first * first
+                            ),
+                        ));
+                    }
+                    None => {
+                        gimp_side = Some((r, side));
+                        solver.gimp_side = side as usize;
+                    }
+                    _ => {}
+                }
             }
             let mat = resolve_material(&ice.material, file, &k("material"))?;
             let mi = match materials

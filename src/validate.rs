@@ -239,10 +239,6 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
     for &shape in shapes {
         for &ppc in ppcs {
             for &cell in cells {
-                if shape == "gimp" && ppc != 4 {
-                    // uGIMP's particle size is fixed at cell/4: the scene rejects other counts
-                    continue;
-                }
                 if cell < 1000.0 && ppc > 4 {
                     // 0.625 km x 9 points per cell is 1.7e9 particle-steps: left out for time
                     continue;
@@ -644,7 +640,7 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
     let _ = writeln!(md, "\n## Calc 1 convergence\n");
     let _ = writeln!(
         md,
-        "Relative L2 error of sigma_yy over all points at {} day(s), reference at the points' initial positions: (a) the nu = 0 variant against the exact 1D solution, (b) the seed's parameters against the static plane-stress FE reference. Figures: `calc1_convergence.svg`, `calc1_pareto.svg`; table: `calc1_convergence.csv` (shape 0 = linear, 1 = gimp, 2 = bspline2). The full study leaves out 0.625 km x 9 points per cell (1.7e9 particle-steps) for time, and GIMP with other than 4 points per cell (its particle half-width is fixed at cell/4: such scenes are rejected). With 1 point per cell the linear shape functions do not converge (one point per cell cannot see the cell's hourglass mode); the quadratic B-spline does.\n",
+        "Relative L2 error of sigma_yy over all points at {} day(s), reference at the points' initial positions: (a) the nu = 0 variant against the exact 1D solution, (b) the seed's parameters against the static plane-stress FE reference. Figures: `calc1_convergence.svg`, `calc1_pareto.svg`; table: `calc1_convergence.csv` (shape 0 = linear, 1 = gimp, 2 = bspline2). The full study leaves out 0.625 km x 9 points per cell (1.7e9 particle-steps) for time. GIMP's particle half-width is cell / (2 sqrt(ppc)). With 1 point per cell the linear shape functions do not converge (one point per cell cannot see the cell's hourglass mode); the quadratic B-spline does.\n",
         if opts.quick { 1 } else { 3 }
     );
     let _ = writeln!(

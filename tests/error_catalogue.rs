@@ -173,6 +173,11 @@ fn cases() -> Vec<Case> {
             set(&["ice.0.material={model=\"elastic\", flow=\"printed\"}"]),
             &["elastic", "flow"],
         ),
+        c(
+            "GIMP with 25 points per cell",
+            set(&["solver.shape=\"gimp\"", "ice.0.points_per_cell=25"]),
+            &["points_per_cell", "25", "1, 4, 9 or 16"],
+        ),
         // CFL
         c(
             "CFL above 1",

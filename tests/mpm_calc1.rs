@@ -172,3 +172,40 @@ fn blow_up_is_caught_and_named() {
         other => panic!("expected a caught blow-up, got {other:?}"),
     }
 }
+
+/// GIMP's particle half-width follows the points per cell (`dx / (2 sqrt(ppc))`): at 4, 9 and 16
+/// points per cell the nu = 0 calc 1 at 5 km cells matches the exact solution (a fixed half-width of
+/// dx/4 gave errors of several hundred percent at 9). With 1 point per cell GIMP, like the linear
+/// shapes, has one quadrature point per cell and does not resist the hourglass mode: not tested
+/// here (validation/report shows it).
+#[test]
+fn gimp_at_any_square_point_count_matches_the_exact_solution() {
+    let by = -0.0012 * 1.2 * 5.98 * 5.98 / 2.0;
+    for ppc in [4, 9, 16] {
+        let p = format!("ice.0.points_per_cell={ppc}");
+        let (e, v) = syy_error(
+            NU0,
+            &["grid.cell=5000", "solver.shape=\"gimp\"", &p],
+            |_, y| sigma_yy_1d(y, 50e3, by),
+        );
+        eprintln!("gimp {ppc} ppc: rel L2 {e:.4}, max |v| {v:.2e}");
+        assert!(e < 0.06, "gimp {ppc} ppc: rel L2 {e}");
+        assert!(v < 1e-6, "gimp {ppc} ppc: max |v| {v} m/s: not static");
+    }
+    // mixing point counts is an error with GIMP (one half-width per scene)
+    let text = NU0.replace(
+        "[output]",
+        "[[ice]]\nx0 = 30000.0\nx1 = 35000.0\ny0 = 60000.0\ny1 = 65000.0\nmaterial = \"elastic-nu0\"\nthickness = 2.0\ndensity = 917.0\npoints_per_cell = 9\n\n[output]",
+    );
+    let e = seaice::scene::load_scene_text(
+        &text,
+        std::path::Path::new("mixed.toml"),
+        &["solver.shape=\"gimp\"".to_string()],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("ice.1.points_per_cell") && e.contains("ice.0"),
+        "{e}"
+    );
+}

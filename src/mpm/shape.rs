@@ -62,16 +62,25 @@ impl Shape for Bspline2 {
 }
 
 /// Uniform GIMP (Bardenhagen & Kober 2004): the linear hat convolved with a particle
-/// characteristic function of half-width `lp = dx/4` (the size of a point at 4 points per cell),
-/// kept fixed. With `xi = X - i` (cell units) and `l = lp/dx = 1/4`:
+/// characteristic function of half-width `lp = dx / (2 Q)`, the size of a point at `Q x Q` points per
+/// cell (`Q = 2`, 4 points per cell: `lp = dx/4`), kept fixed over the run. With `xi = X - i` (cell
+/// units) and `l = lp/dx = 1/(2Q)`:
 /// `S = 1 - (xi^2 + l^2)/(2l)` for `|xi| < l`, `1 - |xi|` for `l <= |xi| <= 1 - l`,
 /// `(1 + l - |xi|)^2/(4l)` for `1 - l < |xi| < 1 + l`. C1 in the point position: the gradient
-/// changes continuously when a point crosses a cell edge.
+/// changes continuously when a point crosses a cell edge. The support is at most 3 nodes per axis
+/// (`l <= 1/2`). A scene with GIMP needs the same points per cell in every region ([`GIMP_SIDES`]).
 #[derive(Copy, Clone, Debug)]
-pub struct Gimp;
+pub struct GimpN<const Q: usize>;
 
-impl Gimp {
-    pub const L: f64 = 0.25;
+/// GIMP at 4 points per cell (`lp = dx/4`).
+pub type Gimp = GimpN<2>;
+
+/// Points per cell per axis for which GIMP is built (1, 4, 9 or 16 points per cell).
+pub const GIMP_SIDES: [usize; 4] = [1, 2, 3, 4];
+
+impl<const Q: usize> GimpN<Q> {
+    /// Particle half-width in cell units, `1/(2Q)`.
+    pub const L: f64 = 0.5 / Q as f64;
     #[inline(always)]
     fn s(xi: f64) -> (f64, f64) {
         let l = Self::L;
@@ -90,7 +99,7 @@ impl Gimp {
     }
 }
 
-impl Shape for Gimp {
+impl<const Q: usize> Shape for GimpN<Q> {
     const N: usize = 3;
     #[inline(always)]
     unsafe fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
@@ -184,5 +193,8 @@ mod tests {
         check::<Linear>();
         check::<Bspline2>();
         check::<Gimp>();
+        check::<GimpN<1>>();
+        check::<GimpN<3>>();
+        check::<GimpN<4>>();
     }
 }

@@ -31,7 +31,7 @@
 use super::forcing::Forcing;
 use super::grid::{Grid, Node};
 use super::particles::Particles;
-use super::shape::{Bspline2, Gimp, Linear, Shape, ShapeKind};
+use super::shape::{Bspline2, GimpN, Linear, Shape, ShapeKind};
 use crate::material::{Crack, MAX_CRACKS, Material, MaterialError, PointState};
 use crate::tensor::Sym2;
 use rayon::prelude::*;
@@ -91,6 +91,9 @@ pub struct SolverConfig {
     /// 0 = automatic (all cores; serial below 10,000 points), 1 = serial, n = n threads.
     pub threads: usize,
     pub on_exit: ExitPolicy,
+    /// GIMP only: points per cell per axis `Q` (particle half-width `dx / (2Q)`), one of
+    /// [`super::shape::GIMP_SIDES`]; the scene sets it from its regions' `points_per_cell`.
+    pub gimp_side: usize,
 }
 
 impl Default for SolverConfig {
@@ -105,6 +108,7 @@ impl Default for SolverConfig {
             objective: true,
             threads: 0,
             on_exit: ExitPolicy::Error,
+            gimp_side: 2,
         }
     }
 }
@@ -503,6 +507,13 @@ impl Mpm {
                 )));
             }
         }
+        if cfg.shape == ShapeKind::Gimp && !super::shape::GIMP_SIDES.contains(&cfg.gimp_side) {
+            return Err(MpmError::Setup(format!(
+                "GIMP with {} points per cell per axis: built for {:?}",
+                cfg.gimp_side,
+                super::shape::GIMP_SIDES
+            )));
+        }
         if grid.len() >= u32::MAX as usize {
             return Err(MpmError::Setup("grid too large".into()));
         }
@@ -629,7 +640,12 @@ impl Mpm {
         let (bi, bj) = unsafe {
             match self.cfg.shape {
                 ShapeKind::Linear => (Linear::eval(bx).0, Linear::eval(by).0),
-                ShapeKind::Gimp => (Gimp::eval(bx).0, Gimp::eval(by).0),
+                ShapeKind::Gimp => match self.cfg.gimp_side {
+                    1 => (GimpN::<1>::eval(bx).0, GimpN::<1>::eval(by).0),
+                    3 => (GimpN::<3>::eval(bx).0, GimpN::<3>::eval(by).0),
+                    4 => (GimpN::<4>::eval(bx).0, GimpN::<4>::eval(by).0),
+                    _ => (GimpN::<2>::eval(bx).0, GimpN::<2>::eval(by).0),
+                },
                 ShapeKind::Bspline2 => (Bspline2::eval(bx).0, Bspline2::eval(by).0),
             }
         };
@@ -739,7 +755,12 @@ impl Mpm {
         }
         match self.cfg.shape {
             ShapeKind::Linear => self.step_s::<Linear>(dt),
-            ShapeKind::Gimp => self.step_s::<Gimp>(dt),
+            ShapeKind::Gimp => match self.cfg.gimp_side {
+                1 => self.step_s::<GimpN<1>>(dt),
+                3 => self.step_s::<GimpN<3>>(dt),
+                4 => self.step_s::<GimpN<4>>(dt),
+                _ => self.step_s::<GimpN<2>>(dt),
+            },
             ShapeKind::Bspline2 => self.step_s::<Bspline2>(dt),
         }
     }
