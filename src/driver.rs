@@ -30,7 +30,11 @@
 //! the mechanism a fully open lead leaves under stress control), started from the elastic
 //! prediction, with a backtracking line search (a trial increment the constitutive update rejects
 //! counts as no improvement); when the Newton direction does not reduce the residual the elastic
-//! (chord) sub-block is tried instead. Tolerance
+//! (chord) sub-block is tried instead. If that does not converge, or its solution makes a cohesive
+//! crack fully open, the iteration is repeated from the continuation start (the stress-controlled
+//! strain increments of the previous increment of the leg, [`continuation`]), and its solution is
+//! taken if it converges without that jump (the path stays on its branch; a crack that also opens
+//! fully from there keeps the elastic start's solution). Tolerance
 //! `|sigma_S - target_S| <= 1e-9 Pa + 1e-10 |target|` per component; failing that after
 //! [`MAX_MIXED_ITER`] iterations is a typed [`DriverError::MixedControl`].
 
@@ -365,6 +369,9 @@ pub fn run(path: &PointPath) -> Result<Vec<Record>, DriverError> {
         let ns = stress_idx.len();
         // time step of the increments (s): the rate-dependent (viscous-plastic) model's de/dt
         let dt = leg.duration / leg.steps as f64;
+        // strain increment of the previous increment of this leg (continuation start of the
+        // mixed-control solve)
+        let mut prev: Option<Sym2> = None;
         for k in 1..=leg.steps {
             let frac = k as f64 / leg.steps as f64;
             // prescribed strain increments, stress targets of this increment
@@ -388,26 +395,37 @@ pub fn run(path: &PointPath) -> Result<Vec<Record>, DriverError> {
                 source,
             };
             if ns > 0 {
-                de = solve_mixed(m, &st, de, &stress_idx, &target, dt, path.length, &cmat)
-                    .map_err(|e| match e {
-                        MixedFail::Material(source) => DriverError::Material {
-                            leg: li + 1,
-                            step: k,
-                            source,
-                        },
-                        MixedFail::NoConvergence {
-                            iterations,
-                            residual,
-                        } => DriverError::MixedControl {
-                            leg: li + 1,
-                            step: k,
-                            iterations,
-                            residual,
-                        },
-                    })?;
+                de = solve_mixed(
+                    m,
+                    &st,
+                    de,
+                    &stress_idx,
+                    &target,
+                    dt,
+                    path.length,
+                    &cmat,
+                    prev,
+                )
+                .map_err(|e| match e {
+                    MixedFail::Material(source) => DriverError::Material {
+                        leg: li + 1,
+                        step: k,
+                        source,
+                    },
+                    MixedFail::NoConvergence {
+                        iterations,
+                        residual,
+                    } => DriverError::MixedControl {
+                        leg: li + 1,
+                        step: k,
+                        iterations,
+                        residual,
+                    },
+                })?;
             }
             m.update(&mut st, de, dt, path.length).map_err(err)?;
             strain += de;
+            prev = Some(de);
             time = t0 + leg.duration * frac;
             hist.push(Record {
                 time,
@@ -427,17 +445,19 @@ enum MixedFail {
 
 /// Finds the strain increments of the stress-controlled components `idx` so that one update from
 /// `st` reaches `target` on them; the other components of `de` are prescribed; `dt` (s) is the
-/// increment's time step.
+/// increment's time step. `prev`: the strain increment of the previous increment of the same leg
+/// (its stress-controlled components are the continuation start, see [`continuation`]).
 #[allow(clippy::too_many_arguments)]
 fn solve_mixed(
     m: &Material,
     st: &PointState,
-    mut de: Sym2,
+    de: Sym2,
     idx: &[usize],
     target: &[f64; 3],
     dt: f64,
     len: f64,
     cmat: &[[f64; 3]; 3],
+    prev: Option<Sym2>,
 ) -> Result<Sym2, MixedFail> {
     let n = idx.len();
     let eval = |de: Sym2| -> Result<[f64; 3], MixedFail> {
@@ -449,8 +469,6 @@ fn solve_mixed(
         }
         Ok(r)
     };
-    let norm = |r: &[f64; 3]| r[..n].iter().fold(0.0f64, |a, x| a.max(x.abs()));
-    let tol = |r: &[f64; 3]| (0..n).all(|a| r[a].abs() <= 1e-9 + 1e-10 * target[idx[a]].abs());
     // elastic sub-block C_SS
     let mut css = [[0.0; 3]; 3];
     for (a, &i) in idx.iter().enumerate() {
@@ -459,6 +477,7 @@ fn solve_mixed(
         }
     }
     // elastic prediction: sigma_S(start) + C_S: de = target_S
+    let mut de_el = de;
     {
         let mut rhs = [0.0; 3];
         for (a, &i) in idx.iter().enumerate() {
@@ -472,11 +491,75 @@ fn solve_mixed(
         }
         if let Some(x) = solve_small(css, rhs, n) {
             for (a, &j) in idx.iter().enumerate() {
-                set_comp(&mut de, j, x[a]);
+                set_comp(&mut de_el, j, x[a]);
             }
         }
     }
-    let mut r = eval(de)?;
+    // a crack cohesive at the start of the increment that the update `de` makes fully open
+    let breaks = |de: Sym2| -> bool {
+        let mut s = *st;
+        m.update(&mut s, de, dt, len).is_ok()
+            && (0..st.live_cracks().len()).any(|i| !st.cracks[i].broken && s.cracks[i].broken)
+    };
+    let solve_from = |start: Sym2| -> Result<Sym2, MixedFail> {
+        let r = eval(start)?;
+        mixed_newton(&eval, start, r, idx, target, &css)
+    };
+    let from_el = solve_from(de_el);
+    let cont = match prev {
+        Some(p) if from_el.as_ref().map_or(true, |&d| breaks(d)) => continuation(de_el, p, idx),
+        _ => None,
+    };
+    let Some(cont) = cont else {
+        return from_el;
+    };
+    match (from_el, solve_from(cont)) {
+        (Ok(d), Ok(c)) => Ok(if breaks(c) { d } else { c }),
+        (Ok(d), Err(_)) => Ok(d),
+        (Err(_), Ok(c)) => Ok(c),
+        (Err(e), Err(_)) => Err(e),
+    }
+}
+
+/// The continuation start of the mixed-control Newton iteration: the elastic prediction `de_el` with
+/// the stress-controlled components `idx` of the previous increment's strain increment `prev`
+/// (`None` if that is the elastic prediction itself).
+///
+/// The elastic prediction ignores the compliance of the cracks. Once a lead carries most of the
+/// deformation it lies far from the solution (uniaxial tension of Table 3 near full opening: lateral
+/// increment `-nu de_xx` against the solution's `+0.2 de_xx`), in a region where the response need
+/// not be smooth or monotone. With [`decohesive::Flow::Dissipative`] a trial that would compress the
+/// lead opens it only to `tau_n = 0`, and the rest of the flow rule softens it (`u_c`): `tau_t` then
+/// sits near its sliding limit, a nearly perfectly plastic plateau on which the residual norm has a
+/// local minimum that is not a root (Newton's method from the elastic start converges to it), or,
+/// with little shear, softening without opening raises `F_n` and the lead loses its cohesion, a
+/// second solution of the mixed problem (all stresses zero) that is not on the branch the path
+/// follows. Within a leg the prescribed increments and the stress-target increments are the same in
+/// every increment, so the previous increment's solution is within the change of the tangent over
+/// one increment of the new one.
+fn continuation(de_el: Sym2, prev: Sym2, idx: &[usize]) -> Option<Sym2> {
+    let mut d = de_el;
+    for &j in idx {
+        set_comp(&mut d, j, comp(&prev, j));
+    }
+    (d != de_el).then_some(d)
+}
+
+/// Newton's method on the stress-controlled sub-block from `de` (residual `r` there): forward-
+/// difference tangent as damped least squares, backtracking line search on the largest residual,
+/// elastic (chord) sub-block `css` when the Newton direction does not reduce it.
+fn mixed_newton(
+    eval: &dyn Fn(Sym2) -> Result<[f64; 3], MixedFail>,
+    mut de: Sym2,
+    mut r: [f64; 3],
+    idx: &[usize],
+    target: &[f64; 3],
+    css: &[[f64; 3]; 3],
+) -> Result<Sym2, MixedFail> {
+    let n = idx.len();
+    let css = *css;
+    let norm = |r: &[f64; 3]| r[..n].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let tol = |r: &[f64; 3]| (0..n).all(|a| r[a].abs() <= 1e-9 + 1e-10 * target[idx[a]].abs());
     let scale_e = |de: &Sym2| de.max_abs().max(1e-9);
     for it in 0..MAX_MIXED_ITER {
         if tol(&r) {
