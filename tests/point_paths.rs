@@ -327,3 +327,112 @@ fn closing_path_converges_with_increment_size() {
     }
     assert!(errs[1] < errs[0] && errs[2] < errs[1], "{errs:?}");
 }
+
+/// Every shipped Table 3 path also runs with `flow = "dissipative"` (the path file with
+/// `material = "table3"` replaced by `material = { preset = "table3", flow = "dissipative" }`):
+/// the common checks (finite rows, `F <= 1e-9` after every increment, `u_n >= 0`), `u_c >= 0`, and
+/// the dissipated energy density never decreasing (to round-off, 1e-12 Pa). While every crack of the
+/// printed path's history carries tension (`tau_n >= 0`) the two flows give the same increments
+/// (tests/decohesive.rs), so the histories agree up to that row: stresses to 1e-7 Pa, jumps to
+/// 1e-7 m, dissipation to 1e-7 Pa, the same cracks with the same fully-open flags (the mixed
+/// control is solved to 1e-9 Pa per increment; the flows may converge from different starts).
+/// Regression: the dissipative uniaxial-tension path stopped at leg 2, increment 945 (the mixed
+/// solve from the elastic start converged to a local minimum of the residual that is not a root)
+/// and, past that, took the solution where the lead loses its cohesion (increment 989).
+#[test]
+fn every_table3_path_runs_with_the_dissipative_flow() {
+    let mut names: Vec<String> = std::fs::read_dir(dir())
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            (p.extension().is_some_and(|x| x == "toml"))
+                .then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
+        })
+        .collect();
+    names.sort();
+    let mut ran = Vec::new();
+    for name in &names {
+        let file = dir().join(format!("{name}.toml"));
+        let text = std::fs::read_to_string(&file).unwrap();
+        if !text.lines().any(|l| l == "material = \"table3\"") {
+            continue;
+        }
+        let text_d = text
+            .lines()
+            .map(|l| {
+                if l == "material = \"table3\"" {
+                    "material = { preset = \"table3\", flow = \"dissipative\" }"
+                } else {
+                    l
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
+        let pd = PointPath::parse(&text_d, &file).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(
+            matches!(pd.material, Material::Decohesive { params, .. }
+                if params.flow == seaice::material::decohesive::Flow::Dissipative),
+            "{name}: not the dissipative flow"
+        );
+        let (_, hp) = load(name);
+        let hd = driver::run(&pd).unwrap_or_else(|e| panic!("{name} (dissipative): {e}"));
+        common(&format!("{name} (dissipative)"), &pd, &hd);
+        assert_eq!(hd.len(), hp.len(), "{name}");
+        let mut last = 0.0f64;
+        for (k, r) in hd.iter().enumerate() {
+            for c in r.state.live_cracks() {
+                assert!(c.uc >= 0.0, "{name}: row {k}: u_c = {}", c.uc);
+            }
+            let d = r.state.dissipation();
+            assert!(
+                d >= last - 1e-12,
+                "{name}: row {k}: dissipation {d} < {last}"
+            );
+            last = last.max(d);
+        }
+        // rows while every crack of the printed history is in tension
+        let tension = hp
+            .iter()
+            .position(|r| {
+                r.state
+                    .live_cracks()
+                    .iter()
+                    .any(|c| traction(r.state.stress, c.angle).tn < 0.0)
+            })
+            .unwrap_or(hp.len());
+        for k in 0..tension {
+            let (a, b) = (&hp[k].state, &hd[k].state);
+            assert_eq!(a.n_cracks, b.n_cracks, "{name}: row {k}");
+            let ds = (a.stress - b.stress).max_abs();
+            assert!(ds <= 1e-7, "{name}: row {k}: stresses differ by {ds:e} Pa");
+            for (ca, cb) in a.live_cracks().iter().zip(b.live_cracks()) {
+                assert_eq!(ca.broken, cb.broken, "{name}: row {k}");
+                let dj = (ca.un - cb.un).abs().max((ca.ut - cb.ut).abs());
+                assert!(dj <= 1e-7, "{name}: row {k}: jumps differ by {dj:e} m");
+                assert_eq!(cb.uc, 0.0, "{name}: row {k}: u_c = {} in tension", cb.uc);
+            }
+            let dd = (a.dissipation() - b.dissipation()).abs();
+            assert!(dd <= 1e-7, "{name}: row {k}: dissipation differs by {dd:e}");
+        }
+        eprintln!(
+            "{name}: {} rows, printed lead in tension through row {}",
+            hp.len(),
+            tension as i64 - 1
+        );
+        if name == "uniaxial-tension" {
+            // the printed lead stays in tension until it is fully open (the increment after the
+            // last cohesive row), so the whole cohesive part of the path is compared
+            let open = hp
+                .iter()
+                .position(|r| r.state.n_cracks > 0 && r.state.cracks[0].broken)
+                .unwrap();
+            assert!(tension >= open, "tension until {tension}, open at {open}");
+            assert!(open > 500 + 989, "{open}");
+            let end = hd.last().unwrap();
+            assert!(end.state.cracks[0].broken);
+            assert!(end.state.stress.max_abs() < 1e-6, "{:?}", end.state.stress);
+        }
+        ran.push(name.clone());
+    }
+    assert!(ran.len() >= 7, "{ran:?}");
+}
