@@ -468,6 +468,11 @@ impl<'a> Cohesive<'a> {
     /// loses its cohesion at once (becomes fully open, `f_n = 0`, with its jumps unchanged) and the
     /// fully-open rules apply from the current stress. If `R > 0` at `u_n = u_0` with `R` still
     /// decreasing, the crack opens along the flow rule to exactly `u_n = u_0` and becomes fully open.
+    /// That shortcut is tested only once the iterate has `R > 0, R' < 0` and Newton points past
+    /// `u_0`; an earlier root would need `R` to rise above 0 again after it and fall at `u_0`. No such
+    /// case was found on random states of both tables and flows (unit test
+    /// `solve_takes_the_first_root_and_the_full_opening_shortcut_skips_none`, which also checks that
+    /// a cohesive return is the first root).
     fn solve(&self, r0: f64) -> Result<Correction, MaterialError> {
         let xc = self.p.u0 - self.un0; // opening left until fully open (> 0)
         // R is smooth on [0, xk] and on [xk, xc]: search the first piece, then the second
@@ -916,4 +921,100 @@ pub fn update(
     }
     *state = st;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// xorshift64: reproducible samples without a dependency.
+    struct Rng(u64);
+    impl Rng {
+        fn u(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// `Cohesive::solve` returns the first root of `R` on `[0, x_c]` (`x_c = u_0 - u_n - u_c`), and its
+    /// shortcut "`R > 0` and `R' < 0` at `x_c`: open to exactly `u_0`" never skips an earlier root:
+    /// random crack states (Tables 2 and 3, both flows, `L` from 10 m to 5 km, tractions from 0.1 to
+    /// 100 `tau_nf`, `|sigma_tt|` up to 1000 `tau_nf`, any `u_n`), `R` scanned on 4000 points.
+    /// States where `solve` reports no convergence (only far outside the calibrated range) are
+    /// skipped. A loss of cohesion with a root of `R` before `x_c` is the documented choice (the
+    /// root lies beyond a local minimum of `R` above 0) and is not checked here.
+    #[test]
+    fn solve_takes_the_first_root_and_the_full_opening_shortcut_skips_none() {
+        let el = Elastic::seed();
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let (mut full, mut cohesive) = (0, 0);
+        for _ in 0..20_000 {
+            let mut p = if rng.u() < 0.5 {
+                DecohesiveParams::table3()
+            } else {
+                DecohesiveParams::table2()
+            };
+            p.flow = if rng.u() < 0.5 {
+                Flow::Printed
+            } else {
+                Flow::Dissipative
+            };
+            let len = [10.0, 100.0, 625.0, 1000.0, 5000.0][(rng.u() * 5.0) as usize];
+            let fr = Frame {
+                d_l: el.plate_modulus() / len,
+                nu: el.nu,
+                g_l: el.shear_modulus() / len,
+                len,
+            };
+            let sc = p.tau_nf * 10f64.powf(-1.0 + 3.0 * rng.u());
+            let tr = Traction {
+                tn: (2.0 * rng.u() - 1.0) * sc,
+                tt: (2.0 * rng.u() - 1.0) * sc,
+                stt: (2.0 * rng.u() - 1.0) * sc * [1.0, 10.0][(rng.u() * 2.0) as usize],
+            };
+            let un0 = p.u0
+                * match (rng.u() * 3.0) as usize {
+                    0 => 0.0,
+                    1 => rng.u(),
+                    _ => 1.0 - 10f64.powf(-1.0 - 5.0 * rng.u()),
+                };
+            let xc = p.u0 - un0;
+            let f0 = failure::f_traction(&p, tr, (1.0 - un0 / p.u0).max(0.0));
+            if !(xc > 0.0 && f0 > TOL_F && f0.is_finite()) {
+                continue;
+            }
+            let xk = match p.flow {
+                Flow::Printed => f64::INFINITY,
+                Flow::Dissipative => tr.tn.max(0.0) / fr.d_l,
+            };
+            let c = Cohesive::new(&p, fr, tr, un0, xk);
+            let m = 4000;
+            let root = (1..=m)
+                .map(|i| xc * i as f64 / m as f64)
+                .find(|&x| c.eval(x, true).0 <= 0.0);
+            let Ok(k) = c.solve(f0) else { continue };
+            let x = k.dun + k.duc;
+            let ctx = format!(
+                "{:?} {:?} L {len} {tr:?} u_n {un0} root {root:?}",
+                p.flow, p
+            );
+            if k.breaks && x > 0.0 {
+                full += 1;
+                assert!((x - xc).abs() <= 1e-12 * xc, "x = {x}, x_c = {xc}: {ctx}");
+                assert!(
+                    root.is_none_or(|r| r >= xc * (1.0 - 1e-9)),
+                    "full opening skips a root: {ctx}"
+                );
+            } else if !k.breaks {
+                cohesive += 1;
+                if let Some(r) = root {
+                    assert!(x <= r * (1.0 + 1e-9), "x = {x} past the first root: {ctx}");
+                }
+            }
+        }
+        eprintln!("{full} full openings, {cohesive} cohesive returns checked");
+        assert!(full > 1000 && cohesive > 1000, "{full} {cohesive}");
+    }
 }
