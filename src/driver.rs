@@ -34,7 +34,9 @@
 //! crack fully open, the iteration is repeated from the continuation start (the stress-controlled
 //! strain increments of the previous increment of the leg, [`continuation`]), and its solution is
 //! taken if it converges without that jump (the path stays on its branch; a crack that also opens
-//! fully from there keeps the elastic start's solution). Tolerance
+//! fully from there keeps the elastic start's solution). If neither converges (the first increment
+//! of a leg has no continuation start), the increment's size is continued from `2^-6` of it to the
+//! whole ([`increment_homotopy`]; still one update). Tolerance
 //! `|sigma_S - target_S| <= 1e-9 Pa + 1e-10 |target|` per component; failing that after
 //! [`MAX_MIXED_ITER`] iterations is a typed [`DriverError::MixedControl`].
 
@@ -49,6 +51,8 @@ use std::path::Path;
 
 /// Iteration limit of the mixed-control solve per increment.
 pub const MAX_MIXED_ITER: usize = 60;
+/// The mixed-control solve's last resort starts from `2^-HOMOTOPY_HALVINGS` of the increment.
+pub const HOMOTOPY_HALVINGS: i32 = 6;
 
 /// Parsed (not yet validated) path file. Unknown keys are errors.
 #[derive(Clone, Debug, Deserialize)]
@@ -510,15 +514,67 @@ fn solve_mixed(
         Some(p) if from_el.as_ref().map_or(true, |&d| breaks(d)) => continuation(de_el, p, idx),
         _ => None,
     };
-    let Some(cont) = cont else {
-        return from_el;
+    let res = match cont {
+        None => from_el,
+        Some(cont) => match (from_el, solve_from(cont)) {
+            (Ok(d), Ok(c)) => Ok(if breaks(c) { d } else { c }),
+            (Ok(d), Err(_)) => Ok(d),
+            (Err(_), Ok(c)) => Ok(c),
+            (Err(e), Err(_)) => Err(e),
+        },
     };
-    match (from_el, solve_from(cont)) {
-        (Ok(d), Ok(c)) => Ok(if breaks(c) { d } else { c }),
-        (Ok(d), Err(_)) => Ok(d),
-        (Err(_), Ok(c)) => Ok(c),
-        (Err(e), Err(_)) => Err(e),
+    res.or_else(|e| increment_homotopy(m, st, de, de_el, idx, target, dt, len, &css).ok_or(e))
+}
+
+/// Last resort of the mixed-control solve (neither start converged; e.g. the first increment of a
+/// leg, which has no continuation start, when it is large): continuation in the size of the
+/// increment. The same single update from `st`, for the fraction `lam` of the prescribed strain
+/// increments `de` and of the change of the stress targets, is solved for
+/// `lam = 2^-HOMOTOPY_HALVINGS, ..., 1/2, 1`, the first from the elastic prediction (`lam de_el`,
+/// linear in `lam`), each further one from the previous fraction's solution scaled by 2. The
+/// increment is still one update (the history does not depend on the fractions); `None` if a
+/// fraction does not converge.
+#[allow(clippy::too_many_arguments)]
+fn increment_homotopy(
+    m: &Material,
+    st: &PointState,
+    de: Sym2,
+    de_el: Sym2,
+    idx: &[usize],
+    target: &[f64; 3],
+    dt: f64,
+    len: f64,
+    css: &[[f64; 3]; 3],
+) -> Option<Sym2> {
+    let mut sol: Option<(f64, Sym2)> = None;
+    for k in (0..=HOMOTOPY_HALVINGS).rev() {
+        let lam = 0.5f64.powi(k);
+        let mut tl = *target;
+        let mut start = de * lam;
+        for &j in idx {
+            if k > 0 {
+                let s0 = comp(&st.stress, j);
+                tl[j] = s0 + lam * (target[j] - s0);
+            }
+            let x = match sol {
+                Some((l0, s)) => comp(&s, j) * (lam / l0),
+                None => comp(&de_el, j) * lam,
+            };
+            set_comp(&mut start, j, x);
+        }
+        let eval = |d: Sym2| -> Result<[f64; 3], MixedFail> {
+            let mut s = *st;
+            m.update(&mut s, d, dt, len).map_err(MixedFail::Material)?;
+            let mut r = [0.0; 3];
+            for (a, &j) in idx.iter().enumerate() {
+                r[a] = comp(&s.stress, j) - tl[j];
+            }
+            Ok(r)
+        };
+        let r = eval(start).ok()?;
+        sol = Some((lam, mixed_newton(&eval, start, r, idx, &tl, css).ok()?));
     }
+    sol.map(|(_, s)| s)
 }
 
 /// The continuation start of the mixed-control Newton iteration: the elastic prediction `de_el` with

@@ -336,6 +336,7 @@ fn closing_path_converges_with_increment_size() {
 /// (tests/decohesive.rs), so the histories agree up to that row: stresses to 1e-7 Pa, jumps to
 /// 1e-7 m, dissipation to 1e-7 Pa, the same cracks with the same fully-open flags (the mixed
 /// control is solved to 1e-9 Pa per increment; the flows may converge from different starts).
+/// Every path also runs with 37 increments per leg (same checks but the comparison).
 /// Regression: the dissipative uniaxial-tension path stopped at leg 2, increment 945 (the mixed
 /// solve from the elastic start converged to a local minimum of the residual that is not a root)
 /// and, past that, took the solution where the lead loses its cohesion (increment 989).
@@ -431,6 +432,18 @@ fn every_table3_path_runs_with_the_dissipative_flow() {
             let end = hd.last().unwrap();
             assert!(end.state.cracks[0].broken);
             assert!(end.state.stress.max_abs() < 1e-6, "{:?}", end.state.stress);
+        }
+        // coarse increments (every leg in 37): the first increment of a leg after the lead formed
+        // has no continuation start and is large (pure shear: leg 2, increment 1 did not converge
+        // from the elastic start; the solve falls back to a continuation in the increment's size)
+        let mut coarse = pd.clone();
+        for l in &mut coarse.legs {
+            l.steps = 37;
+        }
+        let hc = driver::run(&coarse).unwrap_or_else(|e| panic!("{name} (dissipative, 37): {e}"));
+        common(&format!("{name} (dissipative, 37 per leg)"), &coarse, &hc);
+        for w in hc.windows(2) {
+            assert!(w[1].state.dissipation() >= w[0].state.dissipation() - 1e-12);
         }
         ran.push(name.clone());
     }
