@@ -11,19 +11,23 @@ use serde::Serialize;
 
 /// Nodal accumulators. After the momentum solve `px, py` hold `v^{n+1}` (m/s) and `fx, fy` hold
 /// `v^{n+1} - v^n` (m/s).
+///
+/// The fields are ordered in the pairs the bilinear fast paths of the solver update together
+/// (`[m, a]`, `[px, py]`, `[fx, fy]`, each 16-byte aligned), so that they compile to 2-wide vector
+/// arithmetic.
 #[derive(Copy, Clone, Debug, Default, PartialEq)]
-#[repr(C)]
+#[repr(C, align(16))]
 pub struct Node {
     /// Mass `m_i = sum_p N_ip m_p` (kg).
     pub m: f64,
+    /// Area `a_i = sum_p N_ip A_p` (m2) on which the surface tractions (N/m2) act.
+    pub a: f64,
     /// Momentum `sum_p N_ip m_p v_p` (kg m/s).
     pub px: f64,
     pub py: f64,
     /// Internal force `f_i = -sum_p sigma_p . gradN_ip A_p h_p` (N).
     pub fx: f64,
     pub fy: f64,
-    /// Area `a_i = sum_p N_ip A_p` (m2) on which the surface tractions (N/m2) act.
-    pub a: f64,
 }
 
 /// Boundary condition of one side of the grid.

@@ -793,7 +793,9 @@ impl Mpm {
                 // SAFETY: bands of one colour touch disjoint node rows (band_rows >= stencil width - 1)
                 // and every point lies in the domain, so its stencil is in storage.
                 unsafe {
-                    if force_in_p2g {
+                    if force_in_p2g && S::LINEAR {
+                        p2g_linear(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
+                    } else if force_in_p2g {
                         p2g::<S, true, true>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
                     } else {
                         p2g::<S, true, false>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
@@ -843,7 +845,23 @@ impl Mpm {
                 mirror_nodes(nodes);
                 t_grid = std::time::Instant::now();
                 let np = Ptr(nodes.as_mut_ptr());
+                let fast = S::LINEAR && mats.len() == 1;
                 Self::over_bands(pool, nb, 0, 1, |b| unsafe {
+                    if fast {
+                        return g2p_usl_linear(
+                            &grid,
+                            np,
+                            pv,
+                            bands[b],
+                            bands[b + 1],
+                            b,
+                            band_rows,
+                            inv_dx,
+                            dt,
+                            &cfg,
+                            &mats[0],
+                        );
+                    }
                     g2p_usl::<S>(
                         &grid,
                         np,
@@ -1294,6 +1312,349 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
             }
         }
     }
+    out
+}
+
+/// Two `f64` lanes: a pair of adjacent node fields (`[m, a]`, `[px, py]`, `[fx, fy]`) or the
+/// matching pair of point values. The bilinear fast paths ([`p2g_linear`], [`g2p_usl_linear`])
+/// are written pairwise with it so that they compile to 2-wide vector arithmetic; lane by lane
+/// the operations are those of the scalar code, so the results are bit for bit the same.
+#[derive(Copy, Clone)]
+struct V2([f64; 2]);
+
+impl std::ops::Add for V2 {
+    type Output = V2;
+    #[inline(always)]
+    fn add(self, o: V2) -> V2 {
+        V2([self.0[0] + o.0[0], self.0[1] + o.0[1]])
+    }
+}
+
+impl std::ops::Sub for V2 {
+    type Output = V2;
+    #[inline(always)]
+    fn sub(self, o: V2) -> V2 {
+        V2([self.0[0] - o.0[0], self.0[1] - o.0[1]])
+    }
+}
+
+impl std::ops::Mul<f64> for V2 {
+    type Output = V2;
+    #[inline(always)]
+    fn mul(self, k: f64) -> V2 {
+        V2([self.0[0] * k, self.0[1] * k])
+    }
+}
+
+impl Node {
+    #[inline(always)]
+    fn ma(&self) -> V2 {
+        V2([self.m, self.a])
+    }
+    #[inline(always)]
+    fn p(&self) -> V2 {
+        V2([self.px, self.py])
+    }
+    #[inline(always)]
+    fn f(&self) -> V2 {
+        V2([self.fx, self.fy])
+    }
+}
+
+/// P2G specialised to bilinear shape functions ([`Linear`]) with mass, momentum, area and internal
+/// force: the P2G of USL and MUSL, whose general form is [`p2g`]`::<Linear, true, true>`.
+///
+/// Why: P2G is about a third of a step on the common (bilinear) scenes. As in the C reference
+/// loop, the four nodal weights are formed once and the gradient weights are the signed 1D weights
+/// (`dN/dX = -+N(Y)`, no multiplication by the derivative), and each node is updated in the pairs
+/// `[m, a]`, `[px, py]`, `[fx, fy]` ([`V2`]). Every nodal sum takes the same terms in the same
+/// order as the general path: the results are bit for bit the same.
+///
+/// # Safety
+/// As [`p2g`].
+#[inline(never)]
+unsafe fn p2g_linear(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    inv_dx: f64,
+) -> BandOut {
+    let rl = g.row_len();
+    let nodes = nodes.get();
+    let mut out = BandOut::ID;
+    let n = hi - lo;
+    // SAFETY: the points lo..hi exist and are only read here
+    let (xs, ys, vxs, vys, ms, areas, th, st) = unsafe {
+        (
+            std::slice::from_raw_parts(pv.x.get().add(lo), n),
+            std::slice::from_raw_parts(pv.y.get().add(lo), n),
+            std::slice::from_raw_parts(pv.vx.get().add(lo), n),
+            std::slice::from_raw_parts(pv.vy.get().add(lo), n),
+            std::slice::from_raw_parts(pv.mass.get().add(lo), n),
+            std::slice::from_raw_parts(pv.area.get().add(lo), n),
+            std::slice::from_raw_parts(pv.thick.get().add(lo), n),
+            std::slice::from_raw_parts(pv.stress.get().add(lo), n),
+        )
+    };
+    /// One node of the stencil: `w` its weight, `(gx, gy)` its gradient weight (cell units).
+    #[inline(always)]
+    unsafe fn scatter(nd: *mut Node, w: f64, gx: f64, gy: f64, ma: V2, mv: V2, sx: V2, sy: V2) {
+        // SAFETY: (caller) the node is in storage and no other thread writes it
+        let nd = unsafe { &mut *nd };
+        let r = nd.ma() + ma * w;
+        (nd.m, nd.a) = (r.0[0], r.0[1]);
+        let r = nd.p() + mv * w;
+        (nd.px, nd.py) = (r.0[0], r.0[1]);
+        // f -= [a gx + c gy, c gx + b gy]
+        let r = nd.f() - (sx * gx + sy * gy);
+        (nd.fx, nd.fy) = (r.0[0], r.0[1]);
+    }
+    for p in 0..n {
+        let (bi, wx, _) = unsafe { Linear::eval((xs[p] - g.x0) * inv_dx) };
+        let (bj, wy, _) = unsafe { Linear::eval((ys[p] - g.y0) * inv_dx) };
+        let m = ms[p];
+        let (mvx, mvy) = (m * vxs[p], m * vys[p]);
+        let area = areas[p];
+        let s = st[p];
+        let v = area * th[p] * inv_dx;
+        let (a, b, c) = (s.xx * v, s.yy * v, s.xy * v);
+        // as in `p2g`: a non-finite value is named at its point
+        if !(mvx + mvy + a + b + c).is_finite() && out.err.is_none() {
+            let q = if !(mvx + mvy).is_finite() {
+                "velocity"
+            } else {
+                "stress"
+            };
+            out.fail(lo + p, Fault::NonFinite(q));
+        }
+        let (ma, mv, sx, sy) = (V2([m, area]), V2([mvx, mvy]), V2([a, c]), V2([c, b]));
+        let (wx0, wx1, wy0, wy1) = (wx[0], wx[1], wy[0], wy[1]);
+        let base = g.index(bi, bj);
+        // SAFETY: the stencil of a point in the domain is in storage; no other thread writes it.
+        // Node order and products as in `p2g` (rows jb, then columns ia; w = wx wy, gx = dwx wy,
+        // gy = wx dwy with dw = [-1, 1]).
+        unsafe {
+            let n00 = nodes.add(base);
+            let n01 = nodes.add(base + rl);
+            scatter(n00, wx0 * wy0, -wy0, -wx0, ma, mv, sx, sy);
+            scatter(n00.add(1), wx1 * wy0, wy0, -wx1, ma, mv, sx, sy);
+            scatter(n01, wx0 * wy1, -wy1, wx0, ma, mv, sx, sy);
+            scatter(n01.add(1), wx1 * wy1, wy1, wx1, ma, mv, sx, sy);
+        }
+    }
+    out
+}
+
+/// The constitutive step of an intact point (no cracks) of an elastic material, or of an intact
+/// decohesive point whose trial stress passes the elastic check: [`point_update`]'s inline branch,
+/// bit for bit, for the fast path [`g2p_usl_linear`]. Writes the stress and returns the trace of
+/// the strain increment; `None` (stress untouched): the point needs the full [`point_update`].
+#[inline(always)]
+fn intact_update(
+    mat: &Material,
+    k: &Stiff,
+    stress: &mut Sym2,
+    l: [f64; 4],
+    dt: f64,
+    objective: bool,
+) -> Option<f64> {
+    let (de, dth) = strain_and_spin(l, dt);
+    let mut s = *stress;
+    if objective && dth != 0.0 {
+        let (sn, cs) = crate::tensor::small_sin_cos(dth);
+        s = s.rotated_sc(sn, cs);
+    }
+    match mat {
+        Material::Elastic { .. } => {
+            *stress = s + k.stress(de);
+            Some(de.trace())
+        }
+        Material::Decohesive { params, .. } => {
+            let trial = s + k.stress(de);
+            if trial.is_finite()
+                && crate::material::failure::elastic_bound(params, trial, 1.0)
+                    < crate::material::decohesive::TOL_F
+            {
+                *stress = trial;
+                Some(de.trace())
+            } else {
+                None
+            }
+        }
+        _ => None,
+    }
+}
+
+/// [`point_update`] of point `p` (storage index), out of line: the slow path of
+/// [`g2p_usl_linear`] (cracked points, the crack test, other materials), which thereby keeps only
+/// the streams of the common path live in its loop.
+///
+/// # Safety
+/// Point `p` exists and is written by this call only.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn point_update_at(
+    mat: &Material,
+    k: &Stiff,
+    pv: PView,
+    p: usize,
+    l: [f64; 4],
+    dt: f64,
+    objective: bool,
+) -> Result<f64, MaterialError> {
+    // SAFETY: (caller) point p exists and no other thread touches it
+    unsafe {
+        point_update(
+            mat,
+            k,
+            &mut *pv.stress.get().add(p),
+            &mut *pv.ncr.get().add(p),
+            &mut *pv.cracks.get().add(p),
+            &*pv.len.get().add(p),
+            &*pv.conc.get().add(p),
+            &*pv.thick.get().add(p),
+            l,
+            dt,
+            objective,
+        )
+    }
+}
+
+/// USL G2P fused with the constitutive update, specialised to bilinear shape functions
+/// ([`Linear`]) and a scene of one material; the general form is [`g2p_usl`].
+///
+/// Why: this pass is the larger half of a step. Here the four nodal weights are formed once, the
+/// interpolated velocity, FLIP increment and velocity gradient are taken pairwise over the nodes'
+/// `[px, py]` and `[fx, fy]` ([`V2`]: `[dvx/dx, dvy/dx]` and `[dvx/dy, dvy/dy]` as weighted
+/// differences, as in the C reference loop), the material's stiffness is taken once, intact points
+/// are updated inline ([`intact_update`]) and all others out of line ([`point_update_at`]), and
+/// the band test of a moved point compares its position with the band's bounds in cell units
+/// instead of recomputing its stencil row. The arithmetic is that of [`g2p_usl`], term for term:
+/// the results are bit for bit the same.
+///
+/// # Safety
+/// As [`g2p_usl`].
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn g2p_usl_linear(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    band: usize,
+    band_rows: usize,
+    inv_dx: f64,
+    dt: f64,
+    cfg: &SolverConfig,
+    mat: &Material,
+) -> BandOut {
+    let rl = g.row_len();
+    let nodes = nodes.get() as *const Node;
+    let alpha = cfg.flip;
+    let (pic, objective) = (1.0 - alpha, cfg.objective);
+    let remove = cfg.on_exit == ExitPolicy::Remove;
+    let k = Stiff::of(mat);
+    // band `band` holds the points whose stencil row `trunc((y - y0)/dx + 1)` is in
+    // [band * band_rows, (band + 1) * band_rows): for z >= 0, trunc(z) is in [a, b) (integers)
+    // iff z is, so the test needs no conversion
+    let zlo = (band * band_rows) as f64;
+    let zhi = ((band + 1) * band_rows) as f64;
+    let (x0, y0, x1, y1) = (g.x0, g.y0, g.x1(), g.y1());
+    let mut out = BandOut::ID;
+    let mut vmax = 0.0f64;
+    let mut moved = false;
+    let n = hi - lo;
+    // SAFETY: the points lo..hi exist and are written by this call only
+    let (xs, ys, vxs, vys, areas, st, ncr) = unsafe {
+        (
+            std::slice::from_raw_parts_mut(pv.x.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.y.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.vx.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.vy.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.area.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.stress.get().add(lo), n),
+            std::slice::from_raw_parts(pv.ncr.get().add(lo), n),
+        )
+    };
+    for p in 0..n {
+        let (bi, wx, _) = unsafe { Linear::eval((xs[p] - x0) * inv_dx) };
+        let (bj, wy, _) = unsafe { Linear::eval((ys[p] - y0) * inv_dx) };
+        let base = g.index(bi, bj);
+        // SAFETY: the stencil of a point in the domain is in storage; nodes are only read
+        let (n00, n10, n01, n11) = unsafe {
+            (
+                &*nodes.add(base),
+                &*nodes.add(base + 1),
+                &*nodes.add(base + rl),
+                &*nodes.add(base + rl + 1),
+            )
+        };
+        let (wx0, wx1, wy0, wy1) = (wx[0], wx[1], wy[0], wy[1]);
+        let (w00, w10, w01, w11) = (wx0 * wy0, wx1 * wy0, wx0 * wy1, wx1 * wy1);
+        // [ux, uy], [dux, duy]
+        let u = n00.p() * w00 + n10.p() * w10 + n01.p() * w01 + n11.p() * w11;
+        let du = n00.f() * w00 + n10.f() * w10 + n01.f() * w01 + n11.f() * w11;
+        // [dvx/dx, dvy/dx] and [dvx/dy, dvy/dy]
+        let gx = ((n10.p() - n00.p()) * wy0 + (n11.p() - n01.p()) * wy1) * inv_dx;
+        let gy = ((n01.p() - n00.p()) * wx0 + (n11.p() - n10.p()) * wx1) * inv_dx;
+        let l = [gx.0[0], gy.0[0], gx.0[1], gy.0[1]];
+        let v = (V2([vxs[p], vys[p]]) + du) * alpha + u * pic;
+        let (vx, vy) = (v.0[0], v.0[1]);
+        vxs[p] = vx;
+        vys[p] = vy;
+        let x = xs[p] + dt * u.0[0];
+        let y = ys[p] + dt * u.0[1];
+        xs[p] = x;
+        ys[p] = y;
+        let fast = if ncr[p] == 0 {
+            intact_update(mat, &k, &mut st[p], l, dt, objective)
+        } else {
+            None
+        };
+        let tr = match fast {
+            Some(tr) => Ok(tr),
+            // SAFETY: point lo + p is this call's
+            None => unsafe { point_update_at(mat, &k, pv, lo + p, l, dt, objective) },
+        };
+        match tr {
+            Ok(tr) => areas[p] *= 1.0 + tr,
+            Err(e) => out.fail(lo + p, Fault::Material(e)),
+        }
+        // as in `g2p_usl` and `check_moved`: one test of the stress and speed on the common path
+        // (a finite sum proves every term finite), then domain and band
+        let s = st[p];
+        let sp = vx * vx + vy * vy;
+        let finite = (sp + (s.xx + s.yy + s.xy)).is_finite();
+        if !finite {
+            if !stress_ok(&s) {
+                out.fail(lo + p, Fault::NonFinite("stress"));
+            }
+            if !sp.is_finite() {
+                out.fail(lo + p, Fault::NonFinite("velocity"));
+                continue;
+            }
+        }
+        vmax = vmax.max(sp);
+        if !(x >= x0 && x <= x1 && y >= y0 && y <= y1) {
+            if !(x.is_finite() && y.is_finite()) {
+                out.fail(lo + p, Fault::NonFinite("position"));
+            } else if remove {
+                out.n_out += 1;
+            } else {
+                out.fail(lo + p, Fault::Left);
+            }
+            continue;
+        }
+        let z = (y - y0) * inv_dx + 1.0;
+        if !(z >= zlo && z < zhi) {
+            moved = true;
+        }
+    }
+    out.vmax = vmax;
+    out.moved = moved;
     out
 }
 
