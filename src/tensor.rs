@@ -104,6 +104,22 @@ impl Sym2 {
         }
     }
 
+    /// As [`Sym2::rotated`] with `sin`, `cos` of twice the angle given: the mean stress is kept
+    /// and the deviatoric part `[(xx - yy)/2, xy]` turns by `2 theta`. The same rotation as
+    /// [`Sym2::rotated_sc`] to round-off, in 12 flops instead of 19 and with a shorter dependency
+    /// chain (the per-point objective rotation of the MPM's intact points).
+    #[inline(always)]
+    pub fn rotated_double_sc(&self, s2: f64, c2: f64) -> Self {
+        let p = 0.5 * (self.xx + self.yy);
+        let d = 0.5 * (self.xx - self.yy);
+        let dr = c2 * d - s2 * self.xy;
+        Sym2 {
+            xx: p + dr,
+            yy: p - dr,
+            xy: s2 * d + c2 * self.xy,
+        }
+    }
+
     /// Principal values and direction.
     pub fn principal(&self) -> Principal {
         let p = 0.5 * (self.xx + self.yy);

@@ -285,6 +285,16 @@ impl Stiff {
     }
 }
 
+/// The objective rotation `R sigma R^T` of an intact point's stress by the spin increment `dth`
+/// (rad), by the double angle ([`Sym2::rotated_double_sc`], [`crate::tensor::small_sin_cos`] of
+/// `2 dth`: trig-free for small increments). A cracked point's state turns with
+/// [`PointState::rotate`], the same rotation to round-off.
+#[inline(always)]
+fn rotate_intact(s: Sym2, dth: f64) -> Sym2 {
+    let (s2, c2) = crate::tensor::small_sin_cos(2.0 * dth);
+    s.rotated_double_sc(s2, c2)
+}
+
 /// The constitutive step of one point: rotate by the spin increment (if `objective`), then
 /// [`Material::update`] with the strain increment over `dt`. Only the live cracks are read and
 /// written; compactness `conc` and thickness `thick` are passed in (read by the viscous-plastic
@@ -311,8 +321,7 @@ fn point_update(
         // elastic check of an intact decohesive point inline, on the rotated stress
         let mut s = *stress;
         if objective && dth != 0.0 {
-            let (sn, cs) = crate::tensor::small_sin_cos(dth);
-            s = s.rotated_sc(sn, cs);
+            s = rotate_intact(s, dth);
         }
         match mat {
             Material::Elastic { .. } => {
@@ -465,6 +474,8 @@ pub struct Mpm {
     perm: Vec<u32>,
     scratch: Particles,
     keep: Vec<bool>,
+    /// Node rows `[dirty.0, dirty.1)` that may hold non-zero values; every other node is zero.
+    dirty: (usize, usize),
 }
 
 impl Mpm {
@@ -568,6 +579,7 @@ impl Mpm {
             perm: Vec::with_capacity(n),
             scratch: Particles::default(),
             keep: Vec::new(),
+            dirty: (0, rows),
         })
     }
 
@@ -766,6 +778,7 @@ impl Mpm {
             band_rows,
             bands,
             pool,
+            dirty,
             ..
         } = self;
         let (grid, forcing, cfg, mtol, band_rows) = (*grid, *forcing, *cfg, *mtol, *band_rows);
@@ -775,15 +788,37 @@ impl Mpm {
         let mats = &materials[..];
         let pv = PView::new(particles);
 
-        // clear the grid
+        // Clear the grid: only the rows the last step wrote (the others are zero). This step's
+        // points touch the rows from their first band's to their last band's stencil; the
+        // momentum solve runs over these only (a node without mass is left as it is, zero). The
+        // B-spline's ghost mirror writes along whole walls, so it keeps the whole grid.
+        let rl = grid.row_len();
+        let rows = grid.rows();
+        let (d0, d1) = *dirty;
+        let clear = &mut nodes[d0 * rl..d1 * rl];
         match pool {
             Some(pool) => pool.install(|| {
-                nodes
+                clear
                     .par_chunks_mut(4096)
                     .for_each(|c| c.fill(Node::default()))
             }),
-            None => nodes.fill(Node::default()),
+            None => clear.fill(Node::default()),
         }
+        let active = if cfg.shape == ShapeKind::Bspline2 {
+            (0, rows)
+        } else {
+            let first = (0..nb).find(|&b| bands[b] < bands[b + 1]).unwrap_or(0);
+            let last = (0..nb)
+                .rev()
+                .find(|&b| bands[b] < bands[b + 1])
+                .unwrap_or(0);
+            (
+                first * band_rows,
+                ((last + 1) * band_rows + S::N - 1).min(rows),
+            )
+        };
+        *dirty = active;
+        let solve_rows = active.0..active.1;
         let force_in_p2g = cfg.order != UpdateOrder::Usf;
         // 1. P2G, coloured: even bands, then odd bands
         let np = Ptr(nodes.as_mut_ptr());
@@ -841,7 +876,7 @@ impl Mpm {
         t_p2g = std::time::Instant::now();
         let mut out = match cfg.order {
             UpdateOrder::Usl => {
-                grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, pool);
                 mirror_nodes(nodes);
                 t_grid = std::time::Instant::now();
                 let np = Ptr(nodes.as_mut_ptr());
@@ -910,7 +945,7 @@ impl Mpm {
                 if p2g_out.err.is_some() {
                     return Err(self.fault(p2g_out));
                 }
-                grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, pool);
                 mirror_nodes(nodes);
                 let np = Ptr(nodes.as_mut_ptr());
                 Self::over_bands(pool, nb, 0, 1, |b| unsafe {
@@ -930,7 +965,7 @@ impl Mpm {
                 })
             }
             UpdateOrder::Musl => {
-                grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, pool);
                 mirror_nodes(nodes);
                 match pool {
                     Some(pool) => {
@@ -1112,10 +1147,12 @@ impl Mpm {
     }
 }
 
-/// Step 2 on every node: momentum solve with the external terms and boundary conditions.
+/// Step 2 on the nodes of `rows` (node rows: the others hold no mass): momentum solve with the
+/// external terms and boundary conditions.
 /// Leaves `v^{n+1}` in `px, py` and `v^{n+1} - v^n` in `fx, fy`.
 fn grid_solve(
     nodes: &mut [Node],
+    rows: std::ops::Range<usize>,
     grid: &Grid,
     forcing: &Forcing,
     mtol: f64,
@@ -1150,9 +1187,19 @@ fn grid_solve(
             }
         }
     };
+    let r0 = rows.start;
+    let nodes = &mut nodes[rows.start * rl..rows.end * rl];
     match pool {
-        Some(pool) => pool.install(|| nodes.par_chunks_mut(rl).enumerate().for_each(row)),
-        None => nodes.chunks_mut(rl).enumerate().for_each(row),
+        Some(pool) => pool.install(|| {
+            nodes
+                .par_chunks_mut(rl)
+                .enumerate()
+                .for_each(|(j, r)| row((r0 + j, r)))
+        }),
+        None => nodes
+            .chunks_mut(rl)
+            .enumerate()
+            .for_each(|(j, r)| row((r0 + j, r))),
     }
 }
 
@@ -1463,8 +1510,7 @@ fn intact_update(
     let (de, dth) = strain_and_spin(l, dt);
     let mut s = *stress;
     if objective && dth != 0.0 {
-        let (sn, cs) = crate::tensor::small_sin_cos(dth);
-        s = s.rotated_sc(sn, cs);
+        s = rotate_intact(s, dth);
     }
     match mat {
         Material::Elastic { .. } => {
