@@ -1161,15 +1161,23 @@ fn grid_solve(
 ) {
     let rl = grid.row_len();
     let contact = grid.has_contact();
+    let nx = grid.nx as i32;
     let row = |(j, r): (usize, &mut [Node])| {
+        let jj = j as i32 - 1;
+        // the row's fixity away from the left and right sides (`Grid::fixed` of 1 <= i < nx)
+        let inner = grid.fixed(1, jj);
         for (i, nd) in r.iter_mut().enumerate() {
             let m = nd.m;
             if m > 0.0 {
                 let im = 1.0 / m;
                 let v = [nd.px * im, nd.py * im];
                 let f = if m > mtol { [nd.fx, nd.fy] } else { [0.0, 0.0] };
-                let (ii, jj) = (i as i32 - 1, j as i32 - 1);
-                let fixed = grid.fixed(ii, jj);
+                let ii = i as i32 - 1;
+                let fixed = if ii >= 1 && ii < nx {
+                    inner
+                } else {
+                    grid.fixed(ii, jj)
+                };
                 let mut w = forcing.solve_node(m, nd.a, v, f, dt, fixed);
                 if contact {
                     // unilateral shore: re-solve with the offending normal component fixed
@@ -1467,8 +1475,9 @@ unsafe fn p2g_linear(
         let s = st[p];
         let v = area * th[p] * inv_dx;
         let (a, b, c) = (s.xx * v, s.yy * v, s.xy * v);
-        // as in `p2g`: a non-finite value is named at its point
-        if !(mvx + mvy + a + b + c).is_finite() && out.err.is_none() {
+        // as in `p2g`: a non-finite value is named at its point (`abs() <= MAX`: finite, one
+        // compare)
+        if !((mvx + mvy + a + b + c).abs() <= f64::MAX) && out.err.is_none() {
             let q = if !(mvx + mvy).is_finite() {
                 "velocity"
             } else {
@@ -1660,20 +1669,19 @@ unsafe fn g2p_usl_linear(
         } else {
             None
         };
-        let tr = match fast {
-            Some(tr) => Ok(tr),
+        match fast {
+            Some(tr) => areas[p] *= 1.0 + tr,
             // SAFETY: point lo + p is this call's
-            None => unsafe { point_update_at(mat, &k, pv, lo + p, l, dt, objective) },
-        };
-        match tr {
-            Ok(tr) => areas[p] *= 1.0 + tr,
-            Err(e) => out.fail(lo + p, Fault::Material(e)),
+            None => match unsafe { point_update_at(mat, &k, pv, lo + p, l, dt, objective) } {
+                Ok(tr) => areas[p] *= 1.0 + tr,
+                Err(e) => out.fail(lo + p, Fault::Material(e)),
+            },
         }
         // as in `g2p_usl` and `check_moved`: one test of the stress and speed on the common path
         // (a finite sum proves every term finite), then domain and band
         let s = st[p];
         let sp = vx * vx + vy * vy;
-        let finite = (sp + (s.xx + s.yy + s.xy)).is_finite();
+        let finite = (sp + (s.xx + s.yy + s.xy)).abs() <= f64::MAX;
         if !finite {
             if !stress_ok(&s) {
                 out.fail(lo + p, Fault::NonFinite("stress"));
@@ -1683,7 +1691,10 @@ unsafe fn g2p_usl_linear(
                 continue;
             }
         }
-        vmax = vmax.max(sp);
+        // `sp` is finite here: a plain compare is `max`
+        if sp > vmax {
+            vmax = sp;
+        }
         if !(x >= x0 && x <= x1 && y >= y0 && y <= y1) {
             if !(x.is_finite() && y.is_finite()) {
                 out.fail(lo + p, Fault::NonFinite("position"));
