@@ -1393,6 +1393,14 @@ impl std::ops::Sub for V2 {
     }
 }
 
+impl std::ops::Neg for V2 {
+    type Output = V2;
+    #[inline(always)]
+    fn neg(self) -> V2 {
+        V2([-self.0[0], -self.0[1]])
+    }
+}
+
 impl std::ops::Mul<f64> for V2 {
     type Output = V2;
     #[inline(always)]
@@ -1453,17 +1461,17 @@ unsafe fn p2g_linear(
             std::slice::from_raw_parts(pv.stress.get().add(lo), n),
         )
     };
-    /// One node of the stencil: `w` its weight, `(gx, gy)` its gradient weight (cell units).
+    /// One node of the stencil: `w` its weight, `df` the increment of its internal force (the
+    /// negated term `[a gx + c gy, c gx + b gy]`).
     #[inline(always)]
-    unsafe fn scatter(nd: *mut Node, w: f64, gx: f64, gy: f64, ma: V2, mv: V2, sx: V2, sy: V2) {
+    unsafe fn scatter(nd: *mut Node, w: f64, ma: V2, mv: V2, df: V2) {
         // SAFETY: (caller) the node is in storage and no other thread writes it
         let nd = unsafe { &mut *nd };
         let r = nd.ma() + ma * w;
         (nd.m, nd.a) = (r.0[0], r.0[1]);
         let r = nd.p() + mv * w;
         (nd.px, nd.py) = (r.0[0], r.0[1]);
-        // f -= [a gx + c gy, c gx + b gy]
-        let r = nd.f() - (sx * gx + sy * gy);
+        let r = nd.f() + df;
         (nd.fx, nd.fy) = (r.0[0], r.0[1]);
     }
     for p in 0..n {
@@ -1488,16 +1496,19 @@ unsafe fn p2g_linear(
         let (ma, mv, sx, sy) = (V2([m, area]), V2([mvx, mvy]), V2([a, c]), V2([c, b]));
         let (wx0, wx1, wy0, wy1) = (wx[0], wx[1], wy[0], wy[1]);
         let base = g.index(bi, bj);
-        // SAFETY: the stencil of a point in the domain is in storage; no other thread writes it.
-        // Node order and products as in `p2g` (rows jb, then columns ia; w = wx wy, gx = dwx wy,
-        // gy = wx dwy with dw = [-1, 1]).
+        // Node order and weights as in `p2g` (rows jb, then columns ia; w = wx wy). Its force terms
+        // `sx gx + sy gy` (gx = dwx wy, gy = wx dwy, dw = [-1, 1]) share their products: with
+        // `a_j = sx wy_j`, `c_i = sy wx_i`, node (i, j) takes `+-a_j +- c_i`. Sign flips and
+        // `x - y = x + (-y)` are exact, so these are the general path's values.
+        let (a0, a1, c0, c1) = (sx * wy0, sx * wy1, sy * wx0, sy * wx1);
         unsafe {
             let n00 = nodes.add(base);
             let n01 = nodes.add(base + rl);
-            scatter(n00, wx0 * wy0, -wy0, -wx0, ma, mv, sx, sy);
-            scatter(n00.add(1), wx1 * wy0, wy0, -wx1, ma, mv, sx, sy);
-            scatter(n01, wx0 * wy1, -wy1, wx0, ma, mv, sx, sy);
-            scatter(n01.add(1), wx1 * wy1, wy1, wx1, ma, mv, sx, sy);
+            // SAFETY: the stencil of a point in the domain is in storage; no other thread writes it
+            scatter(n00, wx0 * wy0, ma, mv, a0 + c0);
+            scatter(n00.add(1), wx1 * wy0, ma, mv, c1 - a0);
+            scatter(n01, wx0 * wy1, ma, mv, a1 - c0);
+            scatter(n01.add(1), wx1 * wy1, ma, mv, -(a1 + c1));
         }
     }
     out
