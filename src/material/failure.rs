@@ -332,7 +332,10 @@ pub fn max_over_directions_excluding(
 /// not negative, a second, tighter bound replaces `exp(g(c))` by its chord between `c = -1` and
 /// `c = 1` (exp(g) is convex, so the chord lies above it) and maximises the resulting concave
 /// quadratic in `c` exactly.
-#[inline]
+///
+/// The exp-free first test is inlined into the caller (the MPM's per-point elastic check of intact
+/// ice, where it nearly always decides); the rest is [`elastic_bound_exp`], out of line.
+#[inline(always)]
 pub fn elastic_bound(prm: &DecohesiveParams, s: Sym2, fn_soft: f64) -> f64 {
     let p = 0.5 * (s.xx + s.yy);
     let d = 0.5 * (s.xx - s.yy);
@@ -351,6 +354,20 @@ pub fn elastic_bound(prm: &DecohesiveParams, s: Sym2, fn_soft: f64) -> f64 {
             return r;
         }
     }
+    elastic_bound_exp(prm, fn_soft, a, p, q, kb1, inv_fc2)
+}
+
+/// The exp-based tests of [`elastic_bound`], from its intermediate values.
+#[inline(never)]
+fn elastic_bound_exp(
+    prm: &DecohesiveParams,
+    fn_soft: f64,
+    a: f64,
+    p: f64,
+    q: f64,
+    kb1: f64,
+    inv_fc2: f64,
+) -> f64 {
     let e1 = kb1.exp();
     let b1 = a + e1 - 1.0;
     if b1 < 0.0 {
