@@ -334,7 +334,7 @@ pub fn max_over_directions_excluding(
 /// quadratic in `c` exactly.
 ///
 /// The exp-free first test is inlined into the caller (the MPM's per-point elastic check of intact
-/// ice, where it nearly always decides); the rest is [`elastic_bound_exp`], out of line.
+/// ice, where it nearly always decides); the rest is `elastic_bound_exp`, out of line.
 #[inline(always)]
 pub fn elastic_bound(prm: &DecohesiveParams, s: Sym2, fn_soft: f64) -> f64 {
     let p = 0.5 * (s.xx + s.yy);

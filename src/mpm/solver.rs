@@ -27,6 +27,11 @@
 //! nodal sum is taken in the same order whatever the number of threads (bitwise identical results
 //! on 1 and N threads). G2P and the constitutive update run over bands in parallel (no writes to
 //! the grid). Hot loops allocate nothing.
+//!
+//! Fast paths: bilinear shape functions have their own P2G (`p2g_linear`) and, in a scene of one
+//! material, their own USL G2P (`g2p_usl_linear`), with the same sums in the same order as the
+//! general code (bit for bit). The grid is cleared and solved only over the node rows the points
+//! touch (all other nodes are zero).
 
 use super::forcing::Forcing;
 use super::grid::{Grid, Node};
