@@ -1375,6 +1375,13 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
     out
 }
 
+/// `x.is_finite()` as one compare (`|x| <= MAX` is false for infinities and NaN), which the fast
+/// paths' per-point tests compile to more cheaply than the bit test of `is_finite`.
+#[inline(always)]
+fn finite_f64(x: f64) -> bool {
+    x.abs() <= f64::MAX
+}
+
 /// Two `f64` lanes: a pair of adjacent node fields (`[m, a]`, `[px, py]`, `[fx, fy]`) or the
 /// matching pair of point values. The bilinear fast paths ([`p2g_linear`], [`g2p_usl_linear`])
 /// are written pairwise with it so that they compile to 2-wide vector arithmetic; lane by lane
@@ -1488,9 +1495,8 @@ unsafe fn p2g_linear(
         let s = st[p];
         let v = area * th[p] * inv_dx;
         let (a, b, c) = (s.xx * v, s.yy * v, s.xy * v);
-        // as in `p2g`: a non-finite value is named at its point (`abs() <= MAX`: finite, one
-        // compare)
-        if !((mvx + mvy + a + b + c).abs() <= f64::MAX) && out.err.is_none() {
+        // as in `p2g`: a non-finite value is named at its point
+        if !finite_f64(mvx + mvy + a + b + c) && out.err.is_none() {
             let q = if !(mvx + mvy).is_finite() {
                 "velocity"
             } else {
@@ -1697,7 +1703,7 @@ unsafe fn g2p_usl_linear(
         // (a finite sum proves every term finite), then domain and band
         let s = st[p];
         let sp = vx * vx + vy * vy;
-        let finite = (sp + (s.xx + s.yy + s.xy)).abs() <= f64::MAX;
+        let finite = finite_f64(sp + (s.xx + s.yy + s.xy));
         if !finite {
             if !stress_ok(&s) {
                 out.fail(lo + p, Fault::NonFinite("stress"));
