@@ -2176,6 +2176,71 @@ mod tests {
     }
 
     #[test]
+    fn bilinear_p2g_matches_the_general_p2g_bitwise() {
+        use crate::mpm::grid::{Boundary, Sides};
+        use crate::mpm::particles::NewPoint;
+        let grid = Grid {
+            x0: -1.0,
+            y0: 2.0,
+            dx: 0.5,
+            nx: 9,
+            ny: 7,
+            sides: Sides {
+                left: Boundary::Slip,
+                right: Boundary::Slip,
+                bottom: Boundary::Slip,
+                top: Boundary::Slip,
+            },
+        };
+        let mut p = Particles::default();
+        // pseudo-random points over the whole closed domain, edges and corners included
+        let mut r = 0x2545_f491_4f6c_dd1du64;
+        let mut u = || {
+            r ^= r << 13;
+            r ^= r >> 7;
+            r ^= r << 17;
+            (r >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for k in 0..400 {
+            let (fx, fy) = match k {
+                0 => (0.0, 0.0),
+                1 => (1.0, 1.0),
+                2 => (0.0, 1.0),
+                _ => (u(), u()),
+            };
+            p.push(NewPoint {
+                x: grid.x0 + fx * grid.nx as f64 * grid.dx,
+                y: grid.y0 + fy * grid.ny as f64 * grid.dx,
+                area: 0.01 + 0.05 * u(),
+                thick: 0.5 + u(),
+                compactness: 1.0,
+                density: 900.0,
+                mat: 0,
+            });
+            p.vx[k] = u() - 0.5;
+            p.vy[k] = u() - 0.5;
+            p.stress[k] = Sym2::new(1e3 * (u() - 0.5), 1e3 * (u() - 0.5), 1e3 * (u() - 0.5));
+        }
+        let n = p.len();
+        let inv_dx = 1.0 / grid.dx;
+        let pv = PView::new(&mut p);
+        let mut a = vec![Node::default(); grid.len()];
+        let mut b = vec![Node::default(); grid.len()];
+        // SAFETY: serial; every point lies in the domain
+        unsafe {
+            p2g::<Linear, true, true>(&grid, Ptr(a.as_mut_ptr()), pv, 0, n, inv_dx);
+            p2g_linear(&grid, Ptr(b.as_mut_ptr()), pv, 0, n, inv_dx);
+        }
+        let bits = |v: &[Node]| {
+            v.iter()
+                .flat_map(|d| [d.m, d.a, d.px, d.py, d.fx, d.fy].map(f64::to_bits))
+                .collect::<Vec<_>>()
+        };
+        assert!(a.iter().filter(|d| d.m > 0.0).count() > 50);
+        assert_eq!(bits(&a), bits(&b));
+    }
+
+    #[test]
     fn strain_increment_uses_tensor_shear() {
         let (de, th) = strain_and_spin([1.0, 2.0, 4.0, 3.0], 0.5);
         assert_eq!(de, Sym2::new(0.5, 1.5, 1.5));
