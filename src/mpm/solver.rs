@@ -27,6 +27,11 @@
 //! nodal sum is taken in the same order whatever the number of threads (bitwise identical results
 //! on 1 and N threads). G2P and the constitutive update run over bands in parallel (no writes to
 //! the grid). Hot loops allocate nothing.
+//!
+//! Fast paths: bilinear shape functions have their own P2G (`p2g_linear`) and, in a scene of one
+//! material, their own USL G2P (`g2p_usl_linear`), with the same sums in the same order as the
+//! general code (bit for bit). The grid is cleared and solved only over the node rows the points
+//! touch (all other nodes are zero).
 
 use super::forcing::Forcing;
 use super::grid::{Grid, Node};
@@ -289,6 +294,16 @@ impl Stiff {
     }
 }
 
+/// The objective rotation `R sigma R^T` of an intact point's stress by the spin increment `dth`
+/// (rad), by the double angle ([`Sym2::rotated_double_sc`], [`crate::tensor::small_sin_cos`] of
+/// `2 dth`: trig-free for small increments). A cracked point's state turns with
+/// [`PointState::rotate`], the same rotation to round-off.
+#[inline(always)]
+fn rotate_intact(s: Sym2, dth: f64) -> Sym2 {
+    let (s2, c2) = crate::tensor::small_sin_cos(2.0 * dth);
+    s.rotated_double_sc(s2, c2)
+}
+
 /// The constitutive step of one point: rotate by the spin increment (if `objective`), then
 /// [`Material::update`] with the strain increment over `dt`. Only the live cracks are read and
 /// written; compactness `conc` and thickness `thick` are passed in (read by the viscous-plastic
@@ -315,8 +330,7 @@ fn point_update(
         // elastic check of an intact decohesive point inline, on the rotated stress
         let mut s = *stress;
         if objective && dth != 0.0 {
-            let (sn, cs) = crate::tensor::small_sin_cos(dth);
-            s = s.rotated_sc(sn, cs);
+            s = rotate_intact(s, dth);
         }
         match mat {
             Material::Elastic { .. } => {
@@ -468,6 +482,8 @@ pub struct Mpm {
     perm: Vec<u32>,
     scratch: Particles,
     keep: Vec<bool>,
+    /// Node rows `[dirty.0, dirty.1)` that may hold non-zero values; every other node is zero.
+    dirty: (usize, usize),
 }
 
 impl Mpm {
@@ -578,6 +594,7 @@ impl Mpm {
             perm: Vec::with_capacity(n),
             scratch: Particles::default(),
             keep: Vec::new(),
+            dirty: (0, rows),
         })
     }
 
@@ -786,6 +803,7 @@ impl Mpm {
             band_rows,
             bands,
             pool,
+            dirty,
             ..
         } = self;
         let (grid, forcing, cfg, mtol, band_rows) = (*grid, *forcing, *cfg, *mtol, *band_rows);
@@ -795,15 +813,37 @@ impl Mpm {
         let mats = &materials[..];
         let pv = PView::new(particles);
 
-        // clear the grid
+        // Clear the grid: only the rows the last step wrote (the others are zero). This step's
+        // points touch the rows from their first band's to their last band's stencil; the
+        // momentum solve runs over these only (a node without mass is left as it is, zero). The
+        // B-spline's ghost mirror writes along whole walls, so it keeps the whole grid.
+        let rl = grid.row_len();
+        let rows = grid.rows();
+        let (d0, d1) = *dirty;
+        let clear = &mut nodes[d0 * rl..d1 * rl];
         match pool {
             Some(pool) => pool.install(|| {
-                nodes
+                clear
                     .par_chunks_mut(4096)
                     .for_each(|c| c.fill(Node::default()))
             }),
-            None => nodes.fill(Node::default()),
+            None => clear.fill(Node::default()),
         }
+        let active = if cfg.shape == ShapeKind::Bspline2 {
+            (0, rows)
+        } else {
+            let first = (0..nb).find(|&b| bands[b] < bands[b + 1]).unwrap_or(0);
+            let last = (0..nb)
+                .rev()
+                .find(|&b| bands[b] < bands[b + 1])
+                .unwrap_or(0);
+            (
+                first * band_rows,
+                ((last + 1) * band_rows + S::N - 1).min(rows),
+            )
+        };
+        *dirty = active;
+        let solve_rows = active.0..active.1;
         let force_in_p2g = cfg.order != UpdateOrder::Usf;
         // 1. P2G, coloured: even bands, then odd bands
         let np = Ptr(nodes.as_mut_ptr());
@@ -813,7 +853,9 @@ impl Mpm {
                 // SAFETY: bands of one colour touch disjoint node rows (band_rows >= stencil width - 1)
                 // and every point lies in the domain, so its stencil is in storage.
                 unsafe {
-                    if force_in_p2g {
+                    if force_in_p2g && S::LINEAR {
+                        p2g_linear(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
+                    } else if force_in_p2g {
                         p2g::<S, true, true>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
                     } else {
                         p2g::<S, true, false>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
@@ -859,11 +901,27 @@ impl Mpm {
         t_p2g = std::time::Instant::now();
         let mut out = match cfg.order {
             UpdateOrder::Usl => {
-                grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, pool);
                 mirror_nodes(nodes);
                 t_grid = std::time::Instant::now();
                 let np = Ptr(nodes.as_mut_ptr());
+                let fast = S::LINEAR && mats.len() == 1;
                 Self::over_bands(pool, nb, 0, 1, |b| unsafe {
+                    if fast {
+                        return g2p_usl_linear(
+                            &grid,
+                            np,
+                            pv,
+                            bands[b],
+                            bands[b + 1],
+                            b,
+                            band_rows,
+                            inv_dx,
+                            dt,
+                            &cfg,
+                            &mats[0],
+                        );
+                    }
                     g2p_usl::<S>(
                         &grid,
                         np,
@@ -912,7 +970,7 @@ impl Mpm {
                 if p2g_out.err.is_some() {
                     return Err(self.fault(p2g_out));
                 }
-                grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, pool);
                 mirror_nodes(nodes);
                 let np = Ptr(nodes.as_mut_ptr());
                 Self::over_bands(pool, nb, 0, 1, |b| unsafe {
@@ -932,7 +990,7 @@ impl Mpm {
                 })
             }
             UpdateOrder::Musl => {
-                grid_solve(nodes, &grid, &forcing, mtol, dt, pool);
+                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, pool);
                 mirror_nodes(nodes);
                 match pool {
                     Some(pool) => {
@@ -1114,10 +1172,12 @@ impl Mpm {
     }
 }
 
-/// Step 2 on every node: momentum solve with the external terms and boundary conditions.
+/// Step 2 on the nodes of `rows` (node rows: the others hold no mass): momentum solve with the
+/// external terms and boundary conditions.
 /// Leaves `v^{n+1}` in `px, py` and `v^{n+1} - v^n` in `fx, fy`.
 fn grid_solve(
     nodes: &mut [Node],
+    rows: std::ops::Range<usize>,
     grid: &Grid,
     forcing: &Forcing,
     mtol: f64,
@@ -1126,15 +1186,23 @@ fn grid_solve(
 ) {
     let rl = grid.row_len();
     let contact = grid.has_contact();
+    let nx = grid.nx as i32;
     let row = |(j, r): (usize, &mut [Node])| {
+        let jj = j as i32 - 1;
+        // the row's fixity away from the left and right sides (`Grid::fixed` of 1 <= i < nx)
+        let inner = grid.fixed(1, jj);
         for (i, nd) in r.iter_mut().enumerate() {
             let m = nd.m;
             if m > 0.0 {
                 let im = 1.0 / m;
                 let v = [nd.px * im, nd.py * im];
                 let f = if m > mtol { [nd.fx, nd.fy] } else { [0.0, 0.0] };
-                let (ii, jj) = (i as i32 - 1, j as i32 - 1);
-                let fixed = grid.fixed(ii, jj);
+                let ii = i as i32 - 1;
+                let fixed = if ii >= 1 && ii < nx {
+                    inner
+                } else {
+                    grid.fixed(ii, jj)
+                };
                 let mut w = forcing.solve_node(m, nd.a, v, f, dt, fixed);
                 if contact {
                     // unilateral shore: re-solve with the offending normal component fixed
@@ -1152,9 +1220,19 @@ fn grid_solve(
             }
         }
     };
+    let r0 = rows.start;
+    let nodes = &mut nodes[rows.start * rl..rows.end * rl];
     match pool {
-        Some(pool) => pool.install(|| nodes.par_chunks_mut(rl).enumerate().for_each(row)),
-        None => nodes.chunks_mut(rl).enumerate().for_each(row),
+        Some(pool) => pool.install(|| {
+            nodes
+                .par_chunks_mut(rl)
+                .enumerate()
+                .for_each(|(j, r)| row((r0 + j, r)))
+        }),
+        None => nodes
+            .chunks_mut(rl)
+            .enumerate()
+            .for_each(|(j, r)| row((r0 + j, r))),
     }
 }
 
@@ -1314,6 +1392,368 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
             }
         }
     }
+    out
+}
+
+/// `x.is_finite()` as one compare (`|x| <= MAX` is false for infinities and NaN), which the fast
+/// paths' per-point tests compile to more cheaply than the bit test of `is_finite`.
+#[inline(always)]
+fn finite_f64(x: f64) -> bool {
+    x.abs() <= f64::MAX
+}
+
+/// Two `f64` lanes: a pair of adjacent node fields (`[m, a]`, `[px, py]`, `[fx, fy]`) or the
+/// matching pair of point values. The bilinear fast paths ([`p2g_linear`], [`g2p_usl_linear`])
+/// are written pairwise with it so that they compile to 2-wide vector arithmetic; lane by lane
+/// the operations are those of the scalar code, so the results are bit for bit the same.
+#[derive(Copy, Clone)]
+struct V2([f64; 2]);
+
+impl std::ops::Add for V2 {
+    type Output = V2;
+    #[inline(always)]
+    fn add(self, o: V2) -> V2 {
+        V2([self.0[0] + o.0[0], self.0[1] + o.0[1]])
+    }
+}
+
+impl std::ops::Sub for V2 {
+    type Output = V2;
+    #[inline(always)]
+    fn sub(self, o: V2) -> V2 {
+        V2([self.0[0] - o.0[0], self.0[1] - o.0[1]])
+    }
+}
+
+impl std::ops::Neg for V2 {
+    type Output = V2;
+    #[inline(always)]
+    fn neg(self) -> V2 {
+        V2([-self.0[0], -self.0[1]])
+    }
+}
+
+impl std::ops::Mul<f64> for V2 {
+    type Output = V2;
+    #[inline(always)]
+    fn mul(self, k: f64) -> V2 {
+        V2([self.0[0] * k, self.0[1] * k])
+    }
+}
+
+impl Node {
+    #[inline(always)]
+    fn ma(&self) -> V2 {
+        V2([self.m, self.a])
+    }
+    #[inline(always)]
+    fn p(&self) -> V2 {
+        V2([self.px, self.py])
+    }
+    #[inline(always)]
+    fn f(&self) -> V2 {
+        V2([self.fx, self.fy])
+    }
+}
+
+/// P2G specialised to bilinear shape functions ([`Linear`]) with mass, momentum, area and internal
+/// force: the P2G of USL and MUSL, whose general form is [`p2g`]`::<Linear, true, true>`.
+///
+/// Why: P2G is about a third of a step on the common (bilinear) scenes. As in the C reference
+/// loop, the four nodal weights are formed once and the gradient weights are the signed 1D weights
+/// (`dN/dX = -+N(Y)`, no multiplication by the derivative), and each node is updated in the pairs
+/// `[m, a]`, `[px, py]`, `[fx, fy]` ([`V2`]). Every nodal sum takes the same terms in the same
+/// order as the general path: the results are bit for bit the same.
+///
+/// # Safety
+/// As [`p2g`].
+#[inline(never)]
+unsafe fn p2g_linear(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    inv_dx: f64,
+) -> BandOut {
+    let rl = g.row_len();
+    let nodes = nodes.get();
+    let mut out = BandOut::ID;
+    let n = hi - lo;
+    // SAFETY: the points lo..hi exist and are only read here
+    let (xs, ys, vxs, vys, ms, areas, th, st) = unsafe {
+        (
+            std::slice::from_raw_parts(pv.x.get().add(lo), n),
+            std::slice::from_raw_parts(pv.y.get().add(lo), n),
+            std::slice::from_raw_parts(pv.vx.get().add(lo), n),
+            std::slice::from_raw_parts(pv.vy.get().add(lo), n),
+            std::slice::from_raw_parts(pv.mass.get().add(lo), n),
+            std::slice::from_raw_parts(pv.area.get().add(lo), n),
+            std::slice::from_raw_parts(pv.thick.get().add(lo), n),
+            std::slice::from_raw_parts(pv.stress.get().add(lo), n),
+        )
+    };
+    /// One node of the stencil: `w` its weight, `df` the increment of its internal force (the
+    /// negated term `[a gx + c gy, c gx + b gy]`).
+    #[inline(always)]
+    unsafe fn scatter(nd: *mut Node, w: f64, ma: V2, mv: V2, df: V2) {
+        // SAFETY: (caller) the node is in storage and no other thread writes it
+        let nd = unsafe { &mut *nd };
+        let r = nd.ma() + ma * w;
+        (nd.m, nd.a) = (r.0[0], r.0[1]);
+        let r = nd.p() + mv * w;
+        (nd.px, nd.py) = (r.0[0], r.0[1]);
+        let r = nd.f() + df;
+        (nd.fx, nd.fy) = (r.0[0], r.0[1]);
+    }
+    for p in 0..n {
+        let (bi, wx, _) = unsafe { Linear::eval((xs[p] - g.x0) * inv_dx) };
+        let (bj, wy, _) = unsafe { Linear::eval((ys[p] - g.y0) * inv_dx) };
+        let m = ms[p];
+        let (mvx, mvy) = (m * vxs[p], m * vys[p]);
+        let area = areas[p];
+        let s = st[p];
+        let v = area * th[p] * inv_dx;
+        let (a, b, c) = (s.xx * v, s.yy * v, s.xy * v);
+        // as in `p2g`: a non-finite value is named at its point
+        if !finite_f64(mvx + mvy + a + b + c) && out.err.is_none() {
+            let q = if !(mvx + mvy).is_finite() {
+                "velocity"
+            } else {
+                "stress"
+            };
+            out.fail(lo + p, Fault::NonFinite(q));
+        }
+        let (ma, mv, sx, sy) = (V2([m, area]), V2([mvx, mvy]), V2([a, c]), V2([c, b]));
+        let (wx0, wx1, wy0, wy1) = (wx[0], wx[1], wy[0], wy[1]);
+        let base = g.index(bi, bj);
+        // Node order and weights as in `p2g` (rows jb, then columns ia; w = wx wy). Its force terms
+        // `sx gx + sy gy` (gx = dwx wy, gy = wx dwy, dw = [-1, 1]) share their products: with
+        // `a_j = sx wy_j`, `c_i = sy wx_i`, node (i, j) takes `+-a_j +- c_i`. Sign flips and
+        // `x - y = x + (-y)` are exact, so these are the general path's values.
+        let (a0, a1, c0, c1) = (sx * wy0, sx * wy1, sy * wx0, sy * wx1);
+        unsafe {
+            let n00 = nodes.add(base);
+            let n01 = nodes.add(base + rl);
+            // SAFETY: the stencil of a point in the domain is in storage; no other thread writes it
+            scatter(n00, wx0 * wy0, ma, mv, a0 + c0);
+            scatter(n00.add(1), wx1 * wy0, ma, mv, c1 - a0);
+            scatter(n01, wx0 * wy1, ma, mv, a1 - c0);
+            scatter(n01.add(1), wx1 * wy1, ma, mv, -(a1 + c1));
+        }
+    }
+    out
+}
+
+/// The constitutive step of an intact point (no cracks) of an elastic material, or of an intact
+/// decohesive point whose trial stress passes the elastic check: [`point_update`]'s inline branch,
+/// bit for bit, for the fast path [`g2p_usl_linear`]. Writes the stress and returns the trace of
+/// the strain increment; `None` (stress untouched): the point needs the full [`point_update`].
+#[inline(always)]
+fn intact_update(
+    mat: &Material,
+    k: &Stiff,
+    stress: &mut Sym2,
+    l: [f64; 4],
+    dt: f64,
+    objective: bool,
+) -> Option<f64> {
+    let (de, dth) = strain_and_spin(l, dt);
+    let mut s = *stress;
+    if objective && dth != 0.0 {
+        s = rotate_intact(s, dth);
+    }
+    match mat {
+        Material::Elastic { .. } => {
+            *stress = s + k.stress(de);
+            Some(de.trace())
+        }
+        Material::Decohesive { params, .. } => {
+            let trial = s + k.stress(de);
+            if trial.is_finite()
+                && crate::material::failure::elastic_bound(params, trial, 1.0)
+                    < crate::material::decohesive::TOL_F
+            {
+                *stress = trial;
+                Some(de.trace())
+            } else {
+                None
+            }
+        }
+        _ => None,
+    }
+}
+
+/// [`point_update`] of point `p` (storage index), out of line: the slow path of
+/// [`g2p_usl_linear`] (cracked points, the crack test, other materials), which thereby keeps only
+/// the streams of the common path live in its loop.
+///
+/// # Safety
+/// Point `p` exists and is written by this call only.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn point_update_at(
+    mat: &Material,
+    k: &Stiff,
+    pv: PView,
+    p: usize,
+    l: [f64; 4],
+    dt: f64,
+    objective: bool,
+) -> Result<f64, MaterialError> {
+    // SAFETY: (caller) point p exists and no other thread touches it
+    unsafe {
+        point_update(
+            mat,
+            k,
+            &mut *pv.stress.get().add(p),
+            &mut *pv.ncr.get().add(p),
+            &mut *pv.cracks.get().add(p),
+            &*pv.len.get().add(p),
+            &*pv.conc.get().add(p),
+            &*pv.thick.get().add(p),
+            l,
+            dt,
+            objective,
+        )
+    }
+}
+
+/// USL G2P fused with the constitutive update, specialised to bilinear shape functions
+/// ([`Linear`]) and a scene of one material; the general form is [`g2p_usl`].
+///
+/// Why: this pass is the larger half of a step. Here the four nodal weights are formed once, the
+/// interpolated velocity, FLIP increment and velocity gradient are taken pairwise over the nodes'
+/// `[px, py]` and `[fx, fy]` ([`V2`]: `[dvx/dx, dvy/dx]` and `[dvx/dy, dvy/dy]` as weighted
+/// differences, as in the C reference loop), the material's stiffness is taken once, intact points
+/// are updated inline ([`intact_update`]) and all others out of line ([`point_update_at`]), and
+/// the band test of a moved point compares its position with the band's bounds in cell units
+/// instead of recomputing its stencil row. The arithmetic is that of [`g2p_usl`], term for term:
+/// the results are bit for bit the same.
+///
+/// # Safety
+/// As [`g2p_usl`].
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn g2p_usl_linear(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    band: usize,
+    band_rows: usize,
+    inv_dx: f64,
+    dt: f64,
+    cfg: &SolverConfig,
+    mat: &Material,
+) -> BandOut {
+    let rl = g.row_len();
+    let nodes = nodes.get() as *const Node;
+    let alpha = cfg.flip;
+    let (pic, objective) = (1.0 - alpha, cfg.objective);
+    let remove = cfg.on_exit == ExitPolicy::Remove;
+    let k = Stiff::of(mat);
+    // band `band` holds the points whose stencil row `trunc((y - y0)/dx + 1)` is in
+    // [band * band_rows, (band + 1) * band_rows): for z >= 0, trunc(z) is in [a, b) (integers)
+    // iff z is, so the test needs no conversion
+    let zlo = (band * band_rows) as f64;
+    let zhi = ((band + 1) * band_rows) as f64;
+    let (x0, y0, x1, y1) = (g.x0, g.y0, g.x1(), g.y1());
+    let mut out = BandOut::ID;
+    let mut vmax = 0.0f64;
+    let mut moved = false;
+    let n = hi - lo;
+    // SAFETY: the points lo..hi exist and are written by this call only
+    let (xs, ys, vxs, vys, areas, st, ncr) = unsafe {
+        (
+            std::slice::from_raw_parts_mut(pv.x.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.y.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.vx.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.vy.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.area.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.stress.get().add(lo), n),
+            std::slice::from_raw_parts(pv.ncr.get().add(lo), n),
+        )
+    };
+    for p in 0..n {
+        let (bi, wx, _) = unsafe { Linear::eval((xs[p] - x0) * inv_dx) };
+        let (bj, wy, _) = unsafe { Linear::eval((ys[p] - y0) * inv_dx) };
+        let base = g.index(bi, bj);
+        // SAFETY: the stencil of a point in the domain is in storage; nodes are only read
+        let (n00, n10, n01, n11) = unsafe {
+            (
+                &*nodes.add(base),
+                &*nodes.add(base + 1),
+                &*nodes.add(base + rl),
+                &*nodes.add(base + rl + 1),
+            )
+        };
+        let (wx0, wx1, wy0, wy1) = (wx[0], wx[1], wy[0], wy[1]);
+        let (w00, w10, w01, w11) = (wx0 * wy0, wx1 * wy0, wx0 * wy1, wx1 * wy1);
+        // [ux, uy], [dux, duy]
+        let u = n00.p() * w00 + n10.p() * w10 + n01.p() * w01 + n11.p() * w11;
+        let du = n00.f() * w00 + n10.f() * w10 + n01.f() * w01 + n11.f() * w11;
+        // [dvx/dx, dvy/dx] and [dvx/dy, dvy/dy]
+        let gx = ((n10.p() - n00.p()) * wy0 + (n11.p() - n01.p()) * wy1) * inv_dx;
+        let gy = ((n01.p() - n00.p()) * wx0 + (n11.p() - n10.p()) * wx1) * inv_dx;
+        let l = [gx.0[0], gy.0[0], gx.0[1], gy.0[1]];
+        let v = (V2([vxs[p], vys[p]]) + du) * alpha + u * pic;
+        let (vx, vy) = (v.0[0], v.0[1]);
+        vxs[p] = vx;
+        vys[p] = vy;
+        let x = xs[p] + dt * u.0[0];
+        let y = ys[p] + dt * u.0[1];
+        xs[p] = x;
+        ys[p] = y;
+        let fast = if ncr[p] == 0 {
+            intact_update(mat, &k, &mut st[p], l, dt, objective)
+        } else {
+            None
+        };
+        match fast {
+            Some(tr) => areas[p] *= 1.0 + tr,
+            // SAFETY: point lo + p is this call's
+            None => match unsafe { point_update_at(mat, &k, pv, lo + p, l, dt, objective) } {
+                Ok(tr) => areas[p] *= 1.0 + tr,
+                Err(e) => out.fail(lo + p, Fault::Material(e)),
+            },
+        }
+        // as in `g2p_usl` and `check_moved`: one test of the stress and speed on the common path
+        // (a finite sum proves every term finite), then domain and band
+        let s = st[p];
+        let sp = vx * vx + vy * vy;
+        let finite = finite_f64(sp + (s.xx + s.yy + s.xy));
+        if !finite {
+            if !stress_ok(&s) {
+                out.fail(lo + p, Fault::NonFinite("stress"));
+            }
+            if !sp.is_finite() {
+                out.fail(lo + p, Fault::NonFinite("velocity"));
+                continue;
+            }
+        }
+        // `sp` is finite here: a plain compare is `max`
+        if sp > vmax {
+            vmax = sp;
+        }
+        if !(x >= x0 && x <= x1 && y >= y0 && y <= y1) {
+            if !(x.is_finite() && y.is_finite()) {
+                out.fail(lo + p, Fault::NonFinite("position"));
+            } else if remove {
+                out.n_out += 1;
+            } else {
+                out.fail(lo + p, Fault::Left);
+            }
+            continue;
+        }
+        let z = (y - y0) * inv_dx + 1.0;
+        if !(z >= zlo && z < zhi) {
+            moved = true;
+        }
+    }
+    out.vmax = vmax;
+    out.moved = moved;
     out
 }
 
@@ -1753,6 +2193,71 @@ mod tests {
             advance_state(&mat, &mut st2, [0.0, -w, w, 0.0], dt, 1.0, false).unwrap();
         }
         assert_eq!(st2.stress, Sym2::new(-1000.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn bilinear_p2g_matches_the_general_p2g_bitwise() {
+        use crate::mpm::grid::{Boundary, Sides};
+        use crate::mpm::particles::NewPoint;
+        let grid = Grid {
+            x0: -1.0,
+            y0: 2.0,
+            dx: 0.5,
+            nx: 9,
+            ny: 7,
+            sides: Sides {
+                left: Boundary::Slip,
+                right: Boundary::Slip,
+                bottom: Boundary::Slip,
+                top: Boundary::Slip,
+            },
+        };
+        let mut p = Particles::default();
+        // pseudo-random points over the whole closed domain, edges and corners included
+        let mut r = 0x2545_f491_4f6c_dd1du64;
+        let mut u = || {
+            r ^= r << 13;
+            r ^= r >> 7;
+            r ^= r << 17;
+            (r >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for k in 0..400 {
+            let (fx, fy) = match k {
+                0 => (0.0, 0.0),
+                1 => (1.0, 1.0),
+                2 => (0.0, 1.0),
+                _ => (u(), u()),
+            };
+            p.push(NewPoint {
+                x: grid.x0 + fx * grid.nx as f64 * grid.dx,
+                y: grid.y0 + fy * grid.ny as f64 * grid.dx,
+                area: 0.01 + 0.05 * u(),
+                thick: 0.5 + u(),
+                compactness: 1.0,
+                density: 900.0,
+                mat: 0,
+            });
+            p.vx[k] = u() - 0.5;
+            p.vy[k] = u() - 0.5;
+            p.stress[k] = Sym2::new(1e3 * (u() - 0.5), 1e3 * (u() - 0.5), 1e3 * (u() - 0.5));
+        }
+        let n = p.len();
+        let inv_dx = 1.0 / grid.dx;
+        let pv = PView::new(&mut p);
+        let mut a = vec![Node::default(); grid.len()];
+        let mut b = vec![Node::default(); grid.len()];
+        // SAFETY: serial; every point lies in the domain
+        unsafe {
+            p2g::<Linear, true, true>(&grid, Ptr(a.as_mut_ptr()), pv, 0, n, inv_dx);
+            p2g_linear(&grid, Ptr(b.as_mut_ptr()), pv, 0, n, inv_dx);
+        }
+        let bits = |v: &[Node]| {
+            v.iter()
+                .flat_map(|d| [d.m, d.a, d.px, d.py, d.fx, d.fy].map(f64::to_bits))
+                .collect::<Vec<_>>()
+        };
+        assert!(a.iter().filter(|d| d.m > 0.0).count() > 50);
+        assert_eq!(bits(&a), bits(&b));
     }
 
     #[test]
