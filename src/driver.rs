@@ -32,11 +32,11 @@
 //! counts as no improvement); when the Newton direction does not reduce the residual the elastic
 //! (chord) sub-block is tried instead. If that does not converge, or its solution makes a cohesive
 //! crack fully open, the iteration is repeated from the continuation start (the stress-controlled
-//! strain increments of the previous increment of the leg, [`continuation`]), and its solution is
+//! strain increments of the previous increment of the leg, `continuation`), and its solution is
 //! taken if it converges without that jump (the path stays on its branch; a crack that also opens
 //! fully from there keeps the elastic start's solution). If neither converges (the first increment
 //! of a leg has no continuation start), the increment's size is continued from `2^-6` of it to the
-//! whole ([`increment_homotopy`]; still one update). Tolerance
+//! whole (`increment_homotopy`; still one update). Tolerance
 //! `|sigma_S - target_S| <= 1e-9 Pa + 1e-10 |target|` per component; failing that after
 //! [`MAX_MIXED_ITER`] iterations is a typed [`DriverError::MixedControl`].
 
@@ -450,7 +450,7 @@ enum MixedFail {
 /// Finds the strain increments of the stress-controlled components `idx` so that one update from
 /// `st` reaches `target` on them; the other components of `de` are prescribed; `dt` (s) is the
 /// increment's time step. `prev`: the strain increment of the previous increment of the same leg
-/// (its stress-controlled components are the continuation start, see [`continuation`]).
+/// (its stress-controlled components are the continuation start, see `continuation`).
 #[allow(clippy::too_many_arguments)]
 fn solve_mixed(
     m: &Material,

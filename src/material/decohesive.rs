@@ -23,7 +23,7 @@
 //! 2. Point without cracks: if [`failure::elastic_bound`]`(sigma_tr) < TOL_F` the step is elastic
 //!    (no search). Otherwise `F = max_n F_n` ([`failure::max_over_directions`], `f_n = 1`); if
 //!    `F > TOL_F` a crack is created at the normal that maximises `F_n` where the elastic stress path
-//!    of the increment crosses `F = 0` (one or two Newton steps, [`initiation_angle`]; not at the
+//!    of the increment crosses `F = 0` (one or two Newton steps, `initiation_angle`; not at the
 //!    overshooting trial stress, which would make the orientation first-order in the increment).
 //! 3. Every crack is brought back to its admissible set ("sweeps", Gauss-Seidel over the cracks of the
 //!    point, each correction starting from the stress left by the previous one, repeated until no crack

@@ -331,7 +331,7 @@ impl ViscousPlastic {
         zeta * (1.0 + 1.0 / (self.e * self.e)) / self.evp_modulus
     }
 
-    /// The linear part of the EVP artificial elasticity as a plane-stress [`Elastic`]: P-wave
+    /// The linear part of the EVP artificial elasticity as a plane-stress [`super::Elastic`]: P-wave
     /// modulus `E/(1-nu^2) = M`, `nu = (1 - e^-2)/(1 + e^-2)` (used for the elastic-energy
     /// diagnostic; the CFL uses [`ViscousPlastic::wave_speed`]).
     pub fn linear_elastic(&self) -> super::Elastic {
