@@ -170,20 +170,21 @@ pub fn cases(reduced: bool) -> Vec<HardCase> {
     let end = format!("time.end={end2}");
     let times = format!("output.times=[{end2}]");
     let dissipative = "ice.0.material={preset=\"table3\", flow=\"dissipative\"}";
+    // 20 m/s on calc 2, the grid twice as wide: the ice spreads out by 25 km
+    let wind20: Vec<String> = vec![
+        cell2.into(),
+        end.clone(),
+        times.clone(),
+        "forcing.wind.velocity=[0.0, -20.0]".into(),
+        "grid.width=100000.0".into(),
+    ];
     vec![
         HardCase {
             name: "wind-20",
             what: "calc 2 with a 20 m/s wind (3.3 times the seed's), the dissipative flow rule \
                    (`flow = \"dissipative\"`) and a grid twice as wide (the ice spreads out by 25 km)",
             base: "calc2",
-            sets: vec![
-                cell2.into(),
-                end.clone(),
-                times.clone(),
-                "forcing.wind.velocity=[0.0, -20.0]".into(),
-                "grid.width=100000.0".into(),
-                dissipative.into(),
-            ],
+            sets: [wind20.clone(), vec![dissipative.into()]].concat(),
             expect: Expect::Stable,
         },
         HardCase {
@@ -191,13 +192,7 @@ pub fn cases(reduced: bool) -> Vec<HardCase> {
             what: "wind-20 with the seed's printed flow rule (model finding: cohesive leads open \
                    against compression beyond f'_c and create energy)",
             base: "calc2",
-            sets: vec![
-                cell2.into(),
-                end.clone(),
-                times.clone(),
-                "forcing.wind.velocity=[0.0, -20.0]".into(),
-                "grid.width=100000.0".into(),
-            ],
+            sets: wind20,
             expect: Expect::EnergyCreated,
         },
         HardCase {

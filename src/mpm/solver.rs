@@ -231,7 +231,39 @@ struct PView {
     gvy: Ptr<f64>,
 }
 
+/// The point streams P2G reads, as slices of the points `lo..lo + n`.
+struct P2gIn<'a> {
+    xs: &'a [f64],
+    ys: &'a [f64],
+    vxs: &'a [f64],
+    vys: &'a [f64],
+    ms: &'a [f64],
+    areas: &'a [f64],
+    th: &'a [f64],
+    st: &'a [Sym2],
+}
+
 impl PView {
+    /// The P2G input streams of the points `lo..lo + n`.
+    ///
+    /// # Safety
+    /// The points exist, and nothing writes these streams while the slices live.
+    #[inline(always)]
+    unsafe fn p2g_in<'a>(&self, lo: usize, n: usize) -> P2gIn<'a> {
+        unsafe {
+            P2gIn {
+                xs: std::slice::from_raw_parts(self.x.get().add(lo), n),
+                ys: std::slice::from_raw_parts(self.y.get().add(lo), n),
+                vxs: std::slice::from_raw_parts(self.vx.get().add(lo), n),
+                vys: std::slice::from_raw_parts(self.vy.get().add(lo), n),
+                ms: std::slice::from_raw_parts(self.mass.get().add(lo), n),
+                areas: std::slice::from_raw_parts(self.area.get().add(lo), n),
+                th: std::slice::from_raw_parts(self.thick.get().add(lo), n),
+                st: std::slice::from_raw_parts(self.stress.get().add(lo), n),
+            }
+        }
+    }
+
     fn new(p: &mut Particles) -> Self {
         PView {
             x: Ptr(p.x.as_mut_ptr()),
@@ -1334,18 +1366,16 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
     let mut out = BandOut::ID;
     let n = hi - lo;
     // SAFETY: the points lo..hi exist and are only read here
-    let (xs, ys, vxs, vys, ms, areas, th, st) = unsafe {
-        (
-            std::slice::from_raw_parts(pv.x.get().add(lo), n),
-            std::slice::from_raw_parts(pv.y.get().add(lo), n),
-            std::slice::from_raw_parts(pv.vx.get().add(lo), n),
-            std::slice::from_raw_parts(pv.vy.get().add(lo), n),
-            std::slice::from_raw_parts(pv.mass.get().add(lo), n),
-            std::slice::from_raw_parts(pv.area.get().add(lo), n),
-            std::slice::from_raw_parts(pv.thick.get().add(lo), n),
-            std::slice::from_raw_parts(pv.stress.get().add(lo), n),
-        )
-    };
+    let P2gIn {
+        xs,
+        ys,
+        vxs,
+        vys,
+        ms,
+        areas,
+        th,
+        st,
+    } = unsafe { pv.p2g_in(lo, n) };
     for p in 0..n {
         let (bi, wx, dwx) = unsafe { S::eval((xs[p] - g.x0) * inv_dx) };
         let (bj, wy, dwy) = unsafe { S::eval((ys[p] - g.y0) * inv_dx) };
@@ -1481,18 +1511,16 @@ unsafe fn p2g_linear(
     let mut out = BandOut::ID;
     let n = hi - lo;
     // SAFETY: the points lo..hi exist and are only read here
-    let (xs, ys, vxs, vys, ms, areas, th, st) = unsafe {
-        (
-            std::slice::from_raw_parts(pv.x.get().add(lo), n),
-            std::slice::from_raw_parts(pv.y.get().add(lo), n),
-            std::slice::from_raw_parts(pv.vx.get().add(lo), n),
-            std::slice::from_raw_parts(pv.vy.get().add(lo), n),
-            std::slice::from_raw_parts(pv.mass.get().add(lo), n),
-            std::slice::from_raw_parts(pv.area.get().add(lo), n),
-            std::slice::from_raw_parts(pv.thick.get().add(lo), n),
-            std::slice::from_raw_parts(pv.stress.get().add(lo), n),
-        )
-    };
+    let P2gIn {
+        xs,
+        ys,
+        vxs,
+        vys,
+        ms,
+        areas,
+        th,
+        st,
+    } = unsafe { pv.p2g_in(lo, n) };
     /// One node of the stencil: `w` its weight, `df` the increment of its internal force (the
     /// negated term `[a gx + c gy, c gx + b gy]`).
     #[inline(always)]
