@@ -281,16 +281,16 @@ pub fn point_f(material: &Material, st: &PointState) -> f64 {
         ex[i] = c.angle;
         f = f.max(failure::f_n(p, st.stress, c.angle, c.softening(p)));
     }
-    if live.len() < MAX_CRACKS {
-        if let Some((g, _)) = failure::max_over_directions_excluding(
+    if live.len() < MAX_CRACKS
+        && let Some((g, _)) = failure::max_over_directions_excluding(
             p,
             st.stress,
             1.0,
             &ex[..live.len()],
             decohesive::MIN_SEPARATION,
-        ) {
-            f = f.max(g);
-        }
+        )
+    {
+        f = f.max(g);
     }
     f
 }

@@ -390,7 +390,7 @@ pub fn write_envelope(
         "angle between crack normal and max principal direction (deg)",
     )
     .with(Series::line(
-        format!("{name}"),
+        name.to_string(),
         points
             .iter()
             .map(|p| (p.beta.to_degrees(), p.angle_to_max_principal_deg))

@@ -320,7 +320,7 @@ pub fn clip_polyline(points: &[(f64, f64)], b: (f64, f64, f64, f64)) -> Vec<Vec<
                 }
             }
         }
-        (t0 <= t1).then(|| {
+        (t0 <= t1).then_some({
             (
                 (p.0 + t0 * dx, p.1 + t0 * dy),
                 (p.0 + t1 * dx, p.1 + t1 * dy),
@@ -410,6 +410,9 @@ pub fn viridis(t: f64) -> RGBColor {
     )
 }
 
+/// A coloured segment of a [`MapPlot`]: ((x0, y0), (x1, y1), value).
+pub type Segment = ((f64, f64), (f64, f64), f64);
+
 /// A map of the ice: markers, segments or arrows over the (x, y) plane, in km, equal aspect.
 #[derive(Clone, Debug, Default)]
 pub struct MapPlot {
@@ -417,7 +420,7 @@ pub struct MapPlot {
     /// (x, y, value) markers coloured by value (m, m, value units).
     pub markers: Vec<(f64, f64, f64)>,
     /// Segments ((x0, y0), (x1, y1), value) coloured by value.
-    pub segments: Vec<((f64, f64), (f64, f64), f64)>,
+    pub segments: Vec<Segment>,
     /// Arrows (x, y, vx, vy); drawn with a common scale so the largest is `arrow_len` of the view.
     pub arrows: Vec<(f64, f64, f64, f64)>,
     /// Label of the colour bar (with units).

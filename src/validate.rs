@@ -148,9 +148,12 @@ fn scene_with(text: &str, name: &str, sets: &[String]) -> Result<Scene, Validate
     Ok(load_scene_text(text, Path::new(name), &all)?)
 }
 
+/// sigma_yy (Pa) of a point with its initial position (x, y) (m).
+type Syy = (f64, f64, f64);
+
 /// Runs a scene to its end; returns sigma_yy per point with the point's initial position, the step
 /// count and the final max speed.
-fn run_syy(scene: &Scene) -> Result<(Vec<(f64, f64, f64)>, u64, f64), ValidateError> {
+fn run_syy(scene: &Scene) -> Result<(Vec<Syy>, u64, f64), ValidateError> {
     // automatic threads: serial below 10,000 points; results are identical on any thread count
     let mut m = build(scene, None)?;
     while m.time < scene.end {
@@ -717,14 +720,13 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
         "\n## Calc 2 against resolution, and the viscous-plastic run's cost\n\n`mpm/schulkes-calc2.toml` (GIMP, Table 3, L = point size) for {} day(s) at each cell size, and `mpm/schulkes-vp.toml` (Hibler VP, EVP) at the finest, same CFL step. u_n, u_t: largest jumps over the points at the end, scaled by u_0 = 100 m; open water: sum of u_n x lead length over the ice area. Wall times are on the (shared) machine of the run; ratios between rows of one report are the meaningful figure. Table: `calc2_resolution.csv` (model 0 = decohesive, 1 = viscous-plastic, which has no jumps).\n",
         if opts.quick { 1 } else { 3 }
     );
-    let _ = writeln!(
-        md,
-        "| model | cell (m) | points | steps | failed | max u_n/u_0 | max abs u_t/u_0 | open water | max F | wall (s) | wall per step (ms) |\n|---|---|---|---|---|---|---|---|---|---|---|"
+    md.push_str(
+        "| model | cell (m) | points | steps | failed | max u_n/u_0 | max abs u_t/u_0 | open water | max F | wall (s) | wall per step (ms) |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in &rep.calc2 {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.2e} | {:.2} | {:.3} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.2e} | {:.2e} | {:.2} | {:.3} |",
             r.model,
             r.cell,
             r.particles,
@@ -744,7 +746,7 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
             } else {
                 "-".into()
             },
-            format!("{:.2e}", r.open_water),
+            r.open_water,
             r.max_f,
             r.wall,
             1e3 * r.wall / r.steps.max(1) as f64

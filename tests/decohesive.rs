@@ -65,10 +65,9 @@ fn check_admissible(p: &DecohesiveParams, st: &PointState) -> Result<(), String>
             1.0,
             &ex,
             decohesive::MIN_SEPARATION,
-        ) {
-            if f > F_TOL {
-                return Err(format!("new direction {} deg has F = {f}", a.to_degrees()));
-            }
+        ) && f > F_TOL
+        {
+            return Err(format!("new direction {} deg has F = {f}", a.to_degrees()));
         }
     }
     Ok(())

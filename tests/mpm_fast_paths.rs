@@ -42,12 +42,12 @@ fn check(file: &str, sets: &[&str], steps: usize) -> usize {
     for k in 0..p.len() {
         p.mat[k] = (k % 2) as u16;
     }
-    let m = scene.materials[0].clone();
+    let m = scene.materials[0];
     let rho = scene.densities[0];
     let mut general = Mpm::new(
         scene.grid,
         p,
-        vec![m.clone(), m],
+        vec![m, m],
         &[rho, rho],
         scene.forcing,
         fast.cfg,

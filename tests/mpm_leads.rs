@@ -72,7 +72,7 @@ fn leads_perpendicular_to_the_wind_close_before_the_elastic_profile_builds() {
         let dt = m.stable_dt().min(s.end - m.time);
         m.step(dt).unwrap();
         k += 1;
-        if k % 20 != 0 {
+        if !k.is_multiple_of(20) {
             continue;
         }
         let un = openings(&m);

@@ -3,6 +3,7 @@
 # (shared/anchors/mpm2d.c) built and run in the same session, at 3,200 / 204,800 / 819,200 / 3,276,800
 # particles, 1 and 2 threads, elastic and decohesive (intact ice). Each C run is followed at once by
 # the seaice runs of the same size, so both see the machine's drift alike. Medians of 3 timed blocks.
+# The table is regenerated; the analysis below it (from the first "## " heading) is kept.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 C_SRC=${C_SRC:-../shared/anchors/mpm2d.c}
@@ -40,6 +41,15 @@ for r in s:
     ratio_el = f"{v / el[(n, t)]:.2f}" if m == 'decohesive' else "-"
     print(f"| {n:,} | {t} | {m} | {v:.3e} | {c[n]:.3e} | {v / c[n]:.2f} | {ratio_el} | {b} | `seaice bench --particles {n} --threads {t} --model {m}` |")
 PY
+# keep the hand-written analysis (everything from the first "## " heading) of the previous file
+if [ -f validation/performance.md ]; then
+  awk 'f || /^## / {f = 1; print}' validation/performance.md > "$out.notes"
+  if [ -s "$out.notes" ]; then
+    echo >> validation/performance.md.tmp
+    cat "$out.notes" >> validation/performance.md.tmp
+  fi
+  rm -f "$out.notes"
+fi
 mv validation/performance.md.tmp validation/performance.md
 rm -f "$out"
 cat validation/performance.md

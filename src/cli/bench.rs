@@ -26,7 +26,7 @@ pub struct BenchArgs {
 
 pub fn main(a: BenchArgs) -> Result<()> {
     let b = ((a.particles as f64) / 8.0).sqrt().round() as usize;
-    if b < 2 || 8 * b * b != a.particles || b % 2 != 0 {
+    if b < 2 || 8 * b * b != a.particles || !b.is_multiple_of(2) {
         bail!(
             "--particles {}: must be 8 b^2 with b even (e.g. 3200, 51200, 204800, 819200, 3276800), as the C reference loop requires",
             a.particles
@@ -133,6 +133,19 @@ pub fn main(a: BenchArgs) -> Result<()> {
             println!("  block {k}: {w:.3} s -> {r:.4e} particle-steps/s");
         }
         println!("  particle_steps_per_s  {median:.4e} (median)");
+        let c = &mpm.counters;
+        let tot = c.sort_seconds + c.p2g_seconds + c.grid_seconds + c.g2p_seconds;
+        if tot > 0.0 {
+            println!(
+                "  phases (all steps)    sort {:.1} %, P2G {:.1} %, grid {:.1} %, G2P + update {:.1} %; {} sorts in {} steps",
+                100.0 * c.sort_seconds / tot,
+                100.0 * c.p2g_seconds / tot,
+                100.0 * c.grid_seconds / tot,
+                100.0 * c.g2p_seconds / tot,
+                c.sorts,
+                c.steps
+            );
+        }
         println!("  memory per particle   {bytes_per_particle} bytes");
         println!(
             "RESULT code=seaice model={} shape={} threads={threads} N={n} median={median:.4e} min={:.4e} max={:.4e}",

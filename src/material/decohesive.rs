@@ -87,11 +87,11 @@
 //! the crack opens against a compressive `tau_n` with little shear (possible only with
 //! `sigma_tt < -f'_c`, axial splitting beyond the uniaxial compressive strength): the model of the
 //! seed is not dissipative by construction there. (Proof of the rest: with `F_n = 0`,
-//! `(tau_t/a)^2 = 1 - exp(z)`, `z = kappa B_n`; if `<-sigma_tt> <= f'_c` then `kappa tau_n / tau_nf
-//! >= z`, and the rate is `>= dw (z e^z + 2 (1 - e^z)) >= 0` for `z <= 0`; for `tau_n >= 0` both terms
-//! are `>= 0`.) Opening against compression also raises the compression (`d tau_n = -D du_n / L`):
-//! in an MPM run where whole regions fail in strong compression (20 m/s wind, ice pushed into a
-//! corner) this creates energy without bound (validation/hard-cases/report.md).
+//! `(tau_t/a)^2 = 1 - exp(z)`, `z = kappa B_n`; if `<-sigma_tt> <= f'_c` then
+//! `kappa tau_n / tau_nf >= z`, and the rate is `>= dw (z e^z + 2 (1 - e^z)) >= 0` for `z <= 0`; for
+//! `tau_n >= 0` both terms are `>= 0`.) Opening against compression also raises the compression
+//! (`d tau_n = -D du_n / L`): in an MPM run where whole regions fail in strong compression (20 m/s
+//! wind, ice pushed into a corner) this creates energy without bound (validation/hard-cases/report.md).
 //!
 //! The material key `flow` chooses ([`Flow`]): `"printed"` (default, the seed's eq 9) or
 //! `"dissipative"`: the cohesive crack opens (kinematically, `u_n`) only until `tau_n = 0` is

@@ -310,12 +310,12 @@ pub fn max_over_directions_excluding(
         }
     };
     consider(0.0);
-    if pf.q > 0.0 {
-        if let Some(c) = pf.interior_max() {
-            let phi = 0.5 * c.clamp(-1.0, 1.0).acos();
-            consider(phi);
-            consider(-phi);
-        }
+    if pf.q > 0.0
+        && let Some(c) = pf.interior_max()
+    {
+        let phi = 0.5 * c.clamp(-1.0, 1.0).acos();
+        consider(phi);
+        consider(-phi);
     }
     consider(FRAC_PI_2);
     for &e in exclude {

@@ -299,16 +299,19 @@ impl Checkpoint {
         let bands = (0..nb)
             .map(|_| r.u64().map(|v| v as usize))
             .collect::<Res<Vec<_>>>()?;
-        let mut p = Particles::default();
-        p.x = r.f64s()?;
-        p.y = r.f64s()?;
-        p.vx = r.f64s()?;
-        p.vy = r.f64s()?;
-        p.mass = r.f64s()?;
-        p.area = r.f64s()?;
-        p.thick = r.f64s()?;
-        p.conc = r.f64s()?;
-        p.len = r.f64s()?;
+        // (fields read in the file's order: struct fields evaluate as written)
+        let mut p = Particles {
+            x: r.f64s()?,
+            y: r.f64s()?,
+            vx: r.f64s()?,
+            vy: r.f64s()?,
+            mass: r.f64s()?,
+            area: r.f64s()?,
+            thick: r.f64s()?,
+            conc: r.f64s()?,
+            len: r.f64s()?,
+            ..Default::default()
+        };
         let n = r.len(31 + MAX_CRACKS * 33)?;
         for a in [
             &p.y, &p.vx, &p.vy, &p.mass, &p.area, &p.thick, &p.conc, &p.len,

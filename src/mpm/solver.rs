@@ -721,7 +721,7 @@ impl Mpm {
             .all(|w| w[0] / per_band <= w[1] / per_band);
         if !band_sorted {
             self.perm.clear();
-            if self.counters.sorts % 64 == 0 {
+            if self.counters.sorts.is_multiple_of(64) {
                 self.perm.extend(0..n as u32);
                 let keys = &self.keys;
                 self.perm.sort_by_key(|&k| keys[k as usize]);
@@ -820,7 +820,7 @@ impl Mpm {
             self.sort();
         }
         let t1 = std::time::Instant::now();
-        let t_p2g;
+
         let mut t_grid = t1;
         let nb = self.bands.len() - 1;
         let Mpm {
@@ -930,7 +930,7 @@ impl Mpm {
                 );
             }
         };
-        t_p2g = std::time::Instant::now();
+        let t_p2g = std::time::Instant::now();
         let mut out = match cfg.order {
             UpdateOrder::Usl => {
                 grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, pool);
