@@ -118,7 +118,7 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
     };
     if !a.quiet {
         println!(
-            "{}: {} points, {} steps (dt {:.3}..{:.3} s, mean {:.3} s), {:.0} s simulated in {:.3} s wall ({:.3e} particle-steps/s on {} thread(s)); max |v| {:.3e} m/s; outputs in {}",
+            "{}: {} points, {} steps (dt {:.3}..{:.3} s, mean {:.3} s), {:.0} s simulated in {:.3} s wall ({:.3e} particle-steps/s; {} thread(s), {} of the steps in parallel); max |v| {:.3e} m/s; outputs in {}",
             s.scene,
             s.particles,
             s.steps,
@@ -129,6 +129,7 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
             s.wall_seconds,
             s.particle_steps_per_second,
             s.threads,
+            s.parallel_steps,
             s.max_speed,
             out_dir.display()
         );

@@ -43,7 +43,10 @@ pub struct Summary {
     pub scene: String,
     pub particles: usize,
     pub grid_cells: [usize; 2],
+    /// Threads of the run's pool (1: serial).
     pub threads: usize,
+    /// Steps that ran on the pool (with automatic threads, those long enough to gain from it).
+    pub parallel_steps: u64,
     pub shape: String,
     pub update: String,
     pub cfl: f64,
@@ -414,6 +417,7 @@ pub fn run_with(
         particles: mpm.particles.len(),
         grid_cells: [scene.grid.nx, scene.grid.ny],
         threads: mpm.threads(),
+        parallel_steps: mpm.parallel_steps(),
         shape: scene.solver.shape.name().into(),
         update: format!("{:?}", scene.solver.order).to_lowercase(),
         cfl: scene.solver.cfl,

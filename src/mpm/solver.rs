@@ -93,7 +93,8 @@ pub struct SolverConfig {
     pub mass_guard: f64,
     /// Rotate the state by the spin increment before the constitutive update.
     pub objective: bool,
-    /// 0 = automatic (all cores; serial below 10,000 points), 1 = serial, n = n threads.
+    /// 0 = automatic (all cores for the steps that gain from them: [`AUTO_PARALLEL_SECONDS`]),
+    /// 1 = serial, n = n threads.
     pub threads: usize,
     pub on_exit: ExitPolicy,
     /// GIMP only: points per cell per axis `Q` (particle half-width `dx / (2Q)`), one of
@@ -489,6 +490,17 @@ pub struct SolverState {
     pub bands: Vec<usize>,
 }
 
+/// Automatic threads: a serial step longer than this (s, wall) moves the run to the thread pool.
+/// On this project's 2-core machine the pool gains from about 0.25 ms of serial work per step
+/// (the parallel passes cost some 10-20 us each to start and join).
+pub const AUTO_PARALLEL_SECONDS: f64 = 2.5e-4;
+/// Automatic threads: with this many points or more, every step runs on the pool.
+pub const AUTO_PARALLEL_POINTS: usize = 10_000;
+/// Automatic threads: this many serial steps in a row above [`AUTO_PARALLEL_SECONDS`] switch.
+pub const AUTO_SLOW_STEPS: u32 = 3;
+/// Automatic threads, in parallel: one serial step in this many re-measures the serial cost.
+pub const AUTO_PROBE_EVERY: u32 = 200;
+
 /// An MPM model ready to step.
 pub struct Mpm {
     pub grid: Grid,
@@ -510,6 +522,16 @@ pub struct Mpm {
     mtol: f64,
     vmax: f64,
     pool: Option<rayon::ThreadPool>,
+    /// Automatic threads (`threads = 0`): whether the next step runs on the pool; the choice
+    /// follows the measured cost of a serial step (see [`Mpm::step`]) and never changes results.
+    parallel: bool,
+    auto_threads: bool,
+    /// Automatic mode, in parallel: steps left until the next serial step that re-measures the
+    /// serial cost.
+    probe_in: u32,
+    /// Automatic mode, serial: consecutive serial steps slower than [`AUTO_PARALLEL_SECONDS`].
+    slow_steps: u32,
+    parallel_steps: u64,
     keys: Vec<u32>,
     perm: Vec<u32>,
     scratch: Particles,
@@ -584,9 +606,10 @@ impl Mpm {
         let rows = grid.rows();
         let band_rows = rows.div_ceil(64).max(2);
         let nb = rows.div_ceil(band_rows);
+        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
         let pool = match cfg.threads {
             1 => None,
-            0 if n < 10_000 => None,
+            0 if cores < 2 => None,
             t => Some(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(t)
@@ -622,6 +645,11 @@ impl Mpm {
             mtol: cfg.mass_guard * mmin,
             vmax,
             pool,
+            parallel: cfg.threads != 1 && (cfg.threads != 0 || n >= AUTO_PARALLEL_POINTS),
+            auto_threads: cfg.threads == 0,
+            probe_in: AUTO_PROBE_EVERY,
+            slow_steps: 0,
+            parallel_steps: 0,
             keys: Vec::with_capacity(n),
             perm: Vec::with_capacity(n),
             scratch: Particles::default(),
@@ -630,7 +658,13 @@ impl Mpm {
         })
     }
 
-    /// Threads the model runs on.
+    /// Steps run on the thread pool (with `threads = 0`, those the automatic choice sent there).
+    pub fn parallel_steps(&self) -> u64 {
+        self.parallel_steps
+    }
+
+    /// Threads the model runs on (the pool's size; with `threads = 0`, the steps that are too
+    /// small to gain from it run serially: [`Mpm::parallel_steps`]).
     pub fn threads(&self) -> usize {
         self.pool
             .as_ref()
@@ -835,11 +869,12 @@ impl Mpm {
             band_rows,
             bands,
             pool,
+            parallel,
             dirty,
             ..
         } = self;
         let (grid, forcing, cfg, mtol, band_rows) = (*grid, *forcing, *cfg, *mtol, *band_rows);
-        let pool = pool.as_ref();
+        let pool = if *parallel { pool.as_ref() } else { None };
         let inv_dx = 1.0 / grid.dx;
         let bands = &bands[..];
         let mats = &materials[..];
@@ -1102,7 +1137,45 @@ impl Mpm {
         if out.moved {
             self.needs_sort = true;
         }
+        if self.parallel {
+            self.parallel_steps += 1;
+        }
+        self.choose_threads((t3 - t1).as_secs_f64(), n);
         Ok(())
+    }
+
+    /// Automatic threads: the next step runs serially or on the pool. A serial step that took more
+    /// than [`AUTO_PARALLEL_SECONDS`], [`AUTO_SLOW_STEPS`] times in a row, moves the run to the pool (which then re-measures with one
+    /// serial step every [`AUTO_PROBE_EVERY`]); from [`AUTO_PARALLEL_POINTS`] points on, always
+    /// the pool. The per-point cost differs by more than ten times between an elastic point and a
+    /// point whose cracks are being returned, and changes as leads form, so a point count alone
+    /// would choose wrongly (calc 2: 3200 points, 1.6x faster on 2 threads once the ice has
+    /// failed; calc 1: 800 points, 1.9x slower). Results do not depend on the choice.
+    fn choose_threads(&mut self, step_seconds: f64, n: usize) {
+        if !self.auto_threads || self.pool.is_none() {
+            return;
+        }
+        if n >= AUTO_PARALLEL_POINTS {
+            self.parallel = true;
+        } else if self.parallel {
+            self.probe_in = self.probe_in.saturating_sub(1);
+            if self.probe_in == 0 {
+                self.parallel = false; // one serial step to measure
+            }
+        } else {
+            // a run of slow serial steps, so that one slow step (a page fault, the machine busy
+            // elsewhere) does not switch
+            self.slow_steps = if step_seconds > AUTO_PARALLEL_SECONDS {
+                self.slow_steps + 1
+            } else {
+                0
+            };
+            if self.slow_steps >= AUTO_SLOW_STEPS {
+                self.parallel = true;
+                self.slow_steps = 0;
+                self.probe_in = AUTO_PROBE_EVERY;
+            }
+        }
     }
 
     /// The solver state beyond the particles (for checkpoints): what a resumed model needs to
@@ -2221,6 +2294,97 @@ mod tests {
             advance_state(&mat, &mut st2, [0.0, -w, w, 0.0], dt, 1.0, false).unwrap();
         }
         assert_eq!(st2.stress, Sym2::new(-1000.0, 0.0, 0.0));
+    }
+
+    /// A model of `mpm/leads-parallel.toml` (800 points with cracks) with `solver.threads = t`;
+    /// `pool`: give it a 2-thread pool whatever the machine has.
+    fn leads_model(t: usize, pool: bool) -> Mpm {
+        let text = include_str!("../../mpm/leads-parallel.toml");
+        let path = std::path::Path::new("mpm/leads-parallel.toml");
+        let s =
+            crate::scene::load_scene_text(text, path, &[format!("solver.threads={t}")]).unwrap();
+        let mut m = crate::mpm::run::build(&s, None).unwrap();
+        if pool {
+            m.pool = Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(2)
+                    .build()
+                    .unwrap(),
+            );
+        }
+        m
+    }
+
+    #[test]
+    fn automatic_threads_follow_the_cost_of_a_serial_step() {
+        let (slow, fast) = (4.0 * AUTO_PARALLEL_SECONDS, 0.25 * AUTO_PARALLEL_SECONDS);
+        let mut m = leads_model(0, true);
+        let n = m.particles.len();
+        assert!(n < AUTO_PARALLEL_POINTS);
+        assert!(!m.parallel, "a small model starts serial");
+        // single slow steps (noise) do not switch; a run of them does
+        for _ in 0..10 {
+            m.choose_threads(slow, n);
+            m.choose_threads(fast, n);
+        }
+        assert!(!m.parallel);
+        for k in 0..AUTO_SLOW_STEPS {
+            assert!(!m.parallel, "switched after {k} slow steps");
+            m.choose_threads(slow, n);
+        }
+        assert!(m.parallel);
+        // in parallel, one serial step in AUTO_PROBE_EVERY re-measures ...
+        for _ in 0..AUTO_PROBE_EVERY - 1 {
+            m.choose_threads(fast, n);
+            assert!(m.parallel);
+        }
+        m.choose_threads(fast, n);
+        assert!(!m.parallel, "no probe step");
+        // ... and a cheap serial step keeps the run serial
+        m.choose_threads(fast, n);
+        assert!(!m.parallel);
+        // many points: always the pool
+        m.choose_threads(0.0, AUTO_PARALLEL_POINTS);
+        assert!(m.parallel);
+        // explicit counts are not touched
+        let mut one = leads_model(1, false);
+        for _ in 0..2 * AUTO_SLOW_STEPS {
+            one.choose_threads(slow, n);
+        }
+        assert!(!one.parallel && one.pool.is_none());
+        let mut two = leads_model(2, false);
+        assert!(two.parallel);
+        for _ in 0..2 * AUTO_PROBE_EVERY {
+            two.choose_threads(fast, n);
+        }
+        assert!(two.parallel);
+    }
+
+    #[test]
+    fn switching_between_serial_and_parallel_steps_leaves_the_results_bitwise() {
+        let mut serial = leads_model(1, false);
+        let mut mixed = leads_model(0, true);
+        for k in 0..150 {
+            // runs of parallel and serial steps, as the automatic choice makes them
+            mixed.parallel = (k / 7) % 2 == 0;
+            let dt = serial.stable_dt();
+            assert_eq!(dt.to_bits(), mixed.stable_dt().to_bits(), "dt of step {k}");
+            serial.step(dt).unwrap();
+            mixed.step(dt).unwrap();
+        }
+        assert!(mixed.parallel_steps() > 0 && mixed.parallel_steps() < 150);
+        let (p, q) = (&serial.particles, &mixed.particles);
+        assert!(p.n_cracks.iter().any(|&c| c > 0), "no cracked points");
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&p.x), bits(&q.x));
+        assert_eq!(bits(&p.y), bits(&q.y));
+        assert_eq!(bits(&p.vx), bits(&q.vx));
+        assert_eq!(bits(&p.vy), bits(&q.vy));
+        assert_eq!(bits(&p.area), bits(&q.area));
+        for k in 0..p.len() {
+            assert_eq!(p.stress[k], q.stress[k], "stress of point {k}");
+            assert_eq!(p.cracks[k], q.cracks[k], "cracks of point {k}");
+        }
     }
 
     #[test]
