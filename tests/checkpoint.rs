@@ -242,6 +242,10 @@ fn sigkill_then_resume_matches_uninterrupted_run() {
     assert!(!out.join("particles_t0000043200s.csv").exists());
     let resumed = resume(&out);
     assert!(resumed == full, "resumed particle CSV differs");
+    assert!(
+        !out.join("checkpoint.bin").exists(),
+        "the completed run left its checkpoint"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
 

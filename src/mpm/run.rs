@@ -460,6 +460,10 @@ pub fn run_with(
     if opts.write {
         let js = serde_json::to_string_pretty(&summary).map_err(std::io::Error::other)?;
         write_atomic(&opts.out_dir.join("summary.json"), js.as_bytes())?;
+        // the run is complete: a checkpoint of it would only redo its tail
+        if ckpt_path.exists() {
+            std::fs::remove_file(&ckpt_path)?;
+        }
     }
     Ok((mpm, summary))
 }
