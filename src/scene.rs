@@ -140,6 +140,9 @@ pub struct WindSpec {
     /// Piecewise-constant wind: `[[t, vx, vy], ...]` (s, m/s, m/s), increasing `t`: from `t` on the
     /// wind is `(vx, vy)`; before the first entry it is `velocity`.
     pub schedule: Option<Vec<[f64; 3]>>,
+    /// Spin-up time (s): the wind speed rises linearly from 0 at t = 0 to its full value at
+    /// t = `ramp` (the stress, quadratic in the speed, as `(t/ramp)^2`). 0 (default): none.
+    pub ramp: Option<f64>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -229,6 +232,8 @@ pub struct Scene {
     /// Changes of the wind: from time `t` (s) on, the wind stress is the paired value (N/m2);
     /// before the first, `forcing.wind_stress`. Empty: constant wind (costs nothing).
     pub wind_schedule: Vec<(f64, [f64; 2])>,
+    /// Wind spin-up time (s), 0 = none: the wind speed is scaled by `min(1, t/ramp)`.
+    pub wind_ramp: f64,
 }
 
 /// Sets `key` (dotted path) in `root` to `raw` parsed as TOML (or a string).
@@ -521,6 +526,7 @@ impl Scene {
         // forcing
         let mut forcing = Forcing::NONE;
         let mut wind_schedule: Vec<(f64, [f64; 2])> = Vec::new();
+        let mut wind_ramp = 0.0;
         if let Some(w) = &s.forcing.wind {
             let v = [
                 finite(f, "forcing.wind.velocity[0]", w.velocity[0])?,
@@ -546,6 +552,9 @@ impl Scene {
                     w.reverse_at.unwrap_or(0.0),
                     "give either reverse_at or schedule, not both",
                 ));
+            }
+            if let Some(r) = w.ramp {
+                wind_ramp = non_negative(f, "forcing.wind.ramp", r)?;
             }
             if let Some(t) = w.reverse_at {
                 let t = positive(f, "forcing.wind.reverse_at", t)?;
@@ -942,6 +951,7 @@ impl Scene {
             output,
             regions,
             wind_schedule,
+            wind_ramp,
         })
     }
 

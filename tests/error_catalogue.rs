@@ -228,6 +228,11 @@ fn cases() -> Vec<Case> {
             &["forcing.wind.schedule[1]", "increasing"],
         ),
         c(
+            "negative wind spin-up time",
+            set(&["forcing.wind.ramp=-3600.0"]),
+            &["forcing.wind.ramp", "-3600", ">= 0"],
+        ),
+        c(
             "bad override syntax",
             set(&["grid.cell"]),
             &["--set", "KEY=VALUE"],

@@ -42,6 +42,47 @@ fn free_drift_reaches_the_analytic_terminal_velocity() {
     }
 }
 
+/// A wind spun up over `T` (`forcing.wind.ramp`, speed `~ t/T`, stress `t_a (t/T)^2`) drives the
+/// rigid block to `v(T) = t_a/(k T^2) [T^2 - 2T/a + 2/a^2 (1 - exp(-a T))]`, `a = k/(rho h)` (the
+/// solution of `rho h v' = t_a t^2/T^2 - k v`, v(0) = 0): 0.432 of the terminal velocity for
+/// `T = 2 rho h / k`, against 0.865 with the full wind from the start; after the ramp, the full wind.
+#[test]
+fn wind_spin_up_follows_the_analytic_drift() {
+    use seaice::mpm::run::{RunOptions, run};
+    let ta = Forcing::wind_stress(0.0012, 1.2, [0.0, -5.98], 0.0)[1];
+    let k = 0.00536 * 1026.0;
+    let a = k / (917.0 * 2.0);
+    let t_ramp = 2.0 / a;
+    let ramp = format!("forcing.wind.ramp={t_ramp:e}");
+    let opts = RunOptions {
+        out_dir: std::env::temp_dir(),
+        progress: false,
+        write: false,
+        threads: Some(1),
+    };
+    let end = format!("time.end={t_ramp:e}");
+    let (m, _) = run(&scene(DRIFT, &[&ramp, &end]), &opts).unwrap();
+    let exact = ta / (k * t_ramp * t_ramp)
+        * (t_ramp * t_ramp - 2.0 * t_ramp / a + 2.0 / (a * a) * (1.0 - (-a * t_ramp).exp()));
+    assert!((exact / (ta / k) - 0.432).abs() < 1e-3);
+    for p in 0..m.particles.len() {
+        // backward Euler on the nodes, midpoint wind: first order in dt / tau (~0.04 here)
+        let v = m.particles.vy[p];
+        assert!(
+            (v - exact).abs() < 0.02 * exact.abs(),
+            "v(T) = {v} vs {exact}"
+        );
+    }
+    // long after the ramp: the terminal velocity of the full wind
+    let end = format!("time.end={:e}", 30.0 * t_ramp);
+    let (m, _) = run(&scene(DRIFT, &[&ramp, &end]), &opts).unwrap();
+    assert_eq!(m.forcing.wind_stress, [0.0, ta]);
+    for p in 0..m.particles.len() {
+        let v = m.particles.vy[p];
+        assert!((v - ta / k).abs() < 1e-9 * (ta / k).abs(), "terminal {v}");
+    }
+}
+
 /// The nodes carry exactly the points' mass (partition of unity) and, with no external terms and no
 /// walls, the total momentum is conserved (sum_i f_i = 0 because sum_i gradN_i = 0).
 #[test]

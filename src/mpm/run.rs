@@ -212,13 +212,19 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError>
     run_with(scene, opts, &RunControl::default())
 }
 
-/// The wind stress (N/m2) of the scene at time `t` (s): the last schedule entry at or before `t`.
-fn wind_at(scene: &Scene, t: f64) -> [f64; 2] {
+/// The wind stress (N/m2) of the scene at time `t` (s): the last schedule entry at or before `t`,
+/// during the spin-up (`t < wind_ramp`) scaled by `(t / wind_ramp)^2` (the wind speed by
+/// `t / wind_ramp`).
+pub fn wind_at(scene: &Scene, t: f64) -> [f64; 2] {
     let mut w = scene.forcing.wind_stress;
     for &(ts, ws) in &scene.wind_schedule {
         if ts <= t {
             w = ws;
         }
+    }
+    if t < scene.wind_ramp {
+        let r = (t / scene.wind_ramp).max(0.0);
+        w = [w[0] * r * r, w[1] * r * r];
     }
     w
 }
@@ -309,6 +315,7 @@ pub fn run_with(
     if lead_u0.is_some() && !resumed {
         lead_rows.push(super::leads::lead_stats(&mpm.particles, mpm.time));
     }
+    let mut ramping = scene.wind_ramp > 0.0;
     while mpm.time < end {
         let mut target = if next < times.len() { times[next] } else { end };
         // land exactly on the next change of the wind
@@ -321,6 +328,16 @@ pub fn run_with(
         let lands = dt >= rem;
         if lands {
             dt = rem;
+        }
+        if ramping {
+            // spin-up: the wind of the step's midpoint; after it, the full (or scheduled) wind
+            ramping = mpm.time < scene.wind_ramp;
+            let t = if ramping {
+                mpm.time + 0.5 * dt
+            } else {
+                mpm.time
+            };
+            mpm.forcing.wind_stress = wind_at(scene, t);
         }
         let t0 = Instant::now();
         let res = mpm.step(dt);
