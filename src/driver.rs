@@ -119,6 +119,10 @@ pub struct PointPath {
 }
 
 const COMPONENTS: [&str; 3] = ["xx", "yy", "xy"];
+/// Largest strain component a leg may prescribe (-): the models are small-strain.
+pub const MAX_STRAIN: f64 = 1.0;
+/// Largest stress component a leg may prescribe (Pa).
+pub const MAX_STRESS: f64 = 1e10;
 
 impl PathSpec {
     /// Validates into a [`PointPath`]; `file` anchors relative material paths and names errors.
@@ -161,10 +165,30 @@ impl PathSpec {
             for (j, comp) in COMPONENTS.iter().enumerate() {
                 control[j] = match (get(&strain, j), get(&stress, j)) {
                     (Some(e), None) => {
-                        Control::Strain(finite(&fname, &key(&format!("strain.{comp}")), e)?)
+                        let k = key(&format!("strain.{comp}"));
+                        let e = finite(&fname, &k, e)?;
+                        if e.abs() > MAX_STRAIN {
+                            return Err(SpecError::value(
+                                &fname,
+                                &k,
+                                e,
+                                "|strain| <= 1 (the models are small-strain)",
+                            ));
+                        }
+                        Control::Strain(e)
                     }
                     (None, Some(s)) => {
-                        Control::Stress(finite(&fname, &key(&format!("stress.{comp}")), s)?)
+                        let k = key(&format!("stress.{comp}"));
+                        let s = finite(&fname, &k, s)?;
+                        if s.abs() > MAX_STRESS {
+                            return Err(SpecError::value(
+                                &fname,
+                                &k,
+                                s,
+                                "|stress| <= 1e10 Pa (sea-ice strengths are 1e2-1e6 Pa)",
+                            ));
+                        }
+                        Control::Stress(s)
                     }
                     (None, None) => Control::Stress(0.0),
                     (Some(e), Some(s)) => {
@@ -428,6 +452,11 @@ pub fn run(path: &PointPath) -> Result<Vec<Record>, DriverError> {
                 })?;
             }
             m.update(&mut st, de, dt, path.length).map_err(err)?;
+            if !(st.stress.is_finite() && de.is_finite()) {
+                return Err(err(MaterialError::NonFinite {
+                    what: "stress or strain increment",
+                }));
+            }
             strain += de;
             prev = Some(de);
             time = t0 + leg.duration * frac;

@@ -29,6 +29,14 @@ pub enum SpecError {
     },
 }
 
+/// A number printed in full (`1e308` as 309 digits) in exponent form; anything else as it is.
+fn short_number(v: String) -> String {
+    match v.parse::<f64>() {
+        Ok(x) if v.len() > 17 => format!("{x:e}"),
+        _ => v,
+    }
+}
+
 impl SpecError {
     pub fn value(
         file: &str,
@@ -39,7 +47,7 @@ impl SpecError {
         SpecError::Value {
             file: file.to_string(),
             key: key.to_string(),
-            value: value.to_string(),
+            value: short_number(value.to_string()),
             allowed: allowed.into(),
         }
     }

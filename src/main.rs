@@ -46,11 +46,11 @@ enum Cmd {
         /// Number of material points: 8 b^2 with b even (3200, 51200, 204800, 819200, 3276800).
         #[arg(long, default_value_t = 204_800)]
         particles: usize,
-        /// Steps per timed block (default max(10, 3e7 / N)).
-        #[arg(long)]
+        /// Steps per timed block (default max(10, 3e7 / N)), at least 1.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         steps: Option<u64>,
-        /// Threads (1 = serial).
-        #[arg(long, default_value_t = 1)]
+        /// Threads (1 = serial, 0 = automatic), at most 1024.
+        #[arg(long, default_value_t = 1, value_parser = parse_threads)]
         threads: usize,
         /// `elastic` or `decohesive` (intact ice: every point takes the elastic check).
         #[arg(long, default_value = "elastic")]
@@ -258,5 +258,13 @@ fn main() {
         }
         eprintln!("error: {msg}");
         std::process::exit(1);
+    }
+}
+
+/// `--threads`: 0 (automatic) to 1024, as the scene key `solver.threads`.
+pub fn parse_threads(v: &str) -> Result<usize, String> {
+    match v.parse::<usize>() {
+        Ok(t) if t <= 1024 => Ok(t),
+        _ => Err(format!("{v:?}: a thread count from 0 (automatic) to 1024")),
     }
 }

@@ -382,6 +382,15 @@ fn choose<T: Copy>(
     }
 }
 
+/// A whole count (f64) as an integer, or in exponent form when too large to read.
+fn count(n: f64) -> String {
+    if n < 1e12 {
+        format!("{n:.0}")
+    } else {
+        format!("{n:.3e}")
+    }
+}
+
 impl Scene {
     /// Validates a parsed scene.
     pub fn from_spec(s: &SceneSpec, file: &Path) -> Result<Scene, SpecError> {
@@ -394,6 +403,16 @@ impl Scene {
         let y0 = finite(f, "grid.y0", g.y0.unwrap_or(0.0))?;
         let width = positive(f, "grid.width", g.width)?;
         let height = positive(f, "grid.height", g.height)?;
+        if dx > width.min(height) {
+            return Err(SpecError::value(
+                f,
+                "grid.cell",
+                dx,
+                format!(
+                    "must not exceed the grid's width and height ({width:e} x {height:e} m): at least one cell each way"
+                ),
+            ));
+        }
         let nx = (width / dx - 1e-9).ceil().max(1.0);
         let ny = (height / dx - 1e-9).ceil().max(1.0);
         if nx * ny > 5.0e7 {
@@ -401,7 +420,11 @@ impl Scene {
                 f,
                 "grid.cell",
                 dx,
-                format!("gives {nx} x {ny} cells; at most 5e7 cells are allowed"),
+                format!(
+                    "gives {} x {} cells; at most 5e7 cells are allowed",
+                    count(nx),
+                    count(ny)
+                ),
             ));
         }
         let b = &g.boundary;
@@ -429,6 +452,7 @@ impl Scene {
             ny: ny as usize,
             sides,
         };
+        let grid_extent = (grid.x1() - grid.x0).max(grid.y1() - grid.y0);
 
         // time
         let end = positive(f, "time.end", s.time.end)?;
@@ -767,8 +791,22 @@ impl Scene {
                 &k("angular_velocity"),
                 ice.angular_velocity.unwrap_or(0.0),
             )?;
+            let extent = grid_extent;
             let len_override = match ice.length {
-                Some(v) => Some(positive(f, &k("length"), v)?),
+                Some(v) => {
+                    let v = positive(f, &k("length"), v)?;
+                    if v > extent {
+                        return Err(SpecError::value(
+                            f,
+                            &k("length"),
+                            v,
+                            format!(
+                                "must not exceed the grid's extent {extent:e} m (the regularisation length scales the jumps of a point: seed eq 7)"
+                            ),
+                        ));
+                    }
+                    Some(v)
+                }
                 None => None,
             };
             let sp = dx / side as f64;
@@ -783,6 +821,18 @@ impl Scene {
                 ));
             }
             let (hx, hy) = ((rx1 - rx0) / npx as f64, (ry1 - ry0) / npy as f64);
+            let mass = rho * thick * hx * hy;
+            if !(mass.is_finite() && mass > 0.0) {
+                return Err(SpecError::value(
+                    f,
+                    &k("density"),
+                    rho,
+                    format!(
+                        "with thickness {thick:e} m and point area {:e} m2 gives a point mass rho h A = {mass:e} kg: must be finite and > 0",
+                        hx * hy
+                    ),
+                ));
+            }
             let (cx, cy) = (0.5 * (rx0 + rx1), 0.5 * (ry0 + ry1));
             particles.reserve(npx * npy);
             // seeded cell row by cell row so the points start nearly sorted
@@ -827,6 +877,15 @@ impl Scene {
             }
             let theta = finite(f, &k("normal_deg"), ld.normal_deg)?.to_radians();
             let un = non_negative(f, &k("opening"), ld.opening.unwrap_or(0.0))?;
+            let extent = grid_extent;
+            if un > extent {
+                return Err(SpecError::value(
+                    f,
+                    &k("opening"),
+                    un,
+                    format!("must not exceed the grid's extent {extent:e} m"),
+                ));
+            }
             let ut = finite(f, &k("shear"), ld.shear.unwrap_or(0.0))?;
             let spacing = match ld.spacing {
                 Some(v) => Some(positive(f, &k("spacing"), v)?),
@@ -838,6 +897,26 @@ impl Scene {
                 None => dx,
             };
             let off = ld.offset.unwrap_or([0.5 * (lx0 + lx1), 0.5 * (ly0 + ly1)]);
+            // a point of one of the lines: finite, and near the grid (far away, the distance of a
+            // point to its nearest line loses its precision)
+            let (gx0, gx1, gy0, gy1) = (
+                grid.x0 - grid_extent,
+                grid.x1() + grid_extent,
+                grid.y0 - grid_extent,
+                grid.y1() + grid_extent,
+            );
+            if ld.offset.is_some()
+                && !(off[0] >= gx0 && off[0] <= gx1 && off[1] >= gy0 && off[1] <= gy1)
+            {
+                return Err(SpecError::value(
+                    f,
+                    &k("offset"),
+                    format!("{off:?}"),
+                    format!(
+                        "a point [x, y] (m) of a lead line, finite and within [{gx0:e}, {gx1:e}] x [{gy0:e}, {gy1:e}] m (the grid widened by its extent on each side)"
+                    ),
+                ));
+            }
             let n = crate::tensor::unit(theta);
             let mut count = 0usize;
             for p in 0..particles.len() {

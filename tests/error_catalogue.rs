@@ -208,6 +208,38 @@ fn cases() -> Vec<Case> {
             &["lead.0.region"],
         ),
         c(
+            "lead offset far from the grid",
+            set(&[
+                "lead=[{region=[0.0, 25000.0, 0.0, 50000.0], normal_deg=0.0, spacing=10000.0, offset=[1e20, 0.0]}]",
+            ]),
+            &["lead.0.offset", "1e20", "within"],
+        ),
+        c(
+            "lead opening beyond the grid",
+            set(&["lead=[{region=[0.0, 25000.0, 0.0, 50000.0], normal_deg=0.0, opening=1e308}]"]),
+            &["lead.0.opening", "1e308", "extent"],
+        ),
+        c(
+            "cell larger than the grid",
+            set(&["grid.cell=1e308"]),
+            &["grid.cell", "1e308", "width and height"],
+        ),
+        c(
+            "point mass overflows",
+            set(&["ice.0.thickness=1e308"]),
+            &["ice.0.density", "point mass", "inf"],
+        ),
+        c(
+            "regularisation length beyond the grid",
+            set(&["ice.0.length=1e308"]),
+            &["ice.0.length", "1e308", "extent"],
+        ),
+        c(
+            "s_m too large (kappa underflows)",
+            set(&["ice.0.material={ preset = \"table3\", s_m = 1e9 }"]),
+            &["ice.0.material.s_m", "1000000000", "<= 1000"],
+        ),
+        c(
             "bad points per cell",
             set(&["ice.0.points_per_cell=3"]),
             &["ice.0.points_per_cell", "3"],
@@ -284,6 +316,11 @@ fn cases() -> Vec<Case> {
             "path: negative length",
             path("length = 625.0", "length = -1.0"),
             &["length", "-1"],
+        ),
+        c(
+            "path: strain beyond small strain",
+            path("strain = { xx = 5e-4 }", "strain = { xx = 1e300 }"),
+            &["leg[1].strain.xx", "1e300", "small-strain"],
         ),
         c(
             "path: zero u_0",

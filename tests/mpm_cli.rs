@@ -80,6 +80,29 @@ fn run_writes_snapshots_vtk_figures_and_summary() {
 }
 
 #[test]
+fn thread_and_step_counts_out_of_range_are_usage_errors() {
+    for (args, must) in [
+        (&["run", "--threads", "5000"][..], "1024"),
+        (&["bench", "--threads", "2000"][..], "1024"),
+        (
+            &["bench", "--particles", "3200", "--steps", "0"][..],
+            "--steps",
+        ),
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_seaice"))
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(must) && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+#[test]
 fn bad_scene_exits_nonzero_with_a_named_error() {
     let out = tmp("bad");
     let o = Command::new(env!("CARGO_BIN_EXE_seaice"))

@@ -21,8 +21,8 @@ pub struct RunArgs {
     /// Output directory (default: out/<scene name>; with --resume, the resumed directory).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Threads (0 = automatic); overrides solver.threads.
-    #[arg(long)]
+    /// Threads (0 = automatic, at most 1024); overrides solver.threads.
+    #[arg(long, value_parser = crate::parse_threads)]
     pub threads: Option<usize>,
     /// No progress bar and no summary on stdout.
     #[arg(long)]

@@ -25,6 +25,11 @@ use crate::error::{SpecError, non_negative, positive, read_text};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// Largest shear-to-normal strength ratio `s_m` accepted: `kappa = -ln(1 - 1/s_m^2)` ~ `1/s_m^2`
+/// is then >= 1e-6, so that `F_n = (tau_t/(s_m tau_sf))^2 + exp(kappa B_n) - 1` changes by more
+/// than its tolerance (1e-10) across the failure surface (seed: s_m = 4).
+pub const MAX_SM: f64 = 1000.0;
+
 /// Parsed (not yet validated) material keys. Unknown keys are errors.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -280,12 +285,12 @@ impl MaterialSpec {
             p.fc = positive(file, &k("fc"), v)?;
         }
         if let Some(v) = self.s_m {
-            if !(v.is_finite() && v > 1.0) {
+            if !(v.is_finite() && v > 1.0 && v <= MAX_SM) {
                 return Err(SpecError::value(
                     file,
                     &k("s_m"),
                     v,
-                    "must be finite and > 1 (s_m^2 (1 - exp(-kappa)) = 1 has no kappa > 0 otherwise)",
+                    "must be finite, > 1 (s_m^2 (1 - exp(-kappa)) = 1 has no kappa > 0 otherwise) and <= 1000 (kappa >= 1e-6: beyond, F_n at failure changes by less than its tolerance and the ice would not fail)",
                 ));
             }
             p.s_m = v;

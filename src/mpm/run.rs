@@ -95,7 +95,7 @@ pub enum RunError {
         last_good: Option<String>,
     },
     #[error(
-        "interrupted at step {step} (t = {time} s){}",
+        "interrupted at step {step} (t = {time:e} s){}",
         match .checkpoint { Some(p) => format!("; checkpoint written to {p}: continue with `seaice run --resume {}`", Path::new(p).parent().map(|d| d.display().to_string()).unwrap_or_default()), None => String::new() }
     )]
     Interrupted {
