@@ -80,6 +80,55 @@ fn run_writes_snapshots_vtk_figures_and_summary() {
 }
 
 #[test]
+fn a_fresh_run_replaces_an_earlier_runs_outputs_and_keeps_other_files() {
+    let out = tmp("rerun");
+    let run = |times: &str| {
+        let st = Command::new(env!("CARGO_BIN_EXE_seaice"))
+            .args([
+                "run",
+                "mpm/schulkes-calc1.toml",
+                "--quiet",
+                "--set",
+                "grid.cell=5000",
+                "--set",
+                "time.end=86400",
+                "--set",
+                times,
+                "--out",
+            ])
+            .arg(&out)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .status()
+            .unwrap();
+        assert!(st.success());
+    };
+    run("output.times=[0.0, 86400.0]");
+    assert!(out.join("particles_t0000000000s.csv").exists());
+    assert!(out.join("particles_t0000086400s.vtk").exists());
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    std::fs::write(out.join("particles_of_mine.csv"), "mine").unwrap();
+    run("output.times=[43200.0]");
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert!(
+        names.iter().any(|n| n == "particles_t0000043200s.csv"),
+        "{names:?}"
+    );
+    assert!(
+        !names
+            .iter()
+            .any(|n| n.contains("t0000000000s") || n.contains("t0000086400s")),
+        "stale snapshots left: {names:?}"
+    );
+    assert!(names.iter().any(|n| n == "notes.txt"));
+    assert!(names.iter().any(|n| n == "particles_of_mine.csv"));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
 fn thread_and_step_counts_out_of_range_are_usage_errors() {
     for (args, must) in [
         (&["run", "--threads", "5000"][..], "1024"),

@@ -229,6 +229,53 @@ pub fn wind_at(scene: &Scene, t: f64) -> [f64; 2] {
     w
 }
 
+/// Whether `name` is one of the files a run writes: `summary.json`, `leads.csv`, `leads.svg`,
+/// `checkpoint.bin`, or a snapshot `PREFIX_t<digits>...` (`.csv`, `.vtk`, `.svg`) of the prefixes
+/// `particles`, `particles_last_good`, `syy`, `velocity`, `un`, `ut`, `leads`.
+fn is_run_output(name: &str) -> bool {
+    if matches!(
+        name,
+        "summary.json" | "leads.csv" | "leads.svg" | checkpoint::FILE_NAME
+    ) {
+        return true;
+    }
+    let snapshot_ext = [".csv", ".vtk", ".svg"].iter().any(|e| name.ends_with(e));
+    snapshot_ext
+        && [
+            "particles_last_good_t",
+            "particles_t",
+            "syy_t",
+            "velocity_t",
+            "un_t",
+            "ut_t",
+            "leads_t",
+        ]
+        .iter()
+        .any(|p| {
+            name.strip_prefix(p)
+                .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit()))
+        })
+}
+
+/// A fresh run into a directory that holds an earlier run's outputs removes them first (only
+/// the file names a run writes, [`is_run_output`]), so that no stale snapshot sits beside the new
+/// ones; other files are left alone.
+fn remove_earlier_outputs(dir: &Path) -> Result<(), RunError> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        if let Some(n) = name.to_str()
+            && is_run_output(n)
+            && e.file_type().is_ok_and(|t| t.is_file())
+        {
+            std::fs::remove_file(e.path())?;
+        }
+    }
+    Ok(())
+}
+
 /// Runs `scene` to its end time with checkpoint files, resuming or interruption (`ctl`).
 pub fn run_with(
     scene: &Scene,
@@ -248,6 +295,9 @@ pub fn run_with(
     let mut snaps = Vec::new();
     let mut lead_rows = Vec::new();
     let resumed = ctl.resume.is_some();
+    if opts.write && !resumed {
+        remove_earlier_outputs(&opts.out_dir)?;
+    }
     if let Some(ck) = &ctl.resume {
         ck.restore_into(&mut mpm).map_err(|error| RunError::Mpm {
             error,
