@@ -268,8 +268,16 @@ pub fn apply_override(
                     t.insert(part.to_string(), value);
                     return Ok(());
                 }
-                t.entry(part.to_string())
-                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                // a missing key followed by an index is an array (`--set lead.0={...}` on a
+                // scene without leads creates the first)
+                let next_is_index = parts[k + 1].parse::<usize>().is_ok();
+                t.entry(part.to_string()).or_insert_with(|| {
+                    if next_is_index {
+                        toml::Value::Array(Vec::new())
+                    } else {
+                        toml::Value::Table(toml::Table::new())
+                    }
+                })
             }
             toml::Value::Array(a) => {
                 let i: usize = part.parse().map_err(|_| {
@@ -1082,5 +1090,17 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("ice.5"), "{e}");
+        // an index on a missing key starts the array: the first pre-existing lead of a scene
+        // without any
+        let s = load_scene_text(
+            DEFAULT_SCENE,
+            Path::new("x.toml"),
+            &[
+                "grid.cell=5000".into(),
+                "lead.0={region=[0.0, 25000.0, 0.0, 50000.0], normal_deg=0.0}".into(),
+            ],
+        )
+        .unwrap();
+        assert!(s.particles.n_cracks.iter().all(|&c| c == 1));
     }
 }

@@ -240,6 +240,16 @@ fn cases() -> Vec<Case> {
             &["ice.0.material.s_m", "1000000000", "<= 1000"],
         ),
         c(
+            "astronomical step count (density 1e-300)",
+            set(&["ice.0.density=1e-300"]),
+            &["steps", "time.end", "density"],
+        ),
+        c(
+            "astronomical step count (dt_max)",
+            set(&["time.dt_max=1e-9"]),
+            &["steps", "time.dt_max"],
+        ),
+        c(
             "bad points per cell",
             set(&["ice.0.points_per_cell=3"]),
             &["ice.0.points_per_cell", "3"],

@@ -229,6 +229,9 @@ pub fn wind_at(scene: &Scene, t: f64) -> [f64; 2] {
     w
 }
 
+/// Most steps a run may take (estimated at its start from the CFL step).
+pub const MAX_RUN_STEPS: f64 = 1e9;
+
 /// Whether `name` is one of the files a run writes: `summary.json`, `leads.csv`, `leads.svg`,
 /// `checkpoint.bin`, or a snapshot `PREFIX_t<digits>...` (`.csv`, `.vtk`, `.svg`) of the prefixes
 /// `particles`, `particles_last_good`, `syy`, `velocity`, `un`, `ut`, `leads`.
@@ -308,6 +311,19 @@ pub fn run_with(
         lead_rows = ck.run.lead_rows.clone();
     }
     mpm.forcing.wind_stress = wind_at(scene, mpm.time);
+    // a run of an astronomical number of steps is an input error (a density of 1e-300 kg/m3, a
+    // modulus of 1e308 Pa, dt_max = 1e-9 s), not a long run
+    let dt0 = mpm.stable_dt();
+    let est = (scene.end - mpm.time) / dt0;
+    if !(est <= MAX_RUN_STEPS) {
+        return Err(RunError::Mpm {
+            error: MpmError::Setup(format!(
+                "the run would take about {est:.3e} steps of {dt0:.3e} s to time.end = {:e} s (the CFL step cfl dx / (c + |v|max) with grid.cell = {:e} m, the materials' wave speed c = {:.3e} m/s from their stiffness and density, and time.dt_max): at most {MAX_RUN_STEPS:e} steps; check time.end, grid.cell, time.dt_max, and the ice's density and elastic moduli",
+                scene.end, scene.grid.dx, mpm.cfl_speed
+            )),
+            last_good: None,
+        });
+    }
     let ckpt_path = opts.out_dir.join(checkpoint::FILE_NAME);
     let source = ctl.source.clone().unwrap_or_default();
     let write_ckpt = |mpm: &Mpm,
