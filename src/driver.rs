@@ -259,7 +259,7 @@ pub enum DriverError {
         source: MaterialError,
     },
     #[error(
-        "leg {leg}, increment {step}: the stress-controlled components did not reach their targets in {iterations} iterations (largest residual {residual:e} Pa)"
+        "leg {leg}, increment {step}: the stress-controlled components did not reach their targets in {iterations} iterations (largest residual {residual:e} Pa); a stress target beyond what the material can carry (its strength, or the failed point's residual strength) cannot be reached: prescribe strain there instead"
     )]
     MixedControl {
         leg: usize,

@@ -67,6 +67,23 @@ impl SpecError {
     }
 }
 
+/// serde's "expected struct GridSpec" names an internal type: "expected a table".
+fn no_type_names(msg: &str) -> String {
+    let mut out = String::with_capacity(msg.len());
+    let mut rest = msg;
+    while let Some(i) = rest.find("expected struct ") {
+        out.push_str(&rest[..i]);
+        let after = &rest[i + "expected struct ".len()..];
+        let end = after
+            .find(|c: char| !c.is_ascii_alphanumeric() && c != '_')
+            .unwrap_or(after.len());
+        out.push_str("expected a table");
+        rest = &after[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
 /// toml's multi-line message as one line: `line L, column C: MESSAGE (at `TEXT`)` for a syntax
 /// error (the source snippet and caret dropped, the offending line's text kept), `key `K`: MESSAGE`
 /// for a type or unknown-key error (toml appends "in `K`" on a line of its own).
@@ -104,7 +121,7 @@ pub fn one_line(msg: &str) -> String {
         out.push_str(&format!("key `{k}`: "));
     }
     out.push_str(&parts.join("; "));
-    let mut out = out.trim_end_matches([':', ';', ' ']).to_string();
+    let mut out = no_type_names(out.trim_end_matches([':', ';', ' ']));
     if let Some(t) = text {
         out.push_str(&format!(" (at `{t}`)"));
     }
