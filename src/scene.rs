@@ -205,6 +205,10 @@ pub struct OutputSpec {
 pub struct OutputConfig {
     /// Snapshot times (s), increasing, in (0, end] (0 writes the initial state).
     pub times: Vec<f64>,
+    /// Fractional digits of the snapshot names (`t0000043200s` with 0, `t0000043200.2s` with 1),
+    /// chosen once per run from `times`: 0 when every time is a whole number of seconds, else the
+    /// fewest (at most [`MAX_TAG_DECIMALS`]) that write every time exactly.
+    pub tag_decimals: usize,
     pub csv: bool,
     pub vtk: bool,
     pub figures: bool,
@@ -234,6 +238,54 @@ pub struct Scene {
     pub wind_schedule: Vec<(f64, [f64; 2])>,
     /// Wind spin-up time (s), 0 = none: the wind speed is scaled by `min(1, t/ramp)`.
     pub wind_ramp: f64,
+}
+
+/// Most fractional digits (1 ns) of a snapshot name.
+pub const MAX_TAG_DECIMALS: usize = 9;
+
+/// The name tag of a snapshot at time `t` (s) with `decimals` fractional digits: ten integer
+/// digits, zero-padded (`t0000043200s`, `t0000000000.001s`).
+pub fn snapshot_tag(t: f64, decimals: usize) -> String {
+    if decimals == 0 {
+        format!("t{t:010.0}s")
+    } else {
+        format!("t{t:0w$.decimals$}s", w = 11 + decimals)
+    }
+}
+
+/// Fractional digits of the snapshot names of a run with snapshot `times` (s, as given, finite and
+/// non-negative): 0 when all are whole seconds (the names of whole-second runs never change), else
+/// the fewest digits, up to [`MAX_TAG_DECIMALS`], that write every time exactly. Two different
+/// times that would still share a name (closer than 1 ns) are an error naming both keys.
+fn snapshot_tag_decimals(f: &str, times: &[f64]) -> Result<usize, SpecError> {
+    let exact = |d: usize| {
+        times
+            .iter()
+            .all(|&t| format!("{t:.d$}").parse::<f64>().ok() == Some(t))
+    };
+    let decimals = if times.iter().all(|t| t.fract() == 0.0) {
+        0
+    } else {
+        (1..=MAX_TAG_DECIMALS)
+            .find(|&d| exact(d))
+            .unwrap_or(MAX_TAG_DECIMALS)
+    };
+    let tags: Vec<String> = times.iter().map(|&t| snapshot_tag(t, decimals)).collect();
+    for j in 0..times.len() {
+        for i in 0..j {
+            if tags[i] == tags[j] && times[i] != times[j] {
+                return Err(SpecError::invalid(
+                    f,
+                    format!(
+                        "keys `output.times[{i}]` = {} and `output.times[{j}]` = {} give the same \
+                         snapshot name {}: snapshot times must differ by at least 1e-{MAX_TAG_DECIMALS} s",
+                        times[i], times[j], tags[i]
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(decimals)
 }
 
 /// Sets `key` (dotted path) in `root` to `raw` parsed as TOML (or a string).
@@ -907,6 +959,7 @@ impl Scene {
                 ));
             }
         }
+        let tag_decimals = snapshot_tag_decimals(f, &times)?;
         times.sort_by(f64::total_cmp);
         times.dedup();
         let ce = o.checkpoint_every.unwrap_or(500);
@@ -920,6 +973,7 @@ impl Scene {
         }
         let output = OutputConfig {
             times,
+            tag_decimals,
             csv: o.csv.unwrap_or(true),
             vtk: o.vtk.unwrap_or(true),
             figures: o.figures.unwrap_or(true),

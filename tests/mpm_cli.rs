@@ -129,3 +129,143 @@ fn failed_run_writes_the_last_good_state_and_exits_nonzero() {
     assert!(!good.is_empty());
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// Runs the default scene with `args`, returns the output directory's file names and the
+/// summary's snapshot tags.
+fn run_tags(name: &str, args: &[&str]) -> (std::path::PathBuf, Vec<String>, Vec<String>) {
+    let out = tmp(name);
+    let o = Command::new(env!("CARGO_BIN_EXE_seaice"))
+        .args(["run", "--quiet"])
+        .args(args)
+        .args(["--set", "output.vtk=false", "--set", "output.figures=false"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut files: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|d| d.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("particles_"))
+        .collect();
+    files.sort();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let tags = s["snapshots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect();
+    (out, files, tags)
+}
+
+#[test]
+fn sub_second_snapshot_times_get_distinct_names() {
+    let (out, files, tags) = run_tags(
+        "subsec",
+        &[
+            "mpm/bench-block.toml",
+            "--set",
+            "grid.cell=0.02",
+            "--set",
+            "output.times=[0.001,0.002,0.003]",
+            "--set",
+            "output.csv=true",
+        ],
+    );
+    assert_eq!(
+        files,
+        [
+            "particles_t0000000000.001s.csv",
+            "particles_t0000000000.002s.csv",
+            "particles_t0000000000.003s.csv"
+        ]
+    );
+    assert_eq!(
+        tags,
+        ["t0000000000.001s", "t0000000000.002s", "t0000000000.003s"]
+    );
+    // each file holds its own state (the block moves between the snapshots)
+    let a = std::fs::read_to_string(out.join(&files[0])).unwrap();
+    let b = std::fs::read_to_string(out.join(&files[2])).unwrap();
+    assert_ne!(a, b);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn fractional_times_of_large_runs_do_not_round_to_the_same_name() {
+    let (out, files, tags) = run_tags(
+        "frac",
+        &[
+            "--set",
+            "grid.cell=5000",
+            "--set",
+            "time.end=43200.4",
+            "--set",
+            "output.times=[43200, 43200.2, 43200.4]",
+        ],
+    );
+    assert_eq!(
+        files,
+        [
+            "particles_t0000043200.0s.csv",
+            "particles_t0000043200.2s.csv",
+            "particles_t0000043200.4s.csv"
+        ]
+    );
+    assert_eq!(tags, ["t0000043200.0s", "t0000043200.2s", "t0000043200.4s"]);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn whole_second_runs_keep_their_names() {
+    let (out, files, tags) = run_tags(
+        "whole",
+        &[
+            "--set",
+            "grid.cell=5000",
+            "--set",
+            "time.end=86400",
+            "--set",
+            "output.times=[0, 43200, 86400]",
+        ],
+    );
+    assert_eq!(
+        files,
+        [
+            "particles_t0000000000s.csv",
+            "particles_t0000043200s.csv",
+            "particles_t0000086400s.csv"
+        ]
+    );
+    assert_eq!(tags, ["t0000000000s", "t0000043200s", "t0000086400s"]);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn snapshot_times_closer_than_a_nanosecond_are_an_error_naming_both() {
+    let out = tmp("nsclash");
+    let o = Command::new(env!("CARGO_BIN_EXE_seaice"))
+        .args([
+            "run",
+            "mpm/bench-block.toml",
+            "--set",
+            "output.times=[0.002, 0.0010000000001, 0.001]",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(
+        e.starts_with("error: mpm/bench-block.toml:")
+            && e.contains("`output.times[1]` = 0.0010000000001")
+            && e.contains("`output.times[2]` = 0.001 ")
+            && e.contains("1e-9 s"),
+        "{e}"
+    );
+    assert!(!out.exists());
+}

@@ -125,10 +125,6 @@ pub fn build(scene: &Scene, threads: Option<usize>) -> Result<Mpm, MpmError> {
     )
 }
 
-fn tag(t: f64) -> String {
-    format!("t{:010.0}s", t)
-}
-
 fn write_snapshot(
     dir: &Path,
     scene: &Scene,
@@ -136,7 +132,10 @@ fn write_snapshot(
     time: f64,
     prefix: &str,
 ) -> std::io::Result<String> {
-    let tg = format!("{prefix}{}", tag(time));
+    let tg = format!(
+        "{prefix}{}",
+        crate::scene::snapshot_tag(time, scene.output.tag_decimals)
+    );
     let o = &scene.output;
     if o.csv {
         snapshot::write_particles_csv(&dir.join(format!("particles_{tg}.csv")), p)?;
