@@ -330,3 +330,70 @@ fn killed_during_output_leaves_no_half_written_file() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A checkpoint file damaged on disk (one byte flipped in its middle, or 8 bytes overwritten with
+/// 0xff) is refused with the checksum message, names the file and does not run; the intact copy
+/// of the same file still resumes to the uninterrupted result.
+#[test]
+fn corrupted_checkpoint_is_refused_and_the_intact_one_resumes() {
+    let d = tmp("corrupt");
+    let sc = scene_file(&d);
+    let full = uninterrupted(&sc, &d.join("full"));
+    let out = d.join("killed");
+    let mut child = start_and_wait(&sc, &out);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let ck = out.join("checkpoint.bin");
+    let good = std::fs::read(&ck).unwrap();
+    assert!(Checkpoint::from_bytes(&good, "intact").is_ok());
+    let mid = good.len() / 2;
+    let mut flipped = good.clone();
+    flipped[mid] ^= 0x01;
+    let mut ff = good.clone();
+    ff[mid..mid + 8].fill(0xff);
+    for bad in [flipped, ff] {
+        assert_ne!(bad, good);
+        std::fs::write(&ck, &bad).unwrap();
+        let o = seaice()
+            .args(["run", "--quiet", "--threads", "1", "--resume"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.starts_with("error:")
+                && err.contains(&format!(
+                    "checkpoint {} is corrupted: checksum mismatch",
+                    ck.display()
+                )),
+            "{err}"
+        );
+        assert!(!err.contains("panicked"));
+        assert!(!out.join("particles_t0000043200s.csv").exists());
+        assert!(matches!(
+            Checkpoint::from_bytes(&bad, "mem"),
+            Err(seaice::mpm::checkpoint::CheckpointError::Corrupted { .. })
+        ));
+    }
+    std::fs::write(&ck, &good).unwrap();
+    let resumed = resume(&out);
+    assert!(resumed == full, "resumed particle CSV differs");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A checkpoint of another format version is refused with the version message (before the
+/// checksum is looked at).
+#[test]
+fn other_checkpoint_version_is_refused_by_version() {
+    let s = scene(CALC2_SCENE, SETS);
+    let m = model(&s);
+    let mut bytes = Checkpoint::of(&m, &SceneSource::default(), &LoopState::default()).to_bytes();
+    assert!(Checkpoint::from_bytes(&bytes, "mem").is_ok());
+    bytes[11..15].copy_from_slice(&3u32.to_le_bytes());
+    let e = Checkpoint::from_bytes(&bytes, "mem")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("format version 3, this build reads 4"), "{e}");
+}

@@ -9,7 +9,9 @@
 //!
 //! Format: raw little-endian bytes (f64 as their IEEE bits, so every value round-trips exactly,
 //! NaN and infinity included): the magic `SEAICE-CKPT`, a format version (u32), then the fields in
-//! a fixed order; strings and arrays are prefixed by their length (u64). The file is written
+//! a fixed order; strings and arrays are prefixed by their length (u64); last, the FNV-1a 64-bit
+//! checksum ([`fnv1a64`]) of all the bytes before it (u64), checked before any field is read so
+//! a damaged file is reported as corrupted rather than resumed with garbage. The file is written
 //! atomically ([`crate::output::write_atomic`]): a reader sees the previous checkpoint or the new
 //! one, never a half-written file.
 
@@ -24,7 +26,20 @@ use std::path::Path;
 /// File name of the checkpoint in a run's output directory.
 pub const FILE_NAME: &str = "checkpoint.bin";
 const MAGIC: &[u8; 11] = b"SEAICE-CKPT";
-const VERSION: u32 = 3;
+/// Format version: 4 appended the checksum.
+const VERSION: u32 = 4;
+/// Bytes of the trailing checksum.
+const CHECKSUM_LEN: usize = 8;
+
+/// FNV-1a 64-bit hash of `bytes` (the checkpoint's integrity check: any change of one byte, and
+/// almost any other damage, changes it).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+    bytes
+        .iter()
+        .fold(OFFSET, |h, &b| (h ^ u64::from(b)).wrapping_mul(PRIME))
+}
 
 /// Where the scene of a run came from (stored in its checkpoints).
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -70,6 +85,16 @@ pub enum CheckpointError {
     },
     #[error("checkpoint {file}: {message}")]
     Format { file: String, message: String },
+    /// The stored checksum does not match the file's bytes (damaged on disk or in transfer).
+    #[error(
+        "checkpoint {file} is corrupted: checksum mismatch (stored {stored:016x}, computed \
+         {computed:016x}); start the run again without --resume"
+    )]
+    Corrupted {
+        file: String,
+        stored: u64,
+        computed: u64,
+    },
 }
 
 struct W(Vec<u8>);
@@ -250,6 +275,8 @@ impl Checkpoint {
             w.f64(l.ice_area);
         }
         w.0.extend_from_slice(b"END");
+        let sum = fnv1a64(&w.0);
+        w.u64(sum);
         w.0
     }
 
@@ -269,6 +296,20 @@ impl Checkpoint {
                 "format version {v}, this build reads {VERSION}"
             )));
         }
+        if b.len() < r.at + CHECKSUM_LEN {
+            return Err(fmt(format!("truncated at byte {} (no checksum)", b.len())));
+        }
+        let (body, tail) = b.split_at(b.len() - CHECKSUM_LEN);
+        let stored = u64::from_le_bytes(tail.try_into().unwrap_or([0; 8]));
+        let computed = fnv1a64(body);
+        if stored != computed {
+            return Err(CheckpointError::Corrupted {
+                file: file.to_string(),
+                stored,
+                computed,
+            });
+        }
+        let mut r = R { b: body, at: r.at };
         Self::parse(&mut r).map_err(fmt)
     }
 
