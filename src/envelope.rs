@@ -25,7 +25,8 @@ pub struct EnvelopePoint {
     /// Angle (rad) of the crack normal from the sigma_1 axis (x).
     pub normal_angle: f64,
     /// Angle (deg, in [0, 90]) between the crack normal and the direction of the maximum principal
-    /// stress.
+    /// stress; NaN where it is undefined (equibiaxial stress, or `F = 0` not reached), an empty
+    /// field in `envelope.csv`.
     pub angle_to_max_principal_deg: f64,
 }
 

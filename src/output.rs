@@ -39,7 +39,9 @@ pub fn ensure_dir(dir: &Path) -> std::io::Result<()> {
 }
 
 /// Builds a CSV in memory from a header and rows, then writes it atomically. Values are written
-/// with Rust's shortest round-trip formatting, so a reader recovers the exact f64.
+/// with Rust's shortest round-trip formatting, so a reader recovers the exact f64. A value that is
+/// not finite (NaN: undefined, such as the angle to the maximum principal direction of an
+/// equibiaxial stress) is written as an empty field, so no output file holds NaN or inf.
 pub fn write_csv(
     path: &Path,
     header: &[&str],
@@ -50,7 +52,13 @@ pub fn write_csv(
     let mut buf = Vec::with_capacity(header.len());
     for row in rows {
         buf.clear();
-        buf.extend(row.iter().map(|v| fmt_f64(*v)));
+        buf.extend(row.iter().map(|v| {
+            if v.is_finite() {
+                fmt_f64(*v)
+            } else {
+                String::new()
+            }
+        }));
         w.write_record(&buf).map_err(std::io::Error::other)?;
     }
     let bytes = w
@@ -81,6 +89,17 @@ mod tests {
         write_csv(&p, &["x", "y"], vec![vec![1.0, 0.1], vec![2.0, 1e-300]]).unwrap();
         let text = std::fs::read_to_string(&p).unwrap();
         assert_eq!(text, "x,y\n1,0.1\n2,1e-300\n");
+        write_csv(
+            &p,
+            &["x", "y", "z"],
+            vec![
+                vec![f64::NAN, 1.0, f64::INFINITY],
+                vec![f64::NEG_INFINITY, 2.0, 3.0],
+            ],
+        )
+        .unwrap();
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert_eq!(text, "x,y,z\n,1,\n,2,3\n");
         assert!(!tmp_name(&p).exists());
         let bad = dir.join("no/such/dir/b.csv");
         let e = write_atomic(&bad, b"x").unwrap_err().to_string();
