@@ -85,11 +85,32 @@ impl Ray {
     }
 }
 
+/// Smallest failure-stress magnitude `|(sigma1, sigma2)|` (Pa) a calibration target may have.
+/// Sea-ice strengths are of order 1e2..1e6 Pa; below a milli-pascal a target is a unit error or
+/// noise, and the relative radial misfit `(r_model - r_t) / r_t` is no longer meaningful.
+pub const MIN_TARGET_STRESS: f64 = 1e-3;
+/// Largest failure-stress magnitude (Pa) of a calibration target: 1 GPa, far above any ice
+/// strength (and above the elastic modulus of Table 1), well inside f64 range for the fit and the
+/// figure.
+pub const MAX_TARGET_STRESS: f64 = 1e9;
+
+/// Whether a target stress magnitude `r` (Pa) lies in the accepted physical range.
+fn in_target_range(r: f64) -> bool {
+    (MIN_TARGET_STRESS..=MAX_TARGET_STRESS).contains(&r)
+}
+
 /// Errors of a calibration target.
 #[derive(Debug, thiserror::Error)]
 pub enum CalibrateError {
     #[error("{0}")]
     Target(String),
+    /// The best fit's misfit is NaN or infinite: no usable fit (never reported as converged).
+    #[error(
+        "the fit failed: its misfit (sum of squared weighted relative radial residuals) is {total}, \
+         not finite ({termination}); check the targets' magnitudes (allowed {MIN_TARGET_STRESS:e} \
+         to {MAX_TARGET_STRESS:e} Pa) and weights"
+    )]
+    NonFiniteMisfit { total: f64, termination: String },
     #[error("cannot read {file}: {source}")]
     Io {
         file: String,
@@ -140,7 +161,9 @@ pub fn ellipse_rays(
     Ok(rays)
 }
 
-/// Rays from a CSV of measured failure stresses with header `sigma1,sigma2[,weight]` (Pa).
+/// Rays from a CSV of measured failure stresses with header `sigma1,sigma2[,weight]` (Pa). Every
+/// row's magnitude `|(sigma1, sigma2)|` must lie in [[`MIN_TARGET_STRESS`], [`MAX_TARGET_STRESS`]]
+/// Pa; errors name the file, the line, the column and the value.
 pub fn csv_rays(path: &Path) -> Result<Vec<Ray>, CalibrateError> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| CalibrateError::Io {
@@ -202,10 +225,22 @@ pub fn csv_rays(path: &Path) -> Result<Vec<Ray>, CalibrateError> {
                 v[2]
             )));
         }
-        if v[0].hypot(v[1]) == 0.0 {
+        let r = v[0].hypot(v[1]);
+        if r == 0.0 {
             return Err(bad(format!(
                 "{file}: line {}: the point (0, 0) has no loading direction",
                 i + 1
+            )));
+        }
+        if !in_target_range(r) {
+            // name the column that sets the magnitude
+            let k = if v[0].abs() >= v[1].abs() { 0 } else { 1 };
+            return Err(bad(format!(
+                "{file}: line {}: column {} = {}: the failure stress magnitude \
+                 |(sigma1, sigma2)| = {r:e} Pa must lie in [{MIN_TARGET_STRESS:e}, {MAX_TARGET_STRESS:e}] Pa",
+                i + 1,
+                cols[k],
+                f[k]
             )));
         }
         rays.push(Ray::through(v[0], v[1], v[2]));
@@ -216,14 +251,15 @@ pub fn csv_rays(path: &Path) -> Result<Vec<Ray>, CalibrateError> {
     Ok(rays)
 }
 
-/// Rays from named strengths (Pa, positive): order as [`Strengths::NAMES`].
+/// Rays from named strengths (Pa, in [[`MIN_TARGET_STRESS`], [`MAX_TARGET_STRESS`]]): order as
+/// [`Strengths::NAMES`].
 pub fn strength_rays(s: [Option<f64>; 4]) -> Result<Vec<Ray>, CalibrateError> {
     let mut rays = Vec::new();
     for (k, v) in s.iter().enumerate() {
         if let Some(v) = *v {
-            if !(v.is_finite() && v > 0.0) {
+            if !(v.is_finite() && in_target_range(v)) {
                 return Err(bad(format!(
-                    "strength {} = {v}: must be finite and > 0 (Pa)",
+                    "strength {} = {v}: must lie in [{MIN_TARGET_STRESS:e}, {MAX_TARGET_STRESS:e}] Pa",
                     Strengths::NAMES[k]
                 )));
             }
@@ -332,7 +368,9 @@ pub struct Fit {
     pub evaluations: usize,
 }
 
-/// Fits `fit` (the other parameters stay as in `start`) to `rays`.
+/// Fits `fit` (the other parameters stay as in `start`) to `rays` (radii in
+/// [[`MIN_TARGET_STRESS`], [`MAX_TARGET_STRESS`]] Pa). A best fit whose misfit is not finite is
+/// [`CalibrateError::NonFiniteMisfit`], never a converged [`Fit`].
 pub fn calibrate(
     start: &DecohesiveParams,
     fit: &[Param],
@@ -356,15 +394,19 @@ pub fn calibrate(
             fit.iter().map(|p| p.name()).collect::<Vec<_>>().join(", ")
         )));
     }
-    for r in rays {
-        if !(r.beta.is_finite()
-            && r.radius.is_finite()
-            && r.radius > 0.0
-            && r.weight.is_finite()
-            && r.weight > 0.0)
-        {
+    for (k, r) in rays.iter().enumerate() {
+        if !(r.beta.is_finite() && r.weight.is_finite() && r.weight > 0.0) {
             return Err(bad(format!(
-                "bad target ray {r:?}: direction, radius and weight must be finite, radius and weight > 0"
+                "bad target ray {k} {r:?}: direction and weight must be finite, weight > 0"
+            )));
+        }
+        if !in_target_range(r.radius) {
+            return Err(bad(format!(
+                "target point {} (direction {:.3} deg): stress magnitude {:e} Pa must lie in \
+                 [{MIN_TARGET_STRESS:e}, {MAX_TARGET_STRESS:e}] Pa",
+                k + 1,
+                r.beta.to_degrees(),
+                r.radius
             )));
         }
     }
@@ -424,6 +466,12 @@ pub fn calibrate(
         }
     }
     let (params, residuals, total, report) = best;
+    if !(total.is_finite() && residuals.iter().all(|r| r.is_finite())) {
+        return Err(CalibrateError::NonFiniteMisfit {
+            total,
+            termination: format!("{:?}", report.termination),
+        });
+    }
     Ok(Fit {
         params,
         start: *start,

@@ -90,6 +90,41 @@ fn err<E: std::fmt::Display>(e: E) -> std::io::Error {
     std::io::Error::other(format!("plotting: {e}"))
 }
 
+/// Largest axis bound magnitude (in the plotted unit) and smallest span a figure accepts.
+const MAX_AXIS: f64 = 1e100;
+const MIN_SPAN: f64 = 1e-100;
+
+/// Checks that an axis range `(a, b)` can be drawn: finite bounds within `MAX_AXIS` in magnitude
+/// (positive on a log axis), `a < b`, a span of at least `MIN_SPAN` and 1e-9 of the bounds' magnitude
+/// (1e-6 decades on a log axis). Tick placement on ranges outside these (infinite, enormous, or so
+/// narrow that a tick step does not move a bound) would not terminate or would draw nothing useful.
+fn check_range(axis: &str, (a, b): (f64, f64), log: bool) -> std::io::Result<()> {
+    let mag = a.abs().max(b.abs());
+    let ok = if log {
+        let (la, lb) = (a.log10(), b.log10());
+        a > 0.0
+            && la.is_finite()
+            && lb.is_finite()
+            && lb - la >= 1e-6
+            && la.abs().max(lb.abs()) <= 100.0
+    } else {
+        a.is_finite()
+            && b.is_finite()
+            && mag <= MAX_AXIS
+            && b - a >= MIN_SPAN
+            && b - a >= 1e-9 * mag
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(err(format!(
+            "{axis} range {a:e}..{b:e} cannot be drawn: needs finite bounds of magnitude <= \
+             {MAX_AXIS:e}{}, lower < upper, a span >= {MIN_SPAN:e} and >= 1e-9 of the bounds",
+            if log { ", > 0 (log axis)" } else { "" }
+        )))
+    }
+}
+
 fn data_range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in vals.filter(|v| v.is_finite() && (!log || *v > 0.0)) {
@@ -169,6 +204,8 @@ impl Chart {
                     yr = (c - 0.5 * need, c + 0.5 * need);
                 }
             }
+            check_range("x", xr, self.log_x)?;
+            check_range("y", yr, self.log_y)?;
             match (self.log_x, self.log_y) {
                 (false, false) => self.draw(&root, xr.0..xr.1, yr.0..yr.1)?,
                 (true, false) => self.draw(&root, (xr.0..xr.1).log_scale(), yr.0..yr.1)?,
@@ -465,6 +502,8 @@ impl MapPlot {
             (a, b, c, d)
         });
         let (x0, x1, y0, y1) = (x0 * km, x1 * km, y0 * km, y1 * km);
+        check_range("x", (x0, x1), false)?;
+        check_range("y", (y0, y1), false)?;
         let plot_h = 640.0;
         let plot_w = (plot_h * (x1 - x0) / (y1 - y0)).clamp(200.0, 1400.0);
         let bar = if self.markers.is_empty() && self.segments.is_empty() {
@@ -677,5 +716,62 @@ mod tests {
         let pieces = clip_polyline(&[(-1.0, 0.5), (2.0, 0.5), (2.0, 3.0)], (0.0, 1.0, 0.0, 1.0));
         assert_eq!(pieces, vec![vec![(0.0, 0.5), (1.0, 0.5)]]);
         assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
+    }
+
+    /// Renders `c` on another thread: Err (a message) if it has not finished within 20 s.
+    fn render_within(c: Chart) -> Result<std::io::Result<String>, String> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(c.render());
+        });
+        rx.recv_timeout(std::time::Duration::from_secs(20))
+            .map_err(|_| "rendering did not finish within 20 s".to_string())
+    }
+
+    #[test]
+    fn enormous_tiny_or_infinite_ranges_are_errors_not_hangs() {
+        let pts = |v: Vec<(f64, f64)>| Chart::new("t", "x", "y").with(Series::points("p", v));
+        // the calibrate targets of 1e308 Pa that hung the figure
+        let huge = pts(vec![(1e308, 1e308), (-1e308, 0.0), (1e308, -1e308)]);
+        let tiny = pts(vec![(1e-300, 0.0), (0.0, -1e-300), (-1e-300, -1e-300)]);
+        let mut inf = pts(vec![(0.0, 0.0), (1.0, 1.0)]);
+        inf.x_range = Some((0.0, f64::INFINITY));
+        let mut flat = pts(vec![(0.0, 0.0), (1.0, 1.0)]);
+        flat.y_range = Some((1e6, 1e6 + 1e-6));
+        let mut badlog = pts(vec![(1.0, 1.0), (10.0, 10.0)]);
+        badlog.log_x = true;
+        badlog.x_range = Some((-1.0, 10.0));
+        for (name, mut c) in [
+            ("huge", huge),
+            ("tiny", tiny),
+            ("inf", inf),
+            ("flat", flat),
+            ("badlog", badlog),
+        ] {
+            if name == "huge" {
+                c.equal_aspect = true;
+            }
+            let e = render_within(c)
+                .unwrap_or_else(|m| panic!("{name}: {m}"))
+                .expect_err(name)
+                .to_string();
+            assert!(e.contains("cannot be drawn"), "{name}: {e}");
+        }
+        // ordinary ranges still draw, including large but finite ones and log axes
+        let mut ok = pts(vec![(1e9, -1e9), (-1e9, 1e9)]);
+        ok.equal_aspect = true;
+        assert!(render_within(ok).unwrap().is_ok());
+        let mut lg = pts(vec![(1e-3, 1e-12), (1e3, 1.0)]);
+        lg.log_x = true;
+        lg.log_y = true;
+        assert!(render_within(lg).unwrap().is_ok());
+        let mut m = MapPlot::new("map");
+        m.markers = vec![(0.0, 0.0, 1.0), (f64::MAX, 0.0, 2.0)];
+        assert!(
+            m.render()
+                .unwrap_err()
+                .to_string()
+                .contains("cannot be drawn")
+        );
     }
 }

@@ -255,3 +255,207 @@ fn bad_targets_give_clear_errors() {
     assert!(e.contains("2 target point(s) for 3 parameter(s)"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A scratch directory of this test process.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("seaice-env-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs the binary with `args`, killing it after 60 s: (exit code, stdout, stderr).
+fn seaice_within(args: &[&std::ffi::OsStr]) -> (Option<i32>, String, String) {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_seaice"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > std::time::Duration::from_secs(60) {
+            child.kill().unwrap();
+            panic!("seaice {args:?} still running after 60 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let o = child.wait_with_output().unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn out_of_range_target_stresses_are_refused_naming_file_line_column_value() {
+    let dir = scratch("range");
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    for (name, text, line, col, value) in [
+        (
+            "big.csv",
+            "sigma1,sigma2\n1e308,1e308\n-1e308,0\n1e308,-1e308\n",
+            "line 2",
+            "sigma1",
+            "1e308",
+        ),
+        (
+            "tiny.csv",
+            "sigma1,sigma2\n1e-300,0\n0,-1e-300\n-1e-300,-1e-300\n",
+            "line 2",
+            "sigma1",
+            "1e-300",
+        ),
+        (
+            "late.csv",
+            "sigma1,sigma2\n# measured\n-300,0\n0,-2e9\n",
+            "line 4",
+            "sigma2",
+            "-2e9",
+        ),
+    ] {
+        let e = calibrate::csv_rays(&write(name, text))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with(&dir.join(name).display().to_string())
+                && e.contains(&format!("{name}: {line}: "))
+                && e.contains(&format!("column {col} = {value}:"))
+                && e.contains("[1e-3, 1e9] Pa"),
+            "{e}"
+        );
+    }
+    // the limits themselves are accepted
+    let rays = calibrate::csv_rays(&write("edge.csv", "sigma1,sigma2\n1e-3,0\n0,-1e9\n")).unwrap();
+    assert_eq!(rays.len(), 2);
+    let e = calibrate::strength_rays([Some(1e308), None, None, None])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("uniaxial_tension") && e.contains("1e9"), "{e}");
+    // rays given directly to the fit are checked too
+    let p3 = [Param::TauNf, Param::TauSf, Param::Fc];
+    let tiny = [Ray::through(1e-300, 0.0, 1.0); 3];
+    let e = calibrate::calibrate(&DecohesiveParams::table3(), &p3, &tiny)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("target point 1") && e.contains("1e-300"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_fit_with_infinite_misfit_is_an_error_not_converged() {
+    // weights so large that the weighted squared residuals overflow
+    let rays = [
+        Ray::through(100.0, 0.0, 1e308),
+        Ray::through(0.0, 100.0, 1e308),
+        Ray::through(-100.0, -100.0, 1e308),
+    ];
+    let r = calibrate::calibrate(
+        &DecohesiveParams::table3(),
+        &[Param::TauNf, Param::TauSf, Param::Fc],
+        &rays,
+    );
+    match r {
+        Err(calibrate::CalibrateError::NonFiniteMisfit { total, .. }) => {
+            assert!(!total.is_finite())
+        }
+        other => panic!("expected NonFiniteMisfit, got {other:?}"),
+    }
+}
+
+#[test]
+fn calibrate_cli_refuses_bad_files_quickly_with_one_named_line() {
+    let dir = scratch("cli");
+    let cases = [
+        (
+            "big.csv",
+            "sigma1,sigma2\n1e308,1e308\n-1e308,0\n1e308,-1e308\n",
+            "line 2: column sigma1 = 1e308:",
+        ),
+        (
+            "tiny.csv",
+            "sigma1,sigma2\n1e-300,0\n0,-1e-300\n-1e-300,-1e-300\n",
+            "line 2: column sigma1 = 1e-300:",
+        ),
+        (
+            "two.csv",
+            "sigma1,sigma2\n-300,0\n0,-300\n",
+            "2 target point(s) for 3 parameter(s)",
+        ),
+        (
+            "weights.csv",
+            "sigma1,sigma2,weight\n100,0,1e308\n0,100,1e308\n-100,-100,1e308\n",
+            "the fit failed: its misfit",
+        ),
+    ];
+    for (name, text, must) in cases {
+        let f = dir.join(name);
+        std::fs::write(&f, text).unwrap();
+        let out = dir.join(format!("out-{name}"));
+        let (code, stdout, err) = seaice_within(&[
+            "calibrate".as_ref(),
+            f.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ]);
+        assert_eq!(code, Some(1), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: {err}");
+        let file = f.display().to_string();
+        assert!(
+            err.starts_with(&format!("error: {file}: ")) && err.contains(must),
+            "{name}: {err}"
+        );
+        assert!(!stdout.contains("converged"), "{name}: {stdout}");
+        assert!(!out.join("fitted.toml").exists(), "{name}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn default_envelope_csv_holds_no_nan_or_inf() {
+    let dir = scratch("csv");
+    let (code, _, err) = seaice_within(&["envelope".as_ref(), "--out".as_ref(), dir.as_os_str()]);
+    assert_eq!(code, Some(0), "{err}");
+    for f in ["envelope.csv", "ellipse.csv", "strengths.csv"] {
+        let text = std::fs::read_to_string(dir.join(f)).unwrap();
+        let lower = text.to_lowercase();
+        assert!(
+            !lower.contains("nan") && !lower.contains("inf"),
+            "{f} holds NaN or inf"
+        );
+    }
+    // the equibiaxial points keep their row, with an empty angle field
+    let mut rdr = csv::Reader::from_path(dir.join("envelope.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (s1, s2, ang) = (
+        col("sigma1"),
+        col("sigma2"),
+        col("angle_to_max_principal_deg"),
+    );
+    let (mut empty, mut rows) = (0, 0);
+    for rec in rdr.records() {
+        let rec = rec.unwrap();
+        rows += 1;
+        let a: f64 = rec[s1].parse().unwrap();
+        let b: f64 = rec[s2].parse().unwrap();
+        if rec[ang].is_empty() {
+            empty += 1;
+        } else {
+            let v: f64 = rec[ang].parse().unwrap();
+            assert!((0.0..=90.0).contains(&v), "{v}");
+            // a defined angle is never at an equibiaxial point
+            assert!((a - b).abs() > 1e-9 * a.abs().max(b.abs()), "{a} {b}");
+        }
+    }
+    assert!(
+        rows > 100 && empty >= 1,
+        "{rows} rows, {empty} empty angles"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

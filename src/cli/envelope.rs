@@ -142,6 +142,7 @@ pub fn calibrate_cmd(
         );
     };
     let el = parse_ellipse(ellipse)?;
+    let mut csv_file: Option<String> = None;
     let (rays, label): (Vec<Ray>, String) = match target {
         "ellipse" => {
             let (a, b) = arc.split_once(':').ok_or_else(|| {
@@ -165,6 +166,7 @@ pub fn calibrate_cmd(
             "named strengths".into(),
         ),
         path => {
+            csv_file = Some(path.to_string());
             let p = Path::new(path);
             if !p.exists() {
                 bail!(
@@ -178,7 +180,11 @@ pub fn calibrate_cmd(
         }
     };
     let t0 = std::time::Instant::now();
-    let fitres = calibrate::calibrate(&start, &fit, &rays)?;
+    // errors of a file's targets name the file
+    let fitres = calibrate::calibrate(&start, &fit, &rays).map_err(|e| match &csv_file {
+        Some(f) => anyhow!("{f}: {e}"),
+        None => anyhow!(e),
+    })?;
     let dir = out.unwrap_or_else(|| PathBuf::from("out/calibrate"));
     seaice::output::ensure_dir(&dir)?;
     println!(
