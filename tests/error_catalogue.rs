@@ -14,6 +14,27 @@ enum Input {
     Path(String),
     /// Arguments only (after the subcommand); `{dir}` is the case's directory.
     Args(&'static [&'static str]),
+    /// A file `{dir}/NAME` with these bytes, then arguments as for `Args`.
+    File(&'static str, Vec<u8>, &'static [&'static str]),
+}
+
+/// A real checkpoint of the catalogue's scene (format of this build), one byte in its middle
+/// flipped: the checksum no longer matches.
+fn corrupted_checkpoint() -> Vec<u8> {
+    use seaice::mpm::checkpoint::{Checkpoint, LoopState, SceneSource};
+    let sets = ["grid.cell=10000".to_string()];
+    let s = seaice::scene::load_scene_text(SCENE, Path::new("case.toml"), &sets).unwrap();
+    let m = seaice::mpm::run::build(&s, Some(1)).unwrap();
+    let src = SceneSource {
+        file: "case.toml".into(),
+        text: SCENE.into(),
+        overrides: sets.to_vec(),
+    };
+    let mut b = Checkpoint::of(&m, &src, &LoopState::default()).to_bytes();
+    assert!(Checkpoint::from_bytes(&b, "intact").is_ok());
+    let mid = b.len() / 2;
+    b[mid] ^= 0x01;
+    b
 }
 
 struct Case {
@@ -306,6 +327,61 @@ fn cases() -> Vec<Case> {
             Input::Args(&["point", "{dir}/no-such-path.toml"]),
             &["no-such-path.toml", "cannot read"],
         ),
+        // appended cases (keep new ones at the end)
+        c(
+            "snapshot times closer than 1 ns",
+            set(&["output.times=[86400.0, 86400.0000000001]"]),
+            &[
+                "`output.times[0]` = 86400",
+                "`output.times[1]` = 86400.0000000001",
+                "same snapshot name",
+            ],
+        ),
+        c(
+            "corrupted checkpoint",
+            Input::File(
+                "checkpoint.bin",
+                corrupted_checkpoint(),
+                &["run", "--resume", "{dir}"],
+            ),
+            &["checkpoint.bin is corrupted: checksum mismatch"],
+        ),
+        c(
+            "calibrate: target stress too large",
+            Input::File(
+                "targets.csv",
+                b"sigma1,sigma2\n1e308,1e308\n-1e308,0\n1e308,-1e308\n".to_vec(),
+                &["calibrate", "{dir}/targets.csv", "--out", "{dir}/out"],
+            ),
+            &["line 2", "column sigma1 = 1e308", "[1e-3, 1e9] Pa"],
+        ),
+        c(
+            "calibrate: target stress too small",
+            Input::File(
+                "targets.csv",
+                b"sigma1,sigma2\n-300,0\n0,-1e-300\n".to_vec(),
+                &["calibrate", "{dir}/targets.csv", "--out", "{dir}/out"],
+            ),
+            &["line 3", "column sigma2 = -1e-300", "[1e-3, 1e9] Pa"],
+        ),
+        c(
+            "calibrate: fewer points than parameters",
+            Input::File(
+                "targets.csv",
+                b"sigma1,sigma2\n-300,0\n0,-300\n".to_vec(),
+                &["calibrate", "{dir}/targets.csv", "--out", "{dir}/out"],
+            ),
+            &["targets.csv: 2 target point(s) for 3 parameter(s)"],
+        ),
+        c(
+            "calibrate: infinite misfit",
+            Input::File(
+                "targets.csv",
+                b"sigma1,sigma2,weight\n100,0,1e308\n0,100,1e308\n-100,-100,1e308\n".to_vec(),
+                &["calibrate", "{dir}/targets.csv", "--out", "{dir}/out"],
+            ),
+            &["the fit failed", "inf, not finite"],
+        ),
     ]
 }
 
@@ -341,7 +417,15 @@ fn run_case(d: &Path, k: usize, case: &Case) -> Result<String, String> {
             cmd.args(["point", "--out"]).arg(cd.join("out")).arg(&p);
             file_name = "path.toml".to_string();
         }
-        Input::Args(args) => {
+        Input::File(..) | Input::Args(..) => {
+            let args = match &case.input {
+                Input::File(name, bytes, args) => {
+                    std::fs::write(cd.join(name), bytes).unwrap();
+                    args
+                }
+                Input::Args(args) => args,
+                _ => unreachable!(),
+            };
             let short = SCENE
                 .replace("end = 259200.0", "end = 1000.0")
                 .replace("times = [86400.0, 172800.0, 259200.0]", "times = [1000.0]");
