@@ -270,19 +270,25 @@ fn snapshot_tag_decimals(f: &str, times: &[f64]) -> Result<usize, SpecError> {
             .find(|&d| exact(d))
             .unwrap_or(MAX_TAG_DECIMALS)
     };
-    let tags: Vec<String> = times.iter().map(|&t| snapshot_tag(t, decimals)).collect();
-    for j in 0..times.len() {
-        for i in 0..j {
-            if tags[i] == tags[j] && times[i] != times[j] {
-                return Err(SpecError::invalid(
-                    f,
-                    format!(
-                        "keys `output.times[{i}]` = {} and `output.times[{j}]` = {} give the same \
-                         snapshot name {}: snapshot times must differ by at least 1e-{MAX_TAG_DECIMALS} s",
-                        times[i], times[j], tags[i]
-                    ),
-                ));
-            }
+    // (tag, index) sorted: equal tags are neighbours (O(n log n) for long lists of times)
+    let mut tags: Vec<(String, usize)> = times
+        .iter()
+        .enumerate()
+        .map(|(k, &t)| (snapshot_tag(t, decimals), k))
+        .collect();
+    tags.sort();
+    for w in tags.windows(2) {
+        let ((ta, a), (tb, b)) = (&w[0], &w[1]);
+        let (i, j) = ((*a).min(*b), (*a).max(*b));
+        if ta == tb && times[i] != times[j] {
+            return Err(SpecError::invalid(
+                f,
+                format!(
+                    "keys `output.times[{i}]` = {} and `output.times[{j}]` = {} give the same \
+                     snapshot name {ta}: snapshot times must differ by at least 1e-{MAX_TAG_DECIMALS} s",
+                    times[i], times[j]
+                ),
+            ));
         }
     }
     Ok(decimals)
