@@ -448,6 +448,10 @@ fn choose<T: Copy>(
     }
 }
 
+/// Range of ice thickness accepted (m): from a film to far beyond any ridge (sea ice is 0.1-20 m).
+pub const MIN_THICKNESS: f64 = 1e-6;
+pub const MAX_THICKNESS: f64 = 1e4;
+
 /// A whole count (f64) as an integer, or in exponent form when too large to read.
 fn count(n: f64) -> String {
     if n < 1e12 {
@@ -781,6 +785,14 @@ impl Scene {
                 }
             }
             let thick = positive(f, &k("thickness"), ice.thickness)?;
+            if !(MIN_THICKNESS..=MAX_THICKNESS).contains(&thick) {
+                return Err(SpecError::value(
+                    f,
+                    &k("thickness"),
+                    thick,
+                    format!("must lie in [{MIN_THICKNESS:e}, {MAX_THICKNESS:e}] m"),
+                ));
+            }
             let rho = positive(f, &k("density"), ice.density)?;
             let conc = ice.compactness.unwrap_or(1.0);
             if !(conc.is_finite() && conc > 0.0 && conc <= 1.0) {

@@ -247,8 +247,13 @@ fn cases() -> Vec<Case> {
         ),
         c(
             "point mass overflows",
-            set(&["ice.0.thickness=1e308"]),
+            set(&["ice.0.density=1e308"]),
             &["ice.0.density", "point mass", "inf"],
+        ),
+        c(
+            "thickness out of range",
+            set(&["ice.0.thickness=1e-308"]),
+            &["ice.0.thickness", "1e-308", "[1e-6, 1e4] m"],
         ),
         c(
             "regularisation length beyond the grid",
