@@ -8,8 +8,8 @@
 //! - `OUT_DIR/vp_compare.json`: the numbers quoted in validation/vp.md (max speeds, edge
 //!   displacements, shear zone location and width, areal strain, cost).
 //!
-//! Both runs use the same solver settings (those of mpm/schulkes-calc2.toml: USL, bilinear shape
-//! functions, CFL 0.5) and one thread, so their wall times compare.
+//! Both runs use USL, CFL 0.5 and one thread, so their wall times compare; shape functions: bilinear
+//! for the VP scene, uniform GIMP for calc 2 (its scene's default).
 
 use anyhow::{Context, Result, bail};
 use seaice::material::Material;

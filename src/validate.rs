@@ -154,7 +154,8 @@ type Syy = (f64, f64, f64);
 /// Runs a scene to its end; returns sigma_yy per point with the point's initial position, the step
 /// count and the final max speed.
 fn run_syy(scene: &Scene) -> Result<(Vec<Syy>, u64, f64), ValidateError> {
-    // automatic threads: serial below 10,000 points; results are identical on any thread count
+    // automatic threads (each step serial or on all cores by its measured cost); results are
+    // identical on any thread count
     let mut m = build(scene, None)?;
     while m.time < scene.end {
         let dt = m.stable_dt().min(scene.end - m.time);
@@ -632,7 +633,7 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
     );
     let _ = writeln!(
         md,
-        "Regenerated from scratch by `seaice validate{}` in {:.1} s (release build; runs of 10,000 points or more use both cores, with results identical to one thread).\n",
+        "Regenerated from scratch by `seaice validate{}` in {:.1} s (release build; automatic threads: a step runs on both cores when its serial cost favours it, with results identical to one thread).\n",
         if opts.quick { " --quick" } else { "" },
         rep.wall
     );

@@ -359,6 +359,14 @@ fn cases() -> Vec<Case> {
             &["leg[1].strain.xx", "1e300", "small-strain"],
         ),
         c(
+            "path: stress target beyond 1e10 Pa",
+            path(
+                "stress = { yy = 0.0, xy = 0.0 }",
+                "stress = { yy = 1e12, xy = 0.0 }",
+            ),
+            &["leg[1].stress.yy", "1000000000000", "1e10 Pa"],
+        ),
+        c(
             "path: zero u_0",
             path(
                 "material = \"table3\"",
