@@ -30,7 +30,7 @@ pub fn point(path: &Path, out: Option<PathBuf>) -> Result<()> {
         last.state.stress.yy,
         last.state.stress.xy,
         last.state.n_cracks,
-        last.state.dissipation(),
+        last.state.dissipation() + 0.0, // (+ 0.0: no "-0")
         peak
     );
     for (i, c) in last.state.live_cracks().iter().enumerate() {
