@@ -199,6 +199,17 @@ fn failed_run_writes_the_last_good_state_and_exits_nonzero() {
         })
         .collect();
     assert!(!good.is_empty());
+    // named by its time to the millisecond (the last good state's time is any step's)
+    for d in &good {
+        let n = d.file_name().to_string_lossy().into_owned();
+        let t = n
+            .strip_prefix("particles_last_good_t")
+            .and_then(|r| r.split_once("s."))
+            .map(|(t, _)| t.to_string())
+            .unwrap_or_default();
+        let frac = t.split_once('.').map(|(_, f)| f.len()).unwrap_or(0);
+        assert!(t.parse::<f64>().is_ok() && frac >= 3, "{n}");
+    }
     std::fs::remove_dir_all(&out).unwrap();
 }
 

@@ -132,10 +132,14 @@ fn write_snapshot(
     time: f64,
     prefix: &str,
 ) -> std::io::Result<String> {
-    let tg = format!(
-        "{prefix}{}",
-        crate::scene::snapshot_tag(time, scene.output.tag_decimals)
-    );
+    // a snapshot time is one of the run's (its digits suffice); the last good state's is any step's
+    // time, named to the millisecond at least
+    let decimals = if prefix.is_empty() || time.fract() == 0.0 {
+        scene.output.tag_decimals
+    } else {
+        scene.output.tag_decimals.max(3)
+    };
+    let tg = format!("{prefix}{}", crate::scene::snapshot_tag(time, decimals));
     let o = &scene.output;
     if o.csv {
         snapshot::write_particles_csv(&dir.join(format!("particles_{tg}.csv")), p)?;
