@@ -40,7 +40,7 @@
 //! `|sigma_S - target_S| <= 1e-9 Pa + 1e-10 |target|` per component; failing that after
 //! [`MAX_MIXED_ITER`] iterations is a typed [`DriverError::MixedControl`].
 
-use crate::error::{SpecError, finite, read_text};
+use crate::error::{SpecError, at_most, finite, read_text};
 use crate::material::failure::{self, traction};
 use crate::material::{
     MAX_CRACKS, Material, MaterialError, PointState, decohesive, resolve_material,
@@ -167,28 +167,24 @@ impl PathSpec {
                     (Some(e), None) => {
                         let k = key(&format!("strain.{comp}"));
                         let e = finite(&fname, &k, e)?;
-                        if e.abs() > MAX_STRAIN {
-                            return Err(SpecError::value(
-                                &fname,
-                                &k,
-                                e,
-                                "|strain| <= 1 (the models are small-strain)",
-                            ));
-                        }
-                        Control::Strain(e)
+                        Control::Strain(at_most(
+                            &fname,
+                            &k,
+                            e,
+                            MAX_STRAIN,
+                            "|strain| <= 1 (the models are small-strain)",
+                        )?)
                     }
                     (None, Some(s)) => {
                         let k = key(&format!("stress.{comp}"));
                         let s = finite(&fname, &k, s)?;
-                        if s.abs() > MAX_STRESS {
-                            return Err(SpecError::value(
-                                &fname,
-                                &k,
-                                s,
-                                "|stress| <= 1e10 Pa (sea-ice strengths are 1e2-1e6 Pa)",
-                            ));
-                        }
-                        Control::Stress(s)
+                        Control::Stress(at_most(
+                            &fname,
+                            &k,
+                            s,
+                            MAX_STRESS,
+                            "|stress| <= 1e10 Pa (sea-ice strengths are 1e2-1e6 Pa)",
+                        )?)
                     }
                     (None, None) => Control::Stress(0.0),
                     (Some(e), Some(s)) => {

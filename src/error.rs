@@ -145,6 +145,21 @@ pub fn positive(file: &str, key: &str, v: f64) -> Result<f64, SpecError> {
     }
 }
 
+/// Checks that `|v| <= max`; `allowed` says what is allowed (and why).
+pub fn at_most(
+    file: &str,
+    key: &str,
+    v: f64,
+    max: f64,
+    allowed: impl Into<String>,
+) -> Result<f64, SpecError> {
+    if v.abs() <= max {
+        Ok(v)
+    } else {
+        Err(SpecError::value(file, key, v, allowed))
+    }
+}
+
 /// Checks that `v` is finite and >= 0.
 pub fn non_negative(file: &str, key: &str, v: f64) -> Result<f64, SpecError> {
     if v.is_finite() && v >= 0.0 {

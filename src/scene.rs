@@ -6,7 +6,7 @@
 //! key is a dotted path (`grid.cell`, `ice.0.thickness`: an integer segment indexes an array), the
 //! value is parsed as TOML (falling back to a string).
 
-use crate::error::{SpecError, finite, non_negative, positive, read_text};
+use crate::error::{SpecError, at_most, finite, non_negative, positive, read_text};
 use crate::material::{Material, resolve_material};
 use crate::mpm::forcing::{Forcing, WaterDrag};
 use crate::mpm::grid::{Boundary, Grid, Sides};
@@ -869,22 +869,16 @@ impl Scene {
                 &k("angular_velocity"),
                 ice.angular_velocity.unwrap_or(0.0),
             )?;
-            let extent = grid_extent;
             let len_override = match ice.length {
-                Some(v) => {
-                    let v = positive(f, &k("length"), v)?;
-                    if v > extent {
-                        return Err(SpecError::value(
-                            f,
-                            &k("length"),
-                            v,
-                            format!(
-                                "must not exceed the grid's extent {extent:e} m (the regularisation length scales the jumps of a point: seed eq 7)"
-                            ),
-                        ));
-                    }
-                    Some(v)
-                }
+                Some(v) => Some(at_most(
+                    f,
+                    &k("length"),
+                    positive(f, &k("length"), v)?,
+                    grid_extent,
+                    format!(
+                        "must not exceed the grid's extent {grid_extent:e} m (the regularisation length scales the jumps of a point: seed eq 7)"
+                    ),
+                )?),
                 None => None,
             };
             let sp = dx / side as f64;
@@ -954,16 +948,13 @@ impl Scene {
                 ));
             }
             let theta = finite(f, &k("normal_deg"), ld.normal_deg)?.to_radians();
-            let un = non_negative(f, &k("opening"), ld.opening.unwrap_or(0.0))?;
-            let extent = grid_extent;
-            if un > extent {
-                return Err(SpecError::value(
-                    f,
-                    &k("opening"),
-                    un,
-                    format!("must not exceed the grid's extent {extent:e} m"),
-                ));
-            }
+            let un = at_most(
+                f,
+                &k("opening"),
+                non_negative(f, &k("opening"), ld.opening.unwrap_or(0.0))?,
+                grid_extent,
+                format!("must not exceed the grid's extent {grid_extent:e} m"),
+            )?;
             let ut = finite(f, &k("shear"), ld.shear.unwrap_or(0.0))?;
             let spacing = match ld.spacing {
                 Some(v) => Some(positive(f, &k("spacing"), v)?),
