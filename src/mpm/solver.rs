@@ -29,9 +29,11 @@
 //! the grid). Hot loops allocate nothing.
 //!
 //! Fast paths: bilinear shape functions have their own P2G (`p2g_linear`) and, in a scene of one
-//! material, their own USL G2P (`g2p_usl_linear`), with the same sums in the same order as the
-//! general code (bit for bit). The grid is cleared and solved only over the node rows the points
-//! touch (all other nodes are zero).
+//! material, their own USL G2P (`g2p_usl_linear`, vectorised across points: AVX2 intrinsics
+//! where the CPU has them, detected at run time, else a branch-free loop the compiler vectorises
+//! for SSE2), with the same sums in the same order as the general code (bit for bit, on every
+//! CPU). The grid is cleared and solved only over the node rows the points touch (all other nodes
+//! are zero).
 
 use super::forcing::Forcing;
 use super::grid::{Grid, Node};
@@ -328,13 +330,45 @@ impl Stiff {
 }
 
 /// The objective rotation `R sigma R^T` of an intact point's stress by the spin increment `dth`
-/// (rad), by the double angle ([`Sym2::rotated_double_sc`], [`crate::tensor::small_sin_cos`] of
-/// `2 dth`: trig-free for small increments). A cracked point's state turns with
-/// [`PointState::rotate`], the same rotation to round-off.
+/// (rad), in the double angle `phi = 2 dth` and written as an increment of the stress:
+/// `sigma'_xx = sigma_xx + dxx`, `sigma'_yy = sigma_yy - dxx`, `sigma'_xy = sigma_xy + dxy` with
+/// `d = (sigma_xx - sigma_yy) / 2`, `dxx = (cos phi - 1) d - sin phi sigma_xy`,
+/// `dxy = sin phi d + (cos phi - 1) sigma_xy`. For `|phi| < 1e-4` (every CFL-limited step of a
+/// sane run: [`rotate_small`]) `sin phi = phi - phi^3 / 6` and `cos phi - 1 = -phi^2 / 2`, whose
+/// truncation errors (`phi^5 / 120 < 1e-22`, `phi^4 / 24 < 5e-18`) lie below the f64 round-off
+/// of the stress, so the rotation is orthogonal to round-off; larger angles take `f64::sin_cos`.
+/// A zero spin leaves the stress bit for bit (the increments are `+-0`), so no test of `dth` is
+/// needed. A cracked point's state turns with [`PointState::rotate`], the same rotation to
+/// round-off.
 #[inline(always)]
 fn rotate_intact(s: Sym2, dth: f64) -> Sym2 {
-    let (s2, c2) = crate::tensor::small_sin_cos(2.0 * dth);
-    s.rotated_double_sc(s2, c2)
+    let (small, r) = rotate_small(s, dth);
+    if small {
+        return r;
+    }
+    let (s2, c2) = (2.0 * dth).sin_cos();
+    rotate_by(s, s2, c2 - 1.0)
+}
+
+/// [`rotate_intact`]'s small-angle branch, branch-free: whether `|2 dth| < 1e-4`, and the stress
+/// turned by the polynomials (meaningful only then).
+#[inline(always)]
+fn rotate_small(s: Sym2, dth: f64) -> (bool, Sym2) {
+    let phi = 2.0 * dth;
+    let p2 = phi * phi;
+    (
+        phi.abs() < 1e-4,
+        rotate_by(s, phi - phi * (p2 * (1.0 / 6.0)), -0.5 * p2),
+    )
+}
+
+/// `R sigma R^T` from `sin phi` and `cos phi - 1` of the double angle ([`rotate_intact`]).
+#[inline(always)]
+fn rotate_by(s: Sym2, s2: f64, cm: f64) -> Sym2 {
+    let d = 0.5 * (s.xx - s.yy);
+    let dxx = cm * d - s2 * s.xy;
+    let dxy = s2 * d + cm * s.xy;
+    Sym2::new(s.xx + dxx, s.yy - dxx, s.xy + dxy)
 }
 
 /// The constitutive step of one point: rotate by the spin increment (if `objective`), then
@@ -362,7 +396,7 @@ fn point_update(
         // intact point (the common case): no crack arrays touched; the elastic model and the
         // elastic check of an intact decohesive point inline, on the rotated stress
         let mut s = *stress;
-        if objective && dth != 0.0 {
+        if objective {
             s = rotate_intact(s, dth);
         }
         match mat {
@@ -526,6 +560,8 @@ pub struct Mpm {
     /// follows the measured cost of a serial step (see [`Mpm::step`]) and never changes results.
     parallel: bool,
     auto_threads: bool,
+    /// The bilinear USL G2P runs its AVX2 build ([`simd_available`]).
+    simd: bool,
     /// Automatic mode, in parallel: steps left until the next serial step that re-measures the
     /// serial cost.
     probe_in: u32,
@@ -647,6 +683,7 @@ impl Mpm {
             pool,
             parallel: cfg.threads != 1 && (cfg.threads != 0 || n >= AUTO_PARALLEL_POINTS),
             auto_threads: cfg.threads == 0,
+            simd: simd_available(),
             probe_in: AUTO_PROBE_EVERY,
             slow_steps: 0,
             parallel_steps: 0,
@@ -871,6 +908,7 @@ impl Mpm {
             pool,
             parallel,
             dirty,
+            simd,
             ..
         } = self;
         let (grid, forcing, cfg, mtol, band_rows) = (*grid, *forcing, *cfg, *mtol, *band_rows);
@@ -973,6 +1011,7 @@ impl Mpm {
                 t_grid = std::time::Instant::now();
                 let np = Ptr(nodes.as_mut_ptr());
                 let fast = S::LINEAR && mats.len() == 1;
+                let simd = *simd;
                 Self::over_bands(pool, nb, 0, 1, |b| unsafe {
                     if fast {
                         return g2p_usl_linear(
@@ -987,6 +1026,7 @@ impl Mpm {
                             dt,
                             &cfg,
                             &mats[0],
+                            simd,
                         );
                     }
                     g2p_usl::<S>(
@@ -1506,8 +1546,8 @@ fn finite_f64(x: f64) -> bool {
 }
 
 /// Two `f64` lanes: a pair of adjacent node fields (`[m, a]`, `[px, py]`, `[fx, fy]`) or the
-/// matching pair of point values. The bilinear fast paths ([`p2g_linear`], [`g2p_usl_linear`])
-/// are written pairwise with it so that they compile to 2-wide vector arithmetic; lane by lane
+/// matching pair of point values. The bilinear P2G fast path ([`p2g_linear`]) is written
+/// pairwise with it so that it compiles to 2-wide vector arithmetic; lane by lane
 /// the operations are those of the scalar code, so the results are bit for bit the same.
 #[derive(Copy, Clone)]
 struct V2([f64; 2]);
@@ -1646,45 +1686,6 @@ unsafe fn p2g_linear(
     out
 }
 
-/// The constitutive step of an intact point (no cracks) of an elastic material, or of an intact
-/// decohesive point whose trial stress passes the elastic check: [`point_update`]'s inline branch,
-/// bit for bit, for the fast path [`g2p_usl_linear`]. Writes the stress and returns the trace of
-/// the strain increment; `None` (stress untouched): the point needs the full [`point_update`].
-#[inline(always)]
-fn intact_update(
-    mat: &Material,
-    k: &Stiff,
-    stress: &mut Sym2,
-    l: [f64; 4],
-    dt: f64,
-    objective: bool,
-) -> Option<f64> {
-    let (de, dth) = strain_and_spin(l, dt);
-    let mut s = *stress;
-    if objective && dth != 0.0 {
-        s = rotate_intact(s, dth);
-    }
-    match mat {
-        Material::Elastic { .. } => {
-            *stress = s + k.stress(de);
-            Some(de.trace())
-        }
-        Material::Decohesive { params, .. } => {
-            let trial = s + k.stress(de);
-            if trial.is_finite()
-                && crate::material::failure::elastic_bound(params, trial, 1.0)
-                    < crate::material::decohesive::TOL_F
-            {
-                *stress = trial;
-                Some(de.trace())
-            } else {
-                None
-            }
-        }
-        _ => None,
-    }
-}
-
 /// [`point_update`] of point `p` (storage index), out of line: the slow path of
 /// [`g2p_usl_linear`] (cracked points, the crack test, other materials), which thereby keeps only
 /// the streams of the common path live in its loop.
@@ -1720,23 +1721,434 @@ unsafe fn point_update_at(
     }
 }
 
+/// Points per chunk of the vectorised USL G2P ([`g2p_usl_linear`]): the chunk's scratch (its
+/// velocity gradients and slow-path flags, 2.1 KiB) stays in L1.
+const G2P_CHUNK: usize = 64;
+
+/// The constitutive model whose intact points [`g2p_usl_linear`] updates in its vectorised pass.
+const MODEL_ELASTIC: u8 = 0;
+const MODEL_DECOHESIVE: u8 = 1;
+/// Any other model: every point takes [`point_update`].
+const MODEL_OTHER: u8 = 2;
+
 /// USL G2P fused with the constitutive update, specialised to bilinear shape functions
 /// ([`Linear`]) and a scene of one material; the general form is [`g2p_usl`].
 ///
-/// Why: this pass is the larger half of a step. Here the four nodal weights are formed once, the
-/// interpolated velocity, FLIP increment and velocity gradient are taken pairwise over the nodes'
-/// `[px, py]` and `[fx, fy]` ([`V2`]: `[dvx/dx, dvy/dx]` and `[dvx/dy, dvy/dy]` as weighted
-/// differences, as in the C reference loop), the material's stiffness is taken once, intact points
-/// are updated inline ([`intact_update`]) and all others out of line ([`point_update_at`]), and
-/// the band test of a moved point compares its position with the band's bounds in cell units
-/// instead of recomputing its stencil row. The arithmetic is that of [`g2p_usl`], term for term:
-/// the results are bit for bit the same.
+/// Why: this pass is the larger half of a step. It runs over chunks of [`G2P_CHUNK`] points in
+/// two passes. The first is branch-free, so that the compiler vectorises it across points (four
+/// at a time with AVX2, which is detected at run time: [`g2p_linear_avx2`]; two with the SSE2 of
+/// every x86-64): it interpolates the velocity, FLIP increment and velocity gradient (the four
+/// nodal weights formed once; the gradient as weighted differences, as in the C reference loop),
+/// moves the point, and takes the constitutive step of every point that is intact, turned by a
+/// spin below the small-angle range of [`rotate_intact`] and (decohesive model) proved elastic
+/// by the exp-free first test of [`crate::material::failure::elastic_bound`]. The second pass is
+/// scalar: the other points take the full [`point_update`] (out of line, [`point_update_at`]) from
+/// the velocity gradient the first pass kept, then every point is checked (finite stress and
+/// speed, inside the domain, still in its band: the band test compares its position with the
+/// band's bounds in cell units instead of recomputing its stencil row). Every value is formed by
+/// the operations of [`g2p_usl`] in the same order, whichever pass and vector width form it: the
+/// results are bit for bit the same.
 ///
 /// # Safety
 /// As [`g2p_usl`].
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
 unsafe fn g2p_usl_linear(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    band: usize,
+    band_rows: usize,
+    inv_dx: f64,
+    dt: f64,
+    cfg: &SolverConfig,
+    mat: &Material,
+    simd: bool,
+) -> BandOut {
+    macro_rules! run {
+        ($m:expr) => {{
+            #[cfg(target_arch = "x86_64")]
+            if simd && g.len() <= i32::MAX as usize {
+                // SAFETY: (caller) `simd` is set only where the CPU has AVX2
+                return unsafe {
+                    g2p_linear_avx2::<{ $m }>(
+                        g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat,
+                    )
+                };
+            }
+            let _ = simd;
+            // SAFETY: as this function's
+            unsafe {
+                g2p_linear_body::<{ $m }, false>(
+                    g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat,
+                )
+            }
+        }};
+    }
+    match mat {
+        Material::Elastic { .. } => run!(MODEL_ELASTIC),
+        Material::Decohesive { .. } => run!(MODEL_DECOHESIVE),
+        _ => run!(MODEL_OTHER),
+    }
+}
+
+/// Whether this CPU runs [`g2p_linear_avx2`] (x86-64 with AVX2), unless the environment variable
+/// `SEAICE_SIMD` is `off` (for comparisons: the results are the same either way).
+pub fn simd_available() -> bool {
+    if std::env::var("SEAICE_SIMD").is_ok_and(|v| v == "off") {
+        return false;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// [`g2p_linear_body`] compiled for AVX2 (no FMA: the operations and their rounding are those of
+/// the baseline build).
+///
+/// # Safety
+/// As [`g2p_usl`], and the CPU has AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn g2p_linear_avx2<const M: u8>(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    band: usize,
+    band_rows: usize,
+    inv_dx: f64,
+    dt: f64,
+    cfg: &SolverConfig,
+    mat: &Material,
+) -> BandOut {
+    // SAFETY: (caller)
+    unsafe {
+        g2p_linear_body::<M, true>(g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat)
+    }
+}
+
+/// The point streams of one chunk of [`g2p_linear_body`] (all of one length `m`, at most
+/// [`G2P_CHUNK`]) and its scratch.
+struct G2pChunk<'a> {
+    x: &'a mut [f64],
+    y: &'a mut [f64],
+    vx: &'a mut [f64],
+    vy: &'a mut [f64],
+    area: &'a mut [f64],
+    stress: &'a mut [Sym2],
+    ncr: &'a [u8],
+    lg: &'a mut [[f64; G2P_CHUNK]; 4],
+    slow: &'a mut [bool; G2P_CHUNK],
+}
+
+/// The first, branch-free pass of [`g2p_linear_body`] over the points `from..` of one chunk:
+/// kinematics of every point and the constitutive step of the points that need no more than the
+/// elastic one. Separate
+/// slices (no aliasing between the nodes read and the point streams written) and selects instead
+/// of branches make it a loop the compiler vectorises across points.
+///
+/// # Safety
+/// The stencil of every point of the chunk lies in `nodes`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn g2p_linear_pass1<const M: u8>(
+    nodes: &[Node],
+    c: G2pChunk,
+    k: &Stiff,
+    prm: &crate::material::DecohesiveParams,
+    [x0, y0, inv_dx, dt, alpha, pic]: [f64; 6],
+    objective: bool,
+    rl: usize,
+    from: usize,
+) {
+    let m = c.x.len();
+    let (xc, yc, vxc, vyc) = (c.x, &mut c.y[..m], &mut c.vx[..m], &mut c.vy[..m]);
+    let (ac, sc, nc) = (&mut c.area[..m], &mut c.stress[..m], &c.ncr[..m]);
+    let [l0, l1, l2, l3] = c.lg;
+    let (l0, l1, l2, l3) = (&mut l0[..m], &mut l1[..m], &mut l2[..m], &mut l3[..m]);
+    let slow = &mut c.slow[..m];
+    for j in from..m {
+        let (xp, yp) = (xc[j], yc[j]);
+        let (bi, wx, _) = unsafe { Linear::eval((xp - x0) * inv_dx) };
+        let (bj, wy, _) = unsafe { Linear::eval((yp - y0) * inv_dx) };
+        let base = ((bj + 1) as usize) * rl + (bi + 1) as usize;
+        // SAFETY: (caller) the stencil is in storage
+        let (n00, n10, n01, n11) = unsafe {
+            (
+                nodes.get_unchecked(base),
+                nodes.get_unchecked(base + 1),
+                nodes.get_unchecked(base + rl),
+                nodes.get_unchecked(base + rl + 1),
+            )
+        };
+        let (wx0, wx1, wy0, wy1) = (wx[0], wx[1], wy[0], wy[1]);
+        let (w00, w10, w01, w11) = (wx0 * wy0, wx1 * wy0, wx0 * wy1, wx1 * wy1);
+        let ux = n00.px * w00 + n10.px * w10 + n01.px * w01 + n11.px * w11;
+        let uy = n00.py * w00 + n10.py * w10 + n01.py * w01 + n11.py * w11;
+        let dux = n00.fx * w00 + n10.fx * w10 + n01.fx * w01 + n11.fx * w11;
+        let duy = n00.fy * w00 + n10.fy * w10 + n01.fy * w01 + n11.fy * w11;
+        let l = [
+            ((n10.px - n00.px) * wy0 + (n11.px - n01.px) * wy1) * inv_dx,
+            ((n01.px - n00.px) * wx0 + (n11.px - n10.px) * wx1) * inv_dx,
+            ((n10.py - n00.py) * wy0 + (n11.py - n01.py) * wy1) * inv_dx,
+            ((n01.py - n00.py) * wx0 + (n11.py - n10.py) * wx1) * inv_dx,
+        ];
+        (l0[j], l1[j], l2[j], l3[j]) = (l[0], l[1], l[2], l[3]);
+        vxc[j] = (vxc[j] + dux) * alpha + ux * pic;
+        vyc[j] = (vyc[j] + duy) * alpha + uy * pic;
+        xc[j] = xp + dt * ux;
+        yc[j] = yp + dt * uy;
+        // the constitutive step of an intact point, as `point_update` takes it
+        let s0 = sc[j];
+        let (de, dth) = strain_and_spin(l, dt);
+        let (small, rot) = rotate_small(s0, dth);
+        let s = if objective { rot } else { s0 };
+        let trial = s + k.stress(de);
+        let model_ok = match M {
+            MODEL_ELASTIC => true,
+            MODEL_DECOHESIVE => {
+                crate::material::failure::BoundParts::of(prm, trial, 1.0).first() < 0.0
+            }
+            _ => false,
+        };
+        // `&`, not `&&`: no branches
+        let fast = (nc[j] == 0) & (small | !objective) & model_ok;
+        let a = ac[j];
+        sc[j] = if fast { trial } else { s0 };
+        ac[j] = if fast { a * (1.0 + de.trace()) } else { a };
+        slow[j] = !fast;
+    }
+}
+
+/// [`g2p_linear_pass1`] with AVX2 intrinsics, four points at a time (points in lanes; the rest of
+/// a chunk, fewer than four, by the scalar loop). Lane by lane every value is formed by the
+/// scalar pass's operations in its order (no FMA; `max` keeps the scalar's NaN rule: the second
+/// operand): the results are bit for bit those of the scalar pass. Each stencil node is read as
+/// one 32-byte load of its `[px, py, fx, fy]` and four points' loads are transposed.
+///
+/// # Safety
+/// As [`g2p_linear_pass1`]; the CPU has AVX2; every node index fits an `i32` (the caller checks
+/// `nodes.len() <= i32::MAX`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn g2p_linear_pass1_avx2<const M: u8>(
+    nodes: &[Node],
+    c: G2pChunk,
+    k: &Stiff,
+    prm: &crate::material::DecohesiveParams,
+    cst: [f64; 6],
+    objective: bool,
+    rl: usize,
+) {
+    use std::arch::x86_64::*;
+    let [x0, y0, inv_dx, dt, alpha, pic] = cst;
+    let m = c.x.len();
+    let m4 = m - m % 4;
+    let np = nodes.as_ptr() as *const f64;
+    let set = |v: f64| _mm256_set1_pd(v);
+    let (one, zero) = (set(1.0), _mm256_setzero_pd());
+    let (vx0, vy0, vinv, vdt, valpha, vpic) =
+        (set(x0), set(y0), set(inv_dx), set(dt), set(alpha), set(pic));
+    let hdt = set(0.5 * dt);
+    let (ka, kdnu) = (set(k.a), set(k.dnu));
+    let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+    let (half, sixth, mhalf, small_lim) = (set(0.5), set(1.0 / 6.0), set(-0.5), set(1e-4));
+    let sa = prm.s_m * prm.tau_sf;
+    let (vsa2, vtau_nf, vkappa, vinv_fc2, vmin_kb) = (
+        set(sa * sa),
+        set(prm.tau_nf),
+        set(prm.kappa),
+        set(1.0 / (prm.fc * prm.fc)),
+        set(crate::material::failure::MIN_KB),
+    );
+    let rl6 = 6 * rl;
+    let (rl_i, one_i) = (_mm_set1_epi32(rl as i32), _mm_set1_epi32(1));
+    let mut j = 0;
+    while j < m4 {
+        // SAFETY: j + 4 <= m: every load and store below is inside the chunk's slices
+        unsafe {
+            let xp = _mm256_loadu_pd(c.x.as_ptr().add(j));
+            let yp = _mm256_loadu_pd(c.y.as_ptr().add(j));
+            // Linear::eval: i = trunc(X + 1) - 1, f = X - i
+            let bx = _mm256_mul_pd(_mm256_sub_pd(xp, vx0), vinv);
+            let by = _mm256_mul_pd(_mm256_sub_pd(yp, vy0), vinv);
+            let bi = _mm_sub_epi32(_mm256_cvttpd_epi32(_mm256_add_pd(bx, one)), one_i);
+            let bj = _mm_sub_epi32(_mm256_cvttpd_epi32(_mm256_add_pd(by, one)), one_i);
+            let fx = _mm256_sub_pd(bx, _mm256_cvtepi32_pd(bi));
+            let fy = _mm256_sub_pd(by, _mm256_cvtepi32_pd(bj));
+            let (wx0, wx1, wy0, wy1) = (_mm256_sub_pd(one, fx), fx, _mm256_sub_pd(one, fy), fy);
+            // base = (j + 1) rl + (i + 1), as Grid::index
+            let base = _mm_add_epi32(
+                _mm_mullo_epi32(_mm_add_epi32(bj, one_i), rl_i),
+                _mm_add_epi32(bi, one_i),
+            );
+            let mut idx = [0i32; 4];
+            _mm_storeu_si128(idx.as_mut_ptr() as *mut __m128i, base);
+            // [px, py, fx, fy] of node `off` (in f64) past each point's base node, transposed
+            // to one vector per field over the four points
+            let field = |off: usize| {
+                let r = |q: usize| _mm256_loadu_pd(np.add(6 * idx[q] as usize + off + 2));
+                let (a, b, cc, d) = (r(0), r(1), r(2), r(3));
+                let t0 = _mm256_unpacklo_pd(a, b);
+                let t1 = _mm256_unpackhi_pd(a, b);
+                let t2 = _mm256_unpacklo_pd(cc, d);
+                let t3 = _mm256_unpackhi_pd(cc, d);
+                (
+                    _mm256_permute2f128_pd(t0, t2, 0x20),
+                    _mm256_permute2f128_pd(t1, t3, 0x20),
+                    _mm256_permute2f128_pd(t0, t2, 0x31),
+                    _mm256_permute2f128_pd(t1, t3, 0x31),
+                )
+            };
+            let (px00, py00, fx00, fy00) = field(0);
+            let (px10, py10, fx10, fy10) = field(6);
+            let (px01, py01, fx01, fy01) = field(rl6);
+            let (px11, py11, fx11, fy11) = field(rl6 + 6);
+            let (add, sub, mul) = (
+                |a, b| _mm256_add_pd(a, b),
+                |a, b| _mm256_sub_pd(a, b),
+                |a, b| _mm256_mul_pd(a, b),
+            );
+            let (w00, w10, w01, w11) = (mul(wx0, wy0), mul(wx1, wy0), mul(wx0, wy1), mul(wx1, wy1));
+            let sum4 = |a, b, cc, d| {
+                add(
+                    add(add(mul(a, w00), mul(b, w10)), mul(cc, w01)),
+                    mul(d, w11),
+                )
+            };
+            let ux = sum4(px00, px10, px01, px11);
+            let uy = sum4(py00, py10, py01, py11);
+            let dux = sum4(fx00, fx10, fx01, fx11);
+            let duy = sum4(fy00, fy10, fy01, fy11);
+            let g0 = mul(
+                add(mul(sub(px10, px00), wy0), mul(sub(px11, px01), wy1)),
+                vinv,
+            );
+            let g1 = mul(
+                add(mul(sub(px01, px00), wx0), mul(sub(px11, px10), wx1)),
+                vinv,
+            );
+            let g2 = mul(
+                add(mul(sub(py10, py00), wy0), mul(sub(py11, py01), wy1)),
+                vinv,
+            );
+            let g3 = mul(
+                add(mul(sub(py01, py00), wx0), mul(sub(py11, py10), wx1)),
+                vinv,
+            );
+            _mm256_storeu_pd(c.lg[0].as_mut_ptr().add(j), g0);
+            _mm256_storeu_pd(c.lg[1].as_mut_ptr().add(j), g1);
+            _mm256_storeu_pd(c.lg[2].as_mut_ptr().add(j), g2);
+            _mm256_storeu_pd(c.lg[3].as_mut_ptr().add(j), g3);
+            let vxp = _mm256_loadu_pd(c.vx.as_ptr().add(j));
+            let vyp = _mm256_loadu_pd(c.vy.as_ptr().add(j));
+            let vxn = add(mul(add(vxp, dux), valpha), mul(ux, vpic));
+            let vyn = add(mul(add(vyp, duy), valpha), mul(uy, vpic));
+            _mm256_storeu_pd(c.vx.as_mut_ptr().add(j), vxn);
+            _mm256_storeu_pd(c.vy.as_mut_ptr().add(j), vyn);
+            _mm256_storeu_pd(c.x.as_mut_ptr().add(j), add(xp, mul(vdt, ux)));
+            _mm256_storeu_pd(c.y.as_mut_ptr().add(j), add(yp, mul(vdt, uy)));
+            // strain_and_spin
+            let (exx, eyy, exy) = (mul(vdt, g0), mul(vdt, g3), mul(hdt, add(g1, g2)));
+            let dth = mul(hdt, sub(g2, g1));
+            // the stresses, de-interleaved
+            let s = &c.stress[j..j + 4];
+            let sxx = _mm256_set_pd(s[3].xx, s[2].xx, s[1].xx, s[0].xx);
+            let syy = _mm256_set_pd(s[3].yy, s[2].yy, s[1].yy, s[0].yy);
+            let sxy = _mm256_set_pd(s[3].xy, s[2].xy, s[1].xy, s[0].xy);
+            // rotate_small
+            let phi = add(dth, dth);
+            let p2 = mul(phi, phi);
+            let s2 = sub(phi, mul(phi, mul(p2, sixth)));
+            let cm = mul(mhalf, p2);
+            let small = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(phi, abs_mask), small_lim);
+            let (rxx, ryy, rxy) = if objective {
+                let d = mul(half, sub(sxx, syy));
+                let dxx = sub(mul(cm, d), mul(s2, sxy));
+                let dxy = add(mul(s2, d), mul(cm, sxy));
+                (add(sxx, dxx), sub(syy, dxx), add(sxy, dxy))
+            } else {
+                (sxx, syy, sxy)
+            };
+            // trial = s + Stiff::stress(de)
+            let tr = add(exx, eyy);
+            let dnu_tr = mul(kdnu, tr);
+            let txx = add(rxx, add(mul(ka, exx), dnu_tr));
+            let tyy = add(ryy, add(mul(ka, eyy), dnu_tr));
+            let txy = add(rxy, mul(ka, exy));
+            let model_ok = match M {
+                MODEL_ELASTIC => _mm256_castsi256_pd(_mm256_set1_epi64x(-1)),
+                MODEL_DECOHESIVE => {
+                    // BoundParts::of(prm, trial, 1.0).first() < 0
+                    let p = mul(half, add(txx, tyy));
+                    let d = mul(half, sub(txx, tyy));
+                    let q2 = add(mul(d, d), mul(txy, txy));
+                    let a = _mm256_div_pd(q2, vsa2);
+                    let q = _mm256_sqrt_pd(q2);
+                    let s1 = add(p, q);
+                    let m2 = _mm256_max_pd(sub(q, p), zero);
+                    let inner = add(
+                        sub(_mm256_div_pd(s1, vtau_nf), one),
+                        mul(mul(mul(one, m2), m2), vinv_fc2),
+                    );
+                    let kb1 = _mm256_max_pd(mul(vkappa, inner), vmin_kb);
+                    let r = add(a, _mm256_div_pd(kb1, sub(one, kb1)));
+                    _mm256_and_pd(
+                        _mm256_cmp_pd::<_CMP_LT_OQ>(kb1, one),
+                        _mm256_cmp_pd::<_CMP_LT_OQ>(r, zero),
+                    )
+                }
+                _ => zero,
+            };
+            let nc = c.ncr.as_ptr().add(j) as *const u32;
+            let intact = _mm256_castsi256_pd(_mm256_cmpeq_epi64(
+                _mm256_cvtepu8_epi64(_mm_cvtsi32_si128(nc.read_unaligned() as i32)),
+                _mm256_setzero_si256(),
+            ));
+            let rot_ok = if objective {
+                small
+            } else {
+                _mm256_castsi256_pd(_mm256_set1_epi64x(-1))
+            };
+            let fast = _mm256_and_pd(_mm256_and_pd(intact, rot_ok), model_ok);
+            let mut out = [[0.0f64; 4]; 3];
+            _mm256_storeu_pd(out[0].as_mut_ptr(), _mm256_blendv_pd(sxx, txx, fast));
+            _mm256_storeu_pd(out[1].as_mut_ptr(), _mm256_blendv_pd(syy, tyy, fast));
+            _mm256_storeu_pd(out[2].as_mut_ptr(), _mm256_blendv_pd(sxy, txy, fast));
+            let ap = _mm256_loadu_pd(c.area.as_ptr().add(j));
+            let an = _mm256_blendv_pd(ap, mul(ap, add(one, tr)), fast);
+            _mm256_storeu_pd(c.area.as_mut_ptr().add(j), an);
+            let bits = _mm256_movemask_pd(fast);
+            for q in 0..4 {
+                c.stress[j + q] = Sym2::new(out[0][q], out[1][q], out[2][q]);
+                c.slow[j + q] = bits & (1 << q) == 0;
+            }
+        }
+        j += 4;
+    }
+    if m4 < m {
+        // SAFETY: (caller)
+        unsafe { g2p_linear_pass1::<M>(nodes, c, k, prm, cst, objective, rl, m4) };
+    }
+}
+
+/// The body of [`g2p_usl_linear`] for model `M` ([`MODEL_ELASTIC`], ...).
+///
+/// # Safety
+/// As [`g2p_usl`].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn g2p_linear_body<const M: u8, const SIMD: bool>(
     g: &Grid,
     nodes: Ptr<Node>,
     pv: PView,
@@ -1755,6 +2167,10 @@ unsafe fn g2p_usl_linear(
     let (pic, objective) = (1.0 - alpha, cfg.objective);
     let remove = cfg.on_exit == ExitPolicy::Remove;
     let k = Stiff::of(mat);
+    let prm = match mat {
+        Material::Decohesive { params, .. } => *params,
+        _ => crate::material::DecohesiveParams::table2(),
+    };
     // band `band` holds the points whose stencil row `trunc((y - y0)/dx + 1)` is in
     // [band * band_rows, (band + 1) * band_rows): for z >= 0, trunc(z) is in [a, b) (integers)
     // iff z is, so the test needs no conversion
@@ -1777,81 +2193,86 @@ unsafe fn g2p_usl_linear(
             std::slice::from_raw_parts(pv.ncr.get().add(lo), n),
         )
     };
-    for p in 0..n {
-        let (bi, wx, _) = unsafe { Linear::eval((xs[p] - x0) * inv_dx) };
-        let (bj, wy, _) = unsafe { Linear::eval((ys[p] - y0) * inv_dx) };
-        let base = g.index(bi, bj);
-        // SAFETY: the stencil of a point in the domain is in storage; nodes are only read
-        let (n00, n10, n01, n11) = unsafe {
-            (
-                &*nodes.add(base),
-                &*nodes.add(base + 1),
-                &*nodes.add(base + rl),
-                &*nodes.add(base + rl + 1),
-            )
-        };
-        let (wx0, wx1, wy0, wy1) = (wx[0], wx[1], wy[0], wy[1]);
-        let (w00, w10, w01, w11) = (wx0 * wy0, wx1 * wy0, wx0 * wy1, wx1 * wy1);
-        // [ux, uy], [dux, duy]
-        let u = n00.p() * w00 + n10.p() * w10 + n01.p() * w01 + n11.p() * w11;
-        let du = n00.f() * w00 + n10.f() * w10 + n01.f() * w01 + n11.f() * w11;
-        // [dvx/dx, dvy/dx] and [dvx/dy, dvy/dy]
-        let gx = ((n10.p() - n00.p()) * wy0 + (n11.p() - n01.p()) * wy1) * inv_dx;
-        let gy = ((n01.p() - n00.p()) * wx0 + (n11.p() - n10.p()) * wx1) * inv_dx;
-        let l = [gx.0[0], gy.0[0], gx.0[1], gy.0[1]];
-        let v = (V2([vxs[p], vys[p]]) + du) * alpha + u * pic;
-        let (vx, vy) = (v.0[0], v.0[1]);
-        vxs[p] = vx;
-        vys[p] = vy;
-        let x = xs[p] + dt * u.0[0];
-        let y = ys[p] + dt * u.0[1];
-        xs[p] = x;
-        ys[p] = y;
-        let fast = if ncr[p] == 0 {
-            intact_update(mat, &k, &mut st[p], l, dt, objective)
-        } else {
-            None
-        };
-        match fast {
-            Some(tr) => areas[p] *= 1.0 + tr,
-            // SAFETY: point lo + p is this call's
-            None => match unsafe { point_update_at(mat, &k, pv, lo + p, l, dt, objective) } {
-                Ok(tr) => areas[p] *= 1.0 + tr,
-                Err(e) => out.fail(lo + p, Fault::Material(e)),
-            },
-        }
-        // as in `g2p_usl` and `check_moved`: one test of the stress and speed on the common path
-        // (a finite sum proves every term finite), then domain and band
-        let s = st[p];
-        let sp = vx * vx + vy * vy;
-        let finite = finite_f64(sp + (s.xx + s.yy + s.xy));
-        if !finite {
-            if !stress_ok(&s) {
-                out.fail(lo + p, Fault::NonFinite("stress"));
+    // the velocity gradient [dvx/dx, dvx/dy, dvy/dx, dvy/dy] of the chunk's points, and which of
+    // them take the full update
+    let mut lg = [[0.0f64; G2P_CHUNK]; 4];
+    let mut slow = [false; G2P_CHUNK];
+    let mut c0 = 0;
+    while c0 < n {
+        let m = (n - c0).min(G2P_CHUNK);
+        let c1 = c0 + m;
+        // pass 1: branch-free over the chunk
+        // SAFETY: (caller) the stencil of every point in the domain is in storage, and the nodes
+        // are only read while this pass runs
+        unsafe {
+            let chunk = G2pChunk {
+                x: &mut xs[c0..c1],
+                y: &mut ys[c0..c1],
+                vx: &mut vxs[c0..c1],
+                vy: &mut vys[c0..c1],
+                area: &mut areas[c0..c1],
+                stress: &mut st[c0..c1],
+                ncr: &ncr[c0..c1],
+                lg: &mut lg,
+                slow: &mut slow,
+            };
+            let nodes = std::slice::from_raw_parts(nodes, g.len());
+            let cst = [x0, y0, inv_dx, dt, alpha, pic];
+            #[cfg(target_arch = "x86_64")]
+            if SIMD {
+                g2p_linear_pass1_avx2::<M>(nodes, chunk, &k, &prm, cst, objective, rl);
+            } else {
+                g2p_linear_pass1::<M>(nodes, chunk, &k, &prm, cst, objective, rl, 0);
             }
-            if !sp.is_finite() {
-                out.fail(lo + p, Fault::NonFinite("velocity"));
+            #[cfg(not(target_arch = "x86_64"))]
+            g2p_linear_pass1::<M>(nodes, chunk, &k, &prm, cst, objective, rl, 0);
+        }
+        // pass 2: the full update where needed, then the checks
+        for j in 0..m {
+            let p = c0 + j;
+            if slow[j] {
+                let l = [lg[0][j], lg[1][j], lg[2][j], lg[3][j]];
+                // SAFETY: point lo + p is this call's
+                match unsafe { point_update_at(mat, &k, pv, lo + p, l, dt, objective) } {
+                    Ok(tr) => areas[p] *= 1.0 + tr,
+                    Err(e) => out.fail(lo + p, Fault::Material(e)),
+                }
+            }
+            // as in `g2p_usl` and `check_moved`: one test of the stress and speed on the common
+            // path (a finite sum proves every term finite), then domain and band
+            let (vx, vy, x, y) = (vxs[p], vys[p], xs[p], ys[p]);
+            let s = st[p];
+            let sp = vx * vx + vy * vy;
+            let finite = finite_f64(sp + (s.xx + s.yy + s.xy));
+            if !finite {
+                if !stress_ok(&s) {
+                    out.fail(lo + p, Fault::NonFinite("stress"));
+                }
+                if !sp.is_finite() {
+                    out.fail(lo + p, Fault::NonFinite("velocity"));
+                    continue;
+                }
+            }
+            // `sp` is finite here: a plain compare is `max`
+            if sp > vmax {
+                vmax = sp;
+            }
+            if !(x >= x0 && x <= x1 && y >= y0 && y <= y1) {
+                if !(x.is_finite() && y.is_finite()) {
+                    out.fail(lo + p, Fault::NonFinite("position"));
+                } else if remove {
+                    out.n_out += 1;
+                } else {
+                    out.fail(lo + p, Fault::Left);
+                }
                 continue;
             }
-        }
-        // `sp` is finite here: a plain compare is `max`
-        if sp > vmax {
-            vmax = sp;
-        }
-        if !(x >= x0 && x <= x1 && y >= y0 && y <= y1) {
-            if !(x.is_finite() && y.is_finite()) {
-                out.fail(lo + p, Fault::NonFinite("position"));
-            } else if remove {
-                out.n_out += 1;
-            } else {
-                out.fail(lo + p, Fault::Left);
+            let z = (y - y0) * inv_dx + 1.0;
+            if !(z >= zlo && z < zhi) {
+                moved = true;
             }
-            continue;
         }
-        let z = (y - y0) * inv_dx + 1.0;
-        if !(z >= zlo && z < zhi) {
-            moved = true;
-        }
+        c0 = c1;
     }
     out.vmax = vmax;
     out.moved = moved;
@@ -2296,6 +2717,45 @@ mod tests {
         assert_eq!(st2.stress, Sym2::new(-1000.0, 0.0, 0.0));
     }
 
+    #[test]
+    fn intact_rotation_is_the_exact_rotation_to_round_off() {
+        let s0 = Sym2::new(-1234.5, 678.25, -321.125);
+        let scale = s0.norm();
+        // on both sides of the polynomial's range |2 dth| < 1e-4, against R sigma R^T by sin_cos
+        for &dth in &[
+            1e-12,
+            -3e-9,
+            2e-7,
+            -1e-6,
+            4.9e-5,
+            -4.99999e-5,
+            5.0e-5,
+            5.1e-5,
+            -1e-3,
+            0.3,
+            -2.0,
+        ] {
+            let r = rotate_intact(s0, dth);
+            let exact = s0.rotated(dth);
+            assert!(
+                (r - exact).norm() <= 4.0 * f64::EPSILON * scale,
+                "dth {dth}: {r:?} vs {exact:?}"
+            );
+        }
+        // zero spin: bit for bit unchanged (also a negative zero)
+        assert_eq!(rotate_intact(s0, 0.0), s0);
+        assert_eq!(rotate_intact(s0, -0.0), s0);
+        // many small turns: the invariants stay (orthogonal to round-off) and the angle adds up
+        let (n, dth) = (100_000, 1.5e-5);
+        let mut s = s0;
+        for _ in 0..n {
+            s = rotate_intact(s, dth);
+        }
+        let exact = s0.rotated(n as f64 * dth);
+        assert!((s - exact).norm() < 1e-10 * scale, "{s:?} vs {exact:?}");
+        assert!((s.trace() - s0.trace()).abs() < 1e-10 * scale);
+    }
+
     /// A model of `mpm/leads-parallel.toml` (800 points with cracks) with `solver.threads = t`;
     /// `pool`: give it a 2-thread pool whatever the machine has.
     fn leads_model(t: usize, pool: bool) -> Mpm {
@@ -2384,6 +2844,147 @@ mod tests {
         for k in 0..p.len() {
             assert_eq!(p.stress[k], q.stress[k], "stress of point {k}");
             assert_eq!(p.cracks[k], q.cracks[k], "cracks of point {k}");
+        }
+    }
+
+    #[test]
+    fn bilinear_g2p_matches_the_general_g2p_bitwise_scalar_and_vectorised() {
+        use crate::mpm::grid::{Boundary, Sides};
+        use crate::mpm::particles::NewPoint;
+        let grid = Grid {
+            x0: -1.0,
+            y0: 2.0,
+            dx: 0.5,
+            nx: 9,
+            ny: 7,
+            sides: Sides {
+                left: Boundary::Slip,
+                right: Boundary::Slip,
+                bottom: Boundary::Slip,
+                top: Boundary::Slip,
+            },
+        };
+        let mut r = 0x9e37_79b9_7f4a_7c15u64;
+        let mut u = move || {
+            r ^= r << 13;
+            r ^= r >> 7;
+            r ^= r << 17;
+            (r >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // random nodal velocities and FLIP increments (m/s): velocity gradients of order 1/s
+        let mut nodes = vec![Node::default(); grid.len()];
+        for nd in nodes.iter_mut() {
+            (nd.px, nd.py, nd.fx, nd.fy) = (u() - 0.5, u() - 0.5, 0.1 * (u() - 0.5), u() - 0.5);
+        }
+        // 403 points (chunks of 64 and a tail that is not a multiple of 4), inside the domain by
+        // a margin; stresses up to 25 kPa, so that some intact points of `table2` (tau_nf 15 kPa)
+        // fail and crack while the others pass the elastic check
+        let mut p0 = Particles::default();
+        for k in 0..403 {
+            p0.push(NewPoint {
+                x: grid.x0 + 0.05 + (grid.nx as f64 * grid.dx - 0.1) * u(),
+                y: grid.y0 + 0.05 + (grid.ny as f64 * grid.dx - 0.1) * u(),
+                area: 0.01 + 0.05 * u(),
+                thick: 0.5 + u(),
+                compactness: 1.0,
+                density: 900.0,
+                mat: 0,
+            });
+            p0.vx[k] = u() - 0.5;
+            p0.vy[k] = u() - 0.5;
+            let a = if k % 3 == 0 { 2.5e4 } else { 5e3 };
+            p0.stress[k] = Sym2::new(a * (u() - 0.5), a * (u() - 0.5), a * (u() - 0.5));
+        }
+        let inv_dx = 1.0 / grid.dx;
+        let n = p0.len();
+        let run = |p: &mut Particles, cfg: &SolverConfig, mat: &Material, dt: f64, way: u8| {
+            let pv = PView::new(p);
+            let np = Ptr(nodes.as_ptr() as *mut Node);
+            let rows = grid.rows();
+            // SAFETY: serial; every point lies in the domain; nodes are only read
+            let out = unsafe {
+                match way {
+                    0 => g2p_usl::<Linear>(
+                        &grid,
+                        np,
+                        pv,
+                        0,
+                        n,
+                        0,
+                        rows,
+                        inv_dx,
+                        dt,
+                        cfg,
+                        std::slice::from_ref(mat),
+                    ),
+                    _ => {
+                        g2p_usl_linear(&grid, np, pv, 0, n, 0, rows, inv_dx, dt, cfg, mat, way == 2)
+                    }
+                }
+            };
+            format!(
+                "{:x} {} {} {:?}",
+                out.vmax.to_bits(),
+                out.moved,
+                out.n_out,
+                out.err
+            )
+        };
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let ways: &[u8] = if simd_available() { &[1, 2] } else { &[1] };
+        for (name, objective, flip) in [
+            ("elastic", true, 1.0),
+            ("elastic", false, 0.95),
+            ("table2", true, 0.98),
+            ("table2", false, 1.0),
+            ("hibler", true, 1.0),
+        ] {
+            let mat = Material::preset(name).unwrap();
+            let cfg = SolverConfig {
+                objective,
+                flip,
+                ..Default::default()
+            };
+            let mut p = p0.clone();
+            let mut fast_and_slow = (0, 0);
+            // spins below and above the small-angle range, then a step of the cracked points
+            for dt in [2e-5, 1e-3, 1e-3] {
+                let mut a = p.clone();
+                let oa = run(&mut a, &cfg, &mat, dt, 0);
+                for &way in ways {
+                    let mut b = p.clone();
+                    let ob = run(&mut b, &cfg, &mat, dt, way);
+                    let what = format!("{name}, objective {objective}, dt {dt}, way {way}");
+                    assert_eq!(oa, ob, "{what}");
+                    assert_eq!(bits(&a.x), bits(&b.x), "{what}");
+                    assert_eq!(bits(&a.y), bits(&b.y), "{what}");
+                    assert_eq!(bits(&a.vx), bits(&b.vx), "{what}");
+                    assert_eq!(bits(&a.vy), bits(&b.vy), "{what}");
+                    assert_eq!(bits(&a.area), bits(&b.area), "{what}");
+                    for k in 0..n {
+                        let (sa, sb) = (a.stress[k], b.stress[k]);
+                        assert_eq!(
+                            bits(&[sa.xx, sa.yy, sa.xy]),
+                            bits(&[sb.xx, sb.yy, sb.xy]),
+                            "{what}: stress of point {k}"
+                        );
+                        assert_eq!(a.n_cracks[k], b.n_cracks[k], "{what}: point {k}");
+                        assert_eq!(a.cracks[k], b.cracks[k], "{what}: point {k}");
+                    }
+                }
+                let changed = (0..n).filter(|&k| a.stress[k] != p.stress[k]).count();
+                let cracked = a.n_cracks.iter().filter(|&&c| c > 0).count();
+                fast_and_slow = (fast_and_slow.0 + changed, fast_and_slow.1 + cracked);
+                p = a;
+            }
+            assert!(fast_and_slow.0 > 0, "{name}: no stress changed");
+            if name == "table2" {
+                let cracked = p.n_cracks.iter().filter(|&&c| c > 0).count();
+                assert!(
+                    cracked > 20 && cracked < n - 20,
+                    "{name}: {cracked} cracked"
+                );
+            }
         }
     }
 
