@@ -29,10 +29,9 @@
 //! the grid). Hot loops allocate nothing.
 //!
 //! Fast paths: bilinear shape functions have their own P2G (`p2g_linear`) and, in a scene of one
-//! material, their own USL G2P (`g2p_usl_linear`, vectorised across points: AVX2 intrinsics
-//! where the CPU has them, detected at run time, else a branch-free loop the compiler vectorises
-//! for SSE2), with the same sums in the same order as the general code (bit for bit, on every
-//! CPU). The grid is cleared and solved only over the node rows the points touch (all other nodes
+//! material, their own USL G2P (`g2p_usl_linear`, vectorised across points with AVX2 intrinsics
+//! where the CPU has them, detected at run time; else one scalar loop), with the
+//! same sums in the same order as the general code (bit for bit, on every CPU). The grid is cleared and solved only over the node rows the points touch (all other nodes
 //! are zero).
 
 use super::forcing::Forcing;
@@ -1686,6 +1685,45 @@ unsafe fn p2g_linear(
     out
 }
 
+/// The constitutive step of an intact point (no cracks) of an elastic material, or of an intact
+/// decohesive point whose trial stress passes the elastic check: [`point_update`]'s inline branch,
+/// bit for bit, for the scalar fast path [`g2p_usl_linear_scalar`]. Writes the stress and returns the trace of
+/// the strain increment; `None` (stress untouched): the point needs the full [`point_update`].
+#[inline(always)]
+fn intact_update(
+    mat: &Material,
+    k: &Stiff,
+    stress: &mut Sym2,
+    l: [f64; 4],
+    dt: f64,
+    objective: bool,
+) -> Option<f64> {
+    let (de, dth) = strain_and_spin(l, dt);
+    let mut s = *stress;
+    if objective {
+        s = rotate_intact(s, dth);
+    }
+    match mat {
+        Material::Elastic { .. } => {
+            *stress = s + k.stress(de);
+            Some(de.trace())
+        }
+        Material::Decohesive { params, .. } => {
+            let trial = s + k.stress(de);
+            if trial.is_finite()
+                && crate::material::failure::elastic_bound(params, trial, 1.0)
+                    < crate::material::decohesive::TOL_F
+            {
+                *stress = trial;
+                Some(de.trace())
+            } else {
+                None
+            }
+        }
+        _ => None,
+    }
+}
+
 /// [`point_update`] of point `p` (storage index), out of line: the slow path of
 /// [`g2p_usl_linear`] (cracked points, the crack test, other materials), which thereby keeps only
 /// the streams of the common path live in its loop.
@@ -1723,21 +1761,25 @@ unsafe fn point_update_at(
 
 /// Points per chunk of the vectorised USL G2P ([`g2p_usl_linear`]): the chunk's scratch (its
 /// velocity gradients and slow-path flags, 2.1 KiB) stays in L1.
+#[cfg(target_arch = "x86_64")]
 const G2P_CHUNK: usize = 64;
 
 /// The constitutive model whose intact points [`g2p_usl_linear`] updates in its vectorised pass.
+#[cfg(target_arch = "x86_64")]
 const MODEL_ELASTIC: u8 = 0;
+#[cfg(target_arch = "x86_64")]
 const MODEL_DECOHESIVE: u8 = 1;
 /// Any other model: every point takes [`point_update`].
+#[cfg(target_arch = "x86_64")]
 const MODEL_OTHER: u8 = 2;
 
 /// USL G2P fused with the constitutive update, specialised to bilinear shape functions
 /// ([`Linear`]) and a scene of one material; the general form is [`g2p_usl`].
 ///
 /// Why: this pass is the larger half of a step. It runs over chunks of [`G2P_CHUNK`] points in
-/// two passes. The first is branch-free, so that the compiler vectorises it across points (four
-/// at a time with AVX2, which is detected at run time: [`g2p_linear_avx2`]; two with the SSE2 of
-/// every x86-64): it interpolates the velocity, FLIP increment and velocity gradient (the four
+/// two passes. The first is branch-free and runs four points at a time with AVX2 intrinsics where
+/// the CPU has AVX2 (detected at run time: [`g2p_linear_avx2`], [`g2p_linear_pass1_avx2`]; other
+/// CPUs take the one-pass scalar loop [`g2p_usl_linear_scalar`]): it interpolates the velocity, FLIP increment and velocity gradient (the four
 /// nodal weights formed once; the gradient as weighted differences, as in the C reference loop),
 /// moves the point, and takes the constitutive step of every point that is intact, turned by a
 /// spin below the small-angle range of [`rotate_intact`] and (decohesive model) proved elastic
@@ -1767,31 +1809,27 @@ unsafe fn g2p_usl_linear(
     mat: &Material,
     simd: bool,
 ) -> BandOut {
-    macro_rules! run {
-        ($m:expr) => {{
-            #[cfg(target_arch = "x86_64")]
-            if simd && g.len() <= i32::MAX as usize {
+    #[cfg(target_arch = "x86_64")]
+    if simd && g.len() <= i32::MAX as usize {
+        macro_rules! avx2 {
+            ($m:expr) => {
                 // SAFETY: (caller) `simd` is set only where the CPU has AVX2
-                return unsafe {
+                unsafe {
                     g2p_linear_avx2::<{ $m }>(
                         g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat,
                     )
-                };
-            }
-            let _ = simd;
-            // SAFETY: as this function's
-            unsafe {
-                g2p_linear_body::<{ $m }, false>(
-                    g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat,
-                )
-            }
-        }};
+                }
+            };
+        }
+        return match mat {
+            Material::Elastic { .. } => avx2!(MODEL_ELASTIC),
+            Material::Decohesive { .. } => avx2!(MODEL_DECOHESIVE),
+            _ => avx2!(MODEL_OTHER),
+        };
     }
-    match mat {
-        Material::Elastic { .. } => run!(MODEL_ELASTIC),
-        Material::Decohesive { .. } => run!(MODEL_DECOHESIVE),
-        _ => run!(MODEL_OTHER),
-    }
+    let _ = simd;
+    // SAFETY: as this function's
+    unsafe { g2p_usl_linear_scalar(g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat) }
 }
 
 /// Whether this CPU runs [`g2p_linear_avx2`] (x86-64 with AVX2), unless the environment variable
@@ -1832,13 +1870,12 @@ unsafe fn g2p_linear_avx2<const M: u8>(
     mat: &Material,
 ) -> BandOut {
     // SAFETY: (caller)
-    unsafe {
-        g2p_linear_body::<M, true>(g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat)
-    }
+    unsafe { g2p_linear_body::<M>(g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat) }
 }
 
 /// The point streams of one chunk of [`g2p_linear_body`] (all of one length `m`, at most
 /// [`G2P_CHUNK`]) and its scratch.
+#[cfg(target_arch = "x86_64")]
 struct G2pChunk<'a> {
     x: &'a mut [f64],
     y: &'a mut [f64],
@@ -1855,10 +1892,12 @@ struct G2pChunk<'a> {
 /// kinematics of every point and the constitutive step of the points that need no more than the
 /// elastic one. Separate
 /// slices (no aliasing between the nodes read and the point streams written) and selects instead
-/// of branches make it a loop the compiler vectorises across points.
+/// of branches keep it free of control flow (LLVM's cost model still declines to vectorise it, so
+/// the AVX2 build has its own, [`g2p_linear_pass1_avx2`]).
 ///
 /// # Safety
 /// The stencil of every point of the chunk lies in `nodes`.
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 unsafe fn g2p_linear_pass1<const M: u8>(
@@ -2146,9 +2185,10 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
 ///
 /// # Safety
 /// As [`g2p_usl`].
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn g2p_linear_body<const M: u8, const SIMD: bool>(
+unsafe fn g2p_linear_body<const M: u8>(
     g: &Grid,
     nodes: Ptr<Node>,
     pv: PView,
@@ -2218,14 +2258,7 @@ unsafe fn g2p_linear_body<const M: u8, const SIMD: bool>(
             };
             let nodes = std::slice::from_raw_parts(nodes, g.len());
             let cst = [x0, y0, inv_dx, dt, alpha, pic];
-            #[cfg(target_arch = "x86_64")]
-            if SIMD {
-                g2p_linear_pass1_avx2::<M>(nodes, chunk, &k, &prm, cst, objective, rl);
-            } else {
-                g2p_linear_pass1::<M>(nodes, chunk, &k, &prm, cst, objective, rl, 0);
-            }
-            #[cfg(not(target_arch = "x86_64"))]
-            g2p_linear_pass1::<M>(nodes, chunk, &k, &prm, cst, objective, rl, 0);
+            g2p_linear_pass1_avx2::<M>(nodes, chunk, &k, &prm, cst, objective, rl);
         }
         // pass 2: the full update where needed, then the checks
         for j in 0..m {
@@ -2273,6 +2306,143 @@ unsafe fn g2p_linear_body<const M: u8, const SIMD: bool>(
             }
         }
         c0 = c1;
+    }
+    out.vmax = vmax;
+    out.moved = moved;
+    out
+}
+
+/// [`g2p_usl_linear`] without AVX2 (other CPUs, and `SEAICE_SIMD=off`): one scalar pass.
+///
+/// Here the four nodal weights are formed once, the
+/// interpolated velocity, FLIP increment and velocity gradient are taken pairwise over the nodes'
+/// `[px, py]` and `[fx, fy]` ([`V2`]: `[dvx/dx, dvy/dx]` and `[dvx/dy, dvy/dy]` as weighted
+/// differences, as in the C reference loop), the material's stiffness is taken once, intact points
+/// are updated inline ([`intact_update`]) and all others out of line ([`point_update_at`]), and
+/// the band test of a moved point compares its position with the band's bounds in cell units
+/// instead of recomputing its stencil row. The arithmetic is that of [`g2p_usl`], term for term:
+/// the results are bit for bit the same.
+///
+/// # Safety
+/// As [`g2p_usl`].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn g2p_usl_linear_scalar(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    band: usize,
+    band_rows: usize,
+    inv_dx: f64,
+    dt: f64,
+    cfg: &SolverConfig,
+    mat: &Material,
+) -> BandOut {
+    let rl = g.row_len();
+    let nodes = nodes.get() as *const Node;
+    let alpha = cfg.flip;
+    let (pic, objective) = (1.0 - alpha, cfg.objective);
+    let remove = cfg.on_exit == ExitPolicy::Remove;
+    let k = Stiff::of(mat);
+    // band `band` holds the points whose stencil row `trunc((y - y0)/dx + 1)` is in
+    // [band * band_rows, (band + 1) * band_rows): for z >= 0, trunc(z) is in [a, b) (integers)
+    // iff z is, so the test needs no conversion
+    let zlo = (band * band_rows) as f64;
+    let zhi = ((band + 1) * band_rows) as f64;
+    let (x0, y0, x1, y1) = (g.x0, g.y0, g.x1(), g.y1());
+    let mut out = BandOut::ID;
+    let mut vmax = 0.0f64;
+    let mut moved = false;
+    let n = hi - lo;
+    // SAFETY: the points lo..hi exist and are written by this call only
+    let (xs, ys, vxs, vys, areas, st, ncr) = unsafe {
+        (
+            std::slice::from_raw_parts_mut(pv.x.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.y.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.vx.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.vy.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.area.get().add(lo), n),
+            std::slice::from_raw_parts_mut(pv.stress.get().add(lo), n),
+            std::slice::from_raw_parts(pv.ncr.get().add(lo), n),
+        )
+    };
+    for p in 0..n {
+        let (bi, wx, _) = unsafe { Linear::eval((xs[p] - x0) * inv_dx) };
+        let (bj, wy, _) = unsafe { Linear::eval((ys[p] - y0) * inv_dx) };
+        let base = g.index(bi, bj);
+        // SAFETY: the stencil of a point in the domain is in storage; nodes are only read
+        let (n00, n10, n01, n11) = unsafe {
+            (
+                &*nodes.add(base),
+                &*nodes.add(base + 1),
+                &*nodes.add(base + rl),
+                &*nodes.add(base + rl + 1),
+            )
+        };
+        let (wx0, wx1, wy0, wy1) = (wx[0], wx[1], wy[0], wy[1]);
+        let (w00, w10, w01, w11) = (wx0 * wy0, wx1 * wy0, wx0 * wy1, wx1 * wy1);
+        // [ux, uy], [dux, duy]
+        let u = n00.p() * w00 + n10.p() * w10 + n01.p() * w01 + n11.p() * w11;
+        let du = n00.f() * w00 + n10.f() * w10 + n01.f() * w01 + n11.f() * w11;
+        // [dvx/dx, dvy/dx] and [dvx/dy, dvy/dy]
+        let gx = ((n10.p() - n00.p()) * wy0 + (n11.p() - n01.p()) * wy1) * inv_dx;
+        let gy = ((n01.p() - n00.p()) * wx0 + (n11.p() - n10.p()) * wx1) * inv_dx;
+        let l = [gx.0[0], gy.0[0], gx.0[1], gy.0[1]];
+        let v = (V2([vxs[p], vys[p]]) + du) * alpha + u * pic;
+        let (vx, vy) = (v.0[0], v.0[1]);
+        vxs[p] = vx;
+        vys[p] = vy;
+        let x = xs[p] + dt * u.0[0];
+        let y = ys[p] + dt * u.0[1];
+        xs[p] = x;
+        ys[p] = y;
+        let fast = if ncr[p] == 0 {
+            intact_update(mat, &k, &mut st[p], l, dt, objective)
+        } else {
+            None
+        };
+        match fast {
+            Some(tr) => areas[p] *= 1.0 + tr,
+            // SAFETY: point lo + p is this call's
+            None => match unsafe { point_update_at(mat, &k, pv, lo + p, l, dt, objective) } {
+                Ok(tr) => areas[p] *= 1.0 + tr,
+                Err(e) => out.fail(lo + p, Fault::Material(e)),
+            },
+        }
+        // as in `g2p_usl` and `check_moved`: one test of the stress and speed on the common path
+        // (a finite sum proves every term finite), then domain and band
+        let s = st[p];
+        let sp = vx * vx + vy * vy;
+        let finite = finite_f64(sp + (s.xx + s.yy + s.xy));
+        if !finite {
+            if !stress_ok(&s) {
+                out.fail(lo + p, Fault::NonFinite("stress"));
+            }
+            if !sp.is_finite() {
+                out.fail(lo + p, Fault::NonFinite("velocity"));
+                continue;
+            }
+        }
+        // `sp` is finite here: a plain compare is `max`
+        if sp > vmax {
+            vmax = sp;
+        }
+        if !(x >= x0 && x <= x1 && y >= y0 && y <= y1) {
+            if !(x.is_finite() && y.is_finite()) {
+                out.fail(lo + p, Fault::NonFinite("position"));
+            } else if remove {
+                out.n_out += 1;
+            } else {
+                out.fail(lo + p, Fault::Left);
+            }
+            continue;
+        }
+        let z = (y - y0) * inv_dx + 1.0;
+        if !(z >= zlo && z < zhi) {
+            moved = true;
+        }
     }
     out.vmax = vmax;
     out.moved = moved;
