@@ -1980,15 +1980,17 @@ unsafe fn g2p_linear_pass1<const M: u8>(
 /// `nodes.len() <= i32::MAX`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
 unsafe fn g2p_linear_pass1_avx2<const M: u8>(
     nodes: &[Node],
     c: G2pChunk,
     k: &Stiff,
     prm: &crate::material::DecohesiveParams,
     cst: [f64; 6],
+    [x1, y1, zlo, zhi]: [f64; 4],
     objective: bool,
     rl: usize,
-) {
+) -> (u64, f64, bool) {
     use std::arch::x86_64::*;
     let [x0, y0, inv_dx, dt, alpha, pic] = cst;
     let m = c.x.len();
@@ -2011,6 +2013,10 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
         set(crate::material::failure::MIN_KB),
     );
     let rl6 = 6 * rl;
+    let (vx1, vy1, vzlo, vzhi, vmaxf) = (set(x1), set(y1), set(zlo), set(zhi), set(f64::MAX));
+    // points for the scalar second pass (bit j: point j of the chunk), the largest squared speed
+    // and whether a point left its band, over the points that need no second pass
+    let (mut check, mut vmax, mut moved) = (0u64, zero, 0i32);
     let (rl_i, one_i) = (_mm_set1_epi32(rl as i32), _mm_set1_epi32(1));
     let mut j = 0;
     while j < m4 {
@@ -2095,8 +2101,9 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
             let vyn = add(mul(add(vyp, duy), valpha), mul(uy, vpic));
             _mm256_storeu_pd(c.vx.as_mut_ptr().add(j), vxn);
             _mm256_storeu_pd(c.vy.as_mut_ptr().add(j), vyn);
-            _mm256_storeu_pd(c.x.as_mut_ptr().add(j), add(xp, mul(vdt, ux)));
-            _mm256_storeu_pd(c.y.as_mut_ptr().add(j), add(yp, mul(vdt, uy)));
+            let (xn, yn) = (add(xp, mul(vdt, ux)), add(yp, mul(vdt, uy)));
+            _mm256_storeu_pd(c.x.as_mut_ptr().add(j), xn);
+            _mm256_storeu_pd(c.y.as_mut_ptr().add(j), yn);
             // strain_and_spin
             let (exx, eyy, exy) = (mul(vdt, g0), mul(vdt, g3), mul(hdt, add(g1, g2)));
             let dth = mul(hdt, sub(g2, g1));
@@ -2161,9 +2168,38 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
             };
             let fast = _mm256_and_pd(_mm256_and_pd(intact, rot_ok), model_ok);
             let mut out = [[0.0f64; 4]; 3];
-            _mm256_storeu_pd(out[0].as_mut_ptr(), _mm256_blendv_pd(sxx, txx, fast));
-            _mm256_storeu_pd(out[1].as_mut_ptr(), _mm256_blendv_pd(syy, tyy, fast));
-            _mm256_storeu_pd(out[2].as_mut_ptr(), _mm256_blendv_pd(sxy, txy, fast));
+            let (fxx, fyy, fxy) = (
+                _mm256_blendv_pd(sxx, txx, fast),
+                _mm256_blendv_pd(syy, tyy, fast),
+                _mm256_blendv_pd(sxy, txy, fast),
+            );
+            _mm256_storeu_pd(out[0].as_mut_ptr(), fxx);
+            _mm256_storeu_pd(out[1].as_mut_ptr(), fyy);
+            _mm256_storeu_pd(out[2].as_mut_ptr(), fxy);
+            // the second pass's checks of a point done here: finite stress and speed (one test
+            // of their sum), inside the domain; then its speed and band
+            let sp = add(mul(vxn, vxn), mul(vyn, vyn));
+            let tot = add(sp, add(add(fxx, fyy), fxy));
+            let finite = _mm256_cmp_pd::<_CMP_LE_OQ>(_mm256_and_pd(tot, abs_mask), vmaxf);
+            let inside = _mm256_and_pd(
+                _mm256_and_pd(
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(xn, vx0),
+                    _mm256_cmp_pd::<_CMP_LE_OQ>(xn, vx1),
+                ),
+                _mm256_and_pd(
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(yn, vy0),
+                    _mm256_cmp_pd::<_CMP_LE_OQ>(yn, vy1),
+                ),
+            );
+            let done = _mm256_and_pd(fast, _mm256_and_pd(finite, inside));
+            vmax = _mm256_max_pd(vmax, _mm256_and_pd(done, sp));
+            let z = add(mul(sub(yn, vy0), vinv), one);
+            let in_band = _mm256_and_pd(
+                _mm256_cmp_pd::<_CMP_GE_OQ>(z, vzlo),
+                _mm256_cmp_pd::<_CMP_LT_OQ>(z, vzhi),
+            );
+            moved |= _mm256_movemask_pd(_mm256_andnot_pd(in_band, done));
+            check |= ((!_mm256_movemask_pd(done) & 15) as u64) << j;
             let ap = _mm256_loadu_pd(c.area.as_ptr().add(j));
             let an = _mm256_blendv_pd(ap, mul(ap, add(one, tr)), fast);
             _mm256_storeu_pd(c.area.as_mut_ptr().add(j), an);
@@ -2178,7 +2214,12 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
     if m4 < m {
         // SAFETY: (caller)
         unsafe { g2p_linear_pass1::<M>(nodes, c, k, prm, cst, objective, rl, m4) };
+        check |= (u64::MAX >> (64 - (m - m4))) << m4;
     }
+    let mut v = [0.0f64; 4];
+    // SAFETY: four lanes into four f64
+    unsafe { _mm256_storeu_pd(v.as_mut_ptr(), vmax) };
+    (check, v[0].max(v[1]).max(v[2].max(v[3])), moved != 0)
 }
 
 /// The body of [`g2p_usl_linear`] for model `M` ([`MODEL_ELASTIC`], ...).
@@ -2244,7 +2285,7 @@ unsafe fn g2p_linear_body<const M: u8>(
         // pass 1: branch-free over the chunk
         // SAFETY: (caller) the stencil of every point in the domain is in storage, and the nodes
         // are only read while this pass runs
-        unsafe {
+        let (mut check, v1, moved1) = unsafe {
             let chunk = G2pChunk {
                 x: &mut xs[c0..c1],
                 y: &mut ys[c0..c1],
@@ -2258,10 +2299,24 @@ unsafe fn g2p_linear_body<const M: u8>(
             };
             let nodes = std::slice::from_raw_parts(nodes, g.len());
             let cst = [x0, y0, inv_dx, dt, alpha, pic];
-            g2p_linear_pass1_avx2::<M>(nodes, chunk, &k, &prm, cst, objective, rl);
-        }
-        // pass 2: the full update where needed, then the checks
-        for j in 0..m {
+            g2p_linear_pass1_avx2::<M>(
+                nodes,
+                chunk,
+                &k,
+                &prm,
+                cst,
+                [x1, y1, zlo, zhi],
+                objective,
+                rl,
+            )
+        };
+        vmax = vmax.max(v1);
+        moved |= moved1;
+        // pass 2, over the points the first did not finish: the full update where needed, then
+        // the checks
+        while check != 0 {
+            let j = check.trailing_zeros() as usize;
+            check &= check - 1;
             let p = c0 + j;
             if slow[j] {
                 let l = [lg[0][j], lg[1][j], lg[2][j], lg[3][j]];
