@@ -107,7 +107,8 @@ impl Sym2 {
     /// As [`Sym2::rotated`] with `sin`, `cos` of twice the angle given: the mean stress is kept
     /// and the deviatoric part `[(xx - yy)/2, xy]` turns by `2 theta`. The same rotation as
     /// [`Sym2::rotated_sc`] to round-off, in 12 flops instead of 19 and with a shorter dependency
-    /// chain (the per-point objective rotation of the MPM's intact points).
+    /// chain. (The MPM's intact points turn by the increment form of the same rotation,
+    /// `rotate_intact` in `mpm/solver.rs`.)
     #[inline(always)]
     pub fn rotated_double_sc(&self, s2: f64, c2: f64) -> Self {
         let p = 0.5 * (self.xx + self.yy);

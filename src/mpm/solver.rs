@@ -30,9 +30,9 @@
 //!
 //! Fast paths: bilinear shape functions have their own P2G (`p2g_linear`) and, in a scene of one
 //! material, their own USL G2P (`g2p_usl_linear`, vectorised across points with AVX2 intrinsics
-//! where the CPU has them, detected at run time; else one scalar loop), with the
-//! same sums in the same order as the general code (bit for bit, on every CPU). The grid is cleared and solved only over the node rows the points touch (all other nodes
-//! are zero).
+//! where the CPU has them, detected at run time; else one scalar loop), with the same sums in the
+//! same order as the general code (bit for bit, on every CPU). The grid is cleared and solved only
+//! over the node rows the points touch (all other nodes are zero).
 
 use super::forcing::Forcing;
 use super::grid::{Grid, Node};
@@ -1890,10 +1890,8 @@ struct G2pChunk<'a> {
 
 /// The first, branch-free pass of [`g2p_linear_body`] over the points `from..` of one chunk:
 /// kinematics of every point and the constitutive step of the points that need no more than the
-/// elastic one. Separate
-/// slices (no aliasing between the nodes read and the point streams written) and selects instead
-/// of branches keep it free of control flow (LLVM's cost model still declines to vectorise it, so
-/// the AVX2 build has its own, [`g2p_linear_pass1_avx2`]).
+/// elastic one: the tail (fewer than four points) of [`g2p_linear_pass1_avx2`], whose operations it
+/// spells out one point at a time. Selects instead of branches keep it free of control flow.
 ///
 /// # Safety
 /// The stencil of every point of the chunk lies in `nodes`.
