@@ -3120,10 +3120,11 @@ mod tests {
         }
         let inv_dx = 1.0 / grid.dx;
         let n = p0.len();
+        // band 0 of `rows` rows: all points in their band, or of 4 rows: the upper points "moved"
         let run = |p: &mut Particles, cfg: &SolverConfig, mat: &Material, dt: f64, way: u8| {
             let pv = PView::new(p);
             let np = Ptr(nodes.as_ptr() as *mut Node);
-            let rows = grid.rows();
+            let rows = if dt < 1e-4 { 4 } else { grid.rows() };
             // SAFETY: serial; every point lies in the domain; nodes are only read
             let out = unsafe {
                 match way {
@@ -3174,6 +3175,7 @@ mod tests {
             for dt in [2e-5, 1e-3, 1e-3] {
                 let mut a = p.clone();
                 let oa = run(&mut a, &cfg, &mat, dt, 0);
+                assert_eq!(oa.contains(" true "), dt < 1e-4, "{name}: moved flag, {oa}");
                 for &way in ways {
                     let mut b = p.clone();
                     let ob = run(&mut b, &cfg, &mat, dt, way);
@@ -3207,6 +3209,25 @@ mod tests {
                     cracked > 20 && cracked < n - 20,
                     "{name}: {cracked} cracked"
                 );
+            }
+        }
+        // the band test of the points the vectorised pass finishes: every point in the lowest
+        // rows of band 0 (4 rows), then one of them (an intact elastic point in a vector lane)
+        // outside it
+        let mat = Material::preset("elastic").unwrap();
+        let cfg = SolverConfig::default();
+        for outside in [false, true] {
+            let mut q = p0.clone();
+            for k in 0..n {
+                q.y[k] = grid.y0 + grid.dx * (0.1 + 1.5 * (k as f64 / n as f64));
+            }
+            if outside {
+                q.y[10] = grid.y0 + 4.0 * grid.dx;
+            }
+            let oa = run(&mut q.clone(), &cfg, &mat, 2e-5, 0);
+            assert_eq!(oa.contains(" true "), outside, "{oa}");
+            for &way in ways {
+                assert_eq!(run(&mut q.clone(), &cfg, &mat, 2e-5, way), oa, "way {way}");
             }
         }
     }
