@@ -1873,8 +1873,8 @@ unsafe fn g2p_linear_avx2<const M: u8>(
     unsafe { g2p_linear_body::<M>(g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat) }
 }
 
-/// The point streams of one chunk of [`g2p_linear_body`] (all of one length `m`, at most
-/// [`G2P_CHUNK`]) and its scratch.
+/// The point streams of one chunk of [`g2p_linear_body`] (all of one length `m`, a multiple of
+/// four and at most [`G2P_CHUNK`]) and its scratch.
 #[cfg(target_arch = "x86_64")]
 struct G2pChunk<'a> {
     x: &'a mut [f64],
@@ -1888,93 +1888,16 @@ struct G2pChunk<'a> {
     slow: &'a mut [bool; G2P_CHUNK],
 }
 
-/// The first, branch-free pass of [`g2p_linear_body`] over the points `from..` of one chunk:
-/// kinematics of every point and the constitutive step of the points that need no more than the
-/// elastic one: the tail (fewer than four points) of [`g2p_linear_pass1_avx2`], whose operations it
-/// spells out one point at a time. Selects instead of branches keep it free of control flow.
-///
-/// # Safety
-/// The stencil of every point of the chunk lies in `nodes`.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-unsafe fn g2p_linear_pass1<const M: u8>(
-    nodes: &[Node],
-    c: G2pChunk,
-    k: &Stiff,
-    prm: &crate::material::DecohesiveParams,
-    [x0, y0, inv_dx, dt, alpha, pic]: [f64; 6],
-    objective: bool,
-    rl: usize,
-    from: usize,
-) {
-    let m = c.x.len();
-    let (xc, yc, vxc, vyc) = (c.x, &mut c.y[..m], &mut c.vx[..m], &mut c.vy[..m]);
-    let (ac, sc, nc) = (&mut c.area[..m], &mut c.stress[..m], &c.ncr[..m]);
-    let [l0, l1, l2, l3] = c.lg;
-    let (l0, l1, l2, l3) = (&mut l0[..m], &mut l1[..m], &mut l2[..m], &mut l3[..m]);
-    let slow = &mut c.slow[..m];
-    for j in from..m {
-        let (xp, yp) = (xc[j], yc[j]);
-        let (bi, wx, _) = unsafe { Linear::eval((xp - x0) * inv_dx) };
-        let (bj, wy, _) = unsafe { Linear::eval((yp - y0) * inv_dx) };
-        let base = ((bj + 1) as usize) * rl + (bi + 1) as usize;
-        // SAFETY: (caller) the stencil is in storage
-        let (n00, n10, n01, n11) = unsafe {
-            (
-                nodes.get_unchecked(base),
-                nodes.get_unchecked(base + 1),
-                nodes.get_unchecked(base + rl),
-                nodes.get_unchecked(base + rl + 1),
-            )
-        };
-        let (wx0, wx1, wy0, wy1) = (wx[0], wx[1], wy[0], wy[1]);
-        let (w00, w10, w01, w11) = (wx0 * wy0, wx1 * wy0, wx0 * wy1, wx1 * wy1);
-        let ux = n00.px * w00 + n10.px * w10 + n01.px * w01 + n11.px * w11;
-        let uy = n00.py * w00 + n10.py * w10 + n01.py * w01 + n11.py * w11;
-        let dux = n00.fx * w00 + n10.fx * w10 + n01.fx * w01 + n11.fx * w11;
-        let duy = n00.fy * w00 + n10.fy * w10 + n01.fy * w01 + n11.fy * w11;
-        let l = [
-            ((n10.px - n00.px) * wy0 + (n11.px - n01.px) * wy1) * inv_dx,
-            ((n01.px - n00.px) * wx0 + (n11.px - n10.px) * wx1) * inv_dx,
-            ((n10.py - n00.py) * wy0 + (n11.py - n01.py) * wy1) * inv_dx,
-            ((n01.py - n00.py) * wx0 + (n11.py - n10.py) * wx1) * inv_dx,
-        ];
-        (l0[j], l1[j], l2[j], l3[j]) = (l[0], l[1], l[2], l[3]);
-        vxc[j] = (vxc[j] + dux) * alpha + ux * pic;
-        vyc[j] = (vyc[j] + duy) * alpha + uy * pic;
-        xc[j] = xp + dt * ux;
-        yc[j] = yp + dt * uy;
-        // the constitutive step of an intact point, as `point_update` takes it
-        let s0 = sc[j];
-        let (de, dth) = strain_and_spin(l, dt);
-        let (small, rot) = rotate_small(s0, dth);
-        let s = if objective { rot } else { s0 };
-        let trial = s + k.stress(de);
-        let model_ok = match M {
-            MODEL_ELASTIC => true,
-            MODEL_DECOHESIVE => {
-                crate::material::failure::BoundParts::of(prm, trial, 1.0).first() < 0.0
-            }
-            _ => false,
-        };
-        // `&`, not `&&`: no branches
-        let fast = (nc[j] == 0) & (small | !objective) & model_ok;
-        let a = ac[j];
-        sc[j] = if fast { trial } else { s0 };
-        ac[j] = if fast { a * (1.0 + de.trace()) } else { a };
-        slow[j] = !fast;
-    }
-}
-
-/// [`g2p_linear_pass1`] with AVX2 intrinsics, four points at a time (points in lanes; the rest of
-/// a chunk, fewer than four, by the scalar loop). Lane by lane every value is formed by the
-/// scalar pass's operations in its order (no FMA; `max` keeps the scalar's NaN rule: the second
+/// The first, branch-free pass of [`g2p_linear_body`] over one chunk (a multiple of four points),
+/// with AVX2 intrinsics, four points at a time in the lanes: kinematics of every point, the
+/// constitutive step of the points that need no more than the elastic one, and the checks of the
+/// points it finishes. Lane by lane every value is formed by the operations of
+/// [`g2p_usl_linear_scalar`] in its order (no FMA; `max` keeps the scalar's NaN rule: the second
 /// operand): the results are bit for bit those of the scalar pass. Each stencil node is read as
 /// one 32-byte load of its `[px, py, fx, fy]` and four points' loads are transposed.
 ///
 /// # Safety
-/// As [`g2p_linear_pass1`]; the CPU has AVX2; every node index fits an `i32` (the caller checks
+/// The stencil of every point of the chunk lies in `nodes`; the CPU has AVX2; every node index fits an `i32` (the caller checks
 /// `nodes.len() <= i32::MAX`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
@@ -1992,7 +1915,7 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
     use std::arch::x86_64::*;
     let [x0, y0, inv_dx, dt, alpha, pic] = cst;
     let m = c.x.len();
-    let m4 = m - m % 4;
+    debug_assert!(m.is_multiple_of(4));
     let np = nodes.as_ptr() as *const f64;
     let set = |v: f64| _mm256_set1_pd(v);
     let (one, zero) = (set(1.0), _mm256_setzero_pd());
@@ -2017,7 +1940,7 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
     let (mut check, mut vmax, mut moved) = (0u64, zero, 0i32);
     let (rl_i, one_i) = (_mm_set1_epi32(rl as i32), _mm_set1_epi32(1));
     let mut j = 0;
-    while j < m4 {
+    while j < m {
         // SAFETY: j + 4 <= m: every load and store below is inside the chunk's slices
         unsafe {
             let xp = _mm256_loadu_pd(c.x.as_ptr().add(j));
@@ -2209,11 +2132,6 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
         }
         j += 4;
     }
-    if m4 < m {
-        // SAFETY: (caller)
-        unsafe { g2p_linear_pass1::<M>(nodes, c, k, prm, cst, objective, rl, m4) };
-        check |= (u64::MAX >> (64 - (m - m4))) << m4;
-    }
     let mut v = [0.0f64; 4];
     // SAFETY: four lanes into four f64
     unsafe { _mm256_storeu_pd(v.as_mut_ptr(), vmax) };
@@ -2241,6 +2159,7 @@ unsafe fn g2p_linear_body<const M: u8>(
     mat: &Material,
 ) -> BandOut {
     let rl = g.row_len();
+    let node_ptr = nodes;
     let nodes = nodes.get() as *const Node;
     let alpha = cfg.flip;
     let (pic, objective) = (1.0 - alpha, cfg.objective);
@@ -2250,15 +2169,9 @@ unsafe fn g2p_linear_body<const M: u8>(
         Material::Decohesive { params, .. } => *params,
         _ => crate::material::DecohesiveParams::table2(),
     };
-    // band `band` holds the points whose stencil row `trunc((y - y0)/dx + 1)` is in
-    // [band * band_rows, (band + 1) * band_rows): for z >= 0, trunc(z) is in [a, b) (integers)
-    // iff z is, so the test needs no conversion
-    let zlo = (band * band_rows) as f64;
-    let zhi = ((band + 1) * band_rows) as f64;
-    let (x0, y0, x1, y1) = (g.x0, g.y0, g.x1(), g.y1());
+    let (x0, y0) = (g.x0, g.y0);
+    let lim = PointLimits::new(g, inv_dx, band, band_rows, remove);
     let mut out = BandOut::ID;
-    let mut vmax = 0.0f64;
-    let mut moved = false;
     let n = hi - lo;
     // SAFETY: the points lo..hi exist and are written by this call only
     let (xs, ys, vxs, vys, areas, st, ncr) = unsafe {
@@ -2276,9 +2189,11 @@ unsafe fn g2p_linear_body<const M: u8>(
     // them take the full update
     let mut lg = [[0.0f64; G2P_CHUNK]; 4];
     let mut slow = [false; G2P_CHUNK];
+    // the last points of the band, fewer than four, take the scalar loop
+    let n4 = n - n % 4;
     let mut c0 = 0;
-    while c0 < n {
-        let m = (n - c0).min(G2P_CHUNK);
+    while c0 < n4 {
+        let m = (n4 - c0).min(G2P_CHUNK);
         let c1 = c0 + m;
         // pass 1: branch-free over the chunk
         // SAFETY: (caller) the stencil of every point in the domain is in storage, and the nodes
@@ -2303,13 +2218,13 @@ unsafe fn g2p_linear_body<const M: u8>(
                 &k,
                 &prm,
                 cst,
-                [x1, y1, zlo, zhi],
+                [lim.x1, lim.y1, lim.zlo, lim.zhi],
                 objective,
                 rl,
             )
         };
-        vmax = vmax.max(v1);
-        moved |= moved1;
+        out.vmax = out.vmax.max(v1);
+        out.moved |= moved1;
         // pass 2, over the points the first did not finish: the full update where needed, then
         // the checks
         while check != 0 {
@@ -2324,45 +2239,105 @@ unsafe fn g2p_linear_body<const M: u8>(
                     Err(e) => out.fail(lo + p, Fault::Material(e)),
                 }
             }
-            // as in `g2p_usl` and `check_moved`: one test of the stress and speed on the common
-            // path (a finite sum proves every term finite), then domain and band
-            let (vx, vy, x, y) = (vxs[p], vys[p], xs[p], ys[p]);
-            let s = st[p];
-            let sp = vx * vx + vy * vy;
-            let finite = finite_f64(sp + (s.xx + s.yy + s.xy));
-            if !finite {
-                if !stress_ok(&s) {
-                    out.fail(lo + p, Fault::NonFinite("stress"));
-                }
-                if !sp.is_finite() {
-                    out.fail(lo + p, Fault::NonFinite("velocity"));
-                    continue;
-                }
-            }
-            // `sp` is finite here: a plain compare is `max`
-            if sp > vmax {
-                vmax = sp;
-            }
-            if !(x >= x0 && x <= x1 && y >= y0 && y <= y1) {
-                if !(x.is_finite() && y.is_finite()) {
-                    out.fail(lo + p, Fault::NonFinite("position"));
-                } else if remove {
-                    out.n_out += 1;
-                } else {
-                    out.fail(lo + p, Fault::Left);
-                }
-                continue;
-            }
-            let z = (y - y0) * inv_dx + 1.0;
-            if !(z >= zlo && z < zhi) {
-                moved = true;
-            }
+            check_point(
+                &mut out,
+                &lim,
+                lo + p,
+                [xs[p], ys[p], vxs[p], vys[p]],
+                st[p],
+            );
         }
         c0 = c1;
     }
-    out.vmax = vmax;
-    out.moved = moved;
+    if n4 < n {
+        // SAFETY: as this function's
+        let tail = unsafe {
+            g2p_usl_linear_scalar(
+                g,
+                node_ptr,
+                pv,
+                lo + n4,
+                hi,
+                band,
+                band_rows,
+                inv_dx,
+                dt,
+                cfg,
+                mat,
+            )
+        };
+        out = BandOut::merge(out, tail);
+    }
     out
+}
+
+/// What the bilinear USL G2P checks a point against after its step: the domain, its band and
+/// what to do with a point that leaves the grid.
+struct PointLimits {
+    x0: f64,
+    y0: f64,
+    x1: f64,
+    y1: f64,
+    inv_dx: f64,
+    /// Band `band` holds the points whose stencil row `trunc((y - y0)/dx + 1)` is in
+    /// `[zlo, zhi) = [band * band_rows, (band + 1) * band_rows)`: for `z >= 0`, `trunc(z)` is in
+    /// `[a, b)` (integers) iff `z` is, so the test needs no conversion.
+    zlo: f64,
+    zhi: f64,
+    remove: bool,
+}
+
+impl PointLimits {
+    #[inline(always)]
+    fn new(g: &Grid, inv_dx: f64, band: usize, band_rows: usize, remove: bool) -> PointLimits {
+        PointLimits {
+            x0: g.x0,
+            y0: g.y0,
+            x1: g.x1(),
+            y1: g.y1(),
+            inv_dx,
+            zlo: (band * band_rows) as f64,
+            zhi: ((band + 1) * band_rows) as f64,
+            remove,
+        }
+    }
+}
+
+/// The checks of point `p` after its step in the bilinear USL G2P (as in [`g2p_usl`] and
+/// [`check_moved`]), from its new position and velocity `[x, y, vx, vy]` and stress: one test of
+/// the stress and speed on the common path (a finite sum proves every term finite), the speed into
+/// `out.vmax`, then domain and band (`out.moved`).
+#[inline(always)]
+fn check_point(out: &mut BandOut, lim: &PointLimits, p: usize, [x, y, vx, vy]: [f64; 4], s: Sym2) {
+    let sp = vx * vx + vy * vy;
+    let finite = finite_f64(sp + (s.xx + s.yy + s.xy));
+    if !finite {
+        if !stress_ok(&s) {
+            out.fail(p, Fault::NonFinite("stress"));
+        }
+        if !sp.is_finite() {
+            out.fail(p, Fault::NonFinite("velocity"));
+            return;
+        }
+    }
+    // `sp` is finite here: a plain compare is `max`
+    if sp > out.vmax {
+        out.vmax = sp;
+    }
+    if !(x >= lim.x0 && x <= lim.x1 && y >= lim.y0 && y <= lim.y1) {
+        if !(x.is_finite() && y.is_finite()) {
+            out.fail(p, Fault::NonFinite("position"));
+        } else if lim.remove {
+            out.n_out += 1;
+        } else {
+            out.fail(p, Fault::Left);
+        }
+        return;
+    }
+    let z = (y - lim.y0) * lim.inv_dx + 1.0;
+    if !(z >= lim.zlo && z < lim.zhi) {
+        out.moved = true;
+    }
 }
 
 /// [`g2p_usl_linear`] without AVX2 (other CPUs, and `SEAICE_SIMD=off`): one scalar pass.
@@ -2399,15 +2374,9 @@ unsafe fn g2p_usl_linear_scalar(
     let (pic, objective) = (1.0 - alpha, cfg.objective);
     let remove = cfg.on_exit == ExitPolicy::Remove;
     let k = Stiff::of(mat);
-    // band `band` holds the points whose stencil row `trunc((y - y0)/dx + 1)` is in
-    // [band * band_rows, (band + 1) * band_rows): for z >= 0, trunc(z) is in [a, b) (integers)
-    // iff z is, so the test needs no conversion
-    let zlo = (band * band_rows) as f64;
-    let zhi = ((band + 1) * band_rows) as f64;
-    let (x0, y0, x1, y1) = (g.x0, g.y0, g.x1(), g.y1());
+    let (x0, y0) = (g.x0, g.y0);
+    let lim = PointLimits::new(g, inv_dx, band, band_rows, remove);
     let mut out = BandOut::ID;
-    let mut vmax = 0.0f64;
-    let mut moved = false;
     let n = hi - lo;
     // SAFETY: the points lo..hi exist and are written by this call only
     let (xs, ys, vxs, vys, areas, st, ncr) = unsafe {
@@ -2464,41 +2433,8 @@ unsafe fn g2p_usl_linear_scalar(
                 Err(e) => out.fail(lo + p, Fault::Material(e)),
             },
         }
-        // as in `g2p_usl` and `check_moved`: one test of the stress and speed on the common path
-        // (a finite sum proves every term finite), then domain and band
-        let s = st[p];
-        let sp = vx * vx + vy * vy;
-        let finite = finite_f64(sp + (s.xx + s.yy + s.xy));
-        if !finite {
-            if !stress_ok(&s) {
-                out.fail(lo + p, Fault::NonFinite("stress"));
-            }
-            if !sp.is_finite() {
-                out.fail(lo + p, Fault::NonFinite("velocity"));
-                continue;
-            }
-        }
-        // `sp` is finite here: a plain compare is `max`
-        if sp > vmax {
-            vmax = sp;
-        }
-        if !(x >= x0 && x <= x1 && y >= y0 && y <= y1) {
-            if !(x.is_finite() && y.is_finite()) {
-                out.fail(lo + p, Fault::NonFinite("position"));
-            } else if remove {
-                out.n_out += 1;
-            } else {
-                out.fail(lo + p, Fault::Left);
-            }
-            continue;
-        }
-        let z = (y - y0) * inv_dx + 1.0;
-        if !(z >= zlo && z < zhi) {
-            moved = true;
-        }
+        check_point(&mut out, &lim, lo + p, [x, y, vx, vy], st[p]);
     }
-    out.vmax = vmax;
-    out.moved = moved;
     out
 }
 
