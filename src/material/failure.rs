@@ -337,59 +337,24 @@ pub fn max_over_directions_excluding(
 /// ice, where it nearly always decides); the rest is `elastic_bound_exp`, out of line.
 #[inline(always)]
 pub fn elastic_bound(prm: &DecohesiveParams, s: Sym2, fn_soft: f64) -> f64 {
-    let b = BoundParts::of(prm, s, fn_soft);
-    let r = b.first();
-    if r < 0.0 {
-        return r;
-    }
-    elastic_bound_exp(prm, fn_soft, b.a, b.p, b.q, b.kb1, b.inv_fc2)
-}
-
-/// The intermediate values of [`elastic_bound`] and its exp-free first test, branch-free so that
-/// the MPM's vectorised G2P can take the test for several points at once.
-#[derive(Copy, Clone)]
-pub struct BoundParts {
-    /// `q^2 / (s_m tau_sf)^2`.
-    pub a: f64,
-    /// Mean stress `(s1 + s2) / 2` and radius `q = (s1 - s2) / 2` (Pa).
-    pub p: f64,
-    pub q: f64,
-    /// `max(kappa [s1/tau_nf - f_n + f_n <-s2>^2/f'_c^2], MIN_KB)`.
-    pub kb1: f64,
-    pub inv_fc2: f64,
-}
-
-impl BoundParts {
-    #[inline(always)]
-    pub fn of(prm: &DecohesiveParams, s: Sym2, fn_soft: f64) -> BoundParts {
-        let p = 0.5 * (s.xx + s.yy);
-        let d = 0.5 * (s.xx - s.yy);
-        let q2 = d * d + s.xy * s.xy;
-        let sa = prm.s_m * prm.tau_sf;
-        let a = q2 / (sa * sa);
-        let q = q2.sqrt();
-        let s1 = p + q;
-        let m2 = (q - p).max(0.0); // <-s2>
-        let inv_fc2 = 1.0 / (prm.fc * prm.fc);
-        let kb1 =
-            (prm.kappa * (s1 / prm.tau_nf - fn_soft + fn_soft * m2 * m2 * inv_fc2)).max(MIN_KB);
-        BoundParts {
-            a,
-            p,
-            q,
-            kb1,
-            inv_fc2,
+    let p = 0.5 * (s.xx + s.yy);
+    let d = 0.5 * (s.xx - s.yy);
+    let q2 = d * d + s.xy * s.xy;
+    let sa = prm.s_m * prm.tau_sf;
+    let a = q2 / (sa * sa);
+    let q = q2.sqrt();
+    let s1 = p + q;
+    let m2 = (q - p).max(0.0); // <-s2>
+    let inv_fc2 = 1.0 / (prm.fc * prm.fc);
+    let kb1 = (prm.kappa * (s1 / prm.tau_nf - fn_soft + fn_soft * m2 * m2 * inv_fc2)).max(MIN_KB);
+    // exp(x) <= 1/(1 - x) for x < 1: a division instead of an exp when that already proves it
+    if kb1 < 1.0 {
+        let r = a + kb1 / (1.0 - kb1);
+        if r < 0.0 {
+            return r;
         }
     }
-
-    /// The first bound: `exp(x) <= 1/(1 - x)` for `x < 1`, a division instead of an exp, which
-    /// proves the point elastic when negative; `+inf` where it does not apply (`kb1 >= 1`) and
-    /// NaN for a non-finite stress (both fail the test `< 0`).
-    #[inline(always)]
-    pub fn first(&self) -> f64 {
-        let r = self.a + self.kb1 / (1.0 - self.kb1);
-        if self.kb1 < 1.0 { r } else { f64::INFINITY }
-    }
+    elastic_bound_exp(prm, fn_soft, a, p, q, kb1, inv_fc2)
 }
 
 /// The exp-based tests of [`elastic_bound`], from its intermediate values.

@@ -2056,7 +2056,7 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
             let model_ok = match M {
                 MODEL_ELASTIC => _mm256_castsi256_pd(_mm256_set1_epi64x(-1)),
                 MODEL_DECOHESIVE => {
-                    // BoundParts::of(prm, trial, 1.0).first() < 0
+                    // the exp-free first test of `failure::elastic_bound(prm, trial, 1.0)`: kb1 < 1, r < 0
                     let p = mul(half, add(txx, tyy));
                     let d = mul(half, sub(txx, tyy));
                     let q2 = add(mul(d, d), mul(txy, txy));
