@@ -912,6 +912,7 @@ impl Mpm {
         } = self;
         let (grid, forcing, cfg, mtol, band_rows) = (*grid, *forcing, *cfg, *mtol, *band_rows);
         let pool = if *parallel { pool.as_ref() } else { None };
+        let simd = *simd;
         let inv_dx = 1.0 / grid.dx;
         let bands = &bands[..];
         let mats = &materials[..];
@@ -958,7 +959,7 @@ impl Mpm {
                 // and every point lies in the domain, so its stencil is in storage.
                 unsafe {
                     if force_in_p2g && S::LINEAR {
-                        p2g_linear(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
+                        p2g_linear(&grid, np, pv, bands[b], bands[b + 1], inv_dx, simd)
                     } else if force_in_p2g {
                         p2g::<S, true, true>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
                     } else {
@@ -1010,7 +1011,6 @@ impl Mpm {
                 t_grid = std::time::Instant::now();
                 let np = Ptr(nodes.as_mut_ptr());
                 let fast = S::LINEAR && mats.len() == 1;
-                let simd = *simd;
                 Self::over_bands(pool, nb, 0, 1, |b| unsafe {
                     if fast {
                         return g2p_usl_linear(
@@ -1610,7 +1610,7 @@ impl Node {
 /// # Safety
 /// As [`p2g`].
 #[inline(never)]
-unsafe fn p2g_linear(
+unsafe fn p2g_linear_scalar(
     g: &Grid,
     nodes: Ptr<Node>,
     pv: PView,
@@ -1681,6 +1681,194 @@ unsafe fn p2g_linear(
             scatter(n01, wx0 * wy1, ma, mv, a1 - c0);
             scatter(n01.add(1), wx1 * wy1, ma, mv, -(a1 + c1));
         }
+    }
+    out
+}
+
+/// [`p2g_linear_scalar`] with, where the CPU has AVX2 (`simd`, [`simd_available`]), its points in
+/// fours through [`p2g_linear_avx2`] and the rest (fewer than four) through the scalar loop: bit
+/// for bit the same nodal sums either way.
+///
+/// # Safety
+/// As [`p2g`].
+unsafe fn p2g_linear(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    inv_dx: f64,
+    simd: bool,
+) -> BandOut {
+    #[cfg(target_arch = "x86_64")]
+    if simd && g.len() <= i32::MAX as usize {
+        let mid = lo + (hi - lo) / 4 * 4;
+        // SAFETY: (caller) as this function's, and `simd` is set only where the CPU has AVX2
+        let head = unsafe { p2g_linear_avx2(g, nodes, pv, lo, mid, inv_dx) };
+        let tail = unsafe { p2g_linear_scalar(g, nodes, pv, mid, hi, inv_dx) };
+        return BandOut::merge(head, tail);
+    }
+    let _ = simd;
+    // SAFETY: as this function's
+    unsafe { p2g_linear_scalar(g, nodes, pv, lo, hi, inv_dx) }
+}
+
+/// [`p2g_linear_scalar`] in AVX2 intrinsics for a multiple of four points: the per-point terms
+/// (weights, momenta, the stress terms `a, b, c` and the nodal force increments) are formed for
+/// four points at a time, one point per lane, then scattered point by point in order, each node
+/// as one 4-wide `[m, a, px, py]` and one 2-wide `[fx, fy]` update. Every product and sum is the
+/// scalar loop's (no FMA; negation by the sign bit, as `-x`), so the nodal sums are bit for bit
+/// those of [`p2g`]. Why: the scalar loop is bound by its instruction count (about 150 per
+/// point); this takes about a third.
+///
+/// # Safety
+/// As [`p2g`], `hi - lo` is a multiple of four, the grid has at most `i32::MAX` nodes, and the CPU
+/// has AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+unsafe fn p2g_linear_avx2(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    inv_dx: f64,
+) -> BandOut {
+    use std::arch::x86_64::*;
+    let n = hi - lo;
+    debug_assert!(n.is_multiple_of(4));
+    let np = nodes.get() as *mut f64;
+    let rl6 = 6 * g.row_len();
+    let mut out = BandOut::ID;
+    // SAFETY: the points lo..hi exist and are only read here
+    let P2gIn {
+        xs,
+        ys,
+        vxs,
+        vys,
+        ms,
+        areas,
+        th,
+        st,
+    } = unsafe { pv.p2g_in(lo, n) };
+    let set = |v: f64| _mm256_set1_pd(v);
+    let (add, sub, mul) = (
+        |a, b| _mm256_add_pd(a, b),
+        |a, b| _mm256_sub_pd(a, b),
+        |a, b| _mm256_mul_pd(a, b),
+    );
+    let (one, vx0, vy0, vinv) = (set(1.0), set(g.x0), set(g.y0), set(inv_dx));
+    let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+    let sign = set(-0.0);
+    let vmaxf = set(f64::MAX);
+    let (rl_i, one_i) = (_mm_set1_epi32(g.row_len() as i32), _mm_set1_epi32(1));
+    // the four nodal weights of the four points, `w[k][lane]` (k: nodes 00, 10, 01, 11)
+    let mut w = [[0.0f64; 4]; 4];
+    let mut j = 0;
+    while j < n {
+        // SAFETY: j + 4 <= n: the loads are inside the point slices; the nodes are in storage
+        // (every point lies in the domain) and no other thread writes them (caller)
+        unsafe {
+            let xp = _mm256_loadu_pd(xs.as_ptr().add(j));
+            let yp = _mm256_loadu_pd(ys.as_ptr().add(j));
+            // Linear::eval: i = trunc(X + 1) - 1, f = X - i
+            let bx = mul(sub(xp, vx0), vinv);
+            let by = mul(sub(yp, vy0), vinv);
+            let bi = _mm_sub_epi32(_mm256_cvttpd_epi32(add(bx, one)), one_i);
+            let bj = _mm_sub_epi32(_mm256_cvttpd_epi32(add(by, one)), one_i);
+            let fx = sub(bx, _mm256_cvtepi32_pd(bi));
+            let fy = sub(by, _mm256_cvtepi32_pd(bj));
+            let (wx0, wx1, wy0, wy1) = (sub(one, fx), fx, sub(one, fy), fy);
+            // base = (j + 1) rl + (i + 1), as Grid::index
+            let base = _mm_add_epi32(
+                _mm_mullo_epi32(_mm_add_epi32(bj, one_i), rl_i),
+                _mm_add_epi32(bi, one_i),
+            );
+            let mut idx = [0i32; 4];
+            _mm_storeu_si128(idx.as_mut_ptr() as *mut __m128i, base);
+            let m = _mm256_loadu_pd(ms.as_ptr().add(j));
+            let mvx = mul(m, _mm256_loadu_pd(vxs.as_ptr().add(j)));
+            let mvy = mul(m, _mm256_loadu_pd(vys.as_ptr().add(j)));
+            let area = _mm256_loadu_pd(areas.as_ptr().add(j));
+            let v = mul(mul(area, _mm256_loadu_pd(th.as_ptr().add(j))), vinv);
+            let s = &st[j..j + 4];
+            let a = mul(_mm256_set_pd(s[3].xx, s[2].xx, s[1].xx, s[0].xx), v);
+            let b = mul(_mm256_set_pd(s[3].yy, s[2].yy, s[1].yy, s[0].yy), v);
+            let c = mul(_mm256_set_pd(s[3].xy, s[2].xy, s[1].xy, s[0].xy), v);
+            // as in `p2g`: a non-finite value is named at its point (the first in order)
+            let tot = add(add(add(add(mvx, mvy), a), b), c);
+            let bad = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLE_UQ>(
+                _mm256_and_pd(tot, abs_mask),
+                vmaxf,
+            ));
+            if bad != 0 && out.err.is_none() {
+                let l = bad.trailing_zeros() as usize;
+                let p = j + l;
+                let q = if !(ms[p] * vxs[p] + ms[p] * vys[p]).is_finite() {
+                    "velocity"
+                } else {
+                    "stress"
+                };
+                out.fail(lo + p, Fault::NonFinite(q));
+            }
+            _mm256_storeu_pd(w[0].as_mut_ptr(), mul(wx0, wy0));
+            _mm256_storeu_pd(w[1].as_mut_ptr(), mul(wx1, wy0));
+            _mm256_storeu_pd(w[2].as_mut_ptr(), mul(wx0, wy1));
+            _mm256_storeu_pd(w[3].as_mut_ptr(), mul(wx1, wy1));
+            // the force increments of `p2g_linear_scalar`, x and y over the lanes:
+            // 00: a0 + c0, 10: c1 - a0, 01: a1 - c0, 11: -(a1 + c1), with a_j = [a, c] wy_j and
+            // c_i = [c, b] wx_i
+            let (ax0, ay0, ax1, ay1) = (mul(a, wy0), mul(c, wy0), mul(a, wy1), mul(c, wy1));
+            let (cx0, cy0, cx1, cy1) = (mul(c, wx0), mul(b, wx0), mul(c, wx1), mul(b, wx1));
+            let d = [
+                (add(ax0, cx0), add(ay0, cy0)),
+                (sub(cx1, ax0), sub(cy1, ay0)),
+                (sub(ax1, cx0), sub(ay1, cy0)),
+                (
+                    _mm256_xor_pd(add(ax1, cx1), sign),
+                    _mm256_xor_pd(add(ay1, cy1), sign),
+                ),
+            ];
+            // per node k: lanes 0 and 2 of [fx, fy] in `lo_k`, lanes 1 and 3 in `hi_k`
+            let dlo = d.map(|(x, y)| _mm256_unpacklo_pd(x, y));
+            let dhi = d.map(|(x, y)| _mm256_unpackhi_pd(x, y));
+            // [m, area, m vx, m vy] of each point
+            let t0 = _mm256_unpacklo_pd(m, area);
+            let t1 = _mm256_unpackhi_pd(m, area);
+            let t2 = _mm256_unpacklo_pd(mvx, mvy);
+            let t3 = _mm256_unpackhi_pd(mvx, mvy);
+            let mam = [
+                _mm256_permute2f128_pd::<0x20>(t0, t2),
+                _mm256_permute2f128_pd::<0x20>(t1, t3),
+                _mm256_permute2f128_pd::<0x31>(t0, t2),
+                _mm256_permute2f128_pd::<0x31>(t1, t3),
+            ];
+            macro_rules! scatter {
+                ($l:literal, $half:ident) => {{
+                    let b0 = np.add(6 * idx[$l] as usize);
+                    let nd = [b0, b0.add(6), b0.add(rl6), b0.add(rl6 + 6)];
+                    let src = if $l % 2 == 0 { &dlo } else { &dhi };
+                    for k in 0..4 {
+                        let q = nd[k];
+                        let r = add(
+                            _mm256_loadu_pd(q),
+                            mul(mam[$l], _mm256_broadcast_sd(&w[k][$l])),
+                        );
+                        _mm256_storeu_pd(q, r);
+                        let f = _mm_add_pd(_mm_loadu_pd(q.add(4)), $half(src[k]));
+                        _mm_storeu_pd(q.add(4), f);
+                    }
+                }};
+            }
+            let low = |v| _mm256_castpd256_pd128(v);
+            let high = |v| _mm256_extractf128_pd::<1>(v);
+            scatter!(0, low);
+            scatter!(1, low);
+            scatter!(2, high);
+            scatter!(3, high);
+        }
+        j += 4;
     }
     out
 }
@@ -3175,7 +3363,7 @@ mod tests {
         let grid = Grid {
             x0: -1.0,
             y0: 2.0,
-            dx: 0.5,
+            dx: 0.37,
             nx: 9,
             ny: 7,
             sides: Sides {
@@ -3194,7 +3382,7 @@ mod tests {
             r ^= r << 17;
             (r >> 11) as f64 / (1u64 << 53) as f64
         };
-        for k in 0..400 {
+        for k in 0..403 {
             let (fx, fy) = match k {
                 0 => (0.0, 0.0),
                 1 => (1.0, 1.0),
@@ -3212,7 +3400,10 @@ mod tests {
             });
             p.vx[k] = u() - 0.5;
             p.vy[k] = u() - 0.5;
-            p.stress[k] = Sym2::new(1e3 * (u() - 0.5), 1e3 * (u() - 0.5), 1e3 * (u() - 0.5));
+            // every fifth point unstressed (signed zeros in the force terms)
+            if k % 5 != 3 {
+                p.stress[k] = Sym2::new(1e3 * (u() - 0.5), 1e3 * (u() - 0.5), 1e3 * (u() - 0.5));
+            }
         }
         let n = p.len();
         let inv_dx = 1.0 / grid.dx;
@@ -3220,17 +3411,46 @@ mod tests {
         let mut a = vec![Node::default(); grid.len()];
         let mut b = vec![Node::default(); grid.len()];
         // SAFETY: serial; every point lies in the domain
-        unsafe {
-            p2g::<Linear, true, true>(&grid, Ptr(a.as_mut_ptr()), pv, 0, n, inv_dx);
-            p2g_linear(&grid, Ptr(b.as_mut_ptr()), pv, 0, n, inv_dx);
-        }
+        unsafe { p2g::<Linear, true, true>(&grid, Ptr(a.as_mut_ptr()), pv, 0, n, inv_dx) };
         let bits = |v: &[Node]| {
             v.iter()
                 .flat_map(|d| [d.m, d.a, d.px, d.py, d.fx, d.fy].map(f64::to_bits))
                 .collect::<Vec<_>>()
         };
         assert!(a.iter().filter(|d| d.m > 0.0).count() > 50);
-        assert_eq!(bits(&a), bits(&b));
+        // the scalar loop, and (where the CPU has AVX2) the vector loop with a scalar tail of 3,
+        // over all points and over a range that starts and ends inside a run of four
+        for simd in [false, simd_available()] {
+            b.fill(Node::default());
+            // SAFETY: as above
+            let o = unsafe { p2g_linear(&grid, Ptr(b.as_mut_ptr()), pv, 0, n, inv_dx, simd) };
+            assert!(o.err.is_none());
+            assert_eq!(bits(&a), bits(&b), "simd {simd}");
+            let mut c = vec![Node::default(); grid.len()];
+            let mut d = vec![Node::default(); grid.len()];
+            // SAFETY: as above
+            unsafe {
+                p2g::<Linear, true, true>(&grid, Ptr(c.as_mut_ptr()), pv, 5, n - 2, inv_dx);
+                p2g_linear(&grid, Ptr(d.as_mut_ptr()), pv, 5, n - 2, inv_dx, simd);
+            }
+            assert_eq!(bits(&c), bits(&d), "simd {simd}, points 5..{}", n - 2);
+        }
+        // a non-finite point is named (the first one) by every path
+        p.vy[397] = f64::NAN;
+        p.stress[398] = Sym2::new(f64::INFINITY, 0.0, 0.0);
+        p.stress[401] = Sym2::new(f64::NAN, 0.0, 0.0);
+        let pv = PView::new(&mut p);
+        for simd in [false, simd_available()] {
+            for (lo, want) in [(0, (397, "velocity")), (398, (398, "stress")), (399, (401, "stress"))] {
+                b.fill(Node::default());
+                // SAFETY: as above
+                let o = unsafe { p2g_linear(&grid, Ptr(b.as_mut_ptr()), pv, lo, n, inv_dx, simd) };
+                match o.err {
+                    Some((p, Fault::NonFinite(q))) => assert_eq!((p, q), want, "simd {simd}"),
+                    e => panic!("simd {simd}, from {lo}: {e:?}"),
+                }
+            }
+        }
     }
 
     #[test]
