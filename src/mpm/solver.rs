@@ -784,14 +784,18 @@ impl Mpm {
         }
         // Correctness (race-free P2G) needs each band's points contiguous; the order inside a band
         // only matters for cache locality. So: a stable counting sort by band when the bands are out
-        // of order (O(n)), and a full stable sort by stencil node every 64th time for locality.
+        // of order (O(n)), and a full stable sort by stencil node every 64th time for locality, and
+        // before the first step, so that the points of a cell are consecutive from the start (a
+        // scene seeds row by row of points: at 4 points per cell, two of a cell in one row and two
+        // in the next) and P2G meets each stencil in one run of points.
+        let first = self.counters.steps == 0 && !self.keys.windows(2).all(|w| w[0] <= w[1]);
         let band_sorted = self
             .keys
             .windows(2)
             .all(|w| w[0] / per_band <= w[1] / per_band);
-        if !band_sorted {
+        if !band_sorted || first {
             self.perm.clear();
-            if self.counters.sorts.is_multiple_of(64) {
+            if first || self.counters.sorts.is_multiple_of(64) {
                 self.perm.extend(0..n as u32);
                 let keys = &self.keys;
                 self.perm.sort_by_key(|&k| keys[k as usize]);
@@ -1765,6 +1769,23 @@ unsafe fn p2g_linear_avx2(
     let (rl_i, one_i) = (_mm_set1_epi32(g.row_len() as i32), _mm_set1_epi32(1));
     // the four nodal weights of the four points, `w[k][lane]` (k: nodes 00, 10, 01, 11)
     let mut w = [[0.0f64; 4]; 4];
+    // The four nodes of the current stencil (`[m, a, px, py]` and `[fx, fy]`), held in registers
+    // while consecutive points share it (points sorted by stencil: runs of up to one per point
+    // of a cell), loaded when it changes and stored when it changes again: each node takes the
+    // same terms in the same order, without a store and reload between two points.
+    let off = [0, 6, rl6, rl6 + 6];
+    let (mut acc, mut accf) = ([_mm256_setzero_pd(); 4], [_mm_setzero_pd(); 4]);
+    let mut cur = usize::MAX;
+    let flush = |base: usize, acc: &[__m256d; 4], accf: &[__m128d; 4]| {
+        for k in 0..4 {
+            // SAFETY: (caller) the node of a stencil in storage, written by this thread only
+            unsafe {
+                let q = np.add(base + off[k]);
+                _mm256_storeu_pd(q, acc[k]);
+                _mm_storeu_pd(q.add(4), accf[k]);
+            }
+        }
+    };
     let mut j = 0;
     while j < n {
         // SAFETY: j + 4 <= n: the loads are inside the point slices; the nodes are in storage
@@ -1846,18 +1867,22 @@ unsafe fn p2g_linear_avx2(
             ];
             macro_rules! scatter {
                 ($l:literal, $half:ident) => {{
-                    let b0 = np.add(6 * idx[$l] as usize);
-                    let nd = [b0, b0.add(6), b0.add(rl6), b0.add(rl6 + 6)];
+                    let base = 6 * idx[$l] as usize;
+                    if base != cur {
+                        if cur != usize::MAX {
+                            flush(cur, &acc, &accf);
+                        }
+                        for k in 0..4 {
+                            let q = np.add(base + off[k]);
+                            acc[k] = _mm256_loadu_pd(q);
+                            accf[k] = _mm_loadu_pd(q.add(4));
+                        }
+                        cur = base;
+                    }
                     let src = if $l % 2 == 0 { &dlo } else { &dhi };
                     for k in 0..4 {
-                        let q = nd[k];
-                        let r = add(
-                            _mm256_loadu_pd(q),
-                            mul(mam[$l], _mm256_broadcast_sd(&w[k][$l])),
-                        );
-                        _mm256_storeu_pd(q, r);
-                        let f = _mm_add_pd(_mm_loadu_pd(q.add(4)), $half(src[k]));
-                        _mm_storeu_pd(q.add(4), f);
+                        acc[k] = add(acc[k], mul(mam[$l], _mm256_broadcast_sd(&w[k][$l])));
+                        accf[k] = _mm_add_pd(accf[k], $half(src[k]));
                     }
                 }};
             }
@@ -1869,6 +1894,9 @@ unsafe fn p2g_linear_avx2(
             scatter!(3, high);
         }
         j += 4;
+    }
+    if cur != usize::MAX {
+        flush(cur, &acc, &accf);
     }
     out
 }
