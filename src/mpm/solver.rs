@@ -2177,8 +2177,20 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
             let mut idx = [0i32; 4];
             _mm_storeu_si128(idx.as_mut_ptr() as *mut __m128i, base);
             // [px, py, fx, fy] of node `off` (in f64) past each point's base node, transposed
-            // to one vector per field over the four points
+            // to one vector per field over the four points; when the four points share their
+            // stencil (points sorted by stencil: the common case), each field is one broadcast
+            let same = _mm_movemask_epi8(_mm_cmpeq_epi32(base, _mm_shuffle_epi32::<0>(base)))
+                == 0xFFFF;
             let field = |off: usize| {
+                if same {
+                    let q = np.add(6 * idx[0] as usize + off + 2);
+                    return (
+                        _mm256_broadcast_sd(&*q),
+                        _mm256_broadcast_sd(&*q.add(1)),
+                        _mm256_broadcast_sd(&*q.add(2)),
+                        _mm256_broadcast_sd(&*q.add(3)),
+                    );
+                }
                 let r = |q: usize| _mm256_loadu_pd(np.add(6 * idx[q] as usize + off + 2));
                 let (a, b, cc, d) = (r(0), r(1), r(2), r(3));
                 let t0 = _mm256_unpacklo_pd(a, b);
@@ -3253,12 +3265,28 @@ mod tests {
         }
         // 403 points (chunks of 64 and a tail that is not a multiple of 4), inside the domain by
         // a margin; stresses up to 25 kPa, so that some intact points of `table2` (tau_nf 15 kPa)
-        // fail and crack while the others pass the elastic check
+        // fail and crack while the others pass the elastic check. Points 96..160 come in runs of
+        // four in one cell (aligned with the vector lanes: the shared-stencil loads), 200..250
+        // in runs of five (across the lanes' boundaries); the rest anywhere.
         let mut p0 = Particles::default();
         for k in 0..403 {
+            let (x, y) = match k {
+                96..160 | 200..250 => {
+                    let cell = if k < 160 { k / 4 } else { k / 5 };
+                    let (ci, cj) = (cell % grid.nx, (cell / grid.nx) % grid.ny);
+                    (
+                        grid.x0 + (ci as f64 + 0.05 + 0.9 * u()) * grid.dx,
+                        grid.y0 + (cj as f64 + 0.05 + 0.9 * u()) * grid.dx,
+                    )
+                }
+                _ => (
+                    grid.x0 + 0.05 + (grid.nx as f64 * grid.dx - 0.1) * u(),
+                    grid.y0 + 0.05 + (grid.ny as f64 * grid.dx - 0.1) * u(),
+                ),
+            };
             p0.push(NewPoint {
-                x: grid.x0 + 0.05 + (grid.nx as f64 * grid.dx - 0.1) * u(),
-                y: grid.y0 + 0.05 + (grid.ny as f64 * grid.dx - 0.1) * u(),
+                x,
+                y,
                 area: 0.01 + 0.05 * u(),
                 thick: 0.5 + u(),
                 compactness: 1.0,
@@ -3410,11 +3438,21 @@ mod tests {
             r ^= r << 17;
             (r >> 11) as f64 / (1u64 << 53) as f64
         };
+        // points 96..160 in runs of four in one cell, 200..250 in runs of five (the vector
+        // loop's stencil held over a run), the rest anywhere
         for k in 0..403 {
             let (fx, fy) = match k {
                 0 => (0.0, 0.0),
                 1 => (1.0, 1.0),
                 2 => (0.0, 1.0),
+                96..160 | 200..250 => {
+                    let cell = if k < 160 { k / 4 } else { k / 5 };
+                    let (ci, cj) = (cell % grid.nx, (cell / grid.nx) % grid.ny);
+                    (
+                        (ci as f64 + 0.05 + 0.9 * u()) / grid.nx as f64,
+                        (cj as f64 + 0.05 + 0.9 * u()) / grid.ny as f64,
+                    )
+                }
                 _ => (u(), u()),
             };
             p.push(NewPoint {
