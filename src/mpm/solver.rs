@@ -2179,8 +2179,8 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
             // [px, py, fx, fy] of node `off` (in f64) past each point's base node, transposed
             // to one vector per field over the four points; when the four points share their
             // stencil (points sorted by stencil: the common case), each field is one broadcast
-            let same = _mm_movemask_epi8(_mm_cmpeq_epi32(base, _mm_shuffle_epi32::<0>(base)))
-                == 0xFFFF;
+            let same =
+                _mm_movemask_epi8(_mm_cmpeq_epi32(base, _mm_shuffle_epi32::<0>(base))) == 0xFFFF;
             let field = |off: usize| {
                 if same {
                     let q = np.add(6 * idx[0] as usize + off + 2);
@@ -3507,7 +3507,11 @@ mod tests {
         p.stress[401] = Sym2::new(f64::NAN, 0.0, 0.0);
         let pv = PView::new(&mut p);
         for simd in [false, simd_available()] {
-            for (lo, want) in [(0, (397, "velocity")), (398, (398, "stress")), (399, (401, "stress"))] {
+            for (lo, want) in [
+                (0, (397, "velocity")),
+                (398, (398, "stress")),
+                (399, (401, "stress")),
+            ] {
                 b.fill(Node::default());
                 // SAFETY: as above
                 let o = unsafe { p2g_linear(&grid, Ptr(b.as_mut_ptr()), pv, lo, n, inv_dx, simd) };
