@@ -934,9 +934,9 @@ impl Mpm {
             Some(pool) => pool.install(|| {
                 clear
                     .par_chunks_mut(4096)
-                    .for_each(|c| c.fill(Node::default()))
+                    .for_each(zero_nodes)
             }),
-            None => clear.fill(Node::default()),
+            None => zero_nodes(clear),
         }
         let active = if cfg.shape == ShapeKind::Bspline2 {
             (0, rows)
@@ -1539,6 +1539,14 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
         }
     }
     out
+}
+
+/// Sets the nodes to `Node::default()` (all fields 0.0) as one `memset`, which takes the widest
+/// stores the CPU has (`fill` stored 16 bytes at a time: 5 % of a bilinear step).
+fn zero_nodes(nodes: &mut [Node]) {
+    // SAFETY: `Node` is six `f64` and nothing else (repr(C)); the all-zero bit pattern is 0.0 in
+    // every field, which is `Node::default()`
+    unsafe { std::ptr::write_bytes(nodes.as_mut_ptr(), 0, nodes.len()) };
 }
 
 /// `x.is_finite()` as one compare (`|x| <= MAX` is false for infinities and NaN), which the fast
