@@ -6,8 +6,10 @@
 use serde::{Deserialize, Serialize};
 use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
 
-/// Symmetric 2x2 tensor `[[xx, xy], [xy, yy]]`.
+/// Symmetric 2x2 tensor `[[xx, xy], [xy, yy]]`, laid out as three `f64` in this order (the
+/// solver's AVX2 P2G loads four of them as three 4-wide vectors).
 #[derive(Copy, Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[repr(C)]
 pub struct Sym2 {
     pub xx: f64,
     pub yy: f64,

@@ -931,11 +931,7 @@ impl Mpm {
         let (d0, d1) = *dirty;
         let clear = &mut nodes[d0 * rl..d1 * rl];
         match pool {
-            Some(pool) => pool.install(|| {
-                clear
-                    .par_chunks_mut(4096)
-                    .for_each(zero_nodes)
-            }),
+            Some(pool) => pool.install(|| clear.par_chunks_mut(4096).for_each(zero_nodes)),
             None => zero_nodes(clear),
         }
         let active = if cfg.shape == ShapeKind::Bspline2 {
@@ -1697,6 +1693,32 @@ unsafe fn p2g_linear_scalar(
     out
 }
 
+/// The stresses of four consecutive points (`*const Sym2`, twelve `f64`: `xx0 yy0 xy0 xx1 | yy1
+/// xy1 xx2 yy2 | xy2 xx3 yy3 xy3`) as three vectors `(xx, yy, xy)` over the points: three loads,
+/// six blends, three permutes (pure data movement). Inside AVX2 code only.
+#[cfg(target_arch = "x86_64")]
+macro_rules! sym4_load {
+    ($p:expr) => {{
+        use std::arch::x86_64::*;
+        let q = $p as *const f64;
+        let (m0, m1, m2) = (
+            _mm256_loadu_pd(q),
+            _mm256_loadu_pd(q.add(4)),
+            _mm256_loadu_pd(q.add(8)),
+        );
+        // xx: [m0.0, m2.1, m1.2, m0.3] -> lanes 0 3 2 1; yy: [m1.0, m0.1, m2.2, m1.3] -> 1 0 3 2;
+        // xy: [m2.0, m1.1, m0.2, m2.3] -> 2 1 0 3
+        let t = _mm256_blend_pd::<0b0010>(_mm256_blend_pd::<0b0100>(m0, m1), m2);
+        let u = _mm256_blend_pd::<0b0100>(_mm256_blend_pd::<0b1001>(m0, m1), m2);
+        let v = _mm256_blend_pd::<0b1001>(_mm256_blend_pd::<0b0010>(m0, m1), m2);
+        (
+            _mm256_permute4x64_pd::<0x6C>(t),
+            _mm256_permute_pd::<0b0101>(u),
+            _mm256_permute4x64_pd::<0xC6>(v),
+        )
+    }};
+}
+
 /// [`p2g_linear_scalar`] with, where the CPU has AVX2 (`simd`, [`simd_available`]), its points in
 /// fours through [`p2g_linear_avx2`] and the rest (fewer than four) through the scalar loop: bit
 /// for bit the same nodal sums either way.
@@ -1777,23 +1799,12 @@ unsafe fn p2g_linear_avx2(
     let (rl_i, one_i) = (_mm_set1_epi32(g.row_len() as i32), _mm_set1_epi32(1));
     // the four nodal weights of the four points, `w[k][lane]` (k: nodes 00, 10, 01, 11)
     let mut w = [[0.0f64; 4]; 4];
-    // The four nodes of the current stencil (`[m, a, px, py]` and `[fx, fy]`), held in registers
-    // while consecutive points share it (points sorted by stencil: runs of up to one per point
-    // of a cell), loaded when it changes and stored when it changes again: each node takes the
-    // same terms in the same order, without a store and reload between two points.
+    // the chunk's terms in the order the scatter reads them: `[m, area, m vx, m vy]` of each
+    // point, and the force increments `[fx, fy]` of node k for lanes 0 and 2 (`dlo[k]`) and 1
+    // and 3 (`dhi[k]`)
     let off = [0, 6, rl6, rl6 + 6];
-    let (mut acc, mut accf) = ([_mm256_setzero_pd(); 4], [_mm_setzero_pd(); 4]);
-    let mut cur = usize::MAX;
-    let flush = |base: usize, acc: &[__m256d; 4], accf: &[__m128d; 4]| {
-        for k in 0..4 {
-            // SAFETY: (caller) the node of a stencil in storage, written by this thread only
-            unsafe {
-                let q = np.add(base + off[k]);
-                _mm256_storeu_pd(q, acc[k]);
-                _mm_storeu_pd(q.add(4), accf[k]);
-            }
-        }
-    };
+    let mut mam = [[0.0f64; 4]; 4];
+    let (mut dlo, mut dhi) = ([[0.0f64; 4]; 4], [[0.0f64; 4]; 4]);
     let mut j = 0;
     while j < n {
         // SAFETY: j + 4 <= n: the loads are inside the point slices; the nodes are in storage
@@ -1821,10 +1832,8 @@ unsafe fn p2g_linear_avx2(
             let mvy = mul(m, _mm256_loadu_pd(vys.as_ptr().add(j)));
             let area = _mm256_loadu_pd(areas.as_ptr().add(j));
             let v = mul(mul(area, _mm256_loadu_pd(th.as_ptr().add(j))), vinv);
-            let s = &st[j..j + 4];
-            let a = mul(_mm256_set_pd(s[3].xx, s[2].xx, s[1].xx, s[0].xx), v);
-            let b = mul(_mm256_set_pd(s[3].yy, s[2].yy, s[1].yy, s[0].yy), v);
-            let c = mul(_mm256_set_pd(s[3].xy, s[2].xy, s[1].xy, s[0].xy), v);
+            let (sxx, syy, sxy) = sym4_load!(st[j..j + 4].as_ptr());
+            let (a, b, c) = (mul(sxx, v), mul(syy, v), mul(sxy, v));
             // as in `p2g`: a non-finite value is named at its point (the first in order)
             let tot = add(add(add(add(mvx, mvy), a), b), c);
             let bad = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLE_UQ>(
@@ -1859,52 +1868,47 @@ unsafe fn p2g_linear_avx2(
                     _mm256_xor_pd(add(ay1, cy1), sign),
                 ),
             ];
-            // per node k: lanes 0 and 2 of [fx, fy] in `lo_k`, lanes 1 and 3 in `hi_k`
-            let dlo = d.map(|(x, y)| _mm256_unpacklo_pd(x, y));
-            let dhi = d.map(|(x, y)| _mm256_unpackhi_pd(x, y));
-            // [m, area, m vx, m vy] of each point
+            for k in 0..4 {
+                let (x, y) = d[k];
+                _mm256_storeu_pd(dlo[k].as_mut_ptr(), _mm256_unpacklo_pd(x, y));
+                _mm256_storeu_pd(dhi[k].as_mut_ptr(), _mm256_unpackhi_pd(x, y));
+            }
             let t0 = _mm256_unpacklo_pd(m, area);
             let t1 = _mm256_unpackhi_pd(m, area);
             let t2 = _mm256_unpacklo_pd(mvx, mvy);
             let t3 = _mm256_unpackhi_pd(mvx, mvy);
-            let mam = [
-                _mm256_permute2f128_pd::<0x20>(t0, t2),
-                _mm256_permute2f128_pd::<0x20>(t1, t3),
-                _mm256_permute2f128_pd::<0x31>(t0, t2),
-                _mm256_permute2f128_pd::<0x31>(t1, t3),
-            ];
-            macro_rules! scatter {
-                ($l:literal, $half:ident) => {{
-                    let base = 6 * idx[$l] as usize;
-                    if base != cur {
-                        if cur != usize::MAX {
-                            flush(cur, &acc, &accf);
-                        }
-                        for k in 0..4 {
-                            let q = np.add(base + off[k]);
-                            acc[k] = _mm256_loadu_pd(q);
-                            accf[k] = _mm_loadu_pd(q.add(4));
-                        }
-                        cur = base;
-                    }
-                    let src = if $l % 2 == 0 { &dlo } else { &dhi };
+            _mm256_storeu_pd(mam[0].as_mut_ptr(), _mm256_permute2f128_pd::<0x20>(t0, t2));
+            _mm256_storeu_pd(mam[1].as_mut_ptr(), _mm256_permute2f128_pd::<0x20>(t1, t3));
+            _mm256_storeu_pd(mam[2].as_mut_ptr(), _mm256_permute2f128_pd::<0x31>(t0, t2));
+            _mm256_storeu_pd(mam[3].as_mut_ptr(), _mm256_permute2f128_pd::<0x31>(t1, t3));
+            // Scatter, point by point in order. The nodes of a stencil that consecutive points
+            // share (points sorted by stencil: one run per cell) are loaded once, take the run's
+            // terms in registers and are stored once: each node takes the same terms in the
+            // same order.
+            let mut l = 0;
+            while l < 4 {
+                let base = 6 * idx[l] as usize;
+                let mut acc = off.map(|o| _mm256_loadu_pd(np.add(base + o)));
+                let mut accf = off.map(|o| _mm_loadu_pd(np.add(base + o + 4)));
+                loop {
+                    let ma = _mm256_loadu_pd(mam[l].as_ptr());
+                    let df = if l % 2 == 0 { &dlo } else { &dhi };
                     for k in 0..4 {
-                        acc[k] = add(acc[k], mul(mam[$l], _mm256_broadcast_sd(&w[k][$l])));
-                        accf[k] = _mm_add_pd(accf[k], $half(src[k]));
+                        acc[k] = add(acc[k], mul(ma, _mm256_broadcast_sd(&w[k][l])));
+                        accf[k] = _mm_add_pd(accf[k], _mm_loadu_pd(df[k].as_ptr().add(l / 2 * 2)));
                     }
-                }};
+                    l += 1;
+                    if l == 4 || 6 * idx[l] as usize != base {
+                        break;
+                    }
+                }
+                for k in 0..4 {
+                    _mm256_storeu_pd(np.add(base + off[k]), acc[k]);
+                    _mm_storeu_pd(np.add(base + off[k] + 4), accf[k]);
+                }
             }
-            let low = |v| _mm256_castpd256_pd128(v);
-            let high = |v| _mm256_extractf128_pd::<1>(v);
-            scatter!(0, low);
-            scatter!(1, low);
-            scatter!(2, high);
-            scatter!(3, high);
         }
         j += 4;
-    }
-    if cur != usize::MAX {
-        flush(cur, &acc, &accf);
     }
     out
 }
