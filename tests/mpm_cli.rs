@@ -277,6 +277,37 @@ fn sub_second_snapshot_times_get_distinct_names() {
 }
 
 #[test]
+fn a_snapshot_time_a_tiny_fraction_of_a_step_away_is_reached_without_a_step() {
+    // 1e-300 s after the start: a step that short would overflow the nodal m / dt of the ice
+    // (node masses ~1e10 kg), and the run failed with a non-finite trial stress
+    let (out, files, tags) = run_tags(
+        "tinystep",
+        &[
+            "--set",
+            "grid.cell=5000",
+            "--set",
+            "time.end=3600",
+            "--set",
+            "output.times=[1e-300, 3600]",
+        ],
+    );
+    assert_eq!(
+        files,
+        [
+            "particles_t0000000000.000000000s.csv",
+            "particles_t0000003600.000000000s.csv"
+        ]
+    );
+    assert_eq!(tags.len(), 2);
+    // the first is the initial state (at rest), the second has moved
+    let csv = |f: &str| std::fs::read_to_string(out.join(f)).unwrap();
+    let (a, b) = (csv(&files[0]), csv(&files[1]));
+    assert!(!a.contains("NaN") && !b.contains("NaN"));
+    assert_ne!(a, b);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
 fn fractional_times_of_large_runs_do_not_round_to_the_same_name() {
     let (out, files, tags) = run_tags(
         "frac",

@@ -174,6 +174,10 @@ fn decohesive_u0(scene: &Scene) -> Option<f64> {
 /// Steps between two rows of `leads.csv`.
 const LEADS_EVERY: u64 = 50;
 
+/// A snapshot time, wind change or end time closer than this fraction of the stable step to the
+/// current time is reached without a step (see the time loop).
+const LAND_WITHOUT_STEP: f64 = 1e-9;
+
 /// Writes `leads.csv` and `leads.svg` (the time series of the leads).
 fn write_leads(dir: &Path, rows: &[super::leads::LeadStats], u0: f64) -> std::io::Result<()> {
     use crate::plot::{Chart, Series};
@@ -395,6 +399,10 @@ pub fn run_with(
         let mut dt = mpm.stable_dt();
         dt_cfl_min = dt_cfl_min.min(dt);
         let lands = dt >= rem;
+        // a target closer than LAND_WITHOUT_STEP stable steps (an output time of 1e-300 s, say)
+        // is reached without a step: the state would change by less than that fraction of one
+        // step's change, and a step that short overflows the nodal `m / dt`
+        let skip = lands && rem <= LAND_WITHOUT_STEP * dt;
         if lands {
             dt = rem;
         }
@@ -409,7 +417,7 @@ pub fn run_with(
             mpm.forcing.wind_stress = wind_at(scene, t);
         }
         let t0 = Instant::now();
-        let res = mpm.step(dt);
+        let res = if skip { Ok(()) } else { mpm.step(dt) };
         step_secs += t0.elapsed().as_secs_f64();
         if let Err(source) = res {
             if let Some(b) = &bar {
