@@ -80,10 +80,38 @@ fn id_order(p: &Particles) -> Vec<usize> {
     o
 }
 
-/// Writes the points as a VTK legacy ASCII polydata file (vertices with point data).
+/// Writes the points as a VTK legacy ASCII polydata file (vertices with point data). The format
+/// has no empty value, so a point with a non-finite field (which the solver never leaves: it stops
+/// at the first one) is an `InvalidData` error naming the point and the field, and nothing is
+/// written: no output file holds NaN or inf.
 pub fn write_particles_vtk(path: &Path, p: &Particles, title: &str) -> std::io::Result<()> {
     let order = id_order(p);
     let n = order.len();
+    for &k in &order {
+        let s = p.stress[k];
+        let fields = [
+            ("x", p.x[k]),
+            ("y", p.y[k]),
+            ("vx", p.vx[k]),
+            ("vy", p.vy[k]),
+            ("sxx", s.xx),
+            ("syy", s.yy),
+            ("sxy", s.xy),
+            ("mass", p.mass[k]),
+            ("area", p.area[k]),
+            ("thickness", p.thick[k]),
+        ];
+        if let Some((name, v)) = fields.iter().find(|(_, v)| !v.is_finite()) {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "material point {}: {name} = {v} is not finite; {} not written",
+                    p.id[k],
+                    path.display()
+                ),
+            ));
+        }
+    }
     let mut s = String::with_capacity(n * 200);
     let title: String = title.chars().filter(|c| *c != '\n').take(200).collect();
     let _ = writeln!(
@@ -171,4 +199,42 @@ pub fn cell_mean_velocities(p: &Particles, cell: f64) -> Vec<(f64, f64, f64, f64
         .filter(|a| a[0] > 0.0)
         .map(|a| (a[1] / a[0], a[2] / a[0], a[3] / a[0], a[4] / a[0]))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mpm::particles::NewPoint;
+
+    #[test]
+    fn vtk_refuses_a_non_finite_field_and_writes_nothing() {
+        let mut p = Particles::default();
+        for k in 0..3 {
+            p.push(NewPoint {
+                x: k as f64,
+                y: 1.0,
+                area: 1.0,
+                thick: 1.0,
+                compactness: 1.0,
+                density: 900.0,
+                mat: 0,
+            });
+        }
+        let dir = std::env::temp_dir().join(format!("seaice-vtk-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("p.vtk");
+        write_particles_vtk(&path, &p, "ok").unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.starts_with("# vtk DataFile Version 3.0\nok\n")
+                && text.contains("POINTS 3 double")
+        );
+        std::fs::remove_file(&path).unwrap();
+        p.stress[1].yy = f64::NAN;
+        let e = write_particles_vtk(&path, &p, "bad").unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::InvalidData);
+        assert!(e.to_string().contains("material point 1: syy = NaN"), "{e}");
+        assert!(!path.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
