@@ -1693,6 +1693,42 @@ unsafe fn p2g_linear_scalar(
     out
 }
 
+/// [`Linear::eval`] and [`Grid::index`] for the four points whose positions (m) start at the
+/// pointers `x, y` (`*const f64`), with the grid constants `[x0, y0, 1/dx, 1]` (vectors) and
+/// `[rl, 1]` (i32 vectors): `(xp, yp, base, idx, wx0, wx1, wy0, wy1)`, the positions, the stencil
+/// base node index (`__m128i` and `[i32; 4]`) and the 1D weights. As the scalar code:
+/// `i = trunc(X + 1) - 1`, `f = X - i`. Inside AVX2 code only.
+#[cfg(target_arch = "x86_64")]
+macro_rules! linear_stencil4 {
+    ($x:expr, $y:expr, [$vx0:expr, $vy0:expr, $vinv:expr, $one:expr], [$rl_i:expr, $one_i:expr]) => {{
+        use std::arch::x86_64::*;
+        let (xp, yp) = (_mm256_loadu_pd($x), _mm256_loadu_pd($y));
+        let bx = _mm256_mul_pd(_mm256_sub_pd(xp, $vx0), $vinv);
+        let by = _mm256_mul_pd(_mm256_sub_pd(yp, $vy0), $vinv);
+        let bi = _mm_sub_epi32(_mm256_cvttpd_epi32(_mm256_add_pd(bx, $one)), $one_i);
+        let bj = _mm_sub_epi32(_mm256_cvttpd_epi32(_mm256_add_pd(by, $one)), $one_i);
+        let fx = _mm256_sub_pd(bx, _mm256_cvtepi32_pd(bi));
+        let fy = _mm256_sub_pd(by, _mm256_cvtepi32_pd(bj));
+        // base = (j + 1) rl + (i + 1), as Grid::index
+        let base = _mm_add_epi32(
+            _mm_mullo_epi32(_mm_add_epi32(bj, $one_i), $rl_i),
+            _mm_add_epi32(bi, $one_i),
+        );
+        let mut idx = [0i32; 4];
+        _mm_storeu_si128(idx.as_mut_ptr() as *mut __m128i, base);
+        (
+            xp,
+            yp,
+            base,
+            idx,
+            _mm256_sub_pd($one, fx),
+            fx,
+            _mm256_sub_pd($one, fy),
+            fy,
+        )
+    }};
+}
+
 /// The stresses of four consecutive points (`*const Sym2`, twelve `f64`: `xx0 yy0 xy0 xx1 | yy1
 /// xy1 xx2 yy2 | xy2 xx3 yy3 xy3`) as three vectors `(xx, yy, xy)` over the points: three loads,
 /// six blends, three permutes (pure data movement). Inside AVX2 code only.
@@ -1776,16 +1812,8 @@ unsafe fn p2g_linear_avx2(
     let rl6 = 6 * g.row_len();
     let mut out = BandOut::ID;
     // SAFETY: the points lo..hi exist and are only read here
-    let P2gIn {
-        xs,
-        ys,
-        vxs,
-        vys,
-        ms,
-        areas,
-        th,
-        st,
-    } = unsafe { pv.p2g_in(lo, n) };
+    let inp = unsafe { pv.p2g_in(lo, n) };
+    let (ms, vxs, vys) = (inp.ms, inp.vxs, inp.vys);
     let set = |v: f64| _mm256_set1_pd(v);
     let (add, sub, mul) = (
         |a, b| _mm256_add_pd(a, b),
@@ -1810,29 +1838,15 @@ unsafe fn p2g_linear_avx2(
         // SAFETY: j + 4 <= n: the loads are inside the point slices; the nodes are in storage
         // (every point lies in the domain) and no other thread writes them (caller)
         unsafe {
-            let xp = _mm256_loadu_pd(xs.as_ptr().add(j));
-            let yp = _mm256_loadu_pd(ys.as_ptr().add(j));
-            // Linear::eval: i = trunc(X + 1) - 1, f = X - i
-            let bx = mul(sub(xp, vx0), vinv);
-            let by = mul(sub(yp, vy0), vinv);
-            let bi = _mm_sub_epi32(_mm256_cvttpd_epi32(add(bx, one)), one_i);
-            let bj = _mm_sub_epi32(_mm256_cvttpd_epi32(add(by, one)), one_i);
-            let fx = sub(bx, _mm256_cvtepi32_pd(bi));
-            let fy = sub(by, _mm256_cvtepi32_pd(bj));
-            let (wx0, wx1, wy0, wy1) = (sub(one, fx), fx, sub(one, fy), fy);
-            // base = (j + 1) rl + (i + 1), as Grid::index
-            let base = _mm_add_epi32(
-                _mm_mullo_epi32(_mm_add_epi32(bj, one_i), rl_i),
-                _mm_add_epi32(bi, one_i),
-            );
-            let mut idx = [0i32; 4];
-            _mm_storeu_si128(idx.as_mut_ptr() as *mut __m128i, base);
+            let (x, y) = (inp.xs.as_ptr().add(j), inp.ys.as_ptr().add(j));
+            let (_, _, _, idx, wx0, wx1, wy0, wy1) =
+                linear_stencil4!(x, y, [vx0, vy0, vinv, one], [rl_i, one_i]);
             let m = _mm256_loadu_pd(ms.as_ptr().add(j));
             let mvx = mul(m, _mm256_loadu_pd(vxs.as_ptr().add(j)));
             let mvy = mul(m, _mm256_loadu_pd(vys.as_ptr().add(j)));
-            let area = _mm256_loadu_pd(areas.as_ptr().add(j));
-            let v = mul(mul(area, _mm256_loadu_pd(th.as_ptr().add(j))), vinv);
-            let (sxx, syy, sxy) = sym4_load!(st[j..j + 4].as_ptr());
+            let area = _mm256_loadu_pd(inp.areas.as_ptr().add(j));
+            let v = mul(mul(area, _mm256_loadu_pd(inp.th.as_ptr().add(j))), vinv);
+            let (sxx, syy, sxy) = sym4_load!(inp.st[j..j + 4].as_ptr());
             let (a, b, c) = (mul(sxx, v), mul(syy, v), mul(sxy, v));
             // as in `p2g`: a non-finite value is named at its point (the first in order)
             let tot = add(add(add(add(mvx, mvy), a), b), c);
@@ -2171,23 +2185,9 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
     while j < m {
         // SAFETY: j + 4 <= m: every load and store below is inside the chunk's slices
         unsafe {
-            let xp = _mm256_loadu_pd(c.x.as_ptr().add(j));
-            let yp = _mm256_loadu_pd(c.y.as_ptr().add(j));
-            // Linear::eval: i = trunc(X + 1) - 1, f = X - i
-            let bx = _mm256_mul_pd(_mm256_sub_pd(xp, vx0), vinv);
-            let by = _mm256_mul_pd(_mm256_sub_pd(yp, vy0), vinv);
-            let bi = _mm_sub_epi32(_mm256_cvttpd_epi32(_mm256_add_pd(bx, one)), one_i);
-            let bj = _mm_sub_epi32(_mm256_cvttpd_epi32(_mm256_add_pd(by, one)), one_i);
-            let fx = _mm256_sub_pd(bx, _mm256_cvtepi32_pd(bi));
-            let fy = _mm256_sub_pd(by, _mm256_cvtepi32_pd(bj));
-            let (wx0, wx1, wy0, wy1) = (_mm256_sub_pd(one, fx), fx, _mm256_sub_pd(one, fy), fy);
-            // base = (j + 1) rl + (i + 1), as Grid::index
-            let base = _mm_add_epi32(
-                _mm_mullo_epi32(_mm_add_epi32(bj, one_i), rl_i),
-                _mm_add_epi32(bi, one_i),
-            );
-            let mut idx = [0i32; 4];
-            _mm_storeu_si128(idx.as_mut_ptr() as *mut __m128i, base);
+            let (x, y) = (c.x.as_ptr().add(j), c.y.as_ptr().add(j));
+            let (xp, yp, base, idx, wx0, wx1, wy0, wy1) =
+                linear_stencil4!(x, y, [vx0, vy0, vinv, one], [rl_i, one_i]);
             // [px, py, fx, fy] of node `off` (in f64) past each point's base node, transposed
             // to one vector per field over the four points; when the four points share their
             // stencil (points sorted by stencil: the common case), each field is one broadcast
