@@ -2265,6 +2265,30 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
             let (xn, yn) = (add(xp, mul(vdt, ux)), add(yp, mul(vdt, uy)));
             _mm256_storeu_pd(c.x.as_mut_ptr().add(j), xn);
             _mm256_storeu_pd(c.y.as_mut_ptr().add(j), yn);
+        }
+        j += 4;
+    }
+    // the constitutive step and the checks, from what the kinematics left in the chunk (a
+    // second loop over the chunk, in L1: fewer values live at once than in one loop)
+    let mut j = 0;
+    while j < m {
+        // SAFETY: as in the first loop
+        unsafe {
+            let (add, sub, mul) = (
+                |a, b| _mm256_add_pd(a, b),
+                |a, b| _mm256_sub_pd(a, b),
+                |a, b| _mm256_mul_pd(a, b),
+            );
+            let lgv = |r: usize| _mm256_loadu_pd(c.lg[r].as_ptr().add(j));
+            let (g0, g1, g2, g3) = (lgv(0), lgv(1), lgv(2), lgv(3));
+            let (xn, yn) = (
+                _mm256_loadu_pd(c.x.as_ptr().add(j)),
+                _mm256_loadu_pd(c.y.as_ptr().add(j)),
+            );
+            let (vxn, vyn) = (
+                _mm256_loadu_pd(c.vx.as_ptr().add(j)),
+                _mm256_loadu_pd(c.vy.as_ptr().add(j)),
+            );
             // strain_and_spin
             let (exx, eyy, exy) = (mul(vdt, g0), mul(vdt, g3), mul(hdt, add(g1, g2)));
             let dth = mul(hdt, sub(g2, g1));
