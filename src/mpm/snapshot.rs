@@ -87,21 +87,24 @@ fn id_order(p: &Particles) -> Vec<usize> {
 pub fn write_particles_vtk(path: &Path, p: &Particles, title: &str) -> std::io::Result<()> {
     let order = id_order(p);
     let n = order.len();
+    let scalars: [(&str, &dyn Fn(usize) -> f64); 8] = [
+        ("sxx", &|k| p.stress[k].xx),
+        ("syy", &|k| p.stress[k].yy),
+        ("sxy", &|k| p.stress[k].xy),
+        ("mass", &|k| p.mass[k]),
+        ("area", &|k| p.area[k]),
+        ("thickness", &|k| p.thick[k]),
+        ("n_cracks", &|k| p.n_cracks[k] as f64),
+        ("id", &|k| p.id[k] as f64),
+    ];
+    let coords: [(&str, &[f64]); 4] = [("x", &p.x), ("y", &p.y), ("vx", &p.vx), ("vy", &p.vy)];
     for &k in &order {
-        let s = p.stress[k];
-        let fields = [
-            ("x", p.x[k]),
-            ("y", p.y[k]),
-            ("vx", p.vx[k]),
-            ("vy", p.vy[k]),
-            ("sxx", s.xx),
-            ("syy", s.yy),
-            ("sxy", s.xy),
-            ("mass", p.mass[k]),
-            ("area", p.area[k]),
-            ("thickness", p.thick[k]),
-        ];
-        if let Some((name, v)) = fields.iter().find(|(_, v)| !v.is_finite()) {
+        let bad = coords
+            .iter()
+            .map(|&(name, v)| (name, v[k]))
+            .chain(scalars.iter().map(|(name, f)| (*name, f(k))))
+            .find(|(_, v)| !v.is_finite());
+        if let Some((name, v)) = bad {
             return Err(std::io::Error::new(
                 std::io::ErrorKind::InvalidData,
                 format!(
@@ -130,16 +133,6 @@ pub fn write_particles_vtk(path: &Path, p: &Particles, title: &str) -> std::io::
     for &k in &order {
         let _ = writeln!(s, "{} {} 0", fmt_f64(p.vx[k]), fmt_f64(p.vy[k]));
     }
-    let scalars: [(&str, &dyn Fn(usize) -> f64); 8] = [
-        ("sxx", &|k| p.stress[k].xx),
-        ("syy", &|k| p.stress[k].yy),
-        ("sxy", &|k| p.stress[k].xy),
-        ("mass", &|k| p.mass[k]),
-        ("area", &|k| p.area[k]),
-        ("thickness", &|k| p.thick[k]),
-        ("n_cracks", &|k| p.n_cracks[k] as f64),
-        ("id", &|k| p.id[k] as f64),
-    ];
     for (name, f) in scalars {
         let _ = writeln!(s, "SCALARS {name} double 1\nLOOKUP_TABLE default");
         for &k in &order {

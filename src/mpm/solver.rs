@@ -266,6 +266,40 @@ impl PView {
         }
     }
 
+    /// The streams the bilinear USL G2P reads and writes, as slices of the points `lo..lo + n`:
+    /// `x, y, vx, vy, area, stress` (written) and the crack counts (read).
+    ///
+    /// # Safety
+    /// The points exist, and nothing else reads or writes these streams while the slices live.
+    #[allow(clippy::type_complexity)]
+    #[inline(always)]
+    unsafe fn linear_g2p_io<'a>(
+        &self,
+        lo: usize,
+        n: usize,
+    ) -> (
+        &'a mut [f64],
+        &'a mut [f64],
+        &'a mut [f64],
+        &'a mut [f64],
+        &'a mut [f64],
+        &'a mut [Sym2],
+        &'a [u8],
+    ) {
+        let part = |q: Ptr<f64>| unsafe { std::slice::from_raw_parts_mut(q.get().add(lo), n) };
+        unsafe {
+            (
+                part(self.x),
+                part(self.y),
+                part(self.vx),
+                part(self.vy),
+                part(self.area),
+                std::slice::from_raw_parts_mut(self.stress.get().add(lo), n),
+                std::slice::from_raw_parts(self.ncr.get().add(lo), n),
+            )
+        }
+    }
+
     fn new(p: &mut Particles) -> Self {
         PView {
             x: Ptr(p.x.as_mut_ptr()),
@@ -2160,6 +2194,11 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
     debug_assert!(m.is_multiple_of(4));
     let np = nodes.as_ptr() as *const f64;
     let set = |v: f64| _mm256_set1_pd(v);
+    let (add, sub, mul) = (
+        |a, b| _mm256_add_pd(a, b),
+        |a, b| _mm256_sub_pd(a, b),
+        |a, b| _mm256_mul_pd(a, b),
+    );
     let (one, zero) = (set(1.0), _mm256_setzero_pd());
     let (vx0, vy0, vinv, vdt, valpha, vpic) =
         (set(x0), set(y0), set(inv_dx), set(dt), set(alpha), set(pic));
@@ -2220,11 +2259,6 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
             let (px10, py10, fx10, fy10) = field(6);
             let (px01, py01, fx01, fy01) = field(rl6);
             let (px11, py11, fx11, fy11) = field(rl6 + 6);
-            let (add, sub, mul) = (
-                |a, b| _mm256_add_pd(a, b),
-                |a, b| _mm256_sub_pd(a, b),
-                |a, b| _mm256_mul_pd(a, b),
-            );
             let (w00, w10, w01, w11) = (mul(wx0, wy0), mul(wx1, wy0), mul(wx0, wy1), mul(wx1, wy1));
             let sum4 = |a, b, cc, d| {
                 add(
@@ -2274,11 +2308,6 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
     while j < m {
         // SAFETY: as in the first loop
         unsafe {
-            let (add, sub, mul) = (
-                |a, b| _mm256_add_pd(a, b),
-                |a, b| _mm256_sub_pd(a, b),
-                |a, b| _mm256_mul_pd(a, b),
-            );
             let lgv = |r: usize| _mm256_loadu_pd(c.lg[r].as_ptr().add(j));
             let (g0, g1, g2, g3) = (lgv(0), lgv(1), lgv(2), lgv(3));
             let (xn, yn) = (
@@ -2438,17 +2467,7 @@ unsafe fn g2p_linear_body<const M: u8>(
     let mut out = BandOut::ID;
     let n = hi - lo;
     // SAFETY: the points lo..hi exist and are written by this call only
-    let (xs, ys, vxs, vys, areas, st, ncr) = unsafe {
-        (
-            std::slice::from_raw_parts_mut(pv.x.get().add(lo), n),
-            std::slice::from_raw_parts_mut(pv.y.get().add(lo), n),
-            std::slice::from_raw_parts_mut(pv.vx.get().add(lo), n),
-            std::slice::from_raw_parts_mut(pv.vy.get().add(lo), n),
-            std::slice::from_raw_parts_mut(pv.area.get().add(lo), n),
-            std::slice::from_raw_parts_mut(pv.stress.get().add(lo), n),
-            std::slice::from_raw_parts(pv.ncr.get().add(lo), n),
-        )
-    };
+    let (xs, ys, vxs, vys, areas, st, ncr) = unsafe { pv.linear_g2p_io(lo, n) };
     // the velocity gradient [dvx/dx, dvx/dy, dvy/dx, dvy/dy] of the chunk's points, and which of
     // them take the full update
     let mut lg = [[0.0f64; G2P_CHUNK]; 4];
@@ -2643,17 +2662,7 @@ unsafe fn g2p_usl_linear_scalar(
     let mut out = BandOut::ID;
     let n = hi - lo;
     // SAFETY: the points lo..hi exist and are written by this call only
-    let (xs, ys, vxs, vys, areas, st, ncr) = unsafe {
-        (
-            std::slice::from_raw_parts_mut(pv.x.get().add(lo), n),
-            std::slice::from_raw_parts_mut(pv.y.get().add(lo), n),
-            std::slice::from_raw_parts_mut(pv.vx.get().add(lo), n),
-            std::slice::from_raw_parts_mut(pv.vy.get().add(lo), n),
-            std::slice::from_raw_parts_mut(pv.area.get().add(lo), n),
-            std::slice::from_raw_parts_mut(pv.stress.get().add(lo), n),
-            std::slice::from_raw_parts(pv.ncr.get().add(lo), n),
-        )
-    };
+    let (xs, ys, vxs, vys, areas, st, ncr) = unsafe { pv.linear_g2p_io(lo, n) };
     for p in 0..n {
         let (bi, wx, _) = unsafe { Linear::eval((xs[p] - x0) * inv_dx) };
         let (bj, wy, _) = unsafe { Linear::eval((ys[p] - y0) * inv_dx) };
