@@ -17,6 +17,7 @@ pub mod run;
 pub mod shape;
 pub mod snapshot;
 pub mod solver;
+pub mod team;
 
 pub use forcing::{Forcing, WaterDrag};
 pub use grid::{Boundary, Grid, Node, Sides};

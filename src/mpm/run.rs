@@ -43,9 +43,9 @@ pub struct Summary {
     pub scene: String,
     pub particles: usize,
     pub grid_cells: [usize; 2],
-    /// Threads of the run's pool (1: serial).
+    /// Threads of the run's team (1: serial).
     pub threads: usize,
-    /// Steps that ran on the pool (with automatic threads, those long enough to gain from it).
+    /// Steps that ran on the team (with automatic threads, those long enough to gain from it).
     pub parallel_steps: u64,
     pub shape: String,
     pub update: String,

@@ -25,8 +25,10 @@
 //! grouped into bands of `band_rows` node rows. Two bands two apart never touch the same node, so
 //! P2G scatters the even bands in parallel, then the odd ones, straight into the one grid: every
 //! nodal sum is taken in the same order whatever the number of threads (bitwise identical results
-//! on 1 and N threads). G2P and the constitutive update run over bands in parallel (no writes to
-//! the grid). Hot loops allocate nothing.
+//! on 1 and N threads). G2P and the constitutive update run over pieces of at most [`PIECE`]
+//! points in parallel (no writes to the grid). The threads are a [`Team`] that stays awake across
+//! the phases of a step (a general pool's sleep and wake-up between phases cost 8 % of a 2-thread
+//! step). Hot loops allocate nothing.
 //!
 //! Fast paths: bilinear shape functions have their own P2G (`p2g_linear`) and, in a scene of one
 //! material, their own USL G2P (`g2p_usl_linear`, vectorised across points with AVX2 intrinsics
@@ -38,9 +40,9 @@ use super::forcing::Forcing;
 use super::grid::{Grid, Node};
 use super::particles::Particles;
 use super::shape::{Bspline2, GimpN, Linear, Shape, ShapeKind};
+use super::team::{Team, chunks_mut};
 use crate::material::{Crack, MAX_CRACKS, Material, MaterialError, PointState};
 use crate::tensor::Sym2;
-use rayon::prelude::*;
 use serde::Serialize;
 
 /// Order of the stress update in the step.
@@ -557,11 +559,28 @@ pub struct SolverState {
     pub bands: Vec<usize>,
 }
 
-/// Automatic threads: a serial step longer than this (s, wall) moves the run to the thread pool.
-/// On this project's 2-core machine the pool gains from about 0.25 ms of serial work per step
+/// Most points in one task of a point pass that does not write the grid (G2P).
+pub const PIECE: usize = 2048;
+
+/// `bands` (first point of each band, then the count) cut into `[band, lo, hi]` pieces of at
+/// most [`PIECE`] points, empty bands left out.
+fn cut_pieces(bands: &[usize], out: &mut Vec<[u32; 3]>) {
+    out.clear();
+    for (b, w) in bands.windows(2).enumerate() {
+        let mut lo = w[0];
+        while lo < w[1] {
+            let hi = (lo + PIECE).min(w[1]);
+            out.push([b as u32, lo as u32, hi as u32]);
+            lo = hi;
+        }
+    }
+}
+
+/// Automatic threads: a serial step longer than this (s, wall) moves the run to the thread team.
+/// On this project's 2-core machine the team gains from about 0.25 ms of serial work per step
 /// (the parallel passes cost some 10-20 us each to start and join).
 pub const AUTO_PARALLEL_SECONDS: f64 = 2.5e-4;
-/// Automatic threads: with this many points or more, every step runs on the pool.
+/// Automatic threads: with this many points or more, every step runs on the team.
 pub const AUTO_PARALLEL_POINTS: usize = 10_000;
 /// Automatic threads: this many serial steps in a row above [`AUTO_PARALLEL_SECONDS`] switch.
 pub const AUTO_SLOW_STEPS: u32 = 3;
@@ -585,11 +604,15 @@ pub struct Mpm {
     pub counters: Counters,
     band_rows: usize,
     bands: Vec<usize>,
+    /// The bands cut into pieces of at most [`PIECE`] points, `[band, lo, hi]`: the tasks of the
+    /// point passes that do not write the grid (G2P), finer than bands so that threads finish a
+    /// pass together.
+    pieces: Vec<[u32; 3]>,
     needs_sort: bool,
     mtol: f64,
     vmax: f64,
-    pool: Option<rayon::ThreadPool>,
-    /// Automatic threads (`threads = 0`): whether the next step runs on the pool; the choice
+    team: Option<Team>,
+    /// Automatic threads (`threads = 0`): whether the next step runs on the team; the choice
     /// follows the measured cost of a serial step (see [`Mpm::step`]) and never changes results.
     parallel: bool,
     auto_threads: bool,
@@ -676,15 +699,11 @@ impl Mpm {
         let band_rows = rows.div_ceil(64).max(2);
         let nb = rows.div_ceil(band_rows);
         let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-        let pool = match cfg.threads {
+        let team = match cfg.threads {
             1 => None,
             0 if cores < 2 => None,
-            t => Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(t)
-                    .build()
-                    .map_err(|e| MpmError::Setup(format!("thread pool: {e}")))?,
-            ),
+            0 => Some(Team::new(cores).map_err(|e| MpmError::Setup(format!("threads: {e}")))?),
+            t => Some(Team::new(t).map_err(|e| MpmError::Setup(format!("threads: {e}")))?),
         };
         let vmax = (0..n)
             .map(|p| particles.vx[p].hypot(particles.vy[p]))
@@ -710,10 +729,11 @@ impl Mpm {
             },
             band_rows,
             bands: vec![0; nb + 1],
+            pieces: Vec::new(),
             needs_sort: true,
             mtol: cfg.mass_guard * mmin,
             vmax,
-            pool,
+            team,
             parallel: cfg.threads != 1 && (cfg.threads != 0 || n >= AUTO_PARALLEL_POINTS),
             auto_threads: cfg.threads == 0,
             simd: simd_available(),
@@ -728,18 +748,15 @@ impl Mpm {
         })
     }
 
-    /// Steps run on the thread pool (with `threads = 0`, those the automatic choice sent there).
+    /// Steps run on the thread team (with `threads = 0`, those the automatic choice sent there).
     pub fn parallel_steps(&self) -> u64 {
         self.parallel_steps
     }
 
-    /// Threads the model runs on (the pool's size; with `threads = 0`, the steps that are too
+    /// Threads the model runs on (the team's size; with `threads = 0`, the steps that are too
     /// small to gain from it run serially: [`Mpm::parallel_steps`]).
     pub fn threads(&self) -> usize {
-        self.pool
-            .as_ref()
-            .map(|p| p.current_num_threads())
-            .unwrap_or(1)
+        self.team.as_ref().map(|p| p.threads()).unwrap_or(1)
     }
 
     /// The CFL step `cfl dx / (c + max_p |v_p|)` (s), `c` = [`Mpm::cfl_speed`], bounded by `dt_max`.
@@ -866,6 +883,7 @@ impl Mpm {
             }
         }
         self.bands[nb] = n;
+        cut_pieces(&self.bands, &mut self.pieces);
         if self.cfg.order == UpdateOrder::Musl {
             self.particles.gvx.resize(n, 0.0);
             self.particles.gvy.resize(n, 0.0);
@@ -873,15 +891,9 @@ impl Mpm {
         self.needs_sort = false;
     }
 
-    /// Runs `f` over bands `start, start + stride, ...` (in parallel if the model has a pool) and
+    /// Runs `f` over bands `start, start + stride, ...` (in parallel if the model has a team) and
     /// merges the results (the merge is order independent).
-    fn over_bands<F>(
-        pool: Option<&rayon::ThreadPool>,
-        nb: usize,
-        start: usize,
-        stride: usize,
-        f: F,
-    ) -> BandOut
+    fn over_bands<F>(team: Option<&Team>, nb: usize, start: usize, stride: usize, f: F) -> BandOut
     where
         F: Fn(usize) -> BandOut + Sync + Send,
     {
@@ -890,16 +902,32 @@ impl Mpm {
         } else {
             0
         };
-        match pool {
-            Some(pool) => pool.install(|| {
-                (0..count)
-                    .into_par_iter()
-                    .map(|k| f(start + k * stride))
-                    .reduce(|| BandOut::ID, BandOut::merge)
-            }),
+        match team {
+            Some(team) => team.map_reduce(
+                count,
+                BandOut::ID,
+                |k| f(start + k * stride),
+                BandOut::merge,
+            ),
             None => (0..count)
                 .map(|k| f(start + k * stride))
                 .fold(BandOut::ID, BandOut::merge),
+        }
+    }
+
+    /// Runs `f(band, lo, hi)` over `pieces` (in parallel if the model has a team) and merges the
+    /// results (the merge is order independent).
+    fn over_pieces<F>(team: Option<&Team>, pieces: &[[u32; 3]], f: F) -> BandOut
+    where
+        F: Fn(usize, usize, usize) -> BandOut + Sync,
+    {
+        let g = |k: usize| {
+            let [b, lo, hi] = pieces[k];
+            f(b as usize, lo as usize, hi as usize)
+        };
+        match team {
+            Some(team) => team.map_reduce(pieces.len(), BandOut::ID, g, BandOut::merge),
+            None => (0..pieces.len()).map(g).fold(BandOut::ID, BandOut::merge),
         }
     }
 
@@ -942,17 +970,19 @@ impl Mpm {
             mtol,
             band_rows,
             bands,
-            pool,
+            pieces,
+            team,
             parallel,
             dirty,
             simd,
             ..
         } = self;
         let (grid, forcing, cfg, mtol, band_rows) = (*grid, *forcing, *cfg, *mtol, *band_rows);
-        let pool = if *parallel { pool.as_ref() } else { None };
+        let team = if *parallel { team.as_ref() } else { None };
         let simd = *simd;
         let inv_dx = 1.0 / grid.dx;
         let bands = &bands[..];
+        let pieces = &pieces[..];
         let mats = &materials[..];
         let pv = PView::new(particles);
 
@@ -964,10 +994,7 @@ impl Mpm {
         let rows = grid.rows();
         let (d0, d1) = *dirty;
         let clear = &mut nodes[d0 * rl..d1 * rl];
-        match pool {
-            Some(pool) => pool.install(|| clear.par_chunks_mut(4096).for_each(zero_nodes)),
-            None => zero_nodes(clear),
-        }
+        chunks_mut(team, clear, 4096, |_, c| zero_nodes(c));
         let active = if cfg.shape == ShapeKind::Bspline2 {
             (0, rows)
         } else {
@@ -988,7 +1015,7 @@ impl Mpm {
         let np = Ptr(nodes.as_mut_ptr());
         let mut p2g_out = BandOut::ID;
         for colour in 0..2 {
-            let o = Self::over_bands(pool, nb, colour, 2, |b| {
+            let o = Self::over_bands(team, nb, colour, 2, |b| {
                 // SAFETY: bands of one colour touch disjoint node rows (band_rows >= stencil width - 1)
                 // and every point lies in the domain, so its stencil is in storage.
                 unsafe {
@@ -1040,26 +1067,15 @@ impl Mpm {
         let t_p2g = std::time::Instant::now();
         let mut out = match cfg.order {
             UpdateOrder::Usl => {
-                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, pool);
+                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, team);
                 mirror_nodes(nodes);
                 t_grid = std::time::Instant::now();
                 let np = Ptr(nodes.as_mut_ptr());
                 let fast = S::LINEAR && mats.len() == 1;
-                Self::over_bands(pool, nb, 0, 1, |b| unsafe {
+                Self::over_pieces(team, pieces, |b, lo, hi| unsafe {
                     if fast {
                         return g2p_usl_linear(
-                            &grid,
-                            np,
-                            pv,
-                            bands[b],
-                            bands[b + 1],
-                            b,
-                            band_rows,
-                            inv_dx,
-                            dt,
-                            &cfg,
-                            &mats[0],
-                            simd,
+                            &grid, np, pv, lo, hi, b, band_rows, inv_dx, dt, &cfg, &mats[0], simd,
                         );
                     }
                     g2p_usl::<S>(
@@ -1078,22 +1094,12 @@ impl Mpm {
                 })
             }
             UpdateOrder::Usf => {
-                grid_velocity(nodes, grid2, &grid, false, pool);
+                grid_velocity(nodes, grid2, &grid, false, team);
                 mirror_g2(grid2);
                 let gp = Ptr(grid2.as_mut_ptr());
-                let o1 = Self::over_bands(pool, nb, 0, 1, |b| unsafe {
+                let o1 = Self::over_pieces(team, pieces, |b, lo, hi| unsafe {
                     stress_pass::<S, false>(
-                        &grid,
-                        gp,
-                        pv,
-                        bands[b],
-                        bands[b + 1],
-                        b,
-                        band_rows,
-                        inv_dx,
-                        dt,
-                        &cfg,
-                        mats,
+                        &grid, gp, pv, lo, hi, b, band_rows, inv_dx, dt, &cfg, mats,
                     )
                 });
                 if o1.err.is_some() {
@@ -1102,7 +1108,7 @@ impl Mpm {
                 let np = Ptr(nodes.as_mut_ptr());
                 let mut p2g_out = BandOut::ID;
                 for colour in 0..2 {
-                    let o = Self::over_bands(pool, nb, colour, 2, |b| unsafe {
+                    let o = Self::over_bands(team, nb, colour, 2, |b| unsafe {
                         p2g::<S, false, true>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
                     });
                     p2g_out = BandOut::merge(p2g_out, o);
@@ -1110,16 +1116,16 @@ impl Mpm {
                 if p2g_out.err.is_some() {
                     return Err(self.fault(p2g_out));
                 }
-                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, pool);
+                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, team);
                 mirror_nodes(nodes);
                 let np = Ptr(nodes.as_mut_ptr());
-                Self::over_bands(pool, nb, 0, 1, |b| unsafe {
+                Self::over_pieces(team, pieces, |b, lo, hi| unsafe {
                     g2p_move::<S>(
                         &grid,
                         np,
                         pv,
-                        bands[b],
-                        bands[b + 1],
+                        lo,
+                        hi,
                         b,
                         band_rows,
                         inv_dx,
@@ -1130,18 +1136,13 @@ impl Mpm {
                 })
             }
             UpdateOrder::Musl => {
-                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, pool);
+                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, team);
                 mirror_nodes(nodes);
-                match pool {
-                    Some(pool) => {
-                        pool.install(|| grid2.par_chunks_mut(4096).for_each(|c| c.fill([0.0; 2])))
-                    }
-                    None => grid2.fill([0.0; 2]),
-                }
+                chunks_mut(team, grid2, 4096, |_, c| c.fill([0.0; 2]));
                 let np = Ptr(nodes.as_mut_ptr());
                 let gp = Ptr(grid2.as_mut_ptr());
                 for colour in 0..2 {
-                    Self::over_bands(pool, nb, colour, 2, |b| {
+                    Self::over_bands(team, nb, colour, 2, |b| {
                         unsafe {
                             musl_remap::<S>(
                                 &grid,
@@ -1157,22 +1158,12 @@ impl Mpm {
                         BandOut::ID
                     });
                 }
-                grid_velocity(nodes, grid2, &grid, true, pool);
+                grid_velocity(nodes, grid2, &grid, true, team);
                 mirror_g2(grid2);
                 let gp = Ptr(grid2.as_mut_ptr());
-                Self::over_bands(pool, nb, 0, 1, |b| unsafe {
+                Self::over_pieces(team, pieces, |b, lo, hi| unsafe {
                     stress_pass::<S, true>(
-                        &grid,
-                        gp,
-                        pv,
-                        bands[b],
-                        bands[b + 1],
-                        b,
-                        band_rows,
-                        inv_dx,
-                        dt,
-                        &cfg,
-                        mats,
+                        &grid, gp, pv, lo, hi, b, band_rows, inv_dx, dt, &cfg, mats,
                     )
                 })
             }
@@ -1217,15 +1208,15 @@ impl Mpm {
         Ok(())
     }
 
-    /// Automatic threads: the next step runs serially or on the pool. A serial step that took more
-    /// than [`AUTO_PARALLEL_SECONDS`], [`AUTO_SLOW_STEPS`] times in a row, moves the run to the pool (which then re-measures with one
+    /// Automatic threads: the next step runs serially or on the team. A serial step that took more
+    /// than [`AUTO_PARALLEL_SECONDS`], [`AUTO_SLOW_STEPS`] times in a row, moves the run to the team (which then re-measures with one
     /// serial step every [`AUTO_PROBE_EVERY`]); from [`AUTO_PARALLEL_POINTS`] points on, always
-    /// the pool. The per-point cost differs by more than ten times between an elastic point and a
+    /// the team. The per-point cost differs by more than ten times between an elastic point and a
     /// point whose cracks are being returned, and changes as leads form, so a point count alone
     /// would choose wrongly (calc 2: 3200 points, 1.6x faster on 2 threads once the ice has
     /// failed; calc 1: 800 points, 1.9x slower). Results do not depend on the choice.
     fn choose_threads(&mut self, step_seconds: f64, n: usize) {
-        if !self.auto_threads || self.pool.is_none() {
+        if !self.auto_threads || self.team.is_none() {
             return;
         }
         if n >= AUTO_PARALLEL_POINTS {
@@ -1304,6 +1295,7 @@ impl Mpm {
         self.mtol = st.mtol;
         self.needs_sort = st.needs_sort;
         self.bands = st.bands;
+        cut_pieces(&self.bands, &mut self.pieces);
         Ok(())
     }
 
@@ -1360,7 +1352,7 @@ fn grid_solve(
     forcing: &Forcing,
     mtol: f64,
     dt: f64,
-    pool: Option<&rayon::ThreadPool>,
+    team: Option<&Team>,
 ) {
     let rl = grid.row_len();
     let contact = grid.has_contact();
@@ -1400,18 +1392,7 @@ fn grid_solve(
     };
     let r0 = rows.start;
     let nodes = &mut nodes[rows.start * rl..rows.end * rl];
-    match pool {
-        Some(pool) => pool.install(|| {
-            nodes
-                .par_chunks_mut(rl)
-                .enumerate()
-                .for_each(|(j, r)| row((r0 + j, r)))
-        }),
-        None => nodes
-            .chunks_mut(rl)
-            .enumerate()
-            .for_each(|(j, r)| row((r0 + j, r))),
-    }
+    chunks_mut(team, nodes, rl, |j, r| row((r0 + j, r)));
 }
 
 /// Nodal velocity from a mapped momentum, with the boundary conditions, into `grid2`: from the
@@ -1421,7 +1402,7 @@ fn grid_velocity(
     grid2: &mut [[f64; 2]],
     grid: &Grid,
     from_grid2: bool,
-    pool: Option<&rayon::ThreadPool>,
+    team: Option<&Team>,
 ) {
     let rl = grid.row_len();
     let row = |(j, r): (usize, &mut [[f64; 2]])| {
@@ -1443,10 +1424,7 @@ fn grid_velocity(
             }
         }
     };
-    match pool {
-        Some(pool) => pool.install(|| grid2.par_chunks_mut(rl).enumerate().for_each(row)),
-        None => grid2.chunks_mut(rl).enumerate().for_each(row),
-    }
+    chunks_mut(team, grid2, rl, |j, r| row((j, r)));
 }
 
 /// Ghost-node condition at walls for the quadratic B-spline (whose stencil reaches the ghost layer):
@@ -3189,20 +3167,15 @@ mod tests {
     }
 
     /// A model of `mpm/leads-parallel.toml` (800 points with cracks) with `solver.threads = t`;
-    /// `pool`: give it a 2-thread pool whatever the machine has.
-    fn leads_model(t: usize, pool: bool) -> Mpm {
+    /// `team`: give it a 2-thread team whatever the machine has.
+    fn leads_model(t: usize, team: bool) -> Mpm {
         let text = include_str!("../../mpm/leads-parallel.toml");
         let path = std::path::Path::new("mpm/leads-parallel.toml");
         let s =
             crate::scene::load_scene_text(text, path, &[format!("solver.threads={t}")]).unwrap();
         let mut m = crate::mpm::run::build(&s, None).unwrap();
-        if pool {
-            m.pool = Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(2)
-                    .build()
-                    .unwrap(),
-            );
+        if team {
+            m.team = Some(Team::new(2).unwrap());
         }
         m
     }
@@ -3235,7 +3208,7 @@ mod tests {
         // ... and a cheap serial step keeps the run serial
         m.choose_threads(fast, n);
         assert!(!m.parallel);
-        // many points: always the pool
+        // many points: always the team
         m.choose_threads(0.0, AUTO_PARALLEL_POINTS);
         assert!(m.parallel);
         // explicit counts are not touched
@@ -3243,7 +3216,7 @@ mod tests {
         for _ in 0..2 * AUTO_SLOW_STEPS {
             one.choose_threads(slow, n);
         }
-        assert!(!one.parallel && one.pool.is_none());
+        assert!(!one.parallel && one.team.is_none());
         let mut two = leads_model(2, false);
         assert!(two.parallel);
         for _ in 0..2 * AUTO_PROBE_EVERY {
