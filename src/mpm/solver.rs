@@ -1067,7 +1067,16 @@ impl Mpm {
         let t_p2g = std::time::Instant::now();
         let mut out = match cfg.order {
             UpdateOrder::Usl => {
-                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, team);
+                grid_solve(
+                    nodes,
+                    solve_rows.clone(),
+                    &grid,
+                    &forcing,
+                    mtol,
+                    dt,
+                    team,
+                    simd,
+                );
                 mirror_nodes(nodes);
                 t_grid = std::time::Instant::now();
                 let np = Ptr(nodes.as_mut_ptr());
@@ -1116,7 +1125,16 @@ impl Mpm {
                 if p2g_out.err.is_some() {
                     return Err(self.fault(p2g_out));
                 }
-                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, team);
+                grid_solve(
+                    nodes,
+                    solve_rows.clone(),
+                    &grid,
+                    &forcing,
+                    mtol,
+                    dt,
+                    team,
+                    simd,
+                );
                 mirror_nodes(nodes);
                 let np = Ptr(nodes.as_mut_ptr());
                 Self::over_pieces(team, pieces, |b, lo, hi| unsafe {
@@ -1136,7 +1154,16 @@ impl Mpm {
                 })
             }
             UpdateOrder::Musl => {
-                grid_solve(nodes, solve_rows.clone(), &grid, &forcing, mtol, dt, team);
+                grid_solve(
+                    nodes,
+                    solve_rows.clone(),
+                    &grid,
+                    &forcing,
+                    mtol,
+                    dt,
+                    team,
+                    simd,
+                );
                 mirror_nodes(nodes);
                 chunks_mut(team, grid2, 4096, |_, c| c.fill([0.0; 2]));
                 let np = Ptr(nodes.as_mut_ptr());
@@ -1344,7 +1371,10 @@ impl Mpm {
 
 /// Step 2 on the nodes of `rows` (node rows: the others hold no mass): momentum solve with the
 /// external terms and boundary conditions.
-/// Leaves `v^{n+1}` in `px, py` and `v^{n+1} - v^n` in `fx, fy`.
+/// Leaves `v^{n+1}` in `px, py` and `v^{n+1} - v^n` in `fx, fy`. With `simd` (the CPU has AVX2,
+/// [`simd_available`]) a row's inner nodes run four at a time in [`solve_nodes_avx2`], bit for
+/// bit the same.
+#[allow(clippy::too_many_arguments)]
 fn grid_solve(
     nodes: &mut [Node],
     rows: std::ops::Range<usize>,
@@ -1353,46 +1383,193 @@ fn grid_solve(
     mtol: f64,
     dt: f64,
     team: Option<&Team>,
+    simd: bool,
 ) {
     let rl = grid.row_len();
     let contact = grid.has_contact();
     let nx = grid.nx as i32;
+    // the vector rows: no unilateral contact (a re-solve per node), no quadratic drag (a hypot)
+    let vector = simd
+        && !contact
+        && !matches!(
+            forcing.water,
+            Some(super::forcing::WaterDrag::Quadratic { .. })
+        );
     let row = |(j, r): (usize, &mut [Node])| {
         let jj = j as i32 - 1;
         // the row's fixity away from the left and right sides (`Grid::fixed` of 1 <= i < nx)
         let inner = grid.fixed(1, jj);
+        let one = |i: usize, nd: &mut Node| {
+            let ii = i as i32 - 1;
+            let fixed = if ii >= 1 && ii < nx {
+                inner
+            } else {
+                grid.fixed(ii, jj)
+            };
+            solve_node(
+                nd,
+                forcing,
+                mtol,
+                dt,
+                fixed,
+                contact.then(|| grid.contact(ii, jj)),
+            );
+        };
+        // the inner nodes (1 <= ii < nx: storage 2..nx + 1), four at a time
+        let (lo, hi) = (2.min(r.len()), (nx as usize + 1).min(r.len()));
+        let hi4 = if vector && hi > lo {
+            lo + (hi - lo) / 4 * 4
+        } else {
+            lo
+        };
+        #[cfg(target_arch = "x86_64")]
+        if hi4 > lo {
+            // SAFETY: `vector` only where the CPU has AVX2
+            unsafe { solve_nodes_avx2(&mut r[lo..hi4], forcing, mtol, dt, inner) };
+        }
         for (i, nd) in r.iter_mut().enumerate() {
-            let m = nd.m;
-            if m > 0.0 {
-                let im = 1.0 / m;
-                let v = [nd.px * im, nd.py * im];
-                let f = if m > mtol { [nd.fx, nd.fy] } else { [0.0, 0.0] };
-                let ii = i as i32 - 1;
-                let fixed = if ii >= 1 && ii < nx {
-                    inner
-                } else {
-                    grid.fixed(ii, jj)
-                };
-                let mut w = forcing.solve_node(m, nd.a, v, f, dt, fixed);
-                if contact {
-                    // unilateral shore: re-solve with the offending normal component fixed
-                    let (cx, cy) = grid.contact(ii, jj);
-                    let fx = fixed.0 || (cx as f64) * w[0] < 0.0;
-                    let fy = fixed.1 || (cy as f64) * w[1] < 0.0;
-                    if (fx, fy) != fixed {
-                        w = forcing.solve_node(m, nd.a, v, f, dt, (fx, fy));
-                    }
-                }
-                nd.px = w[0];
-                nd.py = w[1];
-                nd.fx = w[0] - v[0];
-                nd.fy = w[1] - v[1];
+            if !(lo..hi4).contains(&i) {
+                one(i, nd);
             }
         }
     };
     let r0 = rows.start;
     let nodes = &mut nodes[rows.start * rl..rows.end * rl];
     chunks_mut(team, nodes, rl, |j, r| row((r0 + j, r)));
+}
+
+/// One node of [`grid_solve`]: nothing if it has no mass; else the momentum solve
+/// ([`Forcing::solve_node`], no internal force below the mass guard `mtol`), with fixity `fixed`
+/// and, at a unilateral shore, its contact normal `contact`.
+#[inline(always)]
+fn solve_node(
+    nd: &mut Node,
+    forcing: &Forcing,
+    mtol: f64,
+    dt: f64,
+    fixed: (bool, bool),
+    contact: Option<(i8, i8)>,
+) {
+    let m = nd.m;
+    if m > 0.0 {
+        let im = 1.0 / m;
+        let v = [nd.px * im, nd.py * im];
+        let f = if m > mtol { [nd.fx, nd.fy] } else { [0.0, 0.0] };
+        let mut w = forcing.solve_node(m, nd.a, v, f, dt, fixed);
+        if let Some((cx, cy)) = contact {
+            // unilateral shore: re-solve with the offending normal component fixed
+            let fx = fixed.0 || (cx as f64) * w[0] < 0.0;
+            let fy = fixed.1 || (cy as f64) * w[1] < 0.0;
+            if (fx, fy) != fixed {
+                w = forcing.solve_node(m, nd.a, v, f, dt, (fx, fy));
+            }
+        }
+        nd.px = w[0];
+        nd.py = w[1];
+        nd.fx = w[0] - v[0];
+        nd.fy = w[1] - v[1];
+    }
+}
+
+/// [`solve_node`] over `nodes` (a multiple of four, all of fixity `fixed`, no contact, no
+/// quadratic drag) with AVX2 intrinsics, four nodes in the lanes: lane by lane the operations of
+/// the scalar code in its order (no FMA), so the results are bit for bit the same. Its four
+/// divisions per node are what the scalar solve waits on.
+///
+/// # Safety
+/// The CPU has AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn solve_nodes_avx2(
+    nodes: &mut [Node],
+    forcing: &Forcing,
+    mtol: f64,
+    dt: f64,
+    fixed: (bool, bool),
+) {
+    use super::forcing::WaterDrag;
+    use std::arch::x86_64::*;
+    debug_assert!(nodes.len().is_multiple_of(4));
+    let set = |v: f64| _mm256_set1_pd(v);
+    let (add, sub, mul, div) = (
+        |a, b| _mm256_add_pd(a, b),
+        |a, b| _mm256_sub_pd(a, b),
+        |a, b| _mm256_mul_pd(a, b),
+        |a, b| _mm256_div_pd(a, b),
+    );
+    let (zero, one, vdt, vmtol) = (_mm256_setzero_pd(), set(1.0), set(dt), set(mtol));
+    let (ws0, ws1) = (set(forcing.wind_stress[0]), set(forcing.wind_stress[1]));
+    let (tl0, tl1) = (set(forcing.tilt_accel[0]), set(forcing.tilt_accel[1]));
+    let cor = set(forcing.coriolis);
+    let drag = match forcing.water {
+        Some(WaterDrag::Linear { k }) => {
+            Some((set(k), set(forcing.current[0]), set(forcing.current[1])))
+        }
+        _ => None,
+    };
+    let np = nodes.as_mut_ptr() as *mut f64;
+    for q in (0..nodes.len()).step_by(4) {
+        // SAFETY: nodes q..q + 4 exist; a Node is 6 f64 (`#[repr(C)]`)
+        unsafe {
+            let p = np.add(6 * q);
+            let r = |k: usize| _mm256_loadu_pd(p.add(6 * k));
+            let (a0, a1, a2, a3) = (r(0), r(1), r(2), r(3));
+            let t0 = _mm256_unpacklo_pd(a0, a1);
+            let t1 = _mm256_unpackhi_pd(a0, a1);
+            let t2 = _mm256_unpacklo_pd(a2, a3);
+            let t3 = _mm256_unpackhi_pd(a2, a3);
+            let m = _mm256_permute2f128_pd(t0, t2, 0x20);
+            let a = _mm256_permute2f128_pd(t1, t3, 0x20);
+            let px = _mm256_permute2f128_pd(t0, t2, 0x31);
+            let py = _mm256_permute2f128_pd(t1, t3, 0x31);
+            let h = |k: usize| _mm_loadu_pd(p.add(6 * k + 4));
+            let b02 = _mm256_set_m128d(h(2), h(0));
+            let b13 = _mm256_set_m128d(h(3), h(1));
+            let fx = _mm256_unpacklo_pd(b02, b13);
+            let fy = _mm256_unpackhi_pd(b02, b13);
+            let im = div(one, m);
+            let (v0, v1) = (mul(px, im), mul(py, im));
+            let heavy = _mm256_cmp_pd::<_CMP_GT_OQ>(m, vmtol);
+            let (f0, f1) = (_mm256_and_pd(heavy, fx), _mm256_and_pd(heavy, fy));
+            // Forcing::solve_node
+            let mdt = div(m, vdt);
+            let mut rx = add(add(add(mul(mdt, v0), f0), mul(ws0, a)), mul(m, tl0));
+            let mut ry = add(add(add(mul(mdt, v1), f1), mul(ws1, a)), mul(m, tl1));
+            let mut alpha = mdt;
+            let beta = mul(m, cor);
+            if let Some((k, c0, c1)) = drag {
+                let d = mul(k, a);
+                alpha = add(alpha, d);
+                rx = add(rx, mul(d, c0));
+                ry = add(ry, mul(d, c1));
+            }
+            let (w0, w1) = match fixed {
+                (false, false) => {
+                    let det = add(mul(alpha, alpha), mul(beta, beta));
+                    (
+                        div(add(mul(alpha, rx), mul(beta, ry)), det),
+                        div(sub(mul(alpha, ry), mul(beta, rx)), det),
+                    )
+                }
+                (true, false) => (zero, div(ry, alpha)),
+                (false, true) => (div(rx, alpha), zero),
+                (true, true) => (zero, zero),
+            };
+            // nodes without mass keep their values
+            let pos = _mm256_cmp_pd::<_CMP_GT_OQ>(m, zero);
+            let npx = _mm256_blendv_pd(px, w0, pos);
+            let npy = _mm256_blendv_pd(py, w1, pos);
+            let nfx = _mm256_blendv_pd(fx, sub(w0, v0), pos);
+            let nfy = _mm256_blendv_pd(fy, sub(w1, v1), pos);
+            // back to [px, py, fx, fy] per node
+            let (u0, u1) = (_mm256_unpacklo_pd(npx, npy), _mm256_unpackhi_pd(npx, npy));
+            let (z0, z1) = (_mm256_unpacklo_pd(nfx, nfy), _mm256_unpackhi_pd(nfx, nfy));
+            _mm256_storeu_pd(p.add(2), _mm256_permute2f128_pd(u0, z0, 0x20));
+            _mm256_storeu_pd(p.add(6 + 2), _mm256_permute2f128_pd(u1, z1, 0x20));
+            _mm256_storeu_pd(p.add(12 + 2), _mm256_permute2f128_pd(u0, z0, 0x31));
+            _mm256_storeu_pd(p.add(18 + 2), _mm256_permute2f128_pd(u1, z1, 0x31));
+        }
+    }
 }
 
 /// Nodal velocity from a mapped momentum, with the boundary conditions, into `grid2`: from the
@@ -3426,6 +3603,69 @@ mod tests {
             assert_eq!(oa.contains(" true "), outside, "{oa}");
             for &way in ways {
                 assert_eq!(run(&mut q.clone(), &cfg, &mat, 2e-5, way), oa, "way {way}");
+            }
+        }
+    }
+
+    #[test]
+    fn vector_grid_solve_matches_the_scalar_node_solve_bitwise() {
+        use crate::mpm::forcing::WaterDrag;
+        let mut r = 0x9e37_79b9_7f4a_7c15u64;
+        let mut u = || {
+            r ^= r << 13;
+            r ^= r >> 7;
+            r ^= r << 17;
+            (r >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mtol = 0.3;
+        // every third node empty, some below the mass guard, masses over six decades
+        let nodes: Vec<Node> = (0..64)
+            .map(|k| Node {
+                m: match k % 6 {
+                    0 | 3 => 0.0,
+                    1 => mtol * u(),
+                    _ => 10f64.powf(6.0 * u() - 1.0),
+                },
+                a: u(),
+                px: u() - 0.5,
+                py: 1e3 * (u() - 0.5),
+                fx: u() - 0.5,
+                fy: 1e-3 * (u() - 0.5),
+            })
+            .collect();
+        let forcings = [
+            Forcing::NONE,
+            Forcing {
+                wind_stress: [0.03, -0.05],
+                water: Some(WaterDrag::Linear { k: 5.5 }),
+                current: [0.01, -0.02],
+                coriolis: 1.46e-4,
+                tilt_accel: [1e-5, 2e-6],
+            },
+        ];
+        if !simd_available() {
+            return;
+        }
+        for forcing in &forcings {
+            for fixed in [(false, false), (true, false), (false, true), (true, true)] {
+                for dt in [0.7, 3.3e4] {
+                    let mut scalar = nodes.clone();
+                    scalar
+                        .iter_mut()
+                        .for_each(|nd| solve_node(nd, forcing, mtol, dt, fixed, None));
+                    let mut vector = nodes.clone();
+                    // SAFETY: the CPU has AVX2 (checked above)
+                    unsafe { solve_nodes_avx2(&mut vector, forcing, mtol, dt, fixed) };
+                    for (k, (s, v)) in scalar.iter().zip(&vector).enumerate() {
+                        let bits = |n: &Node| [n.m, n.a, n.px, n.py, n.fx, n.fy].map(f64::to_bits);
+                        assert_eq!(
+                            bits(s),
+                            bits(v),
+                            "node {k}, {fixed:?}, dt {dt}, {forcing:?}"
+                        );
+                    }
+                    assert!(scalar.iter().zip(&nodes).any(|(s, n)| s.px != n.px));
+                }
             }
         }
     }

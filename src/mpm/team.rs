@@ -33,15 +33,24 @@ struct Job<'a> {
     count: usize,
 }
 
+/// The phase protocol. The caller publishes the job and opens the phase; a helper that sees a
+/// new phase enters it (`active += 1`) and works only if the phase is still open. The caller
+/// works, waits until every task is `done`, closes the phase and waits until no helper is
+/// `active`: so the job (on the caller's stack) outlives every use, and a helper that the
+/// operating system has descheduled holds up a phase only if it holds one of its tasks.
 struct Shared {
-    /// Phase number; a helper works on each new one.
+    /// Phase number; a helper looks at each new one.
     phase: AtomicUsize,
     /// The current phase's job, on the calling thread's stack while the phase runs.
     job: AtomicPtr<Job<'static>>,
     /// Next task to claim.
     next: AtomicUsize,
-    /// Helpers that have not finished the current phase.
-    pending: AtomicUsize,
+    /// Tasks finished in the current phase.
+    done: AtomicUsize,
+    /// The current phase takes no more helpers.
+    closed: AtomicBool,
+    /// Helpers inside the current phase.
+    active: AtomicUsize,
     quit: AtomicBool,
     sleepers: AtomicUsize,
     lock: Mutex<()>,
@@ -50,14 +59,18 @@ struct Shared {
 }
 
 impl Shared {
-    /// Claims and runs tasks until none is left.
+    /// Claims and runs tasks until none is left; a panicking task counts as done (its panic is
+    /// kept for the caller).
     fn work(&self, job: &Job) {
         loop {
             let k = self.next.fetch_add(1, Ordering::Relaxed);
             if k >= job.count {
                 break;
             }
-            (job.f)(k);
+            if let Err(p) = catch_unwind(AssertUnwindSafe(|| (job.f)(k))) {
+                self.keep_panic(p);
+            }
+            self.done.fetch_add(1, Ordering::Release);
         }
     }
 
@@ -70,9 +83,12 @@ impl Shared {
 }
 
 /// The threads of a model: the caller of [`Team::for_each`] and `threads - 1` helpers.
+/// `Send` but not `Sync`: one thread at a time drives a team, and a task (a `Sync` closure)
+/// cannot reach its own team.
 pub struct Team {
     shared: Arc<Shared>,
     helpers: Vec<JoinHandle<()>>,
+    _not_sync: std::marker::PhantomData<std::cell::Cell<()>>,
 }
 
 impl Team {
@@ -83,7 +99,9 @@ impl Team {
             phase: AtomicUsize::new(0),
             job: AtomicPtr::new(std::ptr::null_mut()),
             next: AtomicUsize::new(0),
-            pending: AtomicUsize::new(0),
+            done: AtomicUsize::new(0),
+            closed: AtomicBool::new(true),
+            active: AtomicUsize::new(0),
             quit: AtomicBool::new(false),
             sleepers: AtomicUsize::new(0),
             lock: Mutex::new(()),
@@ -93,6 +111,7 @@ impl Team {
         let mut team = Team {
             shared,
             helpers: Vec::with_capacity(threads - 1),
+            _not_sync: std::marker::PhantomData,
         };
         for k in 1..threads {
             let s = Arc::clone(&team.shared);
@@ -110,34 +129,28 @@ impl Team {
     }
 
     /// Runs `f(k)` for every `k < count` on the team; returns when all are done. A panic in a
-    /// task is re-raised here, after every thread has left the phase.
+    /// task is re-raised here, after every thread has left the phase. Not re-entrant: a task
+    /// must not call into its own team.
     pub fn for_each(&self, count: usize, f: &(dyn Fn(usize) + Sync)) {
         let s = &*self.shared;
         let job = Job { f, count };
         s.next.store(0, Ordering::Relaxed);
-        s.pending.store(self.helpers.len(), Ordering::Relaxed);
-        // SAFETY of the lifetime erasure: the helpers only touch the job between seeing the new
-        // phase and decrementing `pending`, and this function returns only once `pending` is 0.
+        s.done.store(0, Ordering::Relaxed);
+        // SAFETY of the lifetime erasure: a helper touches the job only while `active`, inside
+        // an open phase, and this function returns only after closing the phase and seeing no
+        // helper active.
         s.job
             .store(&job as *const Job as *mut Job<'static>, Ordering::Relaxed);
+        s.closed.store(false, Ordering::SeqCst);
         s.phase.fetch_add(1, Ordering::SeqCst);
         if s.sleepers.load(Ordering::SeqCst) > 0 {
             let _g = s.lock.lock().unwrap_or_else(|e| e.into_inner());
             s.wake.notify_all();
         }
-        let mine = catch_unwind(AssertUnwindSafe(|| s.work(&job)));
-        let mut spins = 0u32;
-        while s.pending.load(Ordering::Acquire) != 0 {
-            if spins < 1 << 14 {
-                spins += 1;
-                std::hint::spin_loop();
-            } else {
-                std::thread::yield_now();
-            }
-        }
-        if let Err(p) = mine {
-            resume_unwind(p);
-        }
+        s.work(&job);
+        wait_until(|| s.done.load(Ordering::Acquire) >= count);
+        s.closed.store(true, Ordering::SeqCst);
+        wait_until(|| s.active.load(Ordering::SeqCst) == 0);
         if let Some(p) = s.panic.lock().unwrap_or_else(|e| e.into_inner()).take() {
             resume_unwind(p);
         }
@@ -227,12 +240,23 @@ impl std::fmt::Debug for Team {
     }
 }
 
-/// A helper's loop. The team's phase count starts at 0, and a helper starts from there (not
-/// from the count it finds, which may already include a phase it has to work in).
+/// Spins, then yields, until `ready`.
+fn wait_until(ready: impl Fn() -> bool) {
+    let mut spins = 0u32;
+    while !ready() {
+        if spins < 1 << 12 {
+            spins += 1;
+            std::hint::spin_loop();
+        } else {
+            std::thread::yield_now();
+        }
+    }
+}
+
+/// A helper's loop: wait for a new phase (spin, yield, park), enter it, work if it is open.
 fn helper(s: &Shared) {
     let mut seen = 0;
     loop {
-        // wait for the next phase: spin, then yield, then park
         let t0 = Instant::now();
         let mut k = 0u32;
         loop {
@@ -263,14 +287,15 @@ fn helper(s: &Shared) {
             s.sleepers.fetch_sub(1, Ordering::SeqCst);
             drop(g);
         }
-        seen += 1;
-        debug_assert_eq!(seen, s.phase.load(Ordering::Acquire));
-        // SAFETY: the caller keeps the job alive until `pending` reaches 0 (below)
-        let job = unsafe { &*s.job.load(Ordering::Acquire) };
-        if let Err(p) = catch_unwind(AssertUnwindSafe(|| s.work(job))) {
-            s.keep_panic(p);
+        s.active.fetch_add(1, Ordering::SeqCst);
+        // the phase cannot change while this helper is active: the caller waits for it
+        seen = s.phase.load(Ordering::SeqCst);
+        if !s.closed.load(Ordering::SeqCst) {
+            // SAFETY: the phase is open and this helper active: the caller keeps the job alive
+            let job = unsafe { &*s.job.load(Ordering::Acquire) };
+            s.work(job);
         }
-        s.pending.fetch_sub(1, Ordering::Release);
+        s.active.fetch_sub(1, Ordering::SeqCst);
     }
 }
 
@@ -316,14 +341,29 @@ mod tests {
     fn a_parked_helper_wakes_for_the_next_phase() {
         let team = Team::new(2).unwrap();
         team.for_each(4, &|_| {});
-        std::thread::sleep(PARK_AFTER * 3);
-        assert_eq!(team.shared.sleepers.load(Ordering::SeqCst), 1);
+        // the helper parks PARK_AFTER after the phase (later on a loaded machine)
+        let t0 = Instant::now();
+        while team.shared.sleepers.load(Ordering::SeqCst) == 0 {
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "the helper never parked"
+            );
+            std::thread::sleep(PARK_AFTER);
+        }
         let seen = Mutex::new(std::collections::HashSet::new());
-        // enough slow tasks that the helper joins in
-        team.for_each(200, &|_| {
+        // each task waits (up to a deadline) until both threads have run one: only a helper
+        // that woke lets the phase end early
+        let t0 = Instant::now();
+        team.for_each(8, &|_| {
             seen.lock().unwrap().insert(std::thread::current().id());
-            std::thread::sleep(Duration::from_micros(200));
+            while seen.lock().unwrap().len() < 2 && t0.elapsed() < Duration::from_secs(20) {
+                std::thread::sleep(Duration::from_micros(100));
+            }
         });
-        assert_eq!(seen.lock().unwrap().len(), 2);
+        assert_eq!(
+            seen.lock().unwrap().len(),
+            2,
+            "the parked helper did not wake"
+        );
     }
 }
