@@ -578,7 +578,7 @@ fn cut_pieces(bands: &[usize], out: &mut Vec<[u32; 3]>) {
 
 /// Automatic threads: a serial step longer than this (s, wall) moves the run to the thread team.
 /// On this project's 2-core machine the team gains from about 0.25 ms of serial work per step
-/// (the parallel passes cost some 10-20 us each to start and join).
+/// (calc 1's 40 us steps: 0.37 s on one thread, 0.41-0.46 s on two).
 pub const AUTO_PARALLEL_SECONDS: f64 = 2.5e-4;
 /// Automatic threads: with this many points or more, every step runs on the team.
 pub const AUTO_PARALLEL_POINTS: usize = 10_000;

@@ -132,6 +132,11 @@ impl Team {
     /// task is re-raised here, after every thread has left the phase. Not re-entrant: a task
     /// must not call into its own team.
     pub fn for_each(&self, count: usize, f: &(dyn Fn(usize) + Sync)) {
+        if count <= 1 {
+            // nothing to share: no phase
+            (0..count).for_each(f);
+            return;
+        }
         let s = &*self.shared;
         let job = Job { f, count };
         s.next.store(0, Ordering::Relaxed);
