@@ -52,6 +52,7 @@ pub fn main(a: BenchArgs) -> Result<()> {
         ),
         m => bail!("--model {m:?}: allowed: elastic, decohesive"),
     }
+    super::run::warn_more_threads_than_cores(a.threads);
     let scene = load_scene_text(BLOCK, Path::new("mpm/bench-block.toml"), &sets)?;
     let mut mpm = build(&scene, Some(a.threads))?;
     let n = mpm.particles.len();

@@ -99,6 +99,7 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
         write: true,
         threads: a.threads,
     };
+    warn_more_threads_than_cores(a.threads.unwrap_or(scene.solver.threads));
     install_handlers();
     let ctl = RunControl {
         source: Some(source),
@@ -135,4 +136,16 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// A warning on stderr when `threads` exceeds the machine's cores: the MPM's team of threads
+/// waits for its phases spinning, which more threads than cores turn into lost time (the results
+/// are the same).
+pub fn warn_more_threads_than_cores(threads: usize) {
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    if threads > cores {
+        eprintln!(
+            "warning: {threads} threads on {cores} cores: the MPM runs slower than with {cores} (the same results); use at most {cores}, or 0 (automatic)"
+        );
+    }
 }
