@@ -1064,19 +1064,22 @@ impl Mpm {
                 );
             }
         };
+        let solve = |nodes: &mut [Node]| {
+            grid_solve(
+                nodes,
+                solve_rows.clone(),
+                &grid,
+                &forcing,
+                mtol,
+                dt,
+                team,
+                simd,
+            )
+        };
         let t_p2g = std::time::Instant::now();
         let mut out = match cfg.order {
             UpdateOrder::Usl => {
-                grid_solve(
-                    nodes,
-                    solve_rows.clone(),
-                    &grid,
-                    &forcing,
-                    mtol,
-                    dt,
-                    team,
-                    simd,
-                );
+                solve(nodes);
                 mirror_nodes(nodes);
                 t_grid = std::time::Instant::now();
                 let np = Ptr(nodes.as_mut_ptr());
@@ -1087,19 +1090,7 @@ impl Mpm {
                             &grid, np, pv, lo, hi, b, band_rows, inv_dx, dt, &cfg, &mats[0], simd,
                         );
                     }
-                    g2p_usl::<S>(
-                        &grid,
-                        np,
-                        pv,
-                        bands[b],
-                        bands[b + 1],
-                        b,
-                        band_rows,
-                        inv_dx,
-                        dt,
-                        &cfg,
-                        mats,
-                    )
+                    g2p_usl::<S>(&grid, np, pv, lo, hi, b, band_rows, inv_dx, dt, &cfg, mats)
                 })
             }
             UpdateOrder::Usf => {
@@ -1125,16 +1116,7 @@ impl Mpm {
                 if p2g_out.err.is_some() {
                     return Err(self.fault(p2g_out));
                 }
-                grid_solve(
-                    nodes,
-                    solve_rows.clone(),
-                    &grid,
-                    &forcing,
-                    mtol,
-                    dt,
-                    team,
-                    simd,
-                );
+                solve(nodes);
                 mirror_nodes(nodes);
                 let np = Ptr(nodes.as_mut_ptr());
                 Self::over_pieces(team, pieces, |b, lo, hi| unsafe {
@@ -1154,16 +1136,7 @@ impl Mpm {
                 })
             }
             UpdateOrder::Musl => {
-                grid_solve(
-                    nodes,
-                    solve_rows.clone(),
-                    &grid,
-                    &forcing,
-                    mtol,
-                    dt,
-                    team,
-                    simd,
-                );
+                solve(nodes);
                 mirror_nodes(nodes);
                 chunks_mut(team, grid2, 4096, |_, c| c.fill([0.0; 2]));
                 let np = Ptr(nodes.as_mut_ptr());
@@ -3400,6 +3373,56 @@ mod tests {
             two.choose_threads(fast, n);
         }
         assert!(two.parallel);
+    }
+
+    #[test]
+    fn the_general_g2p_over_pieces_matches_the_bilinear_fast_path_bitwise() {
+        // the throughput block at 51,200 points: bands of 2,560 points, more than one PIECE
+        let text = include_str!("../../mpm/bench-block.toml");
+        let path = std::path::Path::new("mpm/bench-block.toml");
+        let sets = ["grid.cell=5e-3".to_string(), "solver.threads=2".to_string()];
+        let s = crate::scene::load_scene_text(text, path, &sets).unwrap();
+        let mut fast = crate::mpm::run::build(&s, None).unwrap();
+        let mut general = crate::mpm::run::build(&s, None).unwrap();
+        // a second, identical material for half the points: the general G2P
+        general.materials.push(general.materials[0]);
+        let n = general.particles.len();
+        assert_eq!(n, 51_200);
+        for p in (0..n).step_by(2) {
+            general.particles.mat[p] = 1;
+        }
+        for _ in 0..5 {
+            let dt = fast.stable_dt();
+            fast.step(dt).unwrap();
+            general.step(dt).unwrap();
+        }
+        assert!(fast.bands.windows(2).any(|w| w[1] - w[0] > PIECE));
+        let (a, b) = (&fast.particles, &general.particles);
+        for p in 0..n {
+            assert_eq!(
+                [
+                    a.x[p],
+                    a.y[p],
+                    a.vx[p],
+                    a.vy[p],
+                    a.area[p],
+                    a.stress[p].xx,
+                    a.stress[p].xy
+                ]
+                .map(f64::to_bits),
+                [
+                    b.x[p],
+                    b.y[p],
+                    b.vx[p],
+                    b.vy[p],
+                    b.area[p],
+                    b.stress[p].xx,
+                    b.stress[p].xy
+                ]
+                .map(f64::to_bits),
+                "point {p}"
+            );
+        }
     }
 
     #[test]
