@@ -3242,6 +3242,16 @@ unsafe fn stress_pass<S: Shape, const MOVE: bool>(
 mod tests {
     use super::*;
 
+    /// Uniform numbers in [0, 1) from a xorshift64 generator seeded with `seed` (reproducible).
+    fn uniform(mut r: u64) -> impl FnMut() -> f64 {
+        move || {
+            r ^= r << 13;
+            r ^= r >> 7;
+            r ^= r << 17;
+            (r >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     #[test]
     fn spin_rotates_a_prestressed_point_objectively() {
         // rigid spin w (1/s): L = [[0, -w], [w, 0]]; after total angle theta the stress must be
@@ -3397,31 +3407,16 @@ mod tests {
             general.step(dt).unwrap();
         }
         assert!(fast.bands.windows(2).any(|w| w[1] - w[0] > PIECE));
-        let (a, b) = (&fast.particles, &general.particles);
+        let state = |q: &Particles, p: usize| {
+            let st = q.stress[p];
+            [
+                q.x[p], q.y[p], q.vx[p], q.vy[p], q.area[p], st.xx, st.yy, st.xy,
+            ]
+            .map(f64::to_bits)
+        };
         for p in 0..n {
-            assert_eq!(
-                [
-                    a.x[p],
-                    a.y[p],
-                    a.vx[p],
-                    a.vy[p],
-                    a.area[p],
-                    a.stress[p].xx,
-                    a.stress[p].xy
-                ]
-                .map(f64::to_bits),
-                [
-                    b.x[p],
-                    b.y[p],
-                    b.vx[p],
-                    b.vy[p],
-                    b.area[p],
-                    b.stress[p].xx,
-                    b.stress[p].xy
-                ]
-                .map(f64::to_bits),
-                "point {p}"
-            );
+            let (a, b) = (state(&fast.particles, p), state(&general.particles, p));
+            assert_eq!(a, b, "point {p}");
         }
     }
 
@@ -3469,13 +3464,7 @@ mod tests {
                 top: Boundary::Slip,
             },
         };
-        let mut r = 0x9e37_79b9_7f4a_7c15u64;
-        let mut u = move || {
-            r ^= r << 13;
-            r ^= r >> 7;
-            r ^= r << 17;
-            (r >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut u = uniform(0x9e37_79b9_7f4a_7c15u64);
         // random nodal velocities and FLIP increments (m/s): velocity gradients of order 1/s
         let mut nodes = vec![Node::default(); grid.len()];
         for nd in nodes.iter_mut() {
@@ -3633,13 +3622,7 @@ mod tests {
     #[test]
     fn vector_grid_solve_matches_the_scalar_node_solve_bitwise() {
         use crate::mpm::forcing::WaterDrag;
-        let mut r = 0x9e37_79b9_7f4a_7c15u64;
-        let mut u = || {
-            r ^= r << 13;
-            r ^= r >> 7;
-            r ^= r << 17;
-            (r >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut u = uniform(0x9e37_79b9_7f4a_7c15u64);
         let mtol = 0.3;
         // every third node empty, some below the mass guard, masses over six decades
         let nodes: Vec<Node> = (0..64)
@@ -3712,13 +3695,7 @@ mod tests {
         };
         let mut p = Particles::default();
         // pseudo-random points over the whole closed domain, edges and corners included
-        let mut r = 0x2545_f491_4f6c_dd1du64;
-        let mut u = || {
-            r ^= r << 13;
-            r ^= r >> 7;
-            r ^= r << 17;
-            (r >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut u = uniform(0x2545_f491_4f6c_dd1du64);
         // points 96..160 in runs of four in one cell, 200..250 in runs of five (the vector
         // loop's stencil held over a run), the rest anywhere
         for k in 0..403 {
