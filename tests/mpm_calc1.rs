@@ -209,3 +209,42 @@ fn gimp_at_any_square_point_count_matches_the_exact_solution() {
         "{e}"
     );
 }
+
+/// A checkpoint taken on the step that removed points restores, and the resumed model goes on
+/// bit for bit as the original.
+#[test]
+fn a_checkpoint_right_after_points_left_the_grid_restores_and_resumes_bitwise() {
+    let sets = [
+        "grid.y0=-1000.0",
+        "grid.height=20000.0",
+        "time.end=160000.0",
+        "solver.on_exit=\"remove\"",
+    ];
+    let s = scene(DRIFT, &sets);
+    let mut m = model(&s);
+    while m.counters.removed == 0 {
+        let dt = m.stable_dt();
+        m.step(dt).unwrap();
+    }
+    let st = m.solver_state();
+    let mut p = seaice::mpm::Particles::default();
+    p.copy_from(&m.particles);
+    let mut resumed = model(&s);
+    resumed.restore(p, st).unwrap();
+    for _ in 0..20 {
+        let dt = m.stable_dt();
+        assert_eq!(dt.to_bits(), resumed.stable_dt().to_bits());
+        m.step(dt).unwrap();
+        resumed.step(dt).unwrap();
+    }
+    let (a, b) = (&m.particles, &resumed.particles);
+    assert!(!a.is_empty() && a.len() == b.len());
+    for k in 0..a.len() {
+        assert_eq!(
+            [a.x[k], a.y[k], a.vx[k], a.vy[k], a.stress[k].yy].map(f64::to_bits),
+            [b.x[k], b.y[k], b.vx[k], b.vy[k], b.stress[k].yy].map(f64::to_bits),
+            "point {}",
+            a.id[k]
+        );
+    }
+}

@@ -1307,6 +1307,18 @@ impl Mpm {
         let before = p.len();
         self.particles.retain(&self.keep);
         self.counters.removed += before - self.particles.len();
+        // the bands lose their removed points (the order is kept), so that the state is
+        // consistent at once (a checkpoint written now restores); the next step sorts
+        let (mut kept, mut q) = (0, 0);
+        for start in self.bands.iter_mut() {
+            while q < *start {
+                kept += usize::from(self.keep[q]);
+                q += 1;
+            }
+            *start = kept;
+        }
+        cut_pieces(&self.bands, &mut self.pieces);
+        self.needs_sort = true;
     }
 
     fn fault(&self, out: BandOut) -> MpmError {
