@@ -327,10 +327,13 @@ mod tests {
     #[test]
     fn a_panicking_task_is_re_raised_and_the_team_still_works() {
         let team = Team::new(3).unwrap();
+        // several tasks panic, on whichever threads: one panic is re-raised, and none is left
+        // over for the next phase
         let r = catch_unwind(AssertUnwindSafe(|| {
             team.for_each(50, &|k| {
-                if k == 31 {
-                    panic!("task 31");
+                std::thread::sleep(Duration::from_micros(50));
+                if k % 7 == 3 {
+                    panic!("task {k}");
                 }
             })
         }));
