@@ -40,7 +40,7 @@ use super::forcing::Forcing;
 use super::grid::{Grid, Node};
 use super::particles::Particles;
 use super::shape::{Bspline2, GimpN, Linear, Shape, ShapeKind};
-use super::team::{Team, chunks_mut};
+use super::team::{Ptr, Team, chunks_mut, map_reduce};
 use crate::material::{Crack, MAX_CRACKS, Material, MaterialError, PointState};
 use crate::tensor::Sym2;
 use serde::Serialize;
@@ -201,17 +201,6 @@ impl BandOut {
         if self.err.is_none() {
             self.err = Some((p, f));
         }
-    }
-}
-
-#[derive(Copy, Clone)]
-struct Ptr<T>(*mut T);
-unsafe impl<T> Send for Ptr<T> {}
-unsafe impl<T> Sync for Ptr<T> {}
-impl<T> Ptr<T> {
-    #[inline(always)]
-    fn get(self) -> *mut T {
-        self.0
     }
 }
 
@@ -702,8 +691,10 @@ impl Mpm {
         let team = match cfg.threads {
             1 => None,
             0 if cores < 2 => None,
-            0 => Some(Team::new(cores).map_err(|e| MpmError::Setup(format!("threads: {e}")))?),
-            t => Some(Team::new(t).map_err(|e| MpmError::Setup(format!("threads: {e}")))?),
+            t => {
+                let t = if t == 0 { cores } else { t };
+                Some(Team::new(t).map_err(|e| MpmError::Setup(format!("threads: {e}")))?)
+            }
         };
         let vmax = (0..n)
             .map(|p| particles.vx[p].hypot(particles.vy[p]))
@@ -902,17 +893,13 @@ impl Mpm {
         } else {
             0
         };
-        match team {
-            Some(team) => team.map_reduce(
-                count,
-                BandOut::ID,
-                |k| f(start + k * stride),
-                BandOut::merge,
-            ),
-            None => (0..count)
-                .map(|k| f(start + k * stride))
-                .fold(BandOut::ID, BandOut::merge),
-        }
+        map_reduce(
+            team,
+            count,
+            BandOut::ID,
+            |k| f(start + k * stride),
+            BandOut::merge,
+        )
     }
 
     /// Runs `f(band, lo, hi)` over `pieces` (in parallel if the model has a team) and merges the
@@ -925,10 +912,7 @@ impl Mpm {
             let [b, lo, hi] = pieces[k];
             f(b as usize, lo as usize, hi as usize)
         };
-        match team {
-            Some(team) => team.map_reduce(pieces.len(), BandOut::ID, g, BandOut::merge),
-            None => (0..pieces.len()).map(g).fold(BandOut::ID, BandOut::merge),
-        }
+        map_reduce(team, pieces.len(), BandOut::ID, g, BandOut::merge)
     }
 
     /// Advances the model by `dt` (s).
@@ -1354,6 +1338,25 @@ impl Mpm {
     }
 }
 
+/// The 4x4 transpose of the vectors `(a, b, c, d)`: `([a0 b0 c0 d0], [a1 b1 c1 d1], [a2 b2 c2
+/// d2], [a3 b3 c3 d3])`, four unpacks and four lane permutes (pure data movement). Inside AVX2
+/// code only.
+#[cfg(target_arch = "x86_64")]
+macro_rules! transpose4 {
+    ($a:expr, $b:expr, $c:expr, $d:expr) => {{
+        use std::arch::x86_64::*;
+        let (a, b, c, d) = ($a, $b, $c, $d);
+        let (t0, t1) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
+        let (t2, t3) = (_mm256_unpacklo_pd(c, d), _mm256_unpackhi_pd(c, d));
+        (
+            _mm256_permute2f128_pd::<0x20>(t0, t2),
+            _mm256_permute2f128_pd::<0x20>(t1, t3),
+            _mm256_permute2f128_pd::<0x31>(t0, t2),
+            _mm256_permute2f128_pd::<0x31>(t1, t3),
+        )
+    }};
+}
+
 /// Step 2 on the nodes of `rows` (node rows: the others hold no mass): momentum solve with the
 /// external terms and boundary conditions.
 /// Leaves `v^{n+1}` in `px, py` and `v^{n+1} - v^n` in `fx, fy`. With `simd` (the CPU has AVX2,
@@ -1412,10 +1415,8 @@ fn grid_solve(
             // SAFETY: `vector` only where the CPU has AVX2
             unsafe { solve_nodes_avx2(&mut r[lo..hi4], forcing, mtol, dt, inner) };
         }
-        for (i, nd) in r.iter_mut().enumerate() {
-            if !(lo..hi4).contains(&i) {
-                one(i, nd);
-            }
+        for i in (0..lo).chain(hi4..r.len()) {
+            one(i, &mut r[i]);
         }
     };
     let r0 = rows.start;
@@ -1498,15 +1499,7 @@ unsafe fn solve_nodes_avx2(
         unsafe {
             let p = np.add(6 * q);
             let r = |k: usize| _mm256_loadu_pd(p.add(6 * k));
-            let (a0, a1, a2, a3) = (r(0), r(1), r(2), r(3));
-            let t0 = _mm256_unpacklo_pd(a0, a1);
-            let t1 = _mm256_unpackhi_pd(a0, a1);
-            let t2 = _mm256_unpacklo_pd(a2, a3);
-            let t3 = _mm256_unpackhi_pd(a2, a3);
-            let m = _mm256_permute2f128_pd(t0, t2, 0x20);
-            let a = _mm256_permute2f128_pd(t1, t3, 0x20);
-            let px = _mm256_permute2f128_pd(t0, t2, 0x31);
-            let py = _mm256_permute2f128_pd(t1, t3, 0x31);
+            let (m, a, px, py) = transpose4!(r(0), r(1), r(2), r(3));
             let h = |k: usize| _mm_loadu_pd(p.add(6 * k + 4));
             let b02 = _mm256_set_m128d(h(2), h(0));
             let b13 = _mm256_set_m128d(h(3), h(1));
@@ -1547,12 +1540,11 @@ unsafe fn solve_nodes_avx2(
             let nfx = _mm256_blendv_pd(fx, sub(w0, v0), pos);
             let nfy = _mm256_blendv_pd(fy, sub(w1, v1), pos);
             // back to [px, py, fx, fy] per node
-            let (u0, u1) = (_mm256_unpacklo_pd(npx, npy), _mm256_unpackhi_pd(npx, npy));
-            let (z0, z1) = (_mm256_unpacklo_pd(nfx, nfy), _mm256_unpackhi_pd(nfx, nfy));
-            _mm256_storeu_pd(p.add(2), _mm256_permute2f128_pd(u0, z0, 0x20));
-            _mm256_storeu_pd(p.add(6 + 2), _mm256_permute2f128_pd(u1, z1, 0x20));
-            _mm256_storeu_pd(p.add(12 + 2), _mm256_permute2f128_pd(u0, z0, 0x31));
-            _mm256_storeu_pd(p.add(18 + 2), _mm256_permute2f128_pd(u1, z1, 0x31));
+            let (n0, n1, n2, n3) = transpose4!(npx, npy, nfx, nfy);
+            _mm256_storeu_pd(p.add(2), n0);
+            _mm256_storeu_pd(p.add(6 + 2), n1);
+            _mm256_storeu_pd(p.add(12 + 2), n2);
+            _mm256_storeu_pd(p.add(18 + 2), n3);
         }
     }
 }
@@ -2061,14 +2053,11 @@ unsafe fn p2g_linear_avx2(
                 _mm256_storeu_pd(dlo[k].as_mut_ptr(), _mm256_unpacklo_pd(x, y));
                 _mm256_storeu_pd(dhi[k].as_mut_ptr(), _mm256_unpackhi_pd(x, y));
             }
-            let t0 = _mm256_unpacklo_pd(m, area);
-            let t1 = _mm256_unpackhi_pd(m, area);
-            let t2 = _mm256_unpacklo_pd(mvx, mvy);
-            let t3 = _mm256_unpackhi_pd(mvx, mvy);
-            _mm256_storeu_pd(mam[0].as_mut_ptr(), _mm256_permute2f128_pd::<0x20>(t0, t2));
-            _mm256_storeu_pd(mam[1].as_mut_ptr(), _mm256_permute2f128_pd::<0x20>(t1, t3));
-            _mm256_storeu_pd(mam[2].as_mut_ptr(), _mm256_permute2f128_pd::<0x31>(t0, t2));
-            _mm256_storeu_pd(mam[3].as_mut_ptr(), _mm256_permute2f128_pd::<0x31>(t1, t3));
+            let (p0, p1, p2, p3) = transpose4!(m, area, mvx, mvy);
+            _mm256_storeu_pd(mam[0].as_mut_ptr(), p0);
+            _mm256_storeu_pd(mam[1].as_mut_ptr(), p1);
+            _mm256_storeu_pd(mam[2].as_mut_ptr(), p2);
+            _mm256_storeu_pd(mam[3].as_mut_ptr(), p3);
             // Scatter, point by point in order. The nodes of a stencil that consecutive points
             // share (points sorted by stencil: one run per cell) are loaded once, take the run's
             // terms in registers and are stored once: each node takes the same terms in the
@@ -2383,17 +2372,7 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
                     );
                 }
                 let r = |q: usize| _mm256_loadu_pd(np.add(6 * idx[q] as usize + off + 2));
-                let (a, b, cc, d) = (r(0), r(1), r(2), r(3));
-                let t0 = _mm256_unpacklo_pd(a, b);
-                let t1 = _mm256_unpackhi_pd(a, b);
-                let t2 = _mm256_unpacklo_pd(cc, d);
-                let t3 = _mm256_unpackhi_pd(cc, d);
-                (
-                    _mm256_permute2f128_pd(t0, t2, 0x20),
-                    _mm256_permute2f128_pd(t1, t3, 0x20),
-                    _mm256_permute2f128_pd(t0, t2, 0x31),
-                    _mm256_permute2f128_pd(t1, t3, 0x31),
-                )
+                transpose4!(r(0), r(1), r(2), r(3))
             };
             let (px00, py00, fx00, fy00) = field(0);
             let (px10, py10, fx10, fy10) = field(6);

@@ -195,7 +195,7 @@ pub fn chunks_mut<T: Send>(
         data.chunks_mut(len).enumerate().for_each(|(k, c)| f(k, c));
         return;
     };
-    let (n, p) = (data.len(), SendPtr(data.as_mut_ptr()));
+    let (n, p) = (data.len(), Ptr(data.as_mut_ptr()));
     team.for_each(n.div_ceil(len), &|k| {
         let lo = k * len;
         let p = p.get();
@@ -206,17 +206,36 @@ pub fn chunks_mut<T: Send>(
     });
 }
 
-struct SendPtr<T>(*mut T);
-impl<T> Clone for SendPtr<T> {
+/// `f(0) ⊕ ... ⊕ f(count - 1)` ([`Team::map_reduce`]) on `team` if given, else in order on the
+/// calling thread.
+pub fn map_reduce<T: Send>(
+    team: Option<&Team>,
+    count: usize,
+    id: T,
+    f: impl Fn(usize) -> T + Sync,
+    merge: impl Fn(T, T) -> T,
+) -> T {
+    match team {
+        Some(team) => team.map_reduce(count, id, f, merge),
+        None => (0..count).map(f).fold(id, merge),
+    }
+}
+
+/// A raw pointer that tasks may share: the caller keeps what the tasks reach through it
+/// disjoint (chunks of a slice, the bands of one colour, the points of one piece).
+pub(crate) struct Ptr<T>(pub(crate) *mut T);
+impl<T> Clone for Ptr<T> {
     fn clone(&self) -> Self {
         *self
     }
 }
-impl<T> Copy for SendPtr<T> {}
-// SAFETY: used for disjoint chunks only (`chunks_mut`)
-unsafe impl<T: Send> Sync for SendPtr<T> {}
-impl<T> SendPtr<T> {
-    fn get(self) -> *mut T {
+impl<T> Copy for Ptr<T> {}
+// SAFETY: see the type's contract
+unsafe impl<T> Send for Ptr<T> {}
+unsafe impl<T> Sync for Ptr<T> {}
+impl<T> Ptr<T> {
+    #[inline(always)]
+    pub(crate) fn get(self) -> *mut T {
         self.0
     }
 }
