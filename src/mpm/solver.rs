@@ -605,8 +605,8 @@ pub struct Mpm {
     /// follows the measured cost of a serial step (see [`Mpm::step`]) and never changes results.
     parallel: bool,
     auto_threads: bool,
-    /// The bilinear USL G2P runs its AVX2 build ([`simd_available`]).
-    simd: bool,
+    /// The vector kernels the bilinear P2G, grid solve and USL G2P run ([`simd_level`]).
+    simd: Simd,
     /// Automatic mode, in parallel: steps left until the next serial step that re-measures the
     /// serial cost.
     probe_in: u32,
@@ -727,7 +727,7 @@ impl Mpm {
             team,
             parallel: cfg.threads != 1 && (cfg.threads != 0 || n >= AUTO_PARALLEL_POINTS),
             auto_threads: cfg.threads == 0,
-            simd: simd_available(),
+            simd: simd_level(),
             probe_in: AUTO_PROBE_EVERY,
             slow_steps: 0,
             parallel_steps: 0,
@@ -1057,7 +1057,7 @@ impl Mpm {
                 mtol,
                 dt,
                 team,
-                simd,
+                simd.on(),
             )
         };
         let t_p2g = std::time::Instant::now();
@@ -1921,6 +1921,72 @@ macro_rules! sym4_load {
     }};
 }
 
+/// The inverse of [`sym4_load`]: three vectors `(xx, yy, xy)` over four points stored as their
+/// four consecutive `Sym2` at `$p` (`*mut Sym2`): three permutes (each its own inverse), six
+/// blends, three stores. Inside AVX2 code only.
+#[cfg(target_arch = "x86_64")]
+macro_rules! sym4_store {
+    ($p:expr, $xx:expr, $yy:expr, $xy:expr) => {{
+        use std::arch::x86_64::*;
+        let q = $p as *mut f64;
+        // t = [xx0, xx3, xx2, xx1], u = [yy1, yy0, yy3, yy2], v = [xy2, xy1, xy0, xy3]
+        let t = _mm256_permute4x64_pd::<0x6C>($xx);
+        let u = _mm256_permute_pd::<0b0101>($yy);
+        let v = _mm256_permute4x64_pd::<0xC6>($xy);
+        // [xx0 yy0 xy0 xx1], [yy1 xy1 xx2 yy2], [xy2 xx3 yy3 xy3]
+        _mm256_storeu_pd(
+            q,
+            _mm256_blend_pd::<0b0100>(_mm256_blend_pd::<0b0010>(t, u), v),
+        );
+        _mm256_storeu_pd(
+            q.add(4),
+            _mm256_blend_pd::<0b0100>(_mm256_blend_pd::<0b0010>(u, v), t),
+        );
+        _mm256_storeu_pd(
+            q.add(8),
+            _mm256_blend_pd::<0b0100>(_mm256_blend_pd::<0b0010>(v, t), u),
+        );
+    }};
+}
+
+/// The scatter of [`p2g_linear_avx2`] and [`p2g_linear_avx512`]: the terms of `$lanes` points
+/// (weights `w[k][l]` of node `k` for point `l`, `mam[l] = [m, area, m vx, m vy]`, force
+/// increments `[fx, fy]` of node `k` in `dlo[k][l/2*2..]` for even `l`, `dhi` for odd) added to
+/// the stencil nodes (`off[k]` f64 past the base node `6 idx[l]`), point by point in order. The
+/// nodes of a stencil that consecutive points share (points sorted by stencil: one run per cell)
+/// are loaded once, take the run's terms in registers and are stored once: each node takes the
+/// same terms in the same order. Inside AVX2 code only.
+#[cfg(target_arch = "x86_64")]
+macro_rules! p2g_scatter_runs {
+    ($np:expr, $off:expr, $idx:expr, $w:expr, $mam:expr, $dlo:expr, $dhi:expr, $lanes:expr) => {{
+        use std::arch::x86_64::*;
+        let (np, off, idx) = ($np, $off, &$idx);
+        let mut l = 0;
+        while l < $lanes {
+            let base = 6 * idx[l] as usize;
+            let mut acc = off.map(|o| _mm256_loadu_pd(np.add(base + o)));
+            let mut accf = off.map(|o| _mm_loadu_pd(np.add(base + o + 4)));
+            loop {
+                let ma = _mm256_loadu_pd($mam[l].as_ptr());
+                let df = if l % 2 == 0 { &$dlo } else { &$dhi };
+                for k in 0..4 {
+                    acc[k] =
+                        _mm256_add_pd(acc[k], _mm256_mul_pd(ma, _mm256_broadcast_sd(&$w[k][l])));
+                    accf[k] = _mm_add_pd(accf[k], _mm_loadu_pd(df[k].as_ptr().add(l / 2 * 2)));
+                }
+                l += 1;
+                if l == $lanes || 6 * idx[l] as usize != base {
+                    break;
+                }
+            }
+            for k in 0..4 {
+                _mm256_storeu_pd(np.add(base + off[k]), acc[k]);
+                _mm_storeu_pd(np.add(base + off[k] + 4), accf[k]);
+            }
+        }
+    }};
+}
+
 /// [`p2g_linear_scalar`] with, where the CPU has AVX2 (`simd`, [`simd_available`]), its points in
 /// fours through [`p2g_linear_avx2`] and the rest (fewer than four) through the scalar loop: bit
 /// for bit the same nodal sums either way.
@@ -1934,13 +2000,22 @@ unsafe fn p2g_linear(
     lo: usize,
     hi: usize,
     inv_dx: f64,
-    simd: bool,
+    simd: Simd,
 ) -> BandOut {
     #[cfg(target_arch = "x86_64")]
-    if simd && g.len() <= i32::MAX as usize {
-        let mid = lo + (hi - lo) / 4 * 4;
-        // SAFETY: (caller) as this function's, and `simd` is set only where the CPU has AVX2
-        let head = unsafe { p2g_linear_avx2(g, nodes, pv, lo, mid, inv_dx) };
+    if simd.on() && g.len() <= i32::MAX as usize {
+        let wide = simd == Simd::Avx512;
+        let vl = if wide { 8 } else { 4 };
+        let mid = lo + (hi - lo) / vl * vl;
+        // SAFETY: (caller) as this function's, and `simd` is at most what the CPU runs
+        // (`simd_level`)
+        let head = unsafe {
+            if wide {
+                p2g_linear_avx512(g, nodes, pv, lo, mid, inv_dx)
+            } else {
+                p2g_linear_avx2(g, nodes, pv, lo, mid, inv_dx)
+            }
+        };
         let tail = unsafe { p2g_linear_scalar(g, nodes, pv, mid, hi, inv_dx) };
         return BandOut::merge(head, tail);
     }
@@ -2058,34 +2133,132 @@ unsafe fn p2g_linear_avx2(
             _mm256_storeu_pd(mam[1].as_mut_ptr(), p1);
             _mm256_storeu_pd(mam[2].as_mut_ptr(), p2);
             _mm256_storeu_pd(mam[3].as_mut_ptr(), p3);
-            // Scatter, point by point in order. The nodes of a stencil that consecutive points
-            // share (points sorted by stencil: one run per cell) are loaded once, take the run's
-            // terms in registers and are stored once: each node takes the same terms in the
-            // same order.
-            let mut l = 0;
-            while l < 4 {
-                let base = 6 * idx[l] as usize;
-                let mut acc = off.map(|o| _mm256_loadu_pd(np.add(base + o)));
-                let mut accf = off.map(|o| _mm_loadu_pd(np.add(base + o + 4)));
-                loop {
-                    let ma = _mm256_loadu_pd(mam[l].as_ptr());
-                    let df = if l % 2 == 0 { &dlo } else { &dhi };
-                    for k in 0..4 {
-                        acc[k] = add(acc[k], mul(ma, _mm256_broadcast_sd(&w[k][l])));
-                        accf[k] = _mm_add_pd(accf[k], _mm_loadu_pd(df[k].as_ptr().add(l / 2 * 2)));
-                    }
-                    l += 1;
-                    if l == 4 || 6 * idx[l] as usize != base {
-                        break;
-                    }
-                }
-                for k in 0..4 {
-                    _mm256_storeu_pd(np.add(base + off[k]), acc[k]);
-                    _mm_storeu_pd(np.add(base + off[k] + 4), accf[k]);
-                }
-            }
+            p2g_scatter_runs!(np, off, idx, w, mam, dlo, dhi, 4);
         }
         j += 4;
+    }
+    out
+}
+
+/// [`p2g_linear_avx2`] with the per-point terms formed eight points at a time (AVX-512F): the same
+/// operations lane by lane, then the same scatter, point by point in order, so the nodal sums are
+/// bit for bit those of [`p2g`].
+///
+/// # Safety
+/// As [`p2g_linear_avx2`], `hi - lo` is a multiple of eight and the CPU has AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f")]
+unsafe fn p2g_linear_avx512(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    inv_dx: f64,
+) -> BandOut {
+    use std::arch::x86_64::*;
+    let n = hi - lo;
+    debug_assert!(n.is_multiple_of(8));
+    let np = nodes.get() as *mut f64;
+    let rl6 = 6 * g.row_len();
+    let mut out = BandOut::ID;
+    // SAFETY: the points lo..hi exist and are only read here
+    let inp = unsafe { pv.p2g_in(lo, n) };
+    let (ms, vxs, vys) = (inp.ms, inp.vxs, inp.vys);
+    let set = |v: f64| _mm512_set1_pd(v);
+    let (add, sub, mul) = (
+        |a, b| _mm512_add_pd(a, b),
+        |a, b| _mm512_sub_pd(a, b),
+        |a, b| _mm512_mul_pd(a, b),
+    );
+    let (one, vx0, vy0, vinv) = (set(1.0), set(g.x0), set(g.y0), set(inv_dx));
+    let abs = |a: __m512d| {
+        _mm512_castsi512_pd(_mm512_and_si512(
+            _mm512_castpd_si512(a),
+            _mm512_set1_epi64(i64::MAX),
+        ))
+    };
+    let neg = |a: __m512d| {
+        _mm512_castsi512_pd(_mm512_xor_si512(
+            _mm512_castpd_si512(a),
+            _mm512_set1_epi64(i64::MIN),
+        ))
+    };
+    let vmaxf = set(f64::MAX);
+    let (rl_i, one_i) = (_mm256_set1_epi32(g.row_len() as i32), _mm256_set1_epi32(1));
+    // as in `p2g_linear_avx2`, over eight lanes
+    let mut w = [[0.0f64; 8]; 4];
+    let off = [0, 6, rl6, rl6 + 6];
+    let mut mam = [[0.0f64; 4]; 8];
+    let (mut dlo, mut dhi) = ([[0.0f64; 8]; 4], [[0.0f64; 8]; 4]);
+    let mut j = 0;
+    while j < n {
+        // SAFETY: j + 8 <= n: the loads are inside the point slices; the nodes are in storage
+        // (every point lies in the domain) and no other thread writes them (caller)
+        unsafe {
+            let xp = _mm512_loadu_pd(inp.xs.as_ptr().add(j));
+            let yp = _mm512_loadu_pd(inp.ys.as_ptr().add(j));
+            // as `linear_stencil4`
+            let bx = mul(sub(xp, vx0), vinv);
+            let by = mul(sub(yp, vy0), vinv);
+            let bi = _mm256_sub_epi32(_mm512_cvttpd_epi32(add(bx, one)), one_i);
+            let bj = _mm256_sub_epi32(_mm512_cvttpd_epi32(add(by, one)), one_i);
+            let fx = sub(bx, _mm512_cvtepi32_pd(bi));
+            let fy = sub(by, _mm512_cvtepi32_pd(bj));
+            let base = _mm256_add_epi32(
+                _mm256_mullo_epi32(_mm256_add_epi32(bj, one_i), rl_i),
+                _mm256_add_epi32(bi, one_i),
+            );
+            let mut idx = [0i32; 8];
+            _mm256_storeu_si256(idx.as_mut_ptr() as *mut __m256i, base);
+            let (wx0, wx1, wy0, wy1) = (sub(one, fx), fx, sub(one, fy), fy);
+            let m = _mm512_loadu_pd(ms.as_ptr().add(j));
+            let mvx = mul(m, _mm512_loadu_pd(vxs.as_ptr().add(j)));
+            let mvy = mul(m, _mm512_loadu_pd(vys.as_ptr().add(j)));
+            let area = _mm512_loadu_pd(inp.areas.as_ptr().add(j));
+            let v = mul(mul(area, _mm512_loadu_pd(inp.th.as_ptr().add(j))), vinv);
+            let (sxx, syy, sxy) = sym8_load(inp.st[j..j + 8].as_ptr() as *const f64);
+            let (a, b, c) = (mul(sxx, v), mul(syy, v), mul(sxy, v));
+            let tot = add(add(add(add(mvx, mvy), a), b), c);
+            let bad = _mm512_cmp_pd_mask::<_CMP_NLE_UQ>(abs(tot), vmaxf);
+            if bad != 0 && out.err.is_none() {
+                let l = bad.trailing_zeros() as usize;
+                let p = j + l;
+                let q = if !(ms[p] * vxs[p] + ms[p] * vys[p]).is_finite() {
+                    "velocity"
+                } else {
+                    "stress"
+                };
+                out.fail(lo + p, Fault::NonFinite(q));
+            }
+            _mm512_storeu_pd(w[0].as_mut_ptr(), mul(wx0, wy0));
+            _mm512_storeu_pd(w[1].as_mut_ptr(), mul(wx1, wy0));
+            _mm512_storeu_pd(w[2].as_mut_ptr(), mul(wx0, wy1));
+            _mm512_storeu_pd(w[3].as_mut_ptr(), mul(wx1, wy1));
+            let (ax0, ay0, ax1, ay1) = (mul(a, wy0), mul(c, wy0), mul(a, wy1), mul(c, wy1));
+            let (cx0, cy0, cx1, cy1) = (mul(c, wx0), mul(b, wx0), mul(c, wx1), mul(b, wx1));
+            let d = [
+                (add(ax0, cx0), add(ay0, cy0)),
+                (sub(cx1, ax0), sub(cy1, ay0)),
+                (sub(ax1, cx0), sub(ay1, cy0)),
+                (neg(add(ax1, cx1)), neg(add(ay1, cy1))),
+            ];
+            // lane pairs: dlo[k][2i..2i + 2] = [x, y] of lane 2i, dhi[k][2i..] of lane 2i + 1
+            for k in 0..4 {
+                let (x, y) = d[k];
+                _mm512_storeu_pd(dlo[k].as_mut_ptr(), _mm512_unpacklo_pd(x, y));
+                _mm512_storeu_pd(dhi[k].as_mut_ptr(), _mm512_unpackhi_pd(x, y));
+            }
+            let lo4 = |a: __m512d| _mm512_castpd512_pd256(a);
+            let hi4 = |a: __m512d| _mm512_extractf64x4_pd::<1>(a);
+            let (p0, p1, p2, p3) = transpose4!(lo4(m), lo4(area), lo4(mvx), lo4(mvy));
+            let (p4, p5, p6, p7) = transpose4!(hi4(m), hi4(area), hi4(mvx), hi4(mvy));
+            for (q, pq) in [p0, p1, p2, p3, p4, p5, p6, p7].into_iter().enumerate() {
+                _mm256_storeu_pd(mam[q].as_mut_ptr(), pq);
+            }
+            p2g_scatter_runs!(np, off, idx, w, mam, dlo, dhi, 8);
+        }
+        j += 8;
     }
     out
 }
@@ -2212,17 +2385,23 @@ unsafe fn g2p_usl_linear(
     dt: f64,
     cfg: &SolverConfig,
     mat: &Material,
-    simd: bool,
+    simd: Simd,
 ) -> BandOut {
     #[cfg(target_arch = "x86_64")]
-    if simd && g.len() <= i32::MAX as usize {
+    if simd.on() && g.len() <= i32::MAX as usize {
         macro_rules! avx2 {
             ($m:expr) => {
-                // SAFETY: (caller) `simd` is set only where the CPU has AVX2
+                // SAFETY: (caller) `simd` is at most what the CPU runs (`simd_level`)
                 unsafe {
-                    g2p_linear_avx2::<{ $m }>(
-                        g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat,
-                    )
+                    if simd == Simd::Avx512 {
+                        g2p_linear_avx512::<{ $m }>(
+                            g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat,
+                        )
+                    } else {
+                        g2p_linear_avx2::<{ $m }>(
+                            g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat,
+                        )
+                    }
                 }
             };
         }
@@ -2237,20 +2416,51 @@ unsafe fn g2p_usl_linear(
     unsafe { g2p_usl_linear_scalar(g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat) }
 }
 
-/// Whether this CPU runs [`g2p_linear_avx2`] (x86-64 with AVX2), unless the environment variable
-/// `SEAICE_SIMD` is `off` (for comparisons: the results are the same either way).
-pub fn simd_available() -> bool {
-    if std::env::var("SEAICE_SIMD").is_ok_and(|v| v == "off") {
-        return false;
+/// The vector instructions the bilinear kernels use, chosen once per run by [`simd_level`]. The
+/// results are bit for bit the same at every level (each kernel takes the scalar operations in
+/// their order, lane by lane).
+#[derive(Copy, Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Simd {
+    /// Scalar loops only.
+    Off,
+    /// Four lanes: [`p2g_linear_avx2`], [`g2p_linear_avx2`], [`solve_nodes_avx2`].
+    Avx2,
+    /// As `Avx2`, and the G2P's first pass eight lanes wide ([`g2p_linear_pass1_avx512`]).
+    Avx512,
+}
+
+impl Simd {
+    /// Whether the four-wide kernels run.
+    pub fn on(self) -> bool {
+        self != Simd::Off
     }
+}
+
+/// The widest [`Simd`] level this CPU runs (x86-64: AVX2, AVX-512F), capped by the environment
+/// variable `SEAICE_SIMD` (`off`: scalar, `avx2`: four lanes; for comparisons: the results are the
+/// same either way).
+pub fn simd_level() -> Simd {
+    let cap = match std::env::var("SEAICE_SIMD").as_deref() {
+        Ok("off") => Simd::Off,
+        Ok("avx2") => Simd::Avx2,
+        _ => Simd::Avx512,
+    };
     #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
+    let have = if !std::arch::is_x86_feature_detected!("avx2") {
+        Simd::Off
+    } else if std::arch::is_x86_feature_detected!("avx512f") {
+        Simd::Avx512
+    } else {
+        Simd::Avx2
+    };
     #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    let have = Simd::Off;
+    have.min(cap)
+}
+
+/// Whether this CPU runs the four-wide kernels ([`simd_level`] is not `Off`).
+pub fn simd_available() -> bool {
+    simd_level().on()
 }
 
 /// [`g2p_linear_body`] compiled for AVX2 (no FMA: the operations and their rounding are those of
@@ -2275,7 +2485,35 @@ unsafe fn g2p_linear_avx2<const M: u8>(
     mat: &Material,
 ) -> BandOut {
     // SAFETY: (caller)
-    unsafe { g2p_linear_body::<M>(g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat) }
+    unsafe {
+        g2p_linear_body::<M, false>(g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat)
+    }
+}
+
+/// [`g2p_linear_body`] with the eight-wide first pass [`g2p_linear_pass1_avx512`].
+///
+/// # Safety
+/// As [`g2p_usl`], and the CPU has AVX2 and AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn g2p_linear_avx512<const M: u8>(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    pv: PView,
+    lo: usize,
+    hi: usize,
+    band: usize,
+    band_rows: usize,
+    inv_dx: f64,
+    dt: f64,
+    cfg: &SolverConfig,
+    mat: &Material,
+) -> BandOut {
+    // SAFETY: (caller)
+    unsafe {
+        g2p_linear_body::<M, true>(g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat)
+    }
 }
 
 /// The point streams of one chunk of [`g2p_linear_body`] (all of one length `m`, a multiple of
@@ -2290,7 +2528,8 @@ struct G2pChunk<'a> {
     stress: &'a mut [Sym2],
     ncr: &'a [u8],
     lg: &'a mut [[f64; G2P_CHUNK]; 4],
-    slow: &'a mut [bool; G2P_CHUNK],
+    /// Bit `j`: point `j` of the chunk takes the full update (set by the first pass).
+    slow: &'a mut u64,
 }
 
 /// The first, branch-free pass of [`g2p_linear_body`] over one chunk (a multiple of four points),
@@ -2441,10 +2680,7 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
             let (exx, eyy, exy) = (mul(vdt, g0), mul(vdt, g3), mul(hdt, add(g1, g2)));
             let dth = mul(hdt, sub(g2, g1));
             // the stresses, de-interleaved
-            let s = &c.stress[j..j + 4];
-            let sxx = _mm256_set_pd(s[3].xx, s[2].xx, s[1].xx, s[0].xx);
-            let syy = _mm256_set_pd(s[3].yy, s[2].yy, s[1].yy, s[0].yy);
-            let sxy = _mm256_set_pd(s[3].xy, s[2].xy, s[1].xy, s[0].xy);
+            let (sxx, syy, sxy) = sym4_load!(c.stress[j..j + 4].as_ptr());
             // rotate_small
             let phi = add(dth, dth);
             let p2 = mul(phi, phi);
@@ -2500,15 +2736,12 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
                 _mm256_castsi256_pd(_mm256_set1_epi64x(-1))
             };
             let fast = _mm256_and_pd(_mm256_and_pd(intact, rot_ok), model_ok);
-            let mut out = [[0.0f64; 4]; 3];
             let (fxx, fyy, fxy) = (
                 _mm256_blendv_pd(sxx, txx, fast),
                 _mm256_blendv_pd(syy, tyy, fast),
                 _mm256_blendv_pd(sxy, txy, fast),
             );
-            _mm256_storeu_pd(out[0].as_mut_ptr(), fxx);
-            _mm256_storeu_pd(out[1].as_mut_ptr(), fyy);
-            _mm256_storeu_pd(out[2].as_mut_ptr(), fxy);
+            sym4_store!(c.stress[j..j + 4].as_mut_ptr(), fxx, fyy, fxy);
             // the second pass's checks of a point done here: finite stress and speed (one test
             // of their sum), inside the domain; then its speed and band
             let sp = add(mul(vxn, vxn), mul(vyn, vyn));
@@ -2536,11 +2769,7 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
             let ap = _mm256_loadu_pd(c.area.as_ptr().add(j));
             let an = _mm256_blendv_pd(ap, mul(ap, add(one, tr)), fast);
             _mm256_storeu_pd(c.area.as_mut_ptr().add(j), an);
-            let bits = _mm256_movemask_pd(fast);
-            for q in 0..4 {
-                c.stress[j + q] = Sym2::new(out[0][q], out[1][q], out[2][q]);
-                c.slow[j + q] = bits & (1 << q) == 0;
-            }
+            *c.slow |= ((!_mm256_movemask_pd(fast) & 15) as u64) << j;
         }
         j += 4;
     }
@@ -2550,14 +2779,372 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
     (check, v[0].max(v[1]).max(v[2].max(v[3])), moved != 0)
 }
 
-/// The body of [`g2p_usl_linear`] for model `M` ([`MODEL_ELASTIC`], ...).
+/// [`g2p_linear_pass1_avx2`] eight points at a time, with AVX-512 (`avx512f`) intrinsics: the same
+/// operations lane by lane in the same order (no FMA; `max` with the scalar's NaN rule; blends by
+/// mask instead of by sign bit), so the results are bit for bit those of the four-wide and the
+/// scalar passes. Each half of the eight lanes reads its stencil nodes as [`g2p_linear_pass1_avx2`]
+/// does (one broadcast per field when its four points share their stencil, else four loads and a
+/// transpose); the stresses are de-interleaved and re-interleaved by two-source permutes.
 ///
 /// # Safety
-/// As [`g2p_usl`].
+/// As [`g2p_linear_pass1_avx2`], the chunk's length is a multiple of eight and the CPU has AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn g2p_linear_pass1_avx512<const M: u8>(
+    nodes: &[Node],
+    c: G2pChunk,
+    k: &Stiff,
+    prm: &crate::material::DecohesiveParams,
+    cst: [f64; 6],
+    [x1, y1, zlo, zhi]: [f64; 4],
+    objective: bool,
+    rl: usize,
+) -> (u64, f64, bool) {
+    use std::arch::x86_64::*;
+    let [x0, y0, inv_dx, dt, alpha, pic] = cst;
+    let m = c.x.len();
+    debug_assert!(m.is_multiple_of(8));
+    let np = nodes.as_ptr() as *const f64;
+    let set = |v: f64| _mm512_set1_pd(v);
+    let (add, sub, mul) = (
+        |a, b| _mm512_add_pd(a, b),
+        |a, b| _mm512_sub_pd(a, b),
+        |a, b| _mm512_mul_pd(a, b),
+    );
+    let (one, zero) = (set(1.0), _mm512_setzero_pd());
+    let (vx0, vy0, vinv, vdt, valpha, vpic) =
+        (set(x0), set(y0), set(inv_dx), set(dt), set(alpha), set(pic));
+    let hdt = set(0.5 * dt);
+    let (ka, kdnu) = (set(k.a), set(k.dnu));
+    let abs = |a: __m512d| {
+        _mm512_castsi512_pd(_mm512_and_si512(
+            _mm512_castpd_si512(a),
+            _mm512_set1_epi64(i64::MAX),
+        ))
+    };
+    let (half, sixth, mhalf, small_lim) = (set(0.5), set(1.0 / 6.0), set(-0.5), set(1e-4));
+    let sa = prm.s_m * prm.tau_sf;
+    let (vsa2, vtau_nf, vkappa, vinv_fc2, vmin_kb) = (
+        set(sa * sa),
+        set(prm.tau_nf),
+        set(prm.kappa),
+        set(1.0 / (prm.fc * prm.fc)),
+        set(crate::material::failure::MIN_KB),
+    );
+    let rl6 = 6 * rl;
+    let (vx1, vy1, vzlo, vzhi, vmaxf) = (set(x1), set(y1), set(zlo), set(zhi), set(f64::MAX));
+    let (mut check, mut vmax, mut moved) = (0u64, zero, 0u8);
+    let (rl_i, one_i) = (_mm256_set1_epi32(rl as i32), _mm256_set1_epi32(1));
+    // lane q of the stencil's first point of each half
+    let lead = _mm256_setr_epi32(0, 0, 0, 0, 4, 4, 4, 4);
+    let mut j = 0;
+    while j < m {
+        // SAFETY: j + 8 <= m: every load and store below is inside the chunk's slices
+        unsafe {
+            let xp = _mm512_loadu_pd(c.x.as_ptr().add(j));
+            let yp = _mm512_loadu_pd(c.y.as_ptr().add(j));
+            // as `linear_stencil4`
+            let bx = mul(sub(xp, vx0), vinv);
+            let by = mul(sub(yp, vy0), vinv);
+            let bi = _mm256_sub_epi32(_mm512_cvttpd_epi32(add(bx, one)), one_i);
+            let bj = _mm256_sub_epi32(_mm512_cvttpd_epi32(add(by, one)), one_i);
+            let fx = sub(bx, _mm512_cvtepi32_pd(bi));
+            let fy = sub(by, _mm512_cvtepi32_pd(bj));
+            let base = _mm256_add_epi32(
+                _mm256_mullo_epi32(_mm256_add_epi32(bj, one_i), rl_i),
+                _mm256_add_epi32(bi, one_i),
+            );
+            let mut idx = [0i32; 8];
+            _mm256_storeu_si256(idx.as_mut_ptr() as *mut __m256i, base);
+            let (wx0, wx1, wy0, wy1) = (sub(one, fx), fx, sub(one, fy), fy);
+            let eq = _mm256_movemask_epi8(_mm256_cmpeq_epi32(
+                base,
+                _mm256_permutevar8x32_epi32(base, lead),
+            )) as u32;
+            let same = [eq & 0xFFFF == 0xFFFF, eq >> 16 == 0xFFFF];
+            // [px, py, fx, fy] of node `off` past each point's base node, one vector per field
+            // over the four points of half `h`
+            let half4 = |h: usize, off: usize| {
+                let i0 = 4 * h;
+                if same[h] {
+                    let q = np.add(6 * idx[i0] as usize + off + 2);
+                    return (
+                        _mm256_broadcast_sd(&*q),
+                        _mm256_broadcast_sd(&*q.add(1)),
+                        _mm256_broadcast_sd(&*q.add(2)),
+                        _mm256_broadcast_sd(&*q.add(3)),
+                    );
+                }
+                let r = |q: usize| _mm256_loadu_pd(np.add(6 * idx[i0 + q] as usize + off + 2));
+                transpose4!(r(0), r(1), r(2), r(3))
+            };
+            let join =
+                |a: __m256d, b: __m256d| _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(a), b);
+            let field = |off: usize| {
+                let (a, b) = (half4(0, off), half4(1, off));
+                (
+                    join(a.0, b.0),
+                    join(a.1, b.1),
+                    join(a.2, b.2),
+                    join(a.3, b.3),
+                )
+            };
+            let (px00, py00, fx00, fy00) = field(0);
+            let (px10, py10, fx10, fy10) = field(6);
+            let (px01, py01, fx01, fy01) = field(rl6);
+            let (px11, py11, fx11, fy11) = field(rl6 + 6);
+            let (w00, w10, w01, w11) = (mul(wx0, wy0), mul(wx1, wy0), mul(wx0, wy1), mul(wx1, wy1));
+            let sum4 = |a, b, cc, d| {
+                add(
+                    add(add(mul(a, w00), mul(b, w10)), mul(cc, w01)),
+                    mul(d, w11),
+                )
+            };
+            let ux = sum4(px00, px10, px01, px11);
+            let uy = sum4(py00, py10, py01, py11);
+            let dux = sum4(fx00, fx10, fx01, fx11);
+            let duy = sum4(fy00, fy10, fy01, fy11);
+            let g0 = mul(
+                add(mul(sub(px10, px00), wy0), mul(sub(px11, px01), wy1)),
+                vinv,
+            );
+            let g1 = mul(
+                add(mul(sub(px01, px00), wx0), mul(sub(px11, px10), wx1)),
+                vinv,
+            );
+            let g2 = mul(
+                add(mul(sub(py10, py00), wy0), mul(sub(py11, py01), wy1)),
+                vinv,
+            );
+            let g3 = mul(
+                add(mul(sub(py01, py00), wx0), mul(sub(py11, py10), wx1)),
+                vinv,
+            );
+            _mm512_storeu_pd(c.lg[0].as_mut_ptr().add(j), g0);
+            _mm512_storeu_pd(c.lg[1].as_mut_ptr().add(j), g1);
+            _mm512_storeu_pd(c.lg[2].as_mut_ptr().add(j), g2);
+            _mm512_storeu_pd(c.lg[3].as_mut_ptr().add(j), g3);
+            let vxp = _mm512_loadu_pd(c.vx.as_ptr().add(j));
+            let vyp = _mm512_loadu_pd(c.vy.as_ptr().add(j));
+            let vxn = add(mul(add(vxp, dux), valpha), mul(ux, vpic));
+            let vyn = add(mul(add(vyp, duy), valpha), mul(uy, vpic));
+            _mm512_storeu_pd(c.vx.as_mut_ptr().add(j), vxn);
+            _mm512_storeu_pd(c.vy.as_mut_ptr().add(j), vyn);
+            let (xn, yn) = (add(xp, mul(vdt, ux)), add(yp, mul(vdt, uy)));
+            _mm512_storeu_pd(c.x.as_mut_ptr().add(j), xn);
+            _mm512_storeu_pd(c.y.as_mut_ptr().add(j), yn);
+        }
+        j += 8;
+    }
+    let mut j = 0;
+    while j < m {
+        // SAFETY: as in the first loop
+        unsafe {
+            let lgv = |r: usize| _mm512_loadu_pd(c.lg[r].as_ptr().add(j));
+            let (g0, g1, g2, g3) = (lgv(0), lgv(1), lgv(2), lgv(3));
+            let (xn, yn) = (
+                _mm512_loadu_pd(c.x.as_ptr().add(j)),
+                _mm512_loadu_pd(c.y.as_ptr().add(j)),
+            );
+            let (vxn, vyn) = (
+                _mm512_loadu_pd(c.vx.as_ptr().add(j)),
+                _mm512_loadu_pd(c.vy.as_ptr().add(j)),
+            );
+            let (exx, eyy, exy) = (mul(vdt, g0), mul(vdt, g3), mul(hdt, add(g1, g2)));
+            let dth = mul(hdt, sub(g2, g1));
+            let sp0 = c.stress[j..j + 8].as_ptr() as *const f64;
+            let (sxx, syy, sxy) = sym8_load(sp0);
+            let phi = add(dth, dth);
+            let p2 = mul(phi, phi);
+            let s2 = sub(phi, mul(phi, mul(p2, sixth)));
+            let cm = mul(mhalf, p2);
+            let small = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(abs(phi), small_lim);
+            let (rxx, ryy, rxy) = if objective {
+                let d = mul(half, sub(sxx, syy));
+                let dxx = sub(mul(cm, d), mul(s2, sxy));
+                let dxy = add(mul(s2, d), mul(cm, sxy));
+                (add(sxx, dxx), sub(syy, dxx), add(sxy, dxy))
+            } else {
+                (sxx, syy, sxy)
+            };
+            let tr = add(exx, eyy);
+            let dnu_tr = mul(kdnu, tr);
+            let txx = add(rxx, add(mul(ka, exx), dnu_tr));
+            let tyy = add(ryy, add(mul(ka, eyy), dnu_tr));
+            let txy = add(rxy, mul(ka, exy));
+            let model_ok: __mmask8 = match M {
+                MODEL_ELASTIC => 0xFF,
+                MODEL_DECOHESIVE => {
+                    let p = mul(half, add(txx, tyy));
+                    let d = mul(half, sub(txx, tyy));
+                    let q2 = add(mul(d, d), mul(txy, txy));
+                    let a = _mm512_div_pd(q2, vsa2);
+                    let q = _mm512_sqrt_pd(q2);
+                    let s1 = add(p, q);
+                    let m2 = _mm512_max_pd(sub(q, p), zero);
+                    let inner = add(
+                        sub(_mm512_div_pd(s1, vtau_nf), one),
+                        mul(mul(mul(one, m2), m2), vinv_fc2),
+                    );
+                    let kb1 = _mm512_max_pd(mul(vkappa, inner), vmin_kb);
+                    let r = add(a, _mm512_div_pd(kb1, sub(one, kb1)));
+                    _mm512_cmp_pd_mask::<_CMP_LT_OQ>(kb1, one)
+                        & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r, zero)
+                }
+                _ => 0,
+            };
+            let nc = (c.ncr.as_ptr().add(j) as *const u64).read_unaligned();
+            let intact = _mm512_cmpeq_epi64_mask(
+                _mm512_cvtepu8_epi64(_mm_cvtsi64_si128(nc as i64)),
+                _mm512_setzero_si512(),
+            );
+            let rot_ok: __mmask8 = if objective { small } else { 0xFF };
+            let fast = intact & rot_ok & model_ok;
+            let (fxx, fyy, fxy) = (
+                _mm512_mask_blend_pd(fast, sxx, txx),
+                _mm512_mask_blend_pd(fast, syy, tyy),
+                _mm512_mask_blend_pd(fast, sxy, txy),
+            );
+            sym8_store(c.stress[j..j + 8].as_mut_ptr() as *mut f64, fxx, fyy, fxy);
+            let sp = add(mul(vxn, vxn), mul(vyn, vyn));
+            let tot = add(sp, add(add(fxx, fyy), fxy));
+            let finite = _mm512_cmp_pd_mask::<_CMP_LE_OQ>(abs(tot), vmaxf);
+            let inside = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(xn, vx0)
+                & _mm512_cmp_pd_mask::<_CMP_LE_OQ>(xn, vx1)
+                & _mm512_cmp_pd_mask::<_CMP_GE_OQ>(yn, vy0)
+                & _mm512_cmp_pd_mask::<_CMP_LE_OQ>(yn, vy1);
+            let done = fast & finite & inside;
+            vmax = _mm512_max_pd(vmax, _mm512_maskz_mov_pd(done, sp));
+            let z = add(mul(sub(yn, vy0), vinv), one);
+            let in_band = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(z, vzlo)
+                & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(z, vzhi);
+            moved |= !in_band & done;
+            check |= ((!done) as u64) << j;
+            let ap = _mm512_loadu_pd(c.area.as_ptr().add(j));
+            let an = _mm512_mask_blend_pd(fast, ap, mul(ap, add(one, tr)));
+            _mm512_storeu_pd(c.area.as_mut_ptr().add(j), an);
+            *c.slow |= ((!fast) as u64) << j;
+        }
+        j += 8;
+    }
+    (check, _mm512_reduce_max_pd(vmax), moved != 0)
+}
+
+/// The stresses of eight consecutive points (24 `f64` at `p`: `xx_i yy_i xy_i`) as three vectors
+/// `(xx, yy, xy)` over the points: three loads and six two-source permutes (pure data movement).
+///
+/// # Safety
+/// `p` points to 24 readable `f64`; the CPU has AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn sym8_load(
+    p: *const f64,
+) -> (
+    std::arch::x86_64::__m512d,
+    std::arch::x86_64::__m512d,
+    std::arch::x86_64::__m512d,
+) {
+    use std::arch::x86_64::*;
+    // SAFETY: (caller)
+    let (a, b, c) = unsafe {
+        (
+            _mm512_loadu_pd(p),
+            _mm512_loadu_pd(p.add(8)),
+            _mm512_loadu_pd(p.add(16)),
+        )
+    };
+    // component `o` of point i is element 3i + o: the first six or five from a:b (indices 0-15),
+    // the rest from c (indices 16-23, given as 8 + (e - 16) in the second permute)
+    let part = |o: i64| {
+        let e = |i: i64| 3 * i + o;
+        let ab = |i: i64| if e(i) < 16 { e(i) } else { 0 };
+        let t = _mm512_permutex2var_pd(
+            a,
+            _mm512_setr_epi64(ab(0), ab(1), ab(2), ab(3), ab(4), ab(5), ab(6), ab(7)),
+            b,
+        );
+        let tc = |i: i64| if e(i) < 16 { i } else { 8 + e(i) - 16 };
+        _mm512_permutex2var_pd(
+            t,
+            _mm512_setr_epi64(tc(0), tc(1), tc(2), tc(3), tc(4), tc(5), tc(6), tc(7)),
+            c,
+        )
+    };
+    (part(0), part(1), part(2))
+}
+
+/// The inverse of [`sym8_load`]: `(xx, yy, xy)` over eight points stored as their 24 `f64` at `p`.
+///
+/// # Safety
+/// `p` points to 24 writable `f64`; the CPU has AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn sym8_store(
+    p: *mut f64,
+    xx: std::arch::x86_64::__m512d,
+    yy: std::arch::x86_64::__m512d,
+    xy: std::arch::x86_64::__m512d,
+) {
+    use std::arch::x86_64::*;
+    // element e of the 24 is component e % 3 of point e / 3: xx -> index i, yy -> 8 + i (of
+    // xx:yy), xy -> 8 + i in the second permute (of the first's result:xy)
+    let out = |v0: i64| {
+        let e = |l: i64| v0 + l;
+        let first = |l: i64| match e(l) % 3 {
+            0 => e(l) / 3,
+            1 => 8 + e(l) / 3,
+            _ => 0,
+        };
+        let t = _mm512_permutex2var_pd(
+            xx,
+            _mm512_setr_epi64(
+                first(0),
+                first(1),
+                first(2),
+                first(3),
+                first(4),
+                first(5),
+                first(6),
+                first(7),
+            ),
+            yy,
+        );
+        let second = |l: i64| if e(l) % 3 == 2 { 8 + e(l) / 3 } else { l };
+        _mm512_permutex2var_pd(
+            t,
+            _mm512_setr_epi64(
+                second(0),
+                second(1),
+                second(2),
+                second(3),
+                second(4),
+                second(5),
+                second(6),
+                second(7),
+            ),
+            xy,
+        )
+    };
+    // SAFETY: (caller)
+    unsafe {
+        _mm512_storeu_pd(p, out(0));
+        _mm512_storeu_pd(p.add(8), out(8));
+        _mm512_storeu_pd(p.add(16), out(16));
+    }
+}
+
+/// The body of [`g2p_usl_linear`] for model `M` ([`MODEL_ELASTIC`], ...), its first pass four
+/// points wide ([`g2p_linear_pass1_avx2`]) or, `WIDE`, eight ([`g2p_linear_pass1_avx512`]).
+///
+/// # Safety
+/// As [`g2p_usl`]; `WIDE`: the CPU has AVX-512F.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn g2p_linear_body<const M: u8>(
+unsafe fn g2p_linear_body<const M: u8, const WIDE: bool>(
     g: &Grid,
     nodes: Ptr<Node>,
     pv: PView,
@@ -2590,13 +3177,13 @@ unsafe fn g2p_linear_body<const M: u8>(
     // the velocity gradient [dvx/dx, dvx/dy, dvy/dx, dvy/dy] of the chunk's points, and which of
     // them take the full update
     let mut lg = [[0.0f64; G2P_CHUNK]; 4];
-    let mut slow = [false; G2P_CHUNK];
-    // the last points of the band, fewer than four, take the scalar loop
-    let n4 = n - n % 4;
+    // the last points of the band, fewer than the vector width, take the scalar loop
+    let n4 = n - n % if WIDE { 8 } else { 4 };
     let mut c0 = 0;
     while c0 < n4 {
         let m = (n4 - c0).min(G2P_CHUNK);
         let c1 = c0 + m;
+        let mut slow = 0u64;
         // pass 1: branch-free over the chunk
         // SAFETY: (caller) the stencil of every point in the domain is in storage, and the nodes
         // are only read while this pass runs
@@ -2614,16 +3201,12 @@ unsafe fn g2p_linear_body<const M: u8>(
             };
             let nodes = std::slice::from_raw_parts(nodes, g.len());
             let cst = [x0, y0, inv_dx, dt, alpha, pic];
-            g2p_linear_pass1_avx2::<M>(
-                nodes,
-                chunk,
-                &k,
-                &prm,
-                cst,
-                [lim.x1, lim.y1, lim.zlo, lim.zhi],
-                objective,
-                rl,
-            )
+            let lims = [lim.x1, lim.y1, lim.zlo, lim.zhi];
+            if WIDE {
+                g2p_linear_pass1_avx512::<M>(nodes, chunk, &k, &prm, cst, lims, objective, rl)
+            } else {
+                g2p_linear_pass1_avx2::<M>(nodes, chunk, &k, &prm, cst, lims, objective, rl)
+            }
         };
         out.vmax = out.vmax.max(v1);
         out.moved |= moved1;
@@ -2633,7 +3216,7 @@ unsafe fn g2p_linear_body<const M: u8>(
             let j = check.trailing_zeros() as usize;
             check &= check - 1;
             let p = c0 + j;
-            if slow[j] {
+            if slow & (1 << j) != 0 {
                 let l = [lg[0][j], lg[1][j], lg[2][j], lg[3][j]];
                 // SAFETY: point lo + p is this call's
                 match unsafe { point_update_at(mat, &k, pv, lo + p, l, dt, objective) } {
@@ -3520,7 +4103,8 @@ mod tests {
                         std::slice::from_ref(mat),
                     ),
                     _ => {
-                        g2p_usl_linear(&grid, np, pv, 0, n, 0, rows, inv_dx, dt, cfg, mat, way == 2)
+                        let simd = [Simd::Off, Simd::Avx2, Simd::Avx512][way as usize - 1];
+                        g2p_usl_linear(&grid, np, pv, 0, n, 0, rows, inv_dx, dt, cfg, mat, simd)
                     }
                 }
             };
@@ -3533,7 +4117,8 @@ mod tests {
             )
         };
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        let ways: &[u8] = if simd_available() { &[1, 2] } else { &[1] };
+        // 0: the general G2P; 1, 2, 3: the bilinear one, scalar, four and eight lanes wide
+        let ways: &[u8] = [&[1u8][..], &[1, 2], &[1, 2, 3]][simd_level() as usize];
         for (name, objective, flip) in [
             ("elastic", true, 1.0),
             ("elastic", false, 0.95),
@@ -3733,14 +4318,17 @@ mod tests {
                 .collect::<Vec<_>>()
         };
         assert!(a.iter().filter(|d| d.m > 0.0).count() > 50);
-        // the scalar loop, and (where the CPU has AVX2) the vector loop with a scalar tail of 3,
-        // over all points and over a range that starts and ends inside a run of four
-        for simd in [false, simd_available()] {
+        // the scalar loop, and (where the CPU has them) the vector loops, four lanes with a
+        // scalar tail of 3, eight with one of 3 and of 4, over all points and over a range that
+        // starts and ends inside a run of four
+        let levels = [Simd::Off, Simd::Avx2, Simd::Avx512];
+        let levels = levels.iter().copied().filter(|&l| l <= simd_level());
+        for simd in levels.clone() {
             b.fill(Node::default());
             // SAFETY: as above
             let o = unsafe { p2g_linear(&grid, Ptr(b.as_mut_ptr()), pv, 0, n, inv_dx, simd) };
             assert!(o.err.is_none());
-            assert_eq!(bits(&a), bits(&b), "simd {simd}");
+            assert_eq!(bits(&a), bits(&b), "simd {simd:?}");
             let mut c = vec![Node::default(); grid.len()];
             let mut d = vec![Node::default(); grid.len()];
             // SAFETY: as above
@@ -3748,16 +4336,17 @@ mod tests {
                 p2g::<Linear, true, true>(&grid, Ptr(c.as_mut_ptr()), pv, 5, n - 2, inv_dx);
                 p2g_linear(&grid, Ptr(d.as_mut_ptr()), pv, 5, n - 2, inv_dx, simd);
             }
-            assert_eq!(bits(&c), bits(&d), "simd {simd}, points 5..{}", n - 2);
+            assert_eq!(bits(&c), bits(&d), "simd {simd:?}, points 5..{}", n - 2);
         }
         // a non-finite point is named (the first one) by every path
         p.vy[397] = f64::NAN;
         p.stress[398] = Sym2::new(f64::INFINITY, 0.0, 0.0);
         p.stress[401] = Sym2::new(f64::NAN, 0.0, 0.0);
         let pv = PView::new(&mut p);
-        for simd in [false, simd_available()] {
+        for simd in levels {
             for (lo, want) in [
                 (0, (397, "velocity")),
+                (390, (397, "velocity")),
                 (398, (398, "stress")),
                 (399, (401, "stress")),
             ] {
@@ -3765,8 +4354,8 @@ mod tests {
                 // SAFETY: as above
                 let o = unsafe { p2g_linear(&grid, Ptr(b.as_mut_ptr()), pv, lo, n, inv_dx, simd) };
                 match o.err {
-                    Some((p, Fault::NonFinite(q))) => assert_eq!((p, q), want, "simd {simd}"),
-                    e => panic!("simd {simd}, from {lo}: {e:?}"),
+                    Some((p, Fault::NonFinite(q))) => assert_eq!((p, q), want, "simd {simd:?}"),
+                    e => panic!("simd {simd:?}, from {lo}: {e:?}"),
                 }
             }
         }
