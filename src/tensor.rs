@@ -7,7 +7,8 @@ use serde::{Deserialize, Serialize};
 use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
 
 /// Symmetric 2x2 tensor `[[xx, xy], [xy, yy]]`, laid out as three `f64` in this order (the
-/// solver's AVX2 P2G loads four of them as three 4-wide vectors).
+/// solver's vector P2G and G2P load and store four of them as three 4-wide vectors, eight as three
+/// 8-wide ones).
 #[derive(Copy, Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[repr(C)]
 pub struct Sym2 {

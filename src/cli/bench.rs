@@ -97,6 +97,7 @@ pub fn main(a: BenchArgs) -> Result<()> {
         bail!("{bad} points hold non-finite values after the benchmark: the result is void");
     }
     let threads = mpm.threads();
+    let simd = format!("{:?}", mpm.simd()).to_lowercase();
     if a.json {
         let v = serde_json::json!({
             "code": "seaice",
@@ -107,6 +108,7 @@ pub fn main(a: BenchArgs) -> Result<()> {
             "steps_per_block": steps,
             "repeats": a.repeats,
             "threads": threads,
+            "simd": simd,
             "wall_seconds": walls,
             "particle_steps_per_s": median,
             "particle_steps_per_s_blocks": rates,
@@ -126,6 +128,7 @@ pub fn main(a: BenchArgs) -> Result<()> {
             grid_bytes
         );
         println!("  threads               {threads}");
+        println!("  vector level          {simd} (SEAICE_SIMD=off|avx2 caps it)");
         println!(
             "  steps per block       {steps} (x {} blocks, {} warm-up)",
             a.repeats, a.warmup

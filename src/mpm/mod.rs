@@ -23,4 +23,4 @@ pub use forcing::{Forcing, WaterDrag};
 pub use grid::{Boundary, Grid, Node, Sides};
 pub use particles::{NewPoint, Particles};
 pub use shape::ShapeKind;
-pub use solver::{ExitPolicy, Mpm, MpmError, SolverConfig, UpdateOrder};
+pub use solver::{ExitPolicy, Mpm, MpmError, Simd, SolverConfig, UpdateOrder, simd_level};

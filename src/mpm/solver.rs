@@ -750,6 +750,11 @@ impl Mpm {
         self.team.as_ref().map(|p| p.threads()).unwrap_or(1)
     }
 
+    /// The vector level of the bilinear kernels ([`simd_level`] at construction).
+    pub fn simd(&self) -> Simd {
+        self.simd
+    }
+
     /// The CFL step `cfl dx / (c + max_p |v_p|)` (s), `c` = [`Mpm::cfl_speed`], bounded by `dt_max`.
     pub fn stable_dt(&self) -> f64 {
         let dt = self.cfg.cfl * self.grid.dx / (self.cfl_speed + self.vmax);
@@ -1987,9 +1992,9 @@ macro_rules! p2g_scatter_runs {
     }};
 }
 
-/// [`p2g_linear_scalar`] with, where the CPU has AVX2 (`simd`, [`simd_available`]), its points in
-/// fours through [`p2g_linear_avx2`] and the rest (fewer than four) through the scalar loop: bit
-/// for bit the same nodal sums either way.
+/// [`p2g_linear_scalar`] with, at the vector level `simd` ([`simd_level`]), its points in fours
+/// through [`p2g_linear_avx2`] or in eights through [`p2g_linear_avx512`] and the rest (fewer than
+/// the width) through the scalar loop: bit for bit the same nodal sums at every level.
 ///
 /// # Safety
 /// As [`p2g`].
@@ -2338,9 +2343,12 @@ unsafe fn point_update_at(
 }
 
 /// Points per chunk of the vectorised USL G2P ([`g2p_usl_linear`]): the chunk's scratch (its
-/// velocity gradients and slow-path flags, 2.1 KiB) stays in L1.
+/// velocity gradients, 2 KiB) stays in L1. At most 64 (the chunk's points are bits of a `u64`)
+/// and a multiple of eight (the widest pass).
 #[cfg(target_arch = "x86_64")]
 const G2P_CHUNK: usize = 64;
+#[cfg(target_arch = "x86_64")]
+const _: () = assert!(G2P_CHUNK <= 64 && G2P_CHUNK.is_multiple_of(8));
 
 /// The constitutive model whose intact points [`g2p_usl_linear`] updates in its vectorised pass.
 #[cfg(target_arch = "x86_64")]
@@ -2355,9 +2363,10 @@ const MODEL_OTHER: u8 = 2;
 /// ([`Linear`]) and a scene of one material; the general form is [`g2p_usl`].
 ///
 /// Why: this pass is the larger half of a step. It runs over chunks of [`G2P_CHUNK`] points in
-/// two passes. The first is branch-free and runs four points at a time with AVX2 intrinsics where
-/// the CPU has AVX2 (detected at run time: [`g2p_linear_avx2`], [`g2p_linear_pass1_avx2`]; other
-/// CPUs take the one-pass scalar loop [`g2p_usl_linear_scalar`]): it interpolates the velocity, FLIP increment and velocity gradient (the four
+/// two passes. The first is branch-free and runs four points at a time with AVX2 intrinsics, or
+/// eight with AVX-512F, as far as the CPU has them (detected at run time, [`simd_level`]:
+/// [`g2p_linear_pass1_avx2`], [`g2p_linear_pass1_avx512`]; other CPUs take the one-pass scalar
+/// loop [`g2p_usl_linear_scalar`]): it interpolates the velocity, FLIP increment and velocity gradient (the four
 /// nodal weights formed once; the gradient as weighted differences, as in the C reference loop),
 /// moves the point, and takes the constitutive step of every point that is intact, turned by a
 /// spin below the small-angle range of [`rotate_intact`] and (decohesive model) proved elastic
@@ -2425,25 +2434,36 @@ pub enum Simd {
     Off,
     /// Four lanes: [`p2g_linear_avx2`], [`g2p_linear_avx2`], [`solve_nodes_avx2`].
     Avx2,
-    /// As `Avx2`, and the G2P's first pass eight lanes wide ([`g2p_linear_pass1_avx512`]).
+    /// As `Avx2`, and the P2G's per-point terms and the G2P's first pass eight lanes wide
+    /// ([`p2g_linear_avx512`], [`g2p_linear_pass1_avx512`]); the grid solve stays four wide.
     Avx512,
 }
 
 impl Simd {
-    /// Whether the four-wide kernels run.
+    /// Whether the vector kernels run (any level but `Off`).
     pub fn on(self) -> bool {
         self != Simd::Off
     }
 }
 
 /// The widest [`Simd`] level this CPU runs (x86-64: AVX2, AVX-512F), capped by the environment
-/// variable `SEAICE_SIMD` (`off`: scalar, `avx2`: four lanes; for comparisons: the results are the
-/// same either way).
+/// variable `SEAICE_SIMD` (`off`: scalar, `avx2`: four lanes, `avx512`: no cap; for comparisons:
+/// the results are the same either way). Another value is ignored, with a warning on stderr (once).
 pub fn simd_level() -> Simd {
-    let cap = match std::env::var("SEAICE_SIMD").as_deref() {
-        Ok("off") => Simd::Off,
-        Ok("avx2") => Simd::Avx2,
-        _ => Simd::Avx512,
+    let cap = match std::env::var("SEAICE_SIMD") {
+        Ok(v) if v == "off" => Simd::Off,
+        Ok(v) if v == "avx2" => Simd::Avx2,
+        Ok(v) if v == "avx512" || v.is_empty() => Simd::Avx512,
+        Ok(v) => {
+            static WARNED: std::sync::Once = std::sync::Once::new();
+            WARNED.call_once(|| {
+                eprintln!(
+                    "warning: SEAICE_SIMD={v:?} is not one of off, avx2, avx512: ignored (the widest level the CPU has)"
+                )
+            });
+            Simd::Avx512
+        }
+        Err(_) => Simd::Avx512,
     };
     #[cfg(target_arch = "x86_64")]
     let have = if !std::arch::is_x86_feature_detected!("avx2") {
@@ -2458,7 +2478,7 @@ pub fn simd_level() -> Simd {
     have.min(cap)
 }
 
-/// Whether this CPU runs the four-wide kernels ([`simd_level`] is not `Off`).
+/// Whether this CPU runs the vector kernels ([`simd_level`] is not `Off`).
 pub fn simd_available() -> bool {
     simd_level().on()
 }
@@ -2516,8 +2536,8 @@ unsafe fn g2p_linear_avx512<const M: u8>(
     }
 }
 
-/// The point streams of one chunk of [`g2p_linear_body`] (all of one length `m`, a multiple of
-/// four and at most [`G2P_CHUNK`]) and its scratch.
+/// The point streams of one chunk of [`g2p_linear_body`] (all of one length `m`, a multiple of the
+/// pass's width, four or eight, and at most [`G2P_CHUNK`]) and its scratch.
 #[cfg(target_arch = "x86_64")]
 struct G2pChunk<'a> {
     x: &'a mut [f64],
@@ -3174,8 +3194,7 @@ unsafe fn g2p_linear_body<const M: u8, const WIDE: bool>(
     let n = hi - lo;
     // SAFETY: the points lo..hi exist and are written by this call only
     let (xs, ys, vxs, vys, areas, st, ncr) = unsafe { pv.linear_g2p_io(lo, n) };
-    // the velocity gradient [dvx/dx, dvx/dy, dvy/dx, dvy/dy] of the chunk's points, and which of
-    // them take the full update
+    // the velocity gradient [dvx/dx, dvx/dy, dvy/dx, dvy/dy] of the chunk's points
     let mut lg = [[0.0f64; G2P_CHUNK]; 4];
     // the last points of the band, fewer than the vector width, take the scalar loop
     let n4 = n - n % if WIDE { 8 } else { 4 };
@@ -3184,7 +3203,7 @@ unsafe fn g2p_linear_body<const M: u8, const WIDE: bool>(
         let m = (n4 - c0).min(G2P_CHUNK);
         let c1 = c0 + m;
         let mut slow = 0u64;
-        // pass 1: branch-free over the chunk
+        // pass 1: branch-free over the chunk; `slow`: which points take the full update
         // SAFETY: (caller) the stencil of every point in the domain is in storage, and the nodes
         // are only read while this pass runs
         let (mut check, v1, moved1) = unsafe {
@@ -4044,11 +4063,16 @@ mod tests {
         for nd in nodes.iter_mut() {
             (nd.px, nd.py, nd.fx, nd.fy) = (u() - 0.5, u() - 0.5, 0.1 * (u() - 0.5), u() - 0.5);
         }
+        // the nodes on the right wall move outwards: a point there leaves the domain
+        for row in nodes.chunks_mut(grid.row_len()) {
+            row[grid.nx + 1].px = 0.3 + 0.2 * u();
+        }
         // 403 points (chunks of 64 and a tail that is not a multiple of 4), inside the domain by
         // a margin; stresses up to 25 kPa, so that some intact points of `table2` (tau_nf 15 kPa)
         // fail and crack while the others pass the elastic check. Points 96..160 come in runs of
-        // four in one cell (aligned with the vector lanes: the shared-stencil loads), 200..250
-        // in runs of five (across the lanes' boundaries); the rest anywhere.
+        // four in one cell (aligned with the four-wide groups and the halves of the eight-wide
+        // ones: the shared-stencil loads), 200..250 in runs of five (across those boundaries: a
+        // group of eight with one half in one cell and the other not); the rest anywhere.
         let mut p0 = Particles::default();
         for k in 0..403 {
             let (x, y) = match k {
@@ -4082,7 +4106,8 @@ mod tests {
         let inv_dx = 1.0 / grid.dx;
         let n = p0.len();
         // band 0 of `rows` rows: all points in their band, or of 4 rows: the upper points "moved"
-        let run = |p: &mut Particles, cfg: &SolverConfig, mat: &Material, dt: f64, way: u8| {
+        // the points lo..n in band 0 of `rows` rows (4 rows for dt < 1e-4, else all)
+        let run_from = |p: &mut Particles, cfg: &SolverConfig, mat: &Material, dt, way, lo| {
             let pv = PView::new(p);
             let np = Ptr(nodes.as_ptr() as *mut Node);
             let rows = if dt < 1e-4 { 4 } else { grid.rows() };
@@ -4093,7 +4118,7 @@ mod tests {
                         &grid,
                         np,
                         pv,
-                        0,
+                        lo,
                         n,
                         0,
                         rows,
@@ -4104,7 +4129,7 @@ mod tests {
                     ),
                     _ => {
                         let simd = [Simd::Off, Simd::Avx2, Simd::Avx512][way as usize - 1];
-                        g2p_usl_linear(&grid, np, pv, 0, n, 0, rows, inv_dx, dt, cfg, mat, simd)
+                        g2p_usl_linear(&grid, np, pv, lo, n, 0, rows, inv_dx, dt, cfg, mat, simd)
                     }
                 }
             };
@@ -4116,7 +4141,27 @@ mod tests {
                 out.err
             )
         };
+        let run = |p: &mut Particles, cfg: &SolverConfig, mat: &Material, dt: f64, way: u8| {
+            run_from(p, cfg, mat, dt, way, 0)
+        };
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let same = |a: &Particles, b: &Particles, what: &str| {
+            assert_eq!(bits(&a.x), bits(&b.x), "{what}");
+            assert_eq!(bits(&a.y), bits(&b.y), "{what}");
+            assert_eq!(bits(&a.vx), bits(&b.vx), "{what}");
+            assert_eq!(bits(&a.vy), bits(&b.vy), "{what}");
+            assert_eq!(bits(&a.area), bits(&b.area), "{what}");
+            for k in 0..n {
+                let (sa, sb) = (a.stress[k], b.stress[k]);
+                assert_eq!(
+                    bits(&[sa.xx, sa.yy, sa.xy]),
+                    bits(&[sb.xx, sb.yy, sb.xy]),
+                    "{what}: stress of point {k}"
+                );
+                assert_eq!(a.n_cracks[k], b.n_cracks[k], "{what}: point {k}");
+                assert_eq!(a.cracks[k], b.cracks[k], "{what}: point {k}");
+            }
+        };
         // 0: the general G2P; 1, 2, 3: the bilinear one, scalar, four and eight lanes wide
         let ways: &[u8] = [&[1u8][..], &[1, 2], &[1, 2, 3]][simd_level() as usize];
         for (name, objective, flip) in [
@@ -4144,21 +4189,7 @@ mod tests {
                     let ob = run(&mut b, &cfg, &mat, dt, way);
                     let what = format!("{name}, objective {objective}, dt {dt}, way {way}");
                     assert_eq!(oa, ob, "{what}");
-                    assert_eq!(bits(&a.x), bits(&b.x), "{what}");
-                    assert_eq!(bits(&a.y), bits(&b.y), "{what}");
-                    assert_eq!(bits(&a.vx), bits(&b.vx), "{what}");
-                    assert_eq!(bits(&a.vy), bits(&b.vy), "{what}");
-                    assert_eq!(bits(&a.area), bits(&b.area), "{what}");
-                    for k in 0..n {
-                        let (sa, sb) = (a.stress[k], b.stress[k]);
-                        assert_eq!(
-                            bits(&[sa.xx, sa.yy, sa.xy]),
-                            bits(&[sb.xx, sb.yy, sb.xy]),
-                            "{what}: stress of point {k}"
-                        );
-                        assert_eq!(a.n_cracks[k], b.n_cracks[k], "{what}: point {k}");
-                        assert_eq!(a.cracks[k], b.cracks[k], "{what}: point {k}");
-                    }
+                    same(&a, &b, &what);
                 }
                 let changed = (0..n).filter(|&k| a.stress[k] != p.stress[k]).count();
                 let cracked = a.n_cracks.iter().filter(|&&c| c > 0).count();
@@ -4172,6 +4203,24 @@ mod tests {
                     cracked > 20 && cracked < n - 20,
                     "{name}: {cracked} cracked"
                 );
+                // unstressed cracked points would pass the intact elastic check: their cracks
+                // send them to the full update in every lane
+                let mut q = p.clone();
+                for k in 0..n {
+                    if q.n_cracks[k] > 0 {
+                        q.stress[k] = Sym2::ZERO;
+                    }
+                }
+                let mut a = q.clone();
+                let oa = run(&mut a, &cfg, &mat, 1e-3, 0);
+                for &way in ways {
+                    let mut b = q.clone();
+                    let what =
+                        format!("{name}, objective {objective}, unstressed cracked, way {way}");
+                    assert_eq!(run(&mut b, &cfg, &mat, 1e-3, way), oa, "{what}");
+                    same(&a, &b, &what);
+                }
+                assert!((0..n).any(|k| q.n_cracks[k] > 0 && a.stress[k] != Sym2::ZERO));
             }
         }
         // the band test of the points the vectorised pass finishes: every point in the lowest
@@ -4179,18 +4228,58 @@ mod tests {
         // outside it
         let mat = Material::preset("elastic").unwrap();
         let cfg = SolverConfig::default();
-        for outside in [false, true] {
+        // (points 10, 13, 63: lanes 2, 5 and 7 of a group of eight, 63 the last bit of a chunk)
+        for outside in [None, Some(10), Some(13), Some(63)] {
             let mut q = p0.clone();
             for k in 0..n {
                 q.y[k] = grid.y0 + grid.dx * (0.1 + 1.5 * (k as f64 / n as f64));
             }
-            if outside {
-                q.y[10] = grid.y0 + 4.0 * grid.dx;
+            if let Some(k) = outside {
+                q.y[k] = grid.y0 + 4.0 * grid.dx;
             }
             let oa = run(&mut q.clone(), &cfg, &mat, 2e-5, 0);
-            assert_eq!(oa.contains(" true "), outside, "{oa}");
+            assert_eq!(oa.contains(" true "), outside.is_some(), "{oa}");
             for &way in ways {
-                assert_eq!(run(&mut q.clone(), &cfg, &mat, 2e-5, way), oa, "way {way}");
+                let o = run(&mut q.clone(), &cfg, &mat, 2e-5, way);
+                assert_eq!(o, oa, "{outside:?}, way {way}");
+            }
+        }
+        // faults in any lane, named at the first point in order: a non-finite velocity (point 13:
+        // lane 5), a non-finite stress before a non-finite velocity (14, 17), a point that leaves
+        // the domain (13, on the right wall: an error, or counted and kept for removal), over all
+        // points and from point 5 (scalar tails of 6 and 2 points); a step short enough for the
+        // vector pass to finish intact points (spin below the small-angle range)
+        let inf = Sym2::new(f64::INFINITY, 0.0, 0.0);
+        let mut cases = Vec::new();
+        let mut q = p0.clone();
+        q.vx[13] = f64::NAN;
+        cases.push((q, "Some((13, NonFinite(\"velocity\")))", 0));
+        let mut q = p0.clone();
+        q.stress[14] = inf;
+        q.vx[17] = f64::NAN;
+        cases.push((q, "Some((14, NonFinite(\"stress\")))", 0));
+        let mut q = p0.clone();
+        q.x[13] = grid.x1() - 1e-9;
+        cases.push((q.clone(), "Some((13, Left))", 0));
+        cases.push((q, "None", 1));
+        for (q, want, remove) in cases {
+            let cfg = SolverConfig {
+                on_exit: [ExitPolicy::Error, ExitPolicy::Remove][remove],
+                ..SolverConfig::default()
+            };
+            for lo in [0, 5] {
+                let mut a = q.clone();
+                let oa = run_from(&mut a, &cfg, &mat, 2e-5, 0, lo);
+                assert!(oa.ends_with(want), "{want}: {oa}");
+                assert_eq!(oa.contains(" 1 "), remove == 1, "{oa}");
+                for &way in ways {
+                    let mut b = q.clone();
+                    let what = format!("{want}, from {lo}, way {way}");
+                    assert_eq!(run_from(&mut b, &cfg, &mat, 2e-5, way, lo), oa, "{what}");
+                    if want == "None" {
+                        same(&a, &b, &what);
+                    }
+                }
             }
         }
     }
@@ -4338,7 +4427,8 @@ mod tests {
             }
             assert_eq!(bits(&c), bits(&d), "simd {simd:?}, points 5..{}", n - 2);
         }
-        // a non-finite point is named (the first one) by every path
+        // a non-finite point is named (the first one) by every path (the cases from 398 and 399
+        // by the scalar tail of the eight-wide path)
         p.vy[397] = f64::NAN;
         p.stress[398] = Sym2::new(f64::INFINITY, 0.0, 0.0);
         p.stress[401] = Sym2::new(f64::NAN, 0.0, 0.0);
@@ -4355,6 +4445,23 @@ mod tests {
                 let o = unsafe { p2g_linear(&grid, Ptr(b.as_mut_ptr()), pv, lo, n, inv_dx, simd) };
                 match o.err {
                     Some((p, Fault::NonFinite(q))) => assert_eq!((p, q), want, "simd {simd:?}"),
+                    e => panic!("simd {simd:?}, from {lo}: {e:?}"),
+                }
+            }
+        }
+        // a non-finite stress alone, in lanes 5 and 7 of a group of eight (from 200 and 198)
+        p.stress[205] = Sym2::new(0.0, 0.0, f64::NAN);
+        let pv = PView::new(&mut p);
+        for simd in [Simd::Off, Simd::Avx2, Simd::Avx512] {
+            if simd > simd_level() {
+                continue;
+            }
+            for lo in [200, 198] {
+                b.fill(Node::default());
+                // SAFETY: as above
+                let o = unsafe { p2g_linear(&grid, Ptr(b.as_mut_ptr()), pv, lo, n, inv_dx, simd) };
+                match o.err {
+                    Some((205, Fault::NonFinite("stress"))) => {}
                     e => panic!("simd {simd:?}, from {lo}: {e:?}"),
                 }
             }
