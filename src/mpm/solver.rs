@@ -2552,6 +2552,118 @@ struct G2pChunk<'a> {
     slow: &'a mut u64,
 }
 
+/// The interpolation of the bilinear G2P at any vector width, lane by lane as
+/// [`g2p_usl_linear_scalar`] (term for term, in its order): `[add, sub, mul]` are the width's
+/// operations; `[px, py, fx, fy]` of the stencil nodes 00, 10, 01, 11 over the lanes and the
+/// weights' factors `[1 - fx, fx, 1 - fy, fy]` in; the velocity `ux, uy`, the FLIP increment
+/// `dux, duy` and the velocity gradient `[dvx/dx, dvx/dy, dvy/dx, dvy/dy]` (weighted
+/// differences over the cell, as in the C reference loop) out. Inside the vector kernels only.
+#[cfg(target_arch = "x86_64")]
+macro_rules! bilinear_interp {
+    ([$add:ident, $sub:ident, $mul:ident], [$n00:expr, $n10:expr, $n01:expr, $n11:expr],
+     [$wx0:expr, $wx1:expr, $wy0:expr, $wy1:expr], $vinv:expr) => {{
+        let (px00, py00, fx00, fy00) = $n00;
+        let (px10, py10, fx10, fy10) = $n10;
+        let (px01, py01, fx01, fy01) = $n01;
+        let (px11, py11, fx11, fy11) = $n11;
+        let (wx0, wx1, wy0, wy1) = ($wx0, $wx1, $wy0, $wy1);
+        let (w00, w10, w01, w11) = (
+            $mul(wx0, wy0),
+            $mul(wx1, wy0),
+            $mul(wx0, wy1),
+            $mul(wx1, wy1),
+        );
+        let sum4 = |a, b, c, d| {
+            $add(
+                $add($add($mul(a, w00), $mul(b, w10)), $mul(c, w01)),
+                $mul(d, w11),
+            )
+        };
+        let diff = |a0, a1, b0, b1, u0, u1| {
+            $mul($add($mul($sub(a1, a0), u0), $mul($sub(b1, b0), u1)), $vinv)
+        };
+        (
+            sum4(px00, px10, px01, px11),
+            sum4(py00, py10, py01, py11),
+            sum4(fx00, fx10, fx01, fx11),
+            sum4(fy00, fy10, fy01, fy11),
+            [
+                diff(px00, px10, px01, px11, wy0, wy1),
+                diff(px00, px01, px10, px11, wx0, wx1),
+                diff(py00, py10, py01, py11, wy0, wy1),
+                diff(py00, py01, py10, py11, wx0, wx1),
+            ],
+        )
+    }};
+}
+
+/// The intact constitutive step of the bilinear G2P at any vector width (`[add, sub, mul]`), lane
+/// by lane as [`intact_update`]: from the velocity gradient `g` and the stress `s` over the lanes,
+/// the strain increment and spin ([`strain_and_spin`]), the small-angle rotation of
+/// [`rotate_small`] (when `objective`) and the elastic trial stress. Returns `(phi, tr, trial)`:
+/// the rotation angle `2 dtheta` (the caller tests it against the small-angle range), the areal
+/// strain `tr(de)` and the trial `(xx, yy, xy)`. `k` holds the vectors `[dt, dt/2, 1/2, 1/6,
+/// -1/2, a, dnu]` ([`Stiff`]). Inside the vector kernels only.
+#[cfg(target_arch = "x86_64")]
+macro_rules! intact_trial {
+    ([$add:ident, $sub:ident, $mul:ident], [$g0:expr, $g1:expr, $g2:expr, $g3:expr],
+     ($sxx:expr, $syy:expr, $sxy:expr), $objective:expr, $k:expr) => {{
+        let [vdt, hdt, half, sixth, mhalf, ka, kdnu] = $k;
+        let (g0, g1, g2, g3) = ($g0, $g1, $g2, $g3);
+        let (sxx, syy, sxy) = ($sxx, $syy, $sxy);
+        // strain_and_spin
+        let (exx, eyy, exy) = ($mul(vdt, g0), $mul(vdt, g3), $mul(hdt, $add(g1, g2)));
+        let dth = $mul(hdt, $sub(g2, g1));
+        // rotate_small
+        let phi = $add(dth, dth);
+        let p2 = $mul(phi, phi);
+        let s2 = $sub(phi, $mul(phi, $mul(p2, sixth)));
+        let cm = $mul(mhalf, p2);
+        let (rxx, ryy, rxy) = if $objective {
+            let d = $mul(half, $sub(sxx, syy));
+            let dxx = $sub($mul(cm, d), $mul(s2, sxy));
+            let dxy = $add($mul(s2, d), $mul(cm, sxy));
+            ($add(sxx, dxx), $sub(syy, dxx), $add(sxy, dxy))
+        } else {
+            (sxx, syy, sxy)
+        };
+        // trial = s + Stiff::stress(de)
+        let tr = $add(exx, eyy);
+        let dnu_tr = $mul(kdnu, tr);
+        let txx = $add(rxx, $add($mul(ka, exx), dnu_tr));
+        let tyy = $add(ryy, $add($mul(ka, eyy), dnu_tr));
+        let txy = $add(rxy, $mul(ka, exy));
+        (phi, tr, (txx, tyy, txy))
+    }};
+}
+
+/// The exp-free first test of [`crate::material::failure::elastic_bound`]`(prm, trial, 1.0)` at
+/// any vector width (`[add, sub, mul, div, sqrt, max]`), lane by lane in its order: returns
+/// `(kb1, r)`; the trial is proved elastic where `kb1 < 1` and `r < 0`. `k` holds the vectors
+/// `[1/2, 1, 0, (s_m tau_sf)^2, tau_nf, kappa, 1/f'_c^2, MIN_KB]`. Inside the vector kernels only.
+#[cfg(target_arch = "x86_64")]
+macro_rules! elastic_bound_first {
+    ([$add:ident, $sub:ident, $mul:ident, $div:ident, $sqrt:ident, $max:ident],
+     ($txx:expr, $tyy:expr, $txy:expr), $k:expr) => {{
+        let [half, one, zero, vsa2, vtau_nf, vkappa, vinv_fc2, vmin_kb] = $k;
+        let (txx, tyy, txy) = ($txx, $tyy, $txy);
+        let p = $mul(half, $add(txx, tyy));
+        let d = $mul(half, $sub(txx, tyy));
+        let q2 = $add($mul(d, d), $mul(txy, txy));
+        let a = $div(q2, vsa2);
+        let q = $sqrt(q2);
+        let s1 = $add(p, q);
+        let m2 = $max($sub(q, p), zero);
+        let inner = $add(
+            $sub($div(s1, vtau_nf), one),
+            $mul($mul($mul(one, m2), m2), vinv_fc2),
+        );
+        let kb1 = $max($mul(vkappa, inner), vmin_kb);
+        let r = $add(a, $div(kb1, $sub(one, kb1)));
+        (kb1, r)
+    }};
+}
+
 /// The first, branch-free pass of [`g2p_linear_body`] over one chunk (a multiple of four points),
 /// with AVX2 intrinsics, four points at a time in the lanes: kinematics of every point, the
 /// constitutive step of the points that need no more than the elastic one, and the checks of the
@@ -2602,6 +2714,8 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
         set(1.0 / (prm.fc * prm.fc)),
         set(crate::material::failure::MIN_KB),
     );
+    let kv = [vdt, hdt, half, sixth, mhalf, ka, kdnu];
+    let fv = [half, one, zero, vsa2, vtau_nf, vkappa, vinv_fc2, vmin_kb];
     let rl6 = 6 * rl;
     let (vx1, vy1, vzlo, vzhi, vmaxf) = (set(x1), set(y1), set(zlo), set(zhi), set(f64::MAX));
     // points for the scalar second pass (bit j: point j of the chunk), the largest squared speed
@@ -2633,36 +2747,11 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
                 let r = |q: usize| _mm256_loadu_pd(np.add(6 * idx[q] as usize + off + 2));
                 transpose4!(r(0), r(1), r(2), r(3))
             };
-            let (px00, py00, fx00, fy00) = field(0);
-            let (px10, py10, fx10, fy10) = field(6);
-            let (px01, py01, fx01, fy01) = field(rl6);
-            let (px11, py11, fx11, fy11) = field(rl6 + 6);
-            let (w00, w10, w01, w11) = (mul(wx0, wy0), mul(wx1, wy0), mul(wx0, wy1), mul(wx1, wy1));
-            let sum4 = |a, b, cc, d| {
-                add(
-                    add(add(mul(a, w00), mul(b, w10)), mul(cc, w01)),
-                    mul(d, w11),
-                )
-            };
-            let ux = sum4(px00, px10, px01, px11);
-            let uy = sum4(py00, py10, py01, py11);
-            let dux = sum4(fx00, fx10, fx01, fx11);
-            let duy = sum4(fy00, fy10, fy01, fy11);
-            let g0 = mul(
-                add(mul(sub(px10, px00), wy0), mul(sub(px11, px01), wy1)),
-                vinv,
-            );
-            let g1 = mul(
-                add(mul(sub(px01, px00), wx0), mul(sub(px11, px10), wx1)),
-                vinv,
-            );
-            let g2 = mul(
-                add(mul(sub(py10, py00), wy0), mul(sub(py11, py01), wy1)),
-                vinv,
-            );
-            let g3 = mul(
-                add(mul(sub(py01, py00), wx0), mul(sub(py11, py10), wx1)),
-                vinv,
+            let (ux, uy, dux, duy, [g0, g1, g2, g3]) = bilinear_interp!(
+                [add, sub, mul],
+                [field(0), field(6), field(rl6), field(rl6 + 6)],
+                [wx0, wx1, wy0, wy1],
+                vinv
             );
             _mm256_storeu_pd(c.lg[0].as_mut_ptr().add(j), g0);
             _mm256_storeu_pd(c.lg[1].as_mut_ptr().add(j), g1);
@@ -2696,48 +2785,26 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
                 _mm256_loadu_pd(c.vx.as_ptr().add(j)),
                 _mm256_loadu_pd(c.vy.as_ptr().add(j)),
             );
-            // strain_and_spin
-            let (exx, eyy, exy) = (mul(vdt, g0), mul(vdt, g3), mul(hdt, add(g1, g2)));
-            let dth = mul(hdt, sub(g2, g1));
             // the stresses, de-interleaved
             let (sxx, syy, sxy) = sym4_load!(c.stress[j..j + 4].as_ptr());
-            // rotate_small
-            let phi = add(dth, dth);
-            let p2 = mul(phi, phi);
-            let s2 = sub(phi, mul(phi, mul(p2, sixth)));
-            let cm = mul(mhalf, p2);
+            let (phi, tr, (txx, tyy, txy)) = intact_trial!(
+                [add, sub, mul],
+                [g0, g1, g2, g3],
+                (sxx, syy, sxy),
+                objective,
+                kv
+            );
             let small = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(phi, abs_mask), small_lim);
-            let (rxx, ryy, rxy) = if objective {
-                let d = mul(half, sub(sxx, syy));
-                let dxx = sub(mul(cm, d), mul(s2, sxy));
-                let dxy = add(mul(s2, d), mul(cm, sxy));
-                (add(sxx, dxx), sub(syy, dxx), add(sxy, dxy))
-            } else {
-                (sxx, syy, sxy)
-            };
-            // trial = s + Stiff::stress(de)
-            let tr = add(exx, eyy);
-            let dnu_tr = mul(kdnu, tr);
-            let txx = add(rxx, add(mul(ka, exx), dnu_tr));
-            let tyy = add(ryy, add(mul(ka, eyy), dnu_tr));
-            let txy = add(rxy, mul(ka, exy));
             let model_ok = match M {
                 MODEL_ELASTIC => _mm256_castsi256_pd(_mm256_set1_epi64x(-1)),
                 MODEL_DECOHESIVE => {
-                    // the exp-free first test of `failure::elastic_bound(prm, trial, 1.0)`: kb1 < 1, r < 0
-                    let p = mul(half, add(txx, tyy));
-                    let d = mul(half, sub(txx, tyy));
-                    let q2 = add(mul(d, d), mul(txy, txy));
-                    let a = _mm256_div_pd(q2, vsa2);
-                    let q = _mm256_sqrt_pd(q2);
-                    let s1 = add(p, q);
-                    let m2 = _mm256_max_pd(sub(q, p), zero);
-                    let inner = add(
-                        sub(_mm256_div_pd(s1, vtau_nf), one),
-                        mul(mul(mul(one, m2), m2), vinv_fc2),
+                    let (div, sqrt, max) = (
+                        |a, b| _mm256_div_pd(a, b),
+                        |a| _mm256_sqrt_pd(a),
+                        |a, b| _mm256_max_pd(a, b),
                     );
-                    let kb1 = _mm256_max_pd(mul(vkappa, inner), vmin_kb);
-                    let r = add(a, _mm256_div_pd(kb1, sub(one, kb1)));
+                    let (kb1, r) =
+                        elastic_bound_first!([add, sub, mul, div, sqrt, max], (txx, tyy, txy), fv);
                     _mm256_and_pd(
                         _mm256_cmp_pd::<_CMP_LT_OQ>(kb1, one),
                         _mm256_cmp_pd::<_CMP_LT_OQ>(r, zero),
@@ -2852,6 +2919,8 @@ unsafe fn g2p_linear_pass1_avx512<const M: u8>(
         set(1.0 / (prm.fc * prm.fc)),
         set(crate::material::failure::MIN_KB),
     );
+    let kv = [vdt, hdt, half, sixth, mhalf, ka, kdnu];
+    let fv = [half, one, zero, vsa2, vtau_nf, vkappa, vinv_fc2, vmin_kb];
     let rl6 = 6 * rl;
     let (vx1, vy1, vzlo, vzhi, vmaxf) = (set(x1), set(y1), set(zlo), set(zhi), set(f64::MAX));
     let (mut check, mut vmax, mut moved) = (0u64, zero, 0u8);
@@ -2910,36 +2979,11 @@ unsafe fn g2p_linear_pass1_avx512<const M: u8>(
                     join(a.3, b.3),
                 )
             };
-            let (px00, py00, fx00, fy00) = field(0);
-            let (px10, py10, fx10, fy10) = field(6);
-            let (px01, py01, fx01, fy01) = field(rl6);
-            let (px11, py11, fx11, fy11) = field(rl6 + 6);
-            let (w00, w10, w01, w11) = (mul(wx0, wy0), mul(wx1, wy0), mul(wx0, wy1), mul(wx1, wy1));
-            let sum4 = |a, b, cc, d| {
-                add(
-                    add(add(mul(a, w00), mul(b, w10)), mul(cc, w01)),
-                    mul(d, w11),
-                )
-            };
-            let ux = sum4(px00, px10, px01, px11);
-            let uy = sum4(py00, py10, py01, py11);
-            let dux = sum4(fx00, fx10, fx01, fx11);
-            let duy = sum4(fy00, fy10, fy01, fy11);
-            let g0 = mul(
-                add(mul(sub(px10, px00), wy0), mul(sub(px11, px01), wy1)),
-                vinv,
-            );
-            let g1 = mul(
-                add(mul(sub(px01, px00), wx0), mul(sub(px11, px10), wx1)),
-                vinv,
-            );
-            let g2 = mul(
-                add(mul(sub(py10, py00), wy0), mul(sub(py11, py01), wy1)),
-                vinv,
-            );
-            let g3 = mul(
-                add(mul(sub(py01, py00), wx0), mul(sub(py11, py10), wx1)),
-                vinv,
+            let (ux, uy, dux, duy, [g0, g1, g2, g3]) = bilinear_interp!(
+                [add, sub, mul],
+                [field(0), field(6), field(rl6), field(rl6 + 6)],
+                [wx0, wx1, wy0, wy1],
+                vinv
             );
             _mm512_storeu_pd(c.lg[0].as_mut_ptr().add(j), g0);
             _mm512_storeu_pd(c.lg[1].as_mut_ptr().add(j), g1);
@@ -2971,44 +3015,25 @@ unsafe fn g2p_linear_pass1_avx512<const M: u8>(
                 _mm512_loadu_pd(c.vx.as_ptr().add(j)),
                 _mm512_loadu_pd(c.vy.as_ptr().add(j)),
             );
-            let (exx, eyy, exy) = (mul(vdt, g0), mul(vdt, g3), mul(hdt, add(g1, g2)));
-            let dth = mul(hdt, sub(g2, g1));
-            let sp0 = c.stress[j..j + 8].as_ptr() as *const f64;
-            let (sxx, syy, sxy) = sym8_load(sp0);
-            let phi = add(dth, dth);
-            let p2 = mul(phi, phi);
-            let s2 = sub(phi, mul(phi, mul(p2, sixth)));
-            let cm = mul(mhalf, p2);
+            let (sxx, syy, sxy) = sym8_load(c.stress[j..j + 8].as_ptr() as *const f64);
+            let (phi, tr, (txx, tyy, txy)) = intact_trial!(
+                [add, sub, mul],
+                [g0, g1, g2, g3],
+                (sxx, syy, sxy),
+                objective,
+                kv
+            );
             let small = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(abs(phi), small_lim);
-            let (rxx, ryy, rxy) = if objective {
-                let d = mul(half, sub(sxx, syy));
-                let dxx = sub(mul(cm, d), mul(s2, sxy));
-                let dxy = add(mul(s2, d), mul(cm, sxy));
-                (add(sxx, dxx), sub(syy, dxx), add(sxy, dxy))
-            } else {
-                (sxx, syy, sxy)
-            };
-            let tr = add(exx, eyy);
-            let dnu_tr = mul(kdnu, tr);
-            let txx = add(rxx, add(mul(ka, exx), dnu_tr));
-            let tyy = add(ryy, add(mul(ka, eyy), dnu_tr));
-            let txy = add(rxy, mul(ka, exy));
             let model_ok: __mmask8 = match M {
                 MODEL_ELASTIC => 0xFF,
                 MODEL_DECOHESIVE => {
-                    let p = mul(half, add(txx, tyy));
-                    let d = mul(half, sub(txx, tyy));
-                    let q2 = add(mul(d, d), mul(txy, txy));
-                    let a = _mm512_div_pd(q2, vsa2);
-                    let q = _mm512_sqrt_pd(q2);
-                    let s1 = add(p, q);
-                    let m2 = _mm512_max_pd(sub(q, p), zero);
-                    let inner = add(
-                        sub(_mm512_div_pd(s1, vtau_nf), one),
-                        mul(mul(mul(one, m2), m2), vinv_fc2),
+                    let (div, sqrt, max) = (
+                        |a, b| _mm512_div_pd(a, b),
+                        |a| _mm512_sqrt_pd(a),
+                        |a, b| _mm512_max_pd(a, b),
                     );
-                    let kb1 = _mm512_max_pd(mul(vkappa, inner), vmin_kb);
-                    let r = add(a, _mm512_div_pd(kb1, sub(one, kb1)));
+                    let (kb1, r) =
+                        elastic_bound_first!([add, sub, mul, div, sqrt, max], (txx, tyy, txy), fv);
                     _mm512_cmp_pd_mask::<_CMP_LT_OQ>(kb1, one)
                         & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r, zero)
                 }
