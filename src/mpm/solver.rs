@@ -1954,6 +1954,28 @@ macro_rules! sym4_store {
     }};
 }
 
+/// The nodal force increments `[fx, fy]` of one point's stencil nodes 00, 10, 01, 11 at any
+/// vector width (`[add, sub, mul, neg]`; `neg` flips the sign bit, as `-x`), lane by lane as
+/// [`p2g_linear_scalar`]: 00: `a0 + c0`, 10: `c1 - a0`, 01: `a1 - c0`, 11: `-(a1 + c1)`, with
+/// `a_j = [a, c] wy_j` and `c_i = [c, b] wx_i` for the stress terms `a, b, c = V [xx, yy, xy] / dx`.
+/// Inside the vector kernels only.
+#[cfg(target_arch = "x86_64")]
+macro_rules! p2g_force_terms {
+    ([$add:ident, $sub:ident, $mul:ident, $neg:ident], ($a:expr, $b:expr, $c:expr),
+     [$wx0:expr, $wx1:expr, $wy0:expr, $wy1:expr]) => {{
+        let (a, b, c) = ($a, $b, $c);
+        let (wx0, wx1, wy0, wy1) = ($wx0, $wx1, $wy0, $wy1);
+        let (ax0, ay0, ax1, ay1) = ($mul(a, wy0), $mul(c, wy0), $mul(a, wy1), $mul(c, wy1));
+        let (cx0, cy0, cx1, cy1) = ($mul(c, wx0), $mul(b, wx0), $mul(c, wx1), $mul(b, wx1));
+        [
+            ($add(ax0, cx0), $add(ay0, cy0)),
+            ($sub(cx1, ax0), $sub(cy1, ay0)),
+            ($sub(ax1, cx0), $sub(ay1, cy0)),
+            ($neg($add(ax1, cx1)), $neg($add(ay1, cy1))),
+        ]
+    }};
+}
+
 /// The scatter of [`p2g_linear_avx2`] and [`p2g_linear_avx512`]: the terms of `$lanes` points
 /// (weights `w[k][l]` of node `k` for point `l`, `mam[l] = [m, area, m vx, m vy]`, force
 /// increments `[fx, fy]` of node `k` in `dlo[k][l/2*2..]` for even `l`, `dhi` for odd) added to
@@ -2114,20 +2136,9 @@ unsafe fn p2g_linear_avx2(
             _mm256_storeu_pd(w[1].as_mut_ptr(), mul(wx1, wy0));
             _mm256_storeu_pd(w[2].as_mut_ptr(), mul(wx0, wy1));
             _mm256_storeu_pd(w[3].as_mut_ptr(), mul(wx1, wy1));
-            // the force increments of `p2g_linear_scalar`, x and y over the lanes:
-            // 00: a0 + c0, 10: c1 - a0, 01: a1 - c0, 11: -(a1 + c1), with a_j = [a, c] wy_j and
-            // c_i = [c, b] wx_i
-            let (ax0, ay0, ax1, ay1) = (mul(a, wy0), mul(c, wy0), mul(a, wy1), mul(c, wy1));
-            let (cx0, cy0, cx1, cy1) = (mul(c, wx0), mul(b, wx0), mul(c, wx1), mul(b, wx1));
-            let d = [
-                (add(ax0, cx0), add(ay0, cy0)),
-                (sub(cx1, ax0), sub(cy1, ay0)),
-                (sub(ax1, cx0), sub(ay1, cy0)),
-                (
-                    _mm256_xor_pd(add(ax1, cx1), sign),
-                    _mm256_xor_pd(add(ay1, cy1), sign),
-                ),
-            ];
+            // the force increments of `p2g_linear_scalar`, x and y over the lanes
+            let neg = |x| _mm256_xor_pd(x, sign);
+            let d = p2g_force_terms!([add, sub, mul, neg], (a, b, c), [wx0, wx1, wy0, wy1]);
             for k in 0..4 {
                 let (x, y) = d[k];
                 _mm256_storeu_pd(dlo[k].as_mut_ptr(), _mm256_unpacklo_pd(x, y));
@@ -2240,14 +2251,7 @@ unsafe fn p2g_linear_avx512(
             _mm512_storeu_pd(w[1].as_mut_ptr(), mul(wx1, wy0));
             _mm512_storeu_pd(w[2].as_mut_ptr(), mul(wx0, wy1));
             _mm512_storeu_pd(w[3].as_mut_ptr(), mul(wx1, wy1));
-            let (ax0, ay0, ax1, ay1) = (mul(a, wy0), mul(c, wy0), mul(a, wy1), mul(c, wy1));
-            let (cx0, cy0, cx1, cy1) = (mul(c, wx0), mul(b, wx0), mul(c, wx1), mul(b, wx1));
-            let d = [
-                (add(ax0, cx0), add(ay0, cy0)),
-                (sub(cx1, ax0), sub(cy1, ay0)),
-                (sub(ax1, cx0), sub(ay1, cy0)),
-                (neg(add(ax1, cx1)), neg(add(ay1, cy1))),
-            ];
+            let d = p2g_force_terms!([add, sub, mul, neg], (a, b, c), [wx0, wx1, wy0, wy1]);
             // lane pairs: dlo[k][2i..2i + 2] = [x, y] of lane 2i, dhi[k][2i..] of lane 2i + 1
             for k in 0..4 {
                 let (x, y) = d[k];
