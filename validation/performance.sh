@@ -17,7 +17,7 @@ for n in $SIZES; do
   for model in elastic decohesive; do
     for t in 1 2; do
       r=$(./target/release/seaice bench --particles "$n" --threads "$t" --model "$model" --json |
-        python3 -c "import json,sys; d=json.load(sys.stdin); print(d['particle_steps_per_s'], d['bytes_per_particle'])")
+        python3 -c "import json,sys; d=json.load(sys.stdin); print(d['particle_steps_per_s'], d['bytes_per_particle'], d['simd'])")
       echo "seaice $n $t $model $r" >> "$out"
     done
   done
@@ -29,7 +29,13 @@ c = {int(r[1]): float(r[4]) for r in rows if r[0] == 'c'}
 s = [r for r in rows if r[0] == 'seaice']
 el = {(int(r[1]), int(r[2])): float(r[4]) for r in s if r[3] == 'elastic'}
 print("# Performance: `seaice bench` beside the C reference loop\n")
+try:
+    rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip() or "?"
+except OSError:
+    rev = "?"
+simd = sorted({r[6] for r in s})
 print(f"Measured {datetime.datetime.utcnow():%Y-%m-%d %H:%M} UTC on this 2-core machine by `validation/performance.sh`")
+print(f"(build {rev}, vector level {', '.join(simd)}: `SEAICE_SIMD=off|avx2` caps it).")
 print("(C loop built with `gcc -O3 -march=native`, run in the same session, just before the seaice rows of the same size).")
 print("Scene: the C loop's elastic block of 2b x b cells, 4 points per cell, in a box of 2.5b cells; bilinear")
 print("shape functions, USL, FLIP/PIC 0.95, CFL 0.3; decohesive = intact ice (every point takes the elastic check).")
