@@ -1365,7 +1365,7 @@ macro_rules! transpose4 {
 /// Step 2 on the nodes of `rows` (node rows: the others hold no mass): momentum solve with the
 /// external terms and boundary conditions.
 /// Leaves `v^{n+1}` in `px, py` and `v^{n+1} - v^n` in `fx, fy`. With `simd` (the CPU has AVX2,
-/// [`simd_available`]) a row's inner nodes run four at a time in [`solve_nodes_avx2`], bit for
+/// [`simd_level`]) a row's inner nodes run four at a time in [`solve_nodes_avx2`], bit for
 /// bit the same.
 #[allow(clippy::too_many_arguments)]
 fn grid_solve(
@@ -2482,11 +2482,6 @@ pub fn simd_level() -> Simd {
     have.min(cap)
 }
 
-/// Whether this CPU runs the vector kernels ([`simd_level`] is not `Off`).
-pub fn simd_available() -> bool {
-    simd_level().on()
-}
-
 /// [`g2p_linear_body`] compiled for AVX2 (no FMA: the operations and their rounding are those of
 /// the baseline build).
 ///
@@ -2668,6 +2663,52 @@ macro_rules! elastic_bound_first {
     }};
 }
 
+/// The end of the first loop of the bilinear G2P at any vector width (`[add, mul]`, the width's
+/// unaligned load and store `ld`, `st`), lane by lane as [`g2p_usl_linear_scalar`]: keeps the
+/// velocity gradient `g` in the chunk's scratch, blends the FLIP and PIC velocities
+/// (`alpha (v_p + du) + (1 - alpha) u`) and moves the point (`x + dt u`), at lane offset `j` of
+/// chunk `c` ([`G2pChunk`]). Inside the vector kernels' unsafe blocks only.
+#[cfg(target_arch = "x86_64")]
+macro_rules! g2p_move_store {
+    ([$add:ident, $mul:ident, $ld:ident, $st:ident], $c:ident, $j:expr,
+     ($ux:expr, $uy:expr, $dux:expr, $duy:expr, $g:expr), ($xp:expr, $yp:expr),
+     [$valpha:expr, $vpic:expr, $vdt:expr]) => {{
+        let j = $j;
+        let (ux, uy, g) = ($ux, $uy, $g);
+        for (r, gr) in g.into_iter().enumerate() {
+            $st($c.lg[r].as_mut_ptr().add(j), gr);
+        }
+        let vxn = $add(
+            $mul($add($ld($c.vx.as_ptr().add(j)), $dux), $valpha),
+            $mul(ux, $vpic),
+        );
+        let vyn = $add(
+            $mul($add($ld($c.vy.as_ptr().add(j)), $duy), $valpha),
+            $mul(uy, $vpic),
+        );
+        $st($c.vx.as_mut_ptr().add(j), vxn);
+        $st($c.vy.as_mut_ptr().add(j), vyn);
+        $st($c.x.as_mut_ptr().add(j), $add($xp, $mul($vdt, ux)));
+        $st($c.y.as_mut_ptr().add(j), $add($yp, $mul($vdt, uy)));
+    }};
+}
+
+/// What the second loop of the bilinear G2P reads back of lane offset `j` of chunk `c` at any
+/// vector width (its unaligned load `ld`): `([g0, g1, g2, g3], [x, y], [vx, vy])`, the velocity
+/// gradient and the new position and velocity. Inside the vector kernels' unsafe blocks only.
+#[cfg(target_arch = "x86_64")]
+macro_rules! g2p_chunk_state {
+    ($ld:ident, $c:ident, $j:expr) => {{
+        let j = $j;
+        let lgv = |r: usize| $ld($c.lg[r].as_ptr().add(j));
+        (
+            [lgv(0), lgv(1), lgv(2), lgv(3)],
+            [$ld($c.x.as_ptr().add(j)), $ld($c.y.as_ptr().add(j))],
+            [$ld($c.vx.as_ptr().add(j)), $ld($c.vy.as_ptr().add(j))],
+        )
+    }};
+}
+
 /// The first, branch-free pass of [`g2p_linear_body`] over one chunk (a multiple of four points),
 /// with AVX2 intrinsics, four points at a time in the lanes: kinematics of every point, the
 /// constitutive step of the points that need no more than the elastic one, and the checks of the
@@ -2757,19 +2798,14 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
                 [wx0, wx1, wy0, wy1],
                 vinv
             );
-            _mm256_storeu_pd(c.lg[0].as_mut_ptr().add(j), g0);
-            _mm256_storeu_pd(c.lg[1].as_mut_ptr().add(j), g1);
-            _mm256_storeu_pd(c.lg[2].as_mut_ptr().add(j), g2);
-            _mm256_storeu_pd(c.lg[3].as_mut_ptr().add(j), g3);
-            let vxp = _mm256_loadu_pd(c.vx.as_ptr().add(j));
-            let vyp = _mm256_loadu_pd(c.vy.as_ptr().add(j));
-            let vxn = add(mul(add(vxp, dux), valpha), mul(ux, vpic));
-            let vyn = add(mul(add(vyp, duy), valpha), mul(uy, vpic));
-            _mm256_storeu_pd(c.vx.as_mut_ptr().add(j), vxn);
-            _mm256_storeu_pd(c.vy.as_mut_ptr().add(j), vyn);
-            let (xn, yn) = (add(xp, mul(vdt, ux)), add(yp, mul(vdt, uy)));
-            _mm256_storeu_pd(c.x.as_mut_ptr().add(j), xn);
-            _mm256_storeu_pd(c.y.as_mut_ptr().add(j), yn);
+            g2p_move_store!(
+                [add, mul, _mm256_loadu_pd, _mm256_storeu_pd],
+                c,
+                j,
+                (ux, uy, dux, duy, [g0, g1, g2, g3]),
+                (xp, yp),
+                [valpha, vpic, vdt]
+            );
         }
         j += 4;
     }
@@ -2779,16 +2815,7 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
     while j < m {
         // SAFETY: as in the first loop
         unsafe {
-            let lgv = |r: usize| _mm256_loadu_pd(c.lg[r].as_ptr().add(j));
-            let (g0, g1, g2, g3) = (lgv(0), lgv(1), lgv(2), lgv(3));
-            let (xn, yn) = (
-                _mm256_loadu_pd(c.x.as_ptr().add(j)),
-                _mm256_loadu_pd(c.y.as_ptr().add(j)),
-            );
-            let (vxn, vyn) = (
-                _mm256_loadu_pd(c.vx.as_ptr().add(j)),
-                _mm256_loadu_pd(c.vy.as_ptr().add(j)),
-            );
+            let ([g0, g1, g2, g3], [xn, yn], [vxn, vyn]) = g2p_chunk_state!(_mm256_loadu_pd, c, j);
             // the stresses, de-interleaved
             let (sxx, syy, sxy) = sym4_load!(c.stress[j..j + 4].as_ptr());
             let (phi, tr, (txx, tyy, txy)) = intact_trial!(
@@ -2989,19 +3016,14 @@ unsafe fn g2p_linear_pass1_avx512<const M: u8>(
                 [wx0, wx1, wy0, wy1],
                 vinv
             );
-            _mm512_storeu_pd(c.lg[0].as_mut_ptr().add(j), g0);
-            _mm512_storeu_pd(c.lg[1].as_mut_ptr().add(j), g1);
-            _mm512_storeu_pd(c.lg[2].as_mut_ptr().add(j), g2);
-            _mm512_storeu_pd(c.lg[3].as_mut_ptr().add(j), g3);
-            let vxp = _mm512_loadu_pd(c.vx.as_ptr().add(j));
-            let vyp = _mm512_loadu_pd(c.vy.as_ptr().add(j));
-            let vxn = add(mul(add(vxp, dux), valpha), mul(ux, vpic));
-            let vyn = add(mul(add(vyp, duy), valpha), mul(uy, vpic));
-            _mm512_storeu_pd(c.vx.as_mut_ptr().add(j), vxn);
-            _mm512_storeu_pd(c.vy.as_mut_ptr().add(j), vyn);
-            let (xn, yn) = (add(xp, mul(vdt, ux)), add(yp, mul(vdt, uy)));
-            _mm512_storeu_pd(c.x.as_mut_ptr().add(j), xn);
-            _mm512_storeu_pd(c.y.as_mut_ptr().add(j), yn);
+            g2p_move_store!(
+                [add, mul, _mm512_loadu_pd, _mm512_storeu_pd],
+                c,
+                j,
+                (ux, uy, dux, duy, [g0, g1, g2, g3]),
+                (xp, yp),
+                [valpha, vpic, vdt]
+            );
         }
         j += 8;
     }
@@ -3009,16 +3031,7 @@ unsafe fn g2p_linear_pass1_avx512<const M: u8>(
     while j < m {
         // SAFETY: as in the first loop
         unsafe {
-            let lgv = |r: usize| _mm512_loadu_pd(c.lg[r].as_ptr().add(j));
-            let (g0, g1, g2, g3) = (lgv(0), lgv(1), lgv(2), lgv(3));
-            let (xn, yn) = (
-                _mm512_loadu_pd(c.x.as_ptr().add(j)),
-                _mm512_loadu_pd(c.y.as_ptr().add(j)),
-            );
-            let (vxn, vyn) = (
-                _mm512_loadu_pd(c.vx.as_ptr().add(j)),
-                _mm512_loadu_pd(c.vy.as_ptr().add(j)),
-            );
+            let ([g0, g1, g2, g3], [xn, yn], [vxn, vyn]) = g2p_chunk_state!(_mm512_loadu_pd, c, j);
             let (sxx, syy, sxy) = sym8_load(c.stress[j..j + 8].as_ptr() as *const f64);
             let (phi, tr, (txx, tyy, txy)) = intact_trial!(
                 [add, sub, mul],
@@ -3226,10 +3239,10 @@ unsafe fn g2p_linear_body<const M: u8, const WIDE: bool>(
     // the velocity gradient [dvx/dx, dvx/dy, dvy/dx, dvy/dy] of the chunk's points
     let mut lg = [[0.0f64; G2P_CHUNK]; 4];
     // the last points of the band, fewer than the vector width, take the scalar loop
-    let n4 = n - n % if WIDE { 8 } else { 4 };
+    let nv = n - n % if WIDE { 8 } else { 4 };
     let mut c0 = 0;
-    while c0 < n4 {
-        let m = (n4 - c0).min(G2P_CHUNK);
+    while c0 < nv {
+        let m = (nv - c0).min(G2P_CHUNK);
         let c1 = c0 + m;
         let mut slow = 0u64;
         // pass 1: branch-free over the chunk; `slow`: which points take the full update
@@ -3282,14 +3295,14 @@ unsafe fn g2p_linear_body<const M: u8, const WIDE: bool>(
         }
         c0 = c1;
     }
-    if n4 < n {
+    if nv < n {
         // SAFETY: as this function's
         let tail = unsafe {
             g2p_usl_linear_scalar(
                 g,
                 node_ptr,
                 pv,
-                lo + n4,
+                lo + nv,
                 hi,
                 band,
                 band_rows,
@@ -4343,7 +4356,7 @@ mod tests {
                 tilt_accel: [1e-5, 2e-6],
             },
         ];
-        if !simd_available() {
+        if !simd_level().on() {
             return;
         }
         for forcing in &forcings {
