@@ -63,22 +63,26 @@ pub fn main(a: BenchArgs) -> Result<()> {
         );
     }
     let steps = a.steps.unwrap_or_else(|| (3e7 / n as f64).max(10.0) as u64);
+    // the steps as `seaice run` takes them: one after another, the points unchanged between
+    // them (fused where they can be, `Stepper`)
+    let mut st = mpm.stepper();
     for _ in 0..a.warmup {
-        let dt = mpm.stable_dt();
-        mpm.step(dt)?;
+        let dt = st.stable_dt();
+        st.step(dt)?;
     }
     let mut rates = Vec::with_capacity(a.repeats);
     let mut walls = Vec::with_capacity(a.repeats);
     for _ in 0..a.repeats {
         let t0 = Instant::now();
         for _ in 0..steps {
-            let dt = mpm.stable_dt();
-            mpm.step(dt)?;
+            let dt = st.stable_dt();
+            st.step(dt)?;
         }
         let el = t0.elapsed().as_secs_f64();
         walls.push(el);
         rates.push(n as f64 * steps as f64 / el);
     }
+    drop(st);
     let mut sorted = rates.clone();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[sorted.len() / 2];

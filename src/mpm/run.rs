@@ -389,14 +389,17 @@ pub fn run_with(
         lead_rows.push(super::leads::lead_stats(&mpm.particles, mpm.time));
     }
     let mut ramping = scene.wind_ramp > 0.0;
-    while mpm.time < end {
+    // the steps run one after another with the points unchanged between them: fused where the
+    // scene allows (`Stepper`), bit for bit the results of single steps
+    let mut st = mpm.stepper();
+    while st.time < end {
         let mut target = if next < times.len() { times[next] } else { end };
         // land exactly on the next change of the wind
-        if let Some(&(ts, _)) = scene.wind_schedule.iter().find(|e| e.0 > mpm.time) {
+        if let Some(&(ts, _)) = scene.wind_schedule.iter().find(|e| e.0 > st.time) {
             target = target.min(ts);
         }
-        let rem = target - mpm.time;
-        let mut dt = mpm.stable_dt();
+        let rem = target - st.time;
+        let mut dt = st.stable_dt();
         dt_cfl_min = dt_cfl_min.min(dt);
         let lands = dt >= rem;
         // a target closer than LAND_WITHOUT_STEP stable steps (an output time of 1e-300 s, say)
@@ -408,16 +411,12 @@ pub fn run_with(
         }
         if ramping {
             // spin-up: the wind of the step's midpoint; after it, the full (or scheduled) wind
-            ramping = mpm.time < scene.wind_ramp;
-            let t = if ramping {
-                mpm.time + 0.5 * dt
-            } else {
-                mpm.time
-            };
-            mpm.forcing.wind_stress = wind_at(scene, t);
+            ramping = st.time < scene.wind_ramp;
+            let t = if ramping { st.time + 0.5 * dt } else { st.time };
+            st.forcing_mut().wind_stress = wind_at(scene, t);
         }
         let t0 = Instant::now();
-        let res = if skip { Ok(()) } else { mpm.step(dt) };
+        let res = if skip { Ok(()) } else { st.step(dt) };
         step_secs += t0.elapsed().as_secs_f64();
         if let Err(source) = res {
             if let Some(b) = &bar {
@@ -445,43 +444,44 @@ pub fn run_with(
             });
         }
         if lands {
-            mpm.time = target;
+            st.set_time(target);
             if !scene.wind_schedule.is_empty() {
-                mpm.forcing.wind_stress = wind_at(scene, mpm.time);
+                let w = wind_at(scene, st.time);
+                st.forcing_mut().wind_stress = w;
             }
         }
-        let steps = mpm.counters.steps;
+        let steps = st.counters.steps;
         if lead_u0.is_some() && (steps % LEADS_EVERY == 0 || lands) {
-            lead_rows.push(super::leads::lead_stats(&mpm.particles, mpm.time));
+            lead_rows.push(super::leads::lead_stats(&st.particles, st.time));
         }
         if steps % scene.output.checkpoint_every == 0 {
-            ckpt.copy_from(&mpm.particles);
-            ckpt_time = mpm.time;
+            ckpt.copy_from(&st.particles);
+            ckpt_time = st.time;
         }
-        if lands && next < times.len() && times[next] <= mpm.time {
+        if lands && next < times.len() && times[next] <= st.time {
             if opts.write {
                 snaps.push(write_snapshot(
                     &opts.out_dir,
                     scene,
-                    &mpm.particles,
-                    mpm.time,
+                    &st.particles,
+                    st.time,
                     "",
                 )?);
             }
             next += 1;
         }
         if let Some(b) = &bar
-            && (steps % 64 == 0 || mpm.time >= end)
+            && (steps % 64 == 0 || st.time >= end)
         {
-            b.set_position(mpm.time.min(end) as u64);
+            b.set_position(st.time.min(end) as u64);
             b.set_message(format!("step {steps}, dt {dt:.2} s"));
         }
         if opts.write
             && let Some(every) = ctl.checkpoint_every
             && steps % every == 0
-            && mpm.time < end
+            && st.time < end
         {
-            write_ckpt(&mpm, next, &snaps, &lead_rows, dt_cfl_min)?;
+            write_ckpt(&st, next, &snaps, &lead_rows, dt_cfl_min)?;
         }
         if let Some(flag) = ctl.stop
             && flag.load(Ordering::SeqCst)
@@ -490,18 +490,19 @@ pub fn run_with(
                 b.abandon();
             }
             let checkpoint = if opts.write {
-                write_ckpt(&mpm, next, &snaps, &lead_rows, dt_cfl_min)?;
+                write_ckpt(&st, next, &snaps, &lead_rows, dt_cfl_min)?;
                 Some(ckpt_path.display().to_string())
             } else {
                 None
             };
             return Err(RunError::Interrupted {
                 step: steps,
-                time: mpm.time,
+                time: st.time,
                 checkpoint,
             });
         }
     }
+    drop(st);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }

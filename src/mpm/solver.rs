@@ -168,6 +168,8 @@ struct BandOut {
     moved: bool,
     n_out: usize,
     err: Option<(usize, Fault)>,
+    /// A fused step ([`Stepper`]) left some of its points out of the next step's P2G.
+    unscattered: bool,
 }
 
 #[derive(Clone, Debug)]
@@ -183,6 +185,7 @@ impl BandOut {
         moved: false,
         n_out: 0,
         err: None,
+        unscattered: false,
     };
     fn merge(a: BandOut, b: BandOut) -> BandOut {
         let err = match (a.err, b.err) {
@@ -195,6 +198,7 @@ impl BandOut {
             moved: a.moved || b.moved,
             n_out: a.n_out + b.n_out,
             err,
+            unscattered: a.unscattered || b.unscattered,
         }
     }
     fn fail(&mut self, p: usize, f: Fault) {
@@ -565,6 +569,50 @@ fn cut_pieces(bands: &[usize], out: &mut Vec<[u32; 3]>) {
     }
 }
 
+/// Steps of an [`Mpm`] that the caller runs one after another without changing the points
+/// between them ([`Mpm::stepper`]): it borrows the model, so the points can be read but not
+/// changed while it lives. Bilinear USL steps of one material then sum the next step's P2G during
+/// their G2P, while each point's data are in cache ([`g2p_p2g_linear`]), so that a step reads the
+/// points' streams once instead of twice (at 3.3 M points, where the step is bound by memory
+/// bandwidth, about 145 instead of 210 bytes per point-step). Every nodal sum takes the terms of
+/// [`Mpm::step`]'s P2G in its order: the results are bit for bit those of [`Mpm::step`], and the
+/// model is left as [`Mpm::step`] would leave it. The second grid costs the memory of one more
+/// grid (allocated at the first fused step).
+pub struct Stepper<'a> {
+    mpm: &'a mut Mpm,
+}
+
+impl Stepper<'_> {
+    /// Advances the model by `dt` (s), as [`Mpm::step`].
+    pub fn step(&mut self, dt: f64) -> Result<(), MpmError> {
+        self.mpm.step_fused(dt, true)
+    }
+
+    /// The forcing, to change between steps (it enters the nodal solve, not the P2G).
+    pub fn forcing_mut(&mut self) -> &mut Forcing {
+        &mut self.mpm.forcing
+    }
+
+    /// Sets the simulated time (s) (a run that lands on an output time).
+    pub fn set_time(&mut self, t: f64) {
+        self.mpm.time = t;
+    }
+}
+
+impl std::ops::Deref for Stepper<'_> {
+    type Target = Mpm;
+    fn deref(&self) -> &Mpm {
+        self.mpm
+    }
+}
+
+impl Drop for Stepper<'_> {
+    fn drop(&mut self) {
+        // the points may change after this: the next step sums its own P2G
+        self.mpm.prescattered = false;
+    }
+}
+
 /// Automatic threads: a serial step longer than this (s, wall) moves the run to the thread team.
 /// On this project's 2-core machine the team gains from about 0.25 ms of serial work per step
 /// (calc 1's 40 us steps: 0.37 s on one thread, 0.41-0.46 s on two).
@@ -619,6 +667,15 @@ pub struct Mpm {
     keep: Vec<bool>,
     /// Node rows `[dirty.0, dirty.1)` that may hold non-zero values; every other node is zero.
     dirty: (usize, usize),
+    /// Fused steps ([`Stepper`]): the second grid, into which a step's G2P sums the next step's
+    /// P2G (empty until the first fused step), and its rows that may be non-zero.
+    next_nodes: Vec<Node>,
+    next_dirty: (usize, usize),
+    /// `next_nodes` holds the P2G of the points as they are now (set by a fused step that kept
+    /// every point in its band; cleared by every other step and when the [`Stepper`] ends).
+    prescattered: bool,
+    /// Steps that started from a P2G summed by the step before ([`Stepper`]).
+    fused_steps: u64,
 }
 
 impl Mpm {
@@ -736,12 +793,21 @@ impl Mpm {
             scratch: Particles::default(),
             keep: Vec::new(),
             dirty: (0, rows),
+            next_nodes: Vec::new(),
+            next_dirty: (0, 0),
+            prescattered: false,
+            fused_steps: 0,
         })
     }
 
     /// Steps run on the thread team (with `threads = 0`, those the automatic choice sent there).
     pub fn parallel_steps(&self) -> u64 {
         self.parallel_steps
+    }
+
+    /// Steps that started from the P2G the step before had summed in its G2P ([`Stepper`]).
+    pub fn fused_steps(&self) -> u64 {
+        self.fused_steps
     }
 
     /// Threads the model runs on (the team's size; with `threads = 0`, the steps that are too
@@ -922,25 +988,55 @@ impl Mpm {
 
     /// Advances the model by `dt` (s).
     pub fn step(&mut self, dt: f64) -> Result<(), MpmError> {
+        self.step_fused(dt, false)
+    }
+
+    /// Steps that run on without the points being changed between them, faster where they can
+    /// be fused ([`Stepper`]); the results are bit for bit those of [`Mpm::step`].
+    pub fn stepper(&mut self) -> Stepper<'_> {
+        self.prescattered = false;
+        Stepper { mpm: self }
+    }
+
+    /// [`Mpm::step`]; `fuse`: the next step may start from the P2G this step sums ([`Stepper`]).
+    fn step_fused(&mut self, dt: f64, fuse: bool) -> Result<(), MpmError> {
+        // a P2G summed by the last step is used by the step that follows it only
+        let pre = std::mem::take(&mut self.prescattered) && fuse;
         if !(dt.is_finite() && dt > 0.0) {
             return Err(MpmError::Setup(format!(
                 "time step {dt} s must be finite and > 0"
             )));
         }
         match self.cfg.shape {
-            ShapeKind::Linear => self.step_s::<Linear>(dt),
+            ShapeKind::Linear => self.step_s::<Linear>(dt, fuse, pre),
             ShapeKind::Gimp => match self.cfg.gimp_side {
-                1 => self.step_s::<GimpN<1>>(dt),
-                3 => self.step_s::<GimpN<3>>(dt),
-                4 => self.step_s::<GimpN<4>>(dt),
-                _ => self.step_s::<GimpN<2>>(dt),
+                1 => self.step_s::<GimpN<1>>(dt, fuse, pre),
+                3 => self.step_s::<GimpN<3>>(dt, fuse, pre),
+                4 => self.step_s::<GimpN<4>>(dt, fuse, pre),
+                _ => self.step_s::<GimpN<2>>(dt, fuse, pre),
             },
-            ShapeKind::Bspline2 => self.step_s::<Bspline2>(dt),
+            ShapeKind::Bspline2 => self.step_s::<Bspline2>(dt, fuse, pre),
         }
     }
 
-    fn step_s<S: Shape>(&mut self, dt: f64) -> Result<(), MpmError> {
+    /// One step of shape `S`. `fuse`: if this step is a bilinear USL step of one material, its G2P
+    /// also sums the next step's P2G into `next_nodes` (see [`Stepper`]); `pre`: `next_nodes`
+    /// holds this step's P2G (summed by the last step, `prescattered`).
+    fn step_s<S: Shape>(&mut self, dt: f64, fuse: bool, pre: bool) -> Result<(), MpmError> {
         let t0 = std::time::Instant::now();
+        // a prescattered grid implies that no point left its band, so the points need no sort
+        let pre = pre && !self.needs_sort;
+        let fuse =
+            fuse && S::LINEAR && self.cfg.order == UpdateOrder::Usl && self.materials.len() == 1;
+        if pre {
+            self.fused_steps += 1;
+            std::mem::swap(&mut self.nodes, &mut self.next_nodes);
+            std::mem::swap(&mut self.dirty, &mut self.next_dirty);
+        }
+        if fuse && self.next_nodes.len() != self.nodes.len() {
+            self.next_nodes = vec![Node::default(); self.nodes.len()];
+            self.next_dirty = (0, 0);
+        }
         if self.needs_sort {
             self.sort();
         }
@@ -951,6 +1047,8 @@ impl Mpm {
         let Mpm {
             grid,
             nodes,
+            next_nodes,
+            next_dirty,
             grid2,
             particles,
             materials,
@@ -982,8 +1080,10 @@ impl Mpm {
         let rl = grid.row_len();
         let rows = grid.rows();
         let (d0, d1) = *dirty;
-        let clear = &mut nodes[d0 * rl..d1 * rl];
-        chunks_mut(team, clear, 4096, |_, c| zero_nodes(c));
+        if !pre {
+            let clear = &mut nodes[d0 * rl..d1 * rl];
+            chunks_mut(team, clear, 4096, |_, c| zero_nodes(c));
+        }
         let active = if cfg.shape == ShapeKind::Bspline2 {
             (0, rows)
         } else {
@@ -997,13 +1097,17 @@ impl Mpm {
                 ((last + 1) * band_rows + S::N - 1).min(rows),
             )
         };
+        debug_assert!(
+            !pre || *dirty == active,
+            "a prescattered grid has this step's rows"
+        );
         *dirty = active;
         let solve_rows = active.0..active.1;
         let force_in_p2g = cfg.order != UpdateOrder::Usf;
-        // 1. P2G, coloured: even bands, then odd bands
+        // 1. P2G, coloured: even bands, then odd bands (summed by the last step if `pre`)
         let np = Ptr(nodes.as_mut_ptr());
         let mut p2g_out = BandOut::ID;
-        for colour in 0..2 {
+        for colour in 0..if pre { 0 } else { 2 } {
             let o = Self::over_bands(team, nb, colour, 2, |b| {
                 // SAFETY: bands of one colour touch disjoint node rows (band_rows >= stencil width - 1)
                 // and every point lies in the domain, so its stencil is in storage.
@@ -1073,14 +1177,48 @@ impl Mpm {
                 t_grid = std::time::Instant::now();
                 let np = Ptr(nodes.as_mut_ptr());
                 let fast = S::LINEAR && mats.len() == 1;
-                Self::over_pieces(team, pieces, |b, lo, hi| unsafe {
-                    if fast {
-                        return g2p_usl_linear(
-                            &grid, np, pv, lo, hi, b, band_rows, inv_dx, dt, &cfg, &mats[0], simd,
-                        );
+                if fuse {
+                    // the next step's P2G is summed here, band by band in the coloured order
+                    let (n0, n1) = *next_dirty;
+                    chunks_mut(team, &mut next_nodes[n0 * rl..n1 * rl], 4096, |_, c| {
+                        zero_nodes(c)
+                    });
+                    *next_dirty = active;
+                    let nn = Ptr(next_nodes.as_mut_ptr());
+                    let mut out = BandOut::ID;
+                    for colour in 0..2 {
+                        let o = Self::over_bands(team, nb, colour, 2, |b| unsafe {
+                            // SAFETY: as the P2G's and the G2P's: the bands of one colour read
+                            // the grid only and write their own points and disjoint rows of
+                            // `next_nodes`
+                            g2p_p2g_linear(
+                                &grid,
+                                np,
+                                nn,
+                                pv,
+                                (bands[b], bands[b + 1]),
+                                (b, band_rows),
+                                inv_dx,
+                                dt,
+                                &cfg,
+                                &mats[0],
+                                simd,
+                            )
+                        });
+                        out = BandOut::merge(out, o);
                     }
-                    g2p_usl::<S>(&grid, np, pv, lo, hi, b, band_rows, inv_dx, dt, &cfg, mats)
-                })
+                    out
+                } else {
+                    Self::over_pieces(team, pieces, |b, lo, hi| unsafe {
+                        if fast {
+                            return g2p_usl_linear(
+                                &grid, np, pv, lo, hi, b, band_rows, inv_dx, dt, &cfg, &mats[0],
+                                simd,
+                            );
+                        }
+                        g2p_usl::<S>(&grid, np, pv, lo, hi, b, band_rows, inv_dx, dt, &cfg, mats)
+                    })
+                }
             }
             UpdateOrder::Usf => {
                 grid_velocity(nodes, grid2, &grid, false, team);
@@ -1194,6 +1332,9 @@ impl Mpm {
             self.parallel_steps += 1;
         }
         self.choose_threads((t3 - t1).as_secs_f64(), n);
+        // the P2G summed in this step's G2P stands for the next step's if every point of the
+        // next step was summed, in its band (no sort, no removal) and without a fault
+        self.prescattered = fuse && !out.moved && !out.unscattered && out.n_out == 0;
         Ok(())
     }
 
@@ -2427,6 +2568,62 @@ unsafe fn g2p_usl_linear(
     let _ = simd;
     // SAFETY: as this function's
     unsafe { g2p_usl_linear_scalar(g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat) }
+}
+
+/// Points per run of a fused G2P + P2G ([`g2p_p2g_linear`]): a run's P2G reads the streams its
+/// G2P has just written while they are in the first-level cache (256 points: 20 KB).
+const FUSED_RUN: usize = 256;
+
+/// The USL G2P of band `band`'s points `lo..hi` ([`g2p_usl_linear`]) fused with the next step's
+/// P2G of the same points ([`p2g_linear`], into `next`): run by run of [`FUSED_RUN`] points, the
+/// G2P moves and updates the run, then, if every point of the run stayed in its band, the P2G
+/// sums the run into `next` at the points' new positions, in point order. A band's points are
+/// summed in order and the bands in the coloured order of the P2G, so `next` takes the terms of
+/// the next step's P2G in its order: bit for bit its sums, while the points' streams are read
+/// once per step instead of twice. A run that has a point outside its band, a fault, or a point
+/// leaving the grid, and every run after it, is not summed (`unscattered`, `moved`): the next step
+/// then sorts and sums its own P2G.
+///
+/// # Safety
+/// As [`g2p_usl_linear`] for `nodes` (read only) and as [`p2g_linear`] for `next` (the bands of
+/// one colour at a time, `next` a different grid of the same size).
+#[allow(clippy::too_many_arguments)]
+unsafe fn g2p_p2g_linear(
+    g: &Grid,
+    nodes: Ptr<Node>,
+    next: Ptr<Node>,
+    pv: PView,
+    (lo, hi): (usize, usize),
+    (band, band_rows): (usize, usize),
+    inv_dx: f64,
+    dt: f64,
+    cfg: &SolverConfig,
+    mat: &Material,
+    simd: Simd,
+) -> BandOut {
+    let mut out = BandOut::ID;
+    let mut a = lo;
+    while a < hi {
+        let b = (a + FUSED_RUN).min(hi);
+        // SAFETY: (caller) the points a..b are this call's
+        let o = unsafe {
+            g2p_usl_linear(
+                g, nodes, pv, a, b, band, band_rows, inv_dx, dt, cfg, mat, simd,
+            )
+        };
+        out = BandOut::merge(out, o);
+        if out.err.is_some() || out.moved || out.n_out > 0 || out.unscattered {
+            out.unscattered = true;
+        } else {
+            // SAFETY: every point of a..b lies in band `band` (checked by the G2P), so its
+            // stencil is in the band's rows and the next band's first (caller: no other thread
+            // writes them)
+            let o = unsafe { p2g_linear(g, next, pv, a, b, inv_dx, simd) };
+            out.unscattered = o.err.is_some();
+        }
+        a = b;
+    }
+    out
 }
 
 /// The vector instructions the bilinear kernels use, chosen once per run by [`simd_level`]. The
@@ -4053,6 +4250,120 @@ mod tests {
             let (a, b) = (state(&fast.particles, p), state(&general.particles, p));
             assert_eq!(a, b, "point {p}");
         }
+    }
+
+    /// The streams of the points a step writes, bit for bit, and their cracks (`Debug` prints
+    /// each `f64` exactly).
+    fn point_bits(m: &Mpm) -> (Vec<u64>, String) {
+        let p = &m.particles;
+        let mut v = Vec::with_capacity(9 * p.len());
+        for k in 0..p.len() {
+            let s = p.stress[k];
+            v.extend(
+                [
+                    p.x[k], p.y[k], p.vx[k], p.vy[k], p.area[k], s.xx, s.yy, s.xy, p.len[k],
+                ]
+                .map(f64::to_bits),
+            );
+            v.push(p.id[k] as u64);
+        }
+        let cracked = (0..p.len())
+            .filter(|&k| p.n_cracks[k] > 0)
+            .map(|k| format!("{} {:?}", p.n_cracks[k], p.cracks[k]))
+            .collect();
+        (v, cracked)
+    }
+
+    #[test]
+    fn fused_steps_match_plain_steps_bitwise() {
+        // the throughput block at 51,200 points, 1 and 2 threads, every vector level the CPU
+        // has: fused steps (Stepper) against plain ones, with changes to the points between
+        // runs of fused steps (which must not see a stale grid)
+        let text = include_str!("../../mpm/bench-block.toml");
+        let path = std::path::Path::new("mpm/bench-block.toml");
+        for threads in [1, 2] {
+            for simd in [Simd::Off, Simd::Avx2, Simd::Avx512] {
+                if simd > simd_level() {
+                    continue;
+                }
+                let sets = [
+                    "grid.cell=5e-3".to_string(),
+                    format!("solver.threads={threads}"),
+                ];
+                let s = crate::scene::load_scene_text(text, path, &sets).unwrap();
+                let mut plain = crate::mpm::run::build(&s, None).unwrap();
+                let mut fused = crate::mpm::run::build(&s, None).unwrap();
+                plain.simd = simd;
+                fused.simd = simd;
+                for round in 0..3 {
+                    let mut st = fused.stepper();
+                    for k in 0..12 {
+                        let dt = plain.stable_dt();
+                        assert_eq!(dt.to_bits(), st.stable_dt().to_bits());
+                        plain.step(dt).unwrap();
+                        st.step(dt).unwrap();
+                        assert_eq!(plain.nodes.len(), st.nodes.len());
+                        assert_eq!(
+                            point_bits(&plain),
+                            point_bits(&st),
+                            "{threads} threads, {simd:?}, round {round}, step {k}"
+                        );
+                    }
+                    drop(st);
+                    // between runs: a kick to some points (the next step must see it)
+                    for p in (round..plain.particles.len()).step_by(97) {
+                        plain.particles.vx[p] += 0.01;
+                        fused.particles.vx[p] += 0.01;
+                    }
+                }
+                // the fused path ran: most steps started from a P2G summed the step before
+                assert!(
+                    fused.fused_steps() >= 24,
+                    "{} fused steps of 36",
+                    fused.fused_steps()
+                );
+                assert_eq!(plain.fused_steps(), 0);
+            }
+        }
+    }
+
+    #[test]
+    fn fused_steps_with_cracks_band_changes_and_removed_points_match_plain_steps() {
+        // cracked decohesive points (the G2P's full update), points crossing bands (sorts) and
+        // points leaving the grid (removed): the fused steps give the plain steps' results
+        let mut plain = leads_model(2, false);
+        let mut fused = leads_model(2, false);
+        for m in [&mut plain, &mut fused] {
+            m.cfg.on_exit = ExitPolicy::Remove;
+            // some points thrown across bands, and a few set just below the open top side,
+            // moving out
+            let n = m.particles.len();
+            for p in (0..n).step_by(53) {
+                m.particles.vy[p] = 40.0;
+                m.particles.vx[p] = 25.0;
+            }
+            let top = m.grid.y1();
+            for (k, p) in (7..n).step_by(131).enumerate() {
+                m.particles.y[p] = top - 300.0 - 1000.0 * k as f64;
+                m.particles.vy[p] = 60.0;
+            }
+        }
+        let mut st = fused.stepper();
+        for k in 0..150 {
+            let dt = plain.stable_dt();
+            plain.step(dt).unwrap();
+            st.step(dt).unwrap();
+            assert_eq!(point_bits(&plain), point_bits(&st), "step {k}");
+        }
+        let f = st.fused_steps();
+        drop(st);
+        assert!(plain.counters.removed > 0, "no point left the grid");
+        assert!(plain.counters.sorts > 1, "no point changed band");
+        assert!(
+            plain.particles.n_cracks.iter().any(|&c| c > 0),
+            "no cracked points"
+        );
+        assert!(f > 50 && f < 150, "{f} fused steps of 150");
     }
 
     #[test]
