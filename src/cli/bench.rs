@@ -93,7 +93,8 @@ pub fn main(a: BenchArgs) -> Result<()> {
         + std::mem::size_of_val(&p.cracks[0])
         + 2
         + 4;
-    let grid_bytes = mpm.nodes.len() * std::mem::size_of_val(&mpm.nodes[0]);
+    // the grid and the fused steps' second grid
+    let grid_bytes = mpm.grid_bytes();
     let bad = (0..n)
         .filter(|&i| !(p.x[i].is_finite() && p.vy[i].is_finite() && p.stress[i].is_finite()))
         .count();
@@ -118,6 +119,8 @@ pub fn main(a: BenchArgs) -> Result<()> {
             "particle_steps_per_s_blocks": rates,
             "bytes_per_particle": bytes_per_particle,
             "grid_bytes": grid_bytes,
+            "fused_steps": mpm.fused_steps(),
+            "steps": mpm.counters.steps,
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
@@ -127,7 +130,7 @@ pub fn main(a: BenchArgs) -> Result<()> {
         );
         println!("  particles             {n}");
         println!(
-            "  grid nodes            {} ({} bytes)",
+            "  grid nodes            {} ({} bytes with the fused steps' second grid)",
             mpm.nodes.len(),
             grid_bytes
         );
@@ -145,13 +148,14 @@ pub fn main(a: BenchArgs) -> Result<()> {
         let tot = c.sort_seconds + c.p2g_seconds + c.grid_seconds + c.g2p_seconds;
         if tot > 0.0 {
             println!(
-                "  phases (all steps)    sort {:.1} %, P2G {:.1} %, grid {:.1} %, G2P + update {:.1} %; {} sorts in {} steps",
+                "  phases (all steps)    sort {:.1} %, P2G {:.1} %, grid {:.1} %, G2P + update {:.1} %; {} sorts in {} steps, {} fused (P2G summed in the G2P before)",
                 100.0 * c.sort_seconds / tot,
                 100.0 * c.p2g_seconds / tot,
                 100.0 * c.grid_seconds / tot,
                 100.0 * c.g2p_seconds / tot,
                 c.sorts,
-                c.steps
+                c.steps,
+                mpm.fused_steps()
             );
         }
         println!("  memory per particle   {bytes_per_particle} bytes");

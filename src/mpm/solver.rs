@@ -810,6 +810,13 @@ impl Mpm {
         self.fused_steps
     }
 
+    /// Bytes of the nodal fields: the grid, the fused steps' second grid ([`Stepper`], once
+    /// used) and the second velocity field of USF and MUSL.
+    pub fn grid_bytes(&self) -> usize {
+        (self.nodes.len() + self.next_nodes.len()) * std::mem::size_of::<Node>()
+            + self.grid2.len() * std::mem::size_of::<[f64; 2]>()
+    }
+
     /// Threads the model runs on (the team's size; with `threads = 0`, the steps that are too
     /// small to gain from it run serially: [`Mpm::parallel_steps`]).
     pub fn threads(&self) -> usize {
