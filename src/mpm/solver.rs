@@ -35,6 +35,14 @@
 //! where the CPU has them, detected at run time; else one scalar loop), with the same sums in the
 //! same order as the general code (bit for bit, on every CPU). The grid is cleared and solved only
 //! over the node rows the points touch (all other nodes are zero).
+//!
+//! Fused steps ([`Stepper`], which `seaice run`, `seaice bench` and `seaice validate` step
+//! through): in a bilinear USL scene of one material, a step's G2P also sums the next step's P2G
+//! into a second grid, run by run of points while their streams are in cache, band by band in the
+//! P2G's coloured order, so the next step starts from it and the points' streams are read once
+//! per step instead of twice (the step is bound by memory bandwidth once the points outgrow the
+//! last-level cache). Every nodal sum takes the same terms in the same order: bit for bit the
+//! results of [`Mpm::step`]. A step in which a point leaves its band or the grid sums its own P2G.
 
 use super::forcing::Forcing;
 use super::grid::{Grid, Node};
@@ -530,7 +538,9 @@ pub struct Counters {
     /// Wall time (s) of the phases of the steps: sorting the points, P2G (mass, momentum, area,
     /// internal force), the nodal momentum solve, and G2P with the constitutive updates (USL: the
     /// velocity/position update and `Material::update` of every point run in one fused pass; USF
-    /// and MUSL: the stress pass plus the re-map). Four clock reads per step.
+    /// and MUSL: the stress pass plus the re-map). Four clock reads per step. A fused step
+    /// ([`Stepper`]) has no P2G of its own: the next step's is summed, and timed, in its G2P,
+    /// with the clear of the second grid.
     pub sort_seconds: f64,
     pub p2g_seconds: f64,
     pub grid_seconds: f64,
