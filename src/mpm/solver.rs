@@ -52,6 +52,7 @@ use super::team::{Ptr, Team, chunks_mut, map_reduce};
 use crate::material::{Crack, MAX_CRACKS, Material, MaterialError, PointState};
 use crate::tensor::Sym2;
 use serde::Serialize;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Order of the stress update in the step.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
@@ -686,6 +687,8 @@ pub struct Mpm {
     prescattered: bool,
     /// Steps that started from a P2G summed by the step before ([`Stepper`]).
     fused_steps: u64,
+    /// Per band: its task of the current scatter pass has finished ([`Mpm::over_bands_ordered`]).
+    band_done: Vec<AtomicBool>,
 }
 
 impl Mpm {
@@ -807,6 +810,7 @@ impl Mpm {
             next_dirty: (0, 0),
             prescattered: false,
             fused_steps: 0,
+            band_done: (0..nb).map(|_| AtomicBool::new(false)).collect(),
         })
     }
 
@@ -990,6 +994,54 @@ impl Mpm {
         )
     }
 
+    /// Runs `f(b)` over every band, as the coloured passes need it: the even bands first, then
+    /// the odd ones, each odd band once its two even neighbours (the only bands whose rows it
+    /// shares: `band_rows >= stencil width - 1`) have finished. So every node takes the terms of
+    /// its even band before those of its odd band, the order of two passes `over_bands(0, 2)`
+    /// then `over_bands(1, 2)`, whatever the threads, but without their barrier: a thread that
+    /// runs out of even bands starts on the odd ones. `done`: one flag per band (reset here).
+    fn over_bands_ordered<F>(team: Option<&Team>, done: &[AtomicBool], f: F) -> BandOut
+    where
+        F: Fn(usize) -> BandOut + Sync + Send,
+    {
+        let nb = done.len();
+        for d in done {
+            d.store(false, Ordering::Relaxed);
+        }
+        let evens = nb.div_ceil(2);
+        /// Marks band `b` done when its task ends, also by a panic (which the team passes on):
+        /// no odd band waits for ever.
+        struct Done<'a>(&'a AtomicBool);
+        impl Drop for Done<'_> {
+            fn drop(&mut self) {
+                self.0.store(true, Ordering::Release);
+            }
+        }
+        map_reduce(
+            team,
+            nb,
+            BandOut::ID,
+            |k| {
+                let b = if k < evens {
+                    2 * k
+                } else {
+                    2 * (k - evens) + 1
+                };
+                if b % 2 == 1 {
+                    // the team hands out the tasks in order: every even band has started
+                    for e in [b - 1, b + 1] {
+                        while e < nb && !done[e].load(Ordering::Acquire) {
+                            std::hint::spin_loop();
+                        }
+                    }
+                }
+                let _done = Done(&done[b]);
+                f(b)
+            },
+            BandOut::merge,
+        )
+    }
+
     /// Runs `f(band, lo, hi)` over `pieces` (in parallel if the model has a team) and merges the
     /// results (the merge is order independent).
     fn over_pieces<F>(team: Option<&Team>, pieces: &[[u32; 3]], f: F) -> BandOut
@@ -1079,6 +1131,7 @@ impl Mpm {
             parallel,
             dirty,
             simd,
+            band_done,
             ..
         } = self;
         let (grid, forcing, cfg, mtol, band_rows) = (*grid, *forcing, *cfg, *mtol, *band_rows);
@@ -1123,11 +1176,13 @@ impl Mpm {
         let force_in_p2g = cfg.order != UpdateOrder::Usf;
         // 1. P2G, coloured: even bands, then odd bands (summed by the last step if `pre`)
         let np = Ptr(nodes.as_mut_ptr());
-        let mut p2g_out = BandOut::ID;
-        for colour in 0..if pre { 0 } else { 2 } {
-            let o = Self::over_bands(team, nb, colour, 2, |b| {
-                // SAFETY: bands of one colour touch disjoint node rows (band_rows >= stencil width - 1)
-                // and every point lies in the domain, so its stencil is in storage.
+        let p2g_out = if pre {
+            BandOut::ID
+        } else {
+            Self::over_bands_ordered(team, band_done, |b| {
+                // SAFETY: the bands that run at once touch disjoint node rows (band_rows >=
+                // stencil width - 1) and every point lies in the domain, so its stencil is in
+                // storage.
                 unsafe {
                     if force_in_p2g && S::LINEAR {
                         p2g_linear(&grid, np, pv, bands[b], bands[b + 1], inv_dx, simd)
@@ -1137,9 +1192,8 @@ impl Mpm {
                         p2g::<S, true, false>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
                     }
                 }
-            });
-            p2g_out = BandOut::merge(p2g_out, o);
-        }
+            })
+        };
         if p2g_out.err.is_some() {
             return Err(self.fault(p2g_out));
         }
@@ -1202,29 +1256,24 @@ impl Mpm {
                     });
                     *next_dirty = active;
                     let nn = Ptr(next_nodes.as_mut_ptr());
-                    let mut out = BandOut::ID;
-                    for colour in 0..2 {
-                        let o = Self::over_bands(team, nb, colour, 2, |b| unsafe {
-                            // SAFETY: as the P2G's and the G2P's: the bands of one colour read
-                            // the grid only and write their own points and disjoint rows of
-                            // `next_nodes`
-                            g2p_p2g_linear(
-                                &grid,
-                                np,
-                                nn,
-                                pv,
-                                (bands[b], bands[b + 1]),
-                                (b, band_rows),
-                                inv_dx,
-                                dt,
-                                &cfg,
-                                &mats[0],
-                                simd,
-                            )
-                        });
-                        out = BandOut::merge(out, o);
-                    }
-                    out
+                    Self::over_bands_ordered(team, band_done, |b| unsafe {
+                        // SAFETY: as the P2G's and the G2P's: the bands that run at once read
+                        // the grid only and write their own points and disjoint rows of
+                        // `next_nodes`
+                        g2p_p2g_linear(
+                            &grid,
+                            np,
+                            nn,
+                            pv,
+                            (bands[b], bands[b + 1]),
+                            (b, band_rows),
+                            inv_dx,
+                            dt,
+                            &cfg,
+                            &mats[0],
+                            simd,
+                        )
+                    })
                 } else {
                     Self::over_pieces(team, pieces, |b, lo, hi| unsafe {
                         if fast {
@@ -4289,6 +4338,45 @@ mod tests {
             .map(|k| format!("{} {:?}", p.n_cracks[k], p.cracks[k]))
             .collect();
         (v, cracked)
+    }
+
+    #[test]
+    fn ordered_bands_start_an_odd_band_after_its_even_neighbours_only() {
+        use std::sync::Mutex;
+        use std::sync::atomic::AtomicUsize;
+        let team = Team::new(2).unwrap();
+        for nb in [1, 2, 7, 10] {
+            for t in [None, Some(&team)] {
+                let done: Vec<AtomicBool> = (0..nb).map(|_| AtomicBool::new(true)).collect();
+                let clock = AtomicUsize::new(0);
+                let log = Mutex::new(vec![(0, 0); nb]);
+                let out = Mpm::over_bands_ordered(t, &done, |b| {
+                    let start = clock.fetch_add(1, Ordering::SeqCst);
+                    if b % 2 == 0 {
+                        // slow even bands: an odd band that did not wait would start first
+                        std::thread::sleep(std::time::Duration::from_millis(3 + b as u64));
+                    }
+                    let end = clock.fetch_add(1, Ordering::SeqCst);
+                    log.lock().unwrap()[b] = (start, end);
+                    BandOut {
+                        vmax: b as f64,
+                        ..BandOut::ID
+                    }
+                });
+                assert_eq!(out.vmax, (nb - 1) as f64, "every band ran");
+                let log = log.into_inner().unwrap();
+                for b in (1..nb).step_by(2) {
+                    for e in [b - 1, b + 1] {
+                        if e < nb {
+                            assert!(
+                                log[b].0 > log[e].1,
+                                "{nb} bands: band {b} began before {e} ended: {log:?}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]
