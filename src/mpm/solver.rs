@@ -23,9 +23,10 @@
 //!
 //! Parallel and deterministic: points are kept sorted by the node index of their stencil base, and
 //! grouped into bands of `band_rows` node rows. Two bands two apart never touch the same node, so
-//! P2G scatters the even bands in parallel, then the odd ones, straight into the one grid: every
-//! nodal sum is taken in the same order whatever the number of threads (bitwise identical results
-//! on 1 and N threads). G2P and the constitutive update run over pieces of at most [`PIECE`]
+//! P2G scatters the even bands in parallel, then the odd ones (each as soon as its two even
+//! neighbours are done, [`Mpm::over_bands_ordered`]), straight into the one grid: every nodal sum
+//! is taken in the same order whatever the number of threads (bitwise identical results on 1 and
+//! N threads). G2P and the constitutive update run over pieces of at most [`PIECE`]
 //! points in parallel (no writes to the grid). The threads are a [`Team`] that stays awake across
 //! the phases of a step (a general pool's sleep and wake-up between phases cost 8 % of a 2-thread
 //! step). Hot loops allocate nothing.
@@ -974,26 +975,6 @@ impl Mpm {
         self.needs_sort = false;
     }
 
-    /// Runs `f` over bands `start, start + stride, ...` (in parallel if the model has a team) and
-    /// merges the results (the merge is order independent).
-    fn over_bands<F>(team: Option<&Team>, nb: usize, start: usize, stride: usize, f: F) -> BandOut
-    where
-        F: Fn(usize) -> BandOut + Sync + Send,
-    {
-        let count = if nb > start {
-            (nb - start).div_ceil(stride)
-        } else {
-            0
-        };
-        map_reduce(
-            team,
-            count,
-            BandOut::ID,
-            |k| f(start + k * stride),
-            BandOut::merge,
-        )
-    }
-
     /// Runs `f(b)` over every band, as the coloured passes need it: the even bands first, then
     /// the odd ones, each odd band once its two even neighbours (the only bands whose rows it
     /// shares: `band_rows >= stencil width - 1`) have finished. So every node takes the terms of
@@ -1299,13 +1280,10 @@ impl Mpm {
                     return Err(self.fault(o1));
                 }
                 let np = Ptr(nodes.as_mut_ptr());
-                let mut p2g_out = BandOut::ID;
-                for colour in 0..2 {
-                    let o = Self::over_bands(team, nb, colour, 2, |b| unsafe {
-                        p2g::<S, false, true>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
-                    });
-                    p2g_out = BandOut::merge(p2g_out, o);
-                }
+                // SAFETY: as the P2G's above
+                let p2g_out = Self::over_bands_ordered(team, band_done, |b| unsafe {
+                    p2g::<S, false, true>(&grid, np, pv, bands[b], bands[b + 1], inv_dx)
+                });
                 if p2g_out.err.is_some() {
                     return Err(self.fault(p2g_out));
                 }
@@ -1334,23 +1312,13 @@ impl Mpm {
                 chunks_mut(team, grid2, 4096, |_, c| c.fill([0.0; 2]));
                 let np = Ptr(nodes.as_mut_ptr());
                 let gp = Ptr(grid2.as_mut_ptr());
-                for colour in 0..2 {
-                    Self::over_bands(team, nb, colour, 2, |b| {
-                        unsafe {
-                            musl_remap::<S>(
-                                &grid,
-                                np,
-                                gp,
-                                pv,
-                                bands[b],
-                                bands[b + 1],
-                                inv_dx,
-                                cfg.flip,
-                            )
-                        };
-                        BandOut::ID
-                    });
-                }
+                // SAFETY: as the P2G's above (the re-map writes the rows the P2G wrote)
+                Self::over_bands_ordered(team, band_done, |b| {
+                    unsafe {
+                        musl_remap::<S>(&grid, np, gp, pv, bands[b], bands[b + 1], inv_dx, cfg.flip)
+                    };
+                    BandOut::ID
+                });
                 grid_velocity(nodes, grid2, &grid, true, team);
                 mirror_g2(grid2);
                 let gp = Ptr(grid2.as_mut_ptr());
