@@ -418,43 +418,45 @@ pub fn run_case(case: &HardCase) -> Result<CaseResult, crate::SpecError> {
     };
     let switch = scene.wind_schedule.first().map(|e| e.0);
     let end = scene.end;
-    while m.time < end {
+    // the steps one after another, the points unchanged between them (fused where they can be)
+    let mut st = m.stepper();
+    while st.time < end {
         let mut target = end;
         if let Some(ts) = switch
-            && ts > m.time
+            && ts > st.time
         {
             target = ts;
         }
-        let rem = target - m.time;
-        let mut dt = m.stable_dt();
+        let rem = target - st.time;
+        let mut dt = st.stable_dt();
         let lands = dt >= rem;
         if lands {
             dt = rem;
         }
-        let p0 = wind_power(&m);
-        if let Err(e) = m.step(dt) {
+        let p0 = wind_power(&st);
+        if let Err(e) = st.step(dt) {
             r.failure = Some(e.to_string());
             break;
         }
         if lands {
-            m.time = target;
+            st.set_time(target);
             if Some(target) == switch {
-                m.forcing.wind_stress = scene.wind_schedule[0].1;
-                r.open_water_at_reversal = Some(lead_stats(&m.particles, m.time).open_water_area);
+                st.forcing_mut().wind_stress = scene.wind_schedule[0].1;
+                r.open_water_at_reversal = Some(lead_stats(&st.particles, st.time).open_water_area);
             }
         }
         // trapezoidal wind work (the wind acting over the step, before any change of it)
-        let p1 = wind_power(&m);
+        let p1 = wind_power(&st);
         r.wind_work += 0.5 * (p0 + p1) * dt;
-        let ek = m.kinetic_energy();
-        let en = ek + m.elastic_energy();
+        let ek = st.kinetic_energy();
+        let en = ek + st.elastic_energy();
         if !en.is_finite() {
             r.max_energy = f64::INFINITY;
             r.max_energy_ratio = f64::INFINITY;
         } else {
             if en > r.max_energy {
                 r.max_energy = en;
-                r.max_energy_time = m.time;
+                r.max_energy_time = st.time;
                 r.max_energy_kinetic = ek;
                 r.work_at_max_energy = r.wind_work;
             }
@@ -462,11 +464,12 @@ pub fn run_case(case: &HardCase) -> Result<CaseResult, crate::SpecError> {
                 r.max_energy_ratio = r.max_energy_ratio.max(en / r.wind_work);
             }
         }
-        r.peak_speed = r.peak_speed.max(m.max_speed());
-        if m.counters.steps % CHECK_EVERY == 0 {
-            r.max_f = r.max_f.max(max_f(&m));
+        r.peak_speed = r.peak_speed.max(st.max_speed());
+        if st.counters.steps % CHECK_EVERY == 0 {
+            r.max_f = r.max_f.max(max_f(&st));
         }
     }
+    drop(st);
     r.max_f = r.max_f.max(max_f(&m));
     let ls = lead_stats(&m.particles, m.time);
     r.steps = m.counters.steps;
