@@ -772,7 +772,7 @@ impl Mpm {
             .fold(0.0, f64::max);
         let needs_grid2 = cfg.order != UpdateOrder::Usl;
         Ok(Mpm {
-            nodes: vec![Node::default(); grid.len()],
+            nodes: zeroed_nodes(grid.len()),
             grid2: if needs_grid2 {
                 vec![[0.0; 2]; grid.len()]
             } else {
@@ -806,7 +806,8 @@ impl Mpm {
             perm: Vec::with_capacity(n),
             scratch: Particles::default(),
             keep: Vec::new(),
-            dirty: (0, rows),
+            // the grid starts at zero
+            dirty: (0, 0),
             next_nodes: Vec::new(),
             next_dirty: (0, 0),
             prescattered: false,
@@ -1084,7 +1085,7 @@ impl Mpm {
             std::mem::swap(&mut self.dirty, &mut self.next_dirty);
         }
         if fuse && self.next_nodes.len() != self.nodes.len() {
-            self.next_nodes = vec![Node::default(); self.nodes.len()];
+            self.next_nodes = zeroed_nodes(self.nodes.len());
             self.next_dirty = (0, 0);
         }
         if self.needs_sort {
@@ -1881,6 +1882,26 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
         }
     }
     out
+}
+
+/// `n` nodes at zero (`Node::default()`), allocated zeroed: the operating system maps the pages
+/// when they are first written, so node rows that no point reaches take no memory (a basin's grid
+/// around a floe) and building the model writes nothing.
+fn zeroed_nodes(n: usize) -> Vec<Node> {
+    if n == 0 {
+        return Vec::new();
+    }
+    let layout = std::alloc::Layout::array::<Node>(n).expect("grid size fits in memory");
+    // SAFETY: the layout's size is not zero; `Node` is six `f64` (repr(C)), whose all-zero bit
+    // pattern is `Node::default()`; the pointer comes from the global allocator with the layout
+    // that `Vec<Node>` of capacity `n` frees with
+    unsafe {
+        let p = std::alloc::alloc_zeroed(layout) as *mut Node;
+        if p.is_null() {
+            std::alloc::handle_alloc_error(layout);
+        }
+        Vec::from_raw_parts(p, n, n)
+    }
 }
 
 /// Sets the nodes to `Node::default()` (all fields 0.0) as one `memset`, which takes the widest
