@@ -588,8 +588,8 @@ fn cut_pieces(bands: &[usize], out: &mut Vec<[u32; 3]>) {
 /// points' streams once instead of twice (at 3.3 M points, where the step is bound by memory
 /// bandwidth, about 145 instead of 210 bytes per point-step). Every nodal sum takes the terms of
 /// [`Mpm::step`]'s P2G in its order: the results are bit for bit those of [`Mpm::step`], and the
-/// model is left as [`Mpm::step`] would leave it. The second grid costs the memory of one more
-/// grid (allocated at the first fused step).
+/// model is left as [`Mpm::step`] would leave it. The second grid is allocated at the first fused
+/// step, zeroed ([`zeroed_nodes`]): it takes memory only in the node rows the points touch.
 pub struct Stepper<'a> {
     mpm: &'a mut Mpm,
 }
