@@ -119,8 +119,9 @@ pub fn main(a: BenchArgs) -> Result<()> {
             "particle_steps_per_s_blocks": rates,
             "bytes_per_particle": bytes_per_particle,
             "grid_bytes": grid_bytes,
-            "fused_steps": mpm.fused_steps(),
-            "steps": mpm.counters.steps,
+            // over every step, the warm-up included
+            "steps_with_warmup": mpm.counters.steps,
+            "fused_steps_with_warmup": mpm.fused_steps(),
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
@@ -130,7 +131,7 @@ pub fn main(a: BenchArgs) -> Result<()> {
         );
         println!("  particles             {n}");
         println!(
-            "  grid nodes            {} ({} bytes with the fused steps' second grid)",
+            "  grid nodes            {} ({} bytes, with the fused steps' second grid if used)",
             mpm.nodes.len(),
             grid_bytes
         );

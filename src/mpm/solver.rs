@@ -43,7 +43,9 @@
 //! P2G's coloured order, so the next step starts from it and the points' streams are read once
 //! per step instead of twice (the step is bound by memory bandwidth once the points outgrow the
 //! last-level cache). Every nodal sum takes the same terms in the same order: bit for bit the
-//! results of [`Mpm::step`]. A step in which a point leaves its band or the grid sums its own P2G.
+//! results of [`Mpm::step`]. After a step in which a point leaves its band or the grid, the next
+//! step sorts and sums its own P2G (and, after several such steps in a row, a few steps run plain:
+//! `fuse_wait`).
 
 use super::forcing::Forcing;
 use super::grid::{Grid, Node};
@@ -688,6 +690,12 @@ pub struct Mpm {
     prescattered: bool,
     /// Steps that started from a P2G summed by the step before ([`Stepper`]).
     fused_steps: u64,
+    /// Fused steps whose summed P2G was thrown away (a point left its band) are followed by
+    /// `fuse_wait` plain steps, `fuse_backoff` doubling with each such step in a row (up to
+    /// [`FUSE_BACKOFF_MAX`]) and reset by a kept one: where points change bands on most steps,
+    /// the summing would be wasted work.
+    fuse_wait: u32,
+    fuse_backoff: u32,
     /// Per band: its task of the current scatter pass has finished ([`Mpm::over_bands_ordered`]).
     band_done: Vec<AtomicBool>,
 }
@@ -812,6 +820,8 @@ impl Mpm {
             next_dirty: (0, 0),
             prescattered: false,
             fused_steps: 0,
+            fuse_wait: 0,
+            fuse_backoff: 0,
             band_done: (0..nb).map(|_| AtomicBool::new(false)).collect(),
         })
     }
@@ -1010,10 +1020,11 @@ impl Mpm {
                     2 * (k - evens) + 1
                 };
                 if b % 2 == 1 {
-                    // the team hands out the tasks in order: every even band has started
+                    // the team hands out the tasks in order ([`Team::for_each`]): every even
+                    // band has started, so this wait ends (spinning, then yielding the core)
                     for e in [b - 1, b + 1] {
-                        while e < nb && !done[e].load(Ordering::Acquire) {
-                            std::hint::spin_loop();
+                        if e < nb {
+                            super::team::wait_until(|| done[e].load(Ordering::Acquire));
                         }
                     }
                 }
@@ -1079,6 +1090,12 @@ impl Mpm {
         let pre = pre && !self.needs_sort;
         let fuse =
             fuse && S::LINEAR && self.cfg.order == UpdateOrder::Usl && self.materials.len() == 1;
+        let fuse = if fuse && self.fuse_wait > 0 {
+            self.fuse_wait -= 1;
+            false
+        } else {
+            fuse
+        };
         if pre {
             self.fused_steps += 1;
             std::mem::swap(&mut self.nodes, &mut self.next_nodes);
@@ -1238,6 +1255,7 @@ impl Mpm {
                     });
                     *next_dirty = active;
                     let nn = Ptr(next_nodes.as_mut_ptr());
+                    let abandon = AtomicBool::new(false);
                     Self::over_bands_ordered(team, band_done, |b| unsafe {
                         // SAFETY: as the P2G's and the G2P's: the bands that run at once read
                         // the grid only and write their own points and disjoint rows of
@@ -1254,6 +1272,7 @@ impl Mpm {
                             &cfg,
                             &mats[0],
                             simd,
+                            &abandon,
                         )
                     })
                 } else {
@@ -1369,7 +1388,16 @@ impl Mpm {
         self.choose_threads((t3 - t1).as_secs_f64(), n);
         // the P2G summed in this step's G2P stands for the next step's if every point of the
         // next step was summed, in its band (no sort, no removal) and without a fault
+        // (`unscattered` implies the rest; they are kept as guards of the invariant)
         self.prescattered = fuse && !out.moved && !out.unscattered && out.n_out == 0;
+        if fuse {
+            if self.prescattered {
+                self.fuse_backoff = 0;
+            } else {
+                self.fuse_backoff = (2 * self.fuse_backoff).clamp(1, FUSE_BACKOFF_MAX);
+                self.fuse_wait = self.fuse_backoff;
+            }
+        }
         Ok(())
     }
 
@@ -2625,6 +2653,9 @@ unsafe fn g2p_usl_linear(
     unsafe { g2p_usl_linear_scalar(g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat) }
 }
 
+/// Most plain steps after a fused step whose summed P2G was thrown away (see `Mpm::fuse_wait`).
+pub const FUSE_BACKOFF_MAX: u32 = 64;
+
 /// Points per run of a fused G2P + P2G ([`g2p_p2g_linear`]): a run's P2G reads the streams its
 /// G2P has just written while they are in the first-level cache (256 points: 20 KB).
 const FUSED_RUN: usize = 256;
@@ -2636,8 +2667,9 @@ const FUSED_RUN: usize = 256;
 /// summed in order and the bands in the coloured order of the P2G, so `next` takes the terms of
 /// the next step's P2G in its order: bit for bit its sums, while the points' streams are read
 /// once per step instead of twice. A run that has a point outside its band, a fault, or a point
-/// leaving the grid, and every run after it, is not summed (`unscattered`, `moved`): the next step
-/// then sorts and sums its own P2G.
+/// leaving the grid, and every run after it, is not summed (`unscattered`, `moved`), nor are the
+/// runs of any band after that (`abandon`): the runs summed before are thrown away, and the next
+/// step sorts and sums its own P2G (or, after a fault, the step ends with its error).
 ///
 /// # Safety
 /// As [`g2p_usl_linear`] for `nodes` (read only) and as [`p2g_linear`] for `next` (the bands of
@@ -2655,6 +2687,7 @@ unsafe fn g2p_p2g_linear(
     cfg: &SolverConfig,
     mat: &Material,
     simd: Simd,
+    abandon: &AtomicBool,
 ) -> BandOut {
     let mut out = BandOut::ID;
     let mut a = lo;
@@ -2667,14 +2700,24 @@ unsafe fn g2p_p2g_linear(
             )
         };
         out = BandOut::merge(out, o);
-        if out.err.is_some() || out.moved || out.n_out > 0 || out.unscattered {
+        // `abandon`: another band has already thrown the summed P2G away
+        if out.err.is_some()
+            || out.moved
+            || out.n_out > 0
+            || out.unscattered
+            || abandon.load(Ordering::Relaxed)
+        {
             out.unscattered = true;
+            abandon.store(true, Ordering::Relaxed);
         } else {
             // SAFETY: every point of a..b lies in band `band` (checked by the G2P), so its
             // stencil is in the band's rows and the next band's first (caller: no other thread
             // writes them)
             let o = unsafe { p2g_linear(g, next, pv, a, b, inv_dx, simd) };
-            out.unscattered = o.err.is_some();
+            if o.err.is_some() {
+                out.unscattered = true;
+                abandon.store(true, Ordering::Relaxed);
+            }
         }
         a = b;
     }
@@ -4425,39 +4468,234 @@ mod tests {
     fn fused_steps_with_cracks_band_changes_and_removed_points_match_plain_steps() {
         // cracked decohesive points (the G2P's full update), points crossing bands (sorts) and
         // points leaving the grid (removed): the fused steps give the plain steps' results
-        let mut plain = leads_model(2, false);
-        let mut fused = leads_model(2, false);
-        for m in [&mut plain, &mut fused] {
-            m.cfg.on_exit = ExitPolicy::Remove;
-            // some points thrown across bands, and a few set just below the open top side,
-            // moving out
-            let n = m.particles.len();
-            for p in (0..n).step_by(53) {
-                m.particles.vy[p] = 40.0;
-                m.particles.vx[p] = 25.0;
+        for threads in [1, 2] {
+            let mut plain = leads_model(threads, false);
+            let mut fused = leads_model(threads, false);
+            for m in [&mut plain, &mut fused] {
+                m.cfg.on_exit = ExitPolicy::Remove;
+                // some points thrown across bands, and a few set just below the open top side,
+                // moving out
+                let n = m.particles.len();
+                for p in (0..n).step_by(53) {
+                    m.particles.vy[p] = 40.0;
+                    m.particles.vx[p] = 25.0;
+                }
+                let top = m.grid.y1();
+                for (k, p) in (7..n).step_by(131).enumerate() {
+                    m.particles.y[p] = top - 300.0 - 1000.0 * k as f64;
+                    m.particles.vy[p] = 60.0;
+                }
             }
-            let top = m.grid.y1();
-            for (k, p) in (7..n).step_by(131).enumerate() {
-                m.particles.y[p] = top - 300.0 - 1000.0 * k as f64;
-                m.particles.vy[p] = 60.0;
+            let mut st = fused.stepper();
+            let mut checked = 0;
+            for k in 0..150 {
+                let dt = plain.stable_dt();
+                plain.step(dt).unwrap();
+                st.step(dt).unwrap();
+                assert_eq!(
+                    point_bits(&plain),
+                    point_bits(&st),
+                    "{threads} threads, step {k}"
+                );
+                // the grids' bookkeeping, and a summed P2G equal to a fresh one
+                checked += usize::from(grid_invariants(st.mpm));
+            }
+            let f = st.fused_steps();
+            drop(st);
+            assert!(plain.counters.removed > 0, "no point left the grid");
+            assert!(plain.counters.sorts > 10, "too few band changes");
+            assert!(
+                plain.particles.n_cracks.iter().any(|&c| c > 0),
+                "no cracked points"
+            );
+            assert!(f > 30 && f < 150, "{f} fused steps of 150");
+            assert!(checked > 30, "{checked} summed grids checked");
+        }
+    }
+
+    fn node_bits(n: &Node) -> [u64; 6] {
+        [n.m, n.a, n.px, n.py, n.fx, n.fy].map(f64::to_bits)
+    }
+
+    /// The grids' invariants after a step: rows outside `dirty` (`next_dirty`) are zero in
+    /// `nodes` (`next_nodes`); if `prescattered`, `next_nodes` is bit for bit the P2G of the
+    /// points as they are, summed afresh in the coloured order (scalar). Returns `prescattered`.
+    fn grid_invariants(m: &mut Mpm) -> bool {
+        let rl = m.grid.row_len();
+        for r in 0..m.grid.rows() {
+            if r < m.dirty.0 || r >= m.dirty.1 {
+                for k in r * rl..(r + 1) * rl {
+                    assert_eq!(
+                        node_bits(&m.nodes[k]),
+                        [0; 6],
+                        "row {r}, dirty {:?}",
+                        m.dirty
+                    );
+                }
+            }
+            if !m.next_nodes.is_empty() && (r < m.next_dirty.0 || r >= m.next_dirty.1) {
+                for k in r * rl..(r + 1) * rl {
+                    assert_eq!(
+                        node_bits(&m.next_nodes[k]),
+                        [0; 6],
+                        "row {r}, next {:?}",
+                        m.next_dirty
+                    );
+                }
             }
         }
-        let mut st = fused.stepper();
-        for k in 0..150 {
+        if !m.prescattered {
+            return false;
+        }
+        let mut fresh = vec![Node::default(); m.nodes.len()];
+        let nb = m.bands.len() - 1;
+        let inv_dx = 1.0 / m.grid.dx;
+        let pv = PView::new(&mut m.particles);
+        let np = Ptr(fresh.as_mut_ptr());
+        for b in (0..nb).step_by(2).chain((1..nb).step_by(2)) {
+            // SAFETY: serial; the points lie in the domain
+            let o = unsafe {
+                p2g_linear(
+                    &m.grid,
+                    np,
+                    pv,
+                    m.bands[b],
+                    m.bands[b + 1],
+                    inv_dx,
+                    Simd::Off,
+                )
+            };
+            assert!(o.err.is_none());
+        }
+        for k in 0..fresh.len() {
+            assert_eq!(
+                node_bits(&fresh[k]),
+                node_bits(&m.next_nodes[k]),
+                "summed node {k}"
+            );
+        }
+        true
+    }
+
+    #[test]
+    fn points_that_leave_their_band_in_a_fused_step_are_not_summed() {
+        // the ice's top band thrown upwards by three cells in one step: out of its band and
+        // past the rows the step's P2G touched. Its runs must not be summed (they would write
+        // rows of other bands, and rows outside the tracked ones); the next step sorts
+        for threads in [1, 2] {
+            let mut plain = leads_model(threads, false);
+            let mut fused = leads_model(threads, false);
             let dt = plain.stable_dt();
             plain.step(dt).unwrap();
-            st.step(dt).unwrap();
-            assert_eq!(point_bits(&plain), point_bits(&st), "step {k}");
+            fused.step(dt).unwrap();
+            let last = (0..fused.bands.len() - 1)
+                .rev()
+                .find(|&b| fused.bands[b] < fused.bands[b + 1])
+                .unwrap();
+            let v = 3.0 * fused.grid.dx / dt;
+            for m in [&mut plain, &mut fused] {
+                for p in m.bands[last]..m.bands[last + 1] {
+                    m.particles.vy[p] = v;
+                }
+            }
+            let mut st = fused.stepper();
+            for k in 0..3 {
+                let dt = plain.stable_dt();
+                plain.step(dt).unwrap();
+                st.step(dt).unwrap();
+                assert_eq!(
+                    point_bits(&plain),
+                    point_bits(&st),
+                    "{threads} threads, step {k}"
+                );
+                let pre = grid_invariants(st.mpm);
+                if k == 0 {
+                    assert!(!pre, "the summed P2G of the step is kept");
+                    assert!(st.needs_sort, "no point left its band");
+                }
+            }
         }
-        let f = st.fused_steps();
-        drop(st);
-        assert!(plain.counters.removed > 0, "no point left the grid");
-        assert!(plain.counters.sorts > 1, "no point changed band");
+    }
+
+    #[test]
+    fn a_fault_only_the_fused_p2g_sees_leaves_the_next_step_its_own_p2g() {
+        // a non-finite thickness, which the G2P does not read: the fused P2G finds it, and its
+        // sums are not kept (the next step's own P2G names the point)
+        let mut m = leads_model(1, false);
+        let dt = m.stable_dt();
+        m.step(dt).unwrap();
+        let p = m.particles.len() / 2;
+        m.particles.thick[p] = f64::NAN;
+        let b = (0..m.bands.len() - 1)
+            .find(|&b| m.bands[b] <= p && p < m.bands[b + 1])
+            .unwrap();
+        let mut next = vec![Node::default(); m.nodes.len()];
+        let (grid, band_rows, inv_dx) = (m.grid, m.band_rows, 1.0 / m.grid.dx);
+        let (cfg, mat, simd) = (m.cfg, m.materials[0], m.simd);
+        let (lo, hi) = (m.bands[b], m.bands[b + 1]);
+        let np = Ptr(m.nodes.as_mut_ptr());
+        let pv = PView::new(&mut m.particles);
+        let abandon = AtomicBool::new(false);
+        // SAFETY: serial; the grid holds the last step's solve, the points lie in the domain
+        let out = unsafe {
+            g2p_p2g_linear(
+                &grid,
+                np,
+                Ptr(next.as_mut_ptr()),
+                pv,
+                (lo, hi),
+                (b, band_rows),
+                inv_dx,
+                dt,
+                &cfg,
+                &mat,
+                simd,
+                &abandon,
+            )
+        };
+        assert!(out.err.is_none() && !out.moved, "{out:?}");
         assert!(
-            plain.particles.n_cracks.iter().any(|&c| c > 0),
-            "no cracked points"
+            out.unscattered && abandon.load(Ordering::Relaxed),
+            "{out:?}"
         );
-        assert!(f > 50 && f < 150, "{f} fused steps of 150");
+        // through the stepper: the step after faults at the point, as a plain step does
+        let mut plain = leads_model(1, false);
+        let mut fused = leads_model(1, false);
+        let mut st = fused.stepper();
+        for k in 0..3 {
+            let dt = plain.stable_dt();
+            assert_eq!(
+                format!("{:?}", plain.step(dt)),
+                format!("{:?}", st.step(dt)),
+                "step {k}"
+            );
+        }
+        drop(st);
+        plain.particles.thick[p] = f64::NAN;
+        fused.particles.thick[p] = f64::NAN;
+        let mut st = fused.stepper();
+        let dt = plain.stable_dt();
+        let (a, b) = (plain.step(dt), st.step(dt));
+        assert!(a.is_err());
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    }
+
+    #[test]
+    fn a_panicking_band_does_not_leave_the_ordered_bands_waiting() {
+        let team = Team::new(2).unwrap();
+        for nb in [2usize, 3, 7] {
+            let done: Vec<AtomicBool> = (0..nb).map(|_| AtomicBool::new(false)).collect();
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                Mpm::over_bands_ordered(Some(&team), &done, |b| {
+                    if b == 0 {
+                        std::thread::sleep(std::time::Duration::from_millis(5));
+                        panic!("band 0 fails");
+                    }
+                    BandOut::ID
+                })
+            }));
+            assert!(r.is_err(), "{nb} bands: the panic is passed on");
+        }
     }
 
     #[test]

@@ -130,7 +130,10 @@ impl Team {
 
     /// Runs `f(k)` for every `k < count` on the team; returns when all are done. A panic in a
     /// task is re-raised here, after every thread has left the phase. Not re-entrant: a task
-    /// must not call into its own team.
+    /// must not call into its own team. The tasks are handed out one at a time in increasing
+    /// `k` (one shared counter), so a task may wait for a task of lower index, which has
+    /// started (the ordered bands of the MPM step rely on this; chunked hand-out or work
+    /// stealing would let them deadlock).
     pub fn for_each(&self, count: usize, f: &(dyn Fn(usize) + Sync)) {
         if count <= 1 {
             // nothing to share: no phase
@@ -265,7 +268,7 @@ impl std::fmt::Debug for Team {
 }
 
 /// Spins, then yields, until `ready`.
-fn wait_until(ready: impl Fn() -> bool) {
+pub(crate) fn wait_until(ready: impl Fn() -> bool) {
     let mut spins = 0u32;
     while !ready() {
         if spins < 1 << 12 {
