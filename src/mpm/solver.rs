@@ -4489,14 +4489,7 @@ mod tests {
             let mut st = fused.stepper();
             let mut checked = 0;
             for k in 0..150 {
-                let dt = plain.stable_dt();
-                plain.step(dt).unwrap();
-                st.step(dt).unwrap();
-                assert_eq!(
-                    point_bits(&plain),
-                    point_bits(&st),
-                    "{threads} threads, step {k}"
-                );
+                step_alike(&mut plain, &mut st, &format!("{threads} threads, step {k}"));
                 // the grids' bookkeeping, and a summed P2G equal to a fresh one
                 checked += usize::from(grid_invariants(st.mpm));
             }
@@ -4513,6 +4506,16 @@ mod tests {
         }
     }
 
+    /// One step of `plain` and of the stepper `st` with the same `dt`: their points are bit for
+    /// bit the same after it.
+    fn step_alike(plain: &mut Mpm, st: &mut Stepper, what: &str) {
+        let dt = plain.stable_dt();
+        assert_eq!(dt.to_bits(), st.stable_dt().to_bits(), "{what}: dt");
+        plain.step(dt).unwrap();
+        st.step(dt).unwrap();
+        assert_eq!(point_bits(plain), point_bits(st), "{what}");
+    }
+
     fn node_bits(n: &Node) -> [u64; 6] {
         [n.m, n.a, n.px, n.py, n.fx, n.fy].map(f64::to_bits)
     }
@@ -4522,28 +4525,19 @@ mod tests {
     /// points as they are, summed afresh in the coloured order (scalar). Returns `prescattered`.
     fn grid_invariants(m: &mut Mpm) -> bool {
         let rl = m.grid.row_len();
-        for r in 0..m.grid.rows() {
-            if r < m.dirty.0 || r >= m.dirty.1 {
+        let zero_outside = |nodes: &[Node], (r0, r1): (usize, usize), what: &str| {
+            for r in (0..nodes.len() / rl).filter(|&r| r < r0 || r >= r1) {
                 for k in r * rl..(r + 1) * rl {
                     assert_eq!(
-                        node_bits(&m.nodes[k]),
+                        node_bits(&nodes[k]),
                         [0; 6],
-                        "row {r}, dirty {:?}",
-                        m.dirty
+                        "{what}: row {r} of {r0}..{r1}"
                     );
                 }
             }
-            if !m.next_nodes.is_empty() && (r < m.next_dirty.0 || r >= m.next_dirty.1) {
-                for k in r * rl..(r + 1) * rl {
-                    assert_eq!(
-                        node_bits(&m.next_nodes[k]),
-                        [0; 6],
-                        "row {r}, next {:?}",
-                        m.next_dirty
-                    );
-                }
-            }
-        }
+        };
+        zero_outside(&m.nodes, m.dirty, "nodes");
+        zero_outside(&m.next_nodes, m.next_dirty, "next nodes");
         if !m.prescattered {
             return false;
         }
@@ -4600,14 +4594,7 @@ mod tests {
             }
             let mut st = fused.stepper();
             for k in 0..3 {
-                let dt = plain.stable_dt();
-                plain.step(dt).unwrap();
-                st.step(dt).unwrap();
-                assert_eq!(
-                    point_bits(&plain),
-                    point_bits(&st),
-                    "{threads} threads, step {k}"
-                );
+                step_alike(&mut plain, &mut st, &format!("{threads} threads, step {k}"));
                 let pre = grid_invariants(st.mpm);
                 if k == 0 {
                     assert!(!pre, "the summed P2G of the step is kept");
