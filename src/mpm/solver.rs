@@ -4689,14 +4689,22 @@ mod tests {
     fn switching_between_serial_and_parallel_steps_leaves_the_results_bitwise() {
         let mut serial = leads_model(1, false);
         let mut mixed = leads_model(0, true);
+        // and fused steps switching too (the summed P2G of a serial step used by a parallel one)
+        let mut fused_mixed = leads_model(0, true);
+        let mut st = fused_mixed.stepper();
         for k in 0..150 {
             // runs of parallel and serial steps, as the automatic choice makes them
             mixed.parallel = (k / 7) % 2 == 0;
+            st.mpm.parallel = (k / 5) % 2 == 0;
             let dt = serial.stable_dt();
             assert_eq!(dt.to_bits(), mixed.stable_dt().to_bits(), "dt of step {k}");
             serial.step(dt).unwrap();
             mixed.step(dt).unwrap();
+            st.step(dt).unwrap();
+            assert_eq!(point_bits(&serial), point_bits(&st), "fused, step {k}");
         }
+        assert!(st.fused_steps() > 100, "{} fused steps", st.fused_steps());
+        drop(st);
         assert!(mixed.parallel_steps() > 0 && mixed.parallel_steps() < 150);
         let (p, q) = (&serial.particles, &mixed.particles);
         assert!(p.n_cracks.iter().any(|&c| c > 0), "no cracked points");
