@@ -592,6 +592,27 @@ fn cut_pieces(bands: &[usize], out: &mut Vec<[u32; 3]>) {
 /// [`Mpm::step`]'s P2G in its order: the results are bit for bit those of [`Mpm::step`], and the
 /// model is left as [`Mpm::step`] would leave it. The second grid is allocated at the first fused
 /// step, zeroed ([`zeroed_nodes`]): it takes memory only in the node rows the points touch.
+///
+/// ```
+/// use seaice::mpm::run::build;
+/// use seaice::scene::load_scene;
+/// // the throughput block, coarsened (512 points)
+/// let scene = load_scene(
+///     std::path::Path::new("mpm/bench-block.toml"),
+///     &["grid.cell=0.05".to_string()],
+/// )?;
+/// let mut mpm = build(&scene, Some(1))?;
+/// let mut st = mpm.stepper();
+/// for _ in 0..10 {
+///     let dt = st.stable_dt(); // the model reads through the stepper
+///     st.step(dt)?;
+/// }
+/// assert_eq!(st.fused_steps(), 9); // every step but the first started from a summed P2G
+/// drop(st); // now the points may be changed again
+/// mpm.particles.vx[0] += 0.1;
+/// mpm.step(mpm.stable_dt())?;
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub struct Stepper<'a> {
     mpm: &'a mut Mpm,
 }
