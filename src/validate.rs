@@ -157,12 +157,7 @@ fn run_syy(scene: &Scene) -> Result<(Vec<Syy>, u64, f64), ValidateError> {
     // automatic threads (each step serial or on all cores by its measured cost); results are
     // identical on any thread count
     let mut m = build(scene, None)?;
-    let mut st = m.stepper();
-    while st.time < scene.end {
-        let dt = st.stable_dt().min(scene.end - st.time);
-        st.step(dt)?;
-    }
-    drop(st);
+    m.stepper().run_to(scene.end)?;
     let p = &m.particles;
     let v = (0..p.len())
         .map(|k| {
@@ -384,12 +379,7 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
         )?;
         let t = Instant::now();
         let mut m = build(&scene, None)?;
-        let mut st = m.stepper();
-        while st.time < scene.end {
-            let dt = st.stable_dt().min(scene.end - st.time);
-            st.step(dt)?;
-        }
-        drop(st);
+        m.stepper().run_to(scene.end)?;
         let wall = t.elapsed().as_secs_f64();
         let ls = crate::mpm::leads::lead_stats(&m.particles, m.time);
         let p = &m.particles;

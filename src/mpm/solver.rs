@@ -623,6 +623,16 @@ impl Stepper<'_> {
         self.mpm.step_fused(dt, true)
     }
 
+    /// Steps until the simulated time reaches `end` (s): stable steps ([`Mpm::stable_dt`]), the
+    /// last one shortened to land on `end`.
+    pub fn run_to(&mut self, end: f64) -> Result<(), MpmError> {
+        while self.time < end {
+            let dt = self.stable_dt().min(end - self.time);
+            self.step(dt)?;
+        }
+        Ok(())
+    }
+
     /// The forcing, to change between steps (it enters the nodal solve, not the P2G).
     pub fn forcing_mut(&mut self) -> &mut Forcing {
         &mut self.mpm.forcing
@@ -1171,8 +1181,7 @@ impl Mpm {
         let rows = grid.rows();
         let (d0, d1) = *dirty;
         if !pre {
-            let clear = &mut nodes[d0 * rl..d1 * rl];
-            chunks_mut(team, clear, 4096, |_, c| zero_nodes(c));
+            clear_rows(team, nodes, (d0, d1), rl);
         }
         let active = if cfg.shape == ShapeKind::Bspline2 {
             (0, rows)
@@ -1270,10 +1279,7 @@ impl Mpm {
                 let fast = S::LINEAR && mats.len() == 1;
                 if fuse {
                     // the next step's P2G is summed here, band by band in the coloured order
-                    let (n0, n1) = *next_dirty;
-                    chunks_mut(team, &mut next_nodes[n0 * rl..n1 * rl], 4096, |_, c| {
-                        zero_nodes(c)
-                    });
+                    clear_rows(team, next_nodes, *next_dirty, rl);
                     *next_dirty = active;
                     let nn = Ptr(next_nodes.as_mut_ptr());
                     let abandon = AtomicBool::new(false);
@@ -1951,6 +1957,13 @@ fn zeroed_nodes(n: usize) -> Vec<Node> {
         }
         Vec::from_raw_parts(p, n, n)
     }
+}
+
+/// Zeroes the node rows `[r0, r1)` of `nodes` (rows of `rl` nodes), in chunks over the team.
+fn clear_rows(team: Option<&Team>, nodes: &mut [Node], (r0, r1): (usize, usize), rl: usize) {
+    chunks_mut(team, &mut nodes[r0 * rl..r1 * rl], 4096, |_, c| {
+        zero_nodes(c)
+    });
 }
 
 /// Sets the nodes to `Node::default()` (all fields 0.0) as one `memset`, which takes the widest
