@@ -43,9 +43,11 @@ enum Cmd {
     },
     /// MPM throughput on the C reference loop's scene (elastic block, 4 points per cell, in a box).
     Bench {
-        /// Number of material points: 8 b^2 with b even (3200, 51200, 204800, 819200, 3276800).
-        #[arg(long, default_value_t = 204_800)]
-        particles: usize,
+        /// Number of material points: 8 b^2 with b even (3200, 51200, 204800, 819200, 3276800);
+        /// several, comma-separated, take their timed blocks in turn and are reported against
+        /// the first.
+        #[arg(long, default_value = "204800", value_delimiter = ',', num_args = 1)]
+        particles: Vec<usize>,
         /// Steps per timed block (default max(10, 3e7 / N)), at least 1.
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         steps: Option<u64>,

@@ -383,3 +383,55 @@ fn snapshot_times_closer_than_a_nanosecond_are_an_error_naming_both() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn bench_takes_several_sizes_in_turn_and_reports_each_against_the_first() {
+    let o = Command::new(env!("CARGO_BIN_EXE_seaice"))
+        .args([
+            "bench",
+            "--particles",
+            "3200,12800",
+            "--steps",
+            "3",
+            "--repeats",
+            "2",
+            "--warmup",
+            "1",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let cases = v.as_array().expect("one object per size");
+    assert_eq!(cases.len(), 2);
+    assert_eq!(cases[0]["particles"], 3200);
+    assert_eq!(cases[1]["particles"], 12800);
+    // each size: 1 warm-up + 2 blocks of 3 steps
+    for c in cases {
+        assert_eq!(c["steps_with_warmup"], 7);
+        assert!(c["particle_steps_per_s"].as_f64().unwrap() > 0.0);
+    }
+    let r = cases[1]["ratio_to_first_blocks"].as_array().unwrap();
+    let (a, b) = (
+        cases[0]["particle_steps_per_s_blocks"].as_array().unwrap(),
+        cases[1]["particle_steps_per_s_blocks"].as_array().unwrap(),
+    );
+    for k in 0..2 {
+        let want = b[k].as_f64().unwrap() / a[k].as_f64().unwrap();
+        assert!((r[k].as_f64().unwrap() - want).abs() <= 1e-12 * want);
+    }
+    assert!(cases[0].get("ratio_to_first_median").is_none());
+
+    // a bad size among several is named
+    let o = Command::new(env!("CARGO_BIN_EXE_seaice"))
+        .args(["bench", "--particles", "3200,5000", "--steps", "1"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("--particles 5000") && !err.contains("panicked"),
+        "{err}"
+    );
+}

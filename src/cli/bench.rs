@@ -2,10 +2,13 @@
 //! an elastic block of 2b x b cells with 4 points per cell (N = 8 b^2) in a box of 2.5 b cells,
 //! slip walls, a uniform body load (as wind stress) and linear drag, bilinear shape functions, USL,
 //! FLIP/PIC 0.95, CFL 0.3. Timing: warm-up steps, then `repeats` blocks of `steps`; the median block
-//! rate is reported, in particle-steps per second.
+//! rate is reported, in particle-steps per second. Several sizes (`--particles 204800,3276800`) take
+//! their blocks in turn and are reported against the first, round by round: a ratio that the
+//! machine's drift (2-3x through a day here) moves far less than two separate runs.
 
 use anyhow::{Result, bail};
 use seaice::mpm::run::build;
+use seaice::mpm::solver::{Mpm, Stepper};
 use seaice::scene::load_scene_text;
 use std::path::Path;
 use std::time::Instant;
@@ -14,7 +17,10 @@ const BLOCK: &str = include_str!("../../mpm/bench-block.toml");
 
 /// Options of one benchmark.
 pub struct BenchArgs {
-    pub particles: usize,
+    /// One or more block sizes. With several, their timed blocks take turns (block k of every
+    /// size before block k + 1 of any), so that all sizes see the machine's drift alike, and each
+    /// is also reported as a ratio to the first, round by round.
+    pub particles: Vec<usize>,
     pub steps: Option<u64>,
     pub threads: usize,
     pub model: String,
@@ -24,16 +30,58 @@ pub struct BenchArgs {
     pub json: bool,
 }
 
+/// One block size: its model, steps per block and timed blocks (wall seconds, particle-steps/s).
+struct Case {
+    mpm: Mpm,
+    steps: u64,
+    walls: Vec<f64>,
+    rates: Vec<f64>,
+}
+
 pub fn main(a: BenchArgs) -> Result<()> {
-    let b = ((a.particles as f64) / 8.0).sqrt().round() as usize;
-    if b < 2 || 8 * b * b != a.particles || !b.is_multiple_of(2) {
-        bail!(
-            "--particles {}: must be 8 b^2 with b even (e.g. 3200, 51200, 204800, 819200, 3276800), as the C reference loop requires",
-            a.particles
-        );
+    if a.particles.is_empty() {
+        bail!("--particles: give at least one size");
     }
     if a.repeats == 0 {
         bail!("--repeats 0: need at least one timed block");
+    }
+    super::run::warn_more_threads_than_cores(a.threads);
+    let mut cases = Vec::with_capacity(a.particles.len());
+    for &n in &a.particles {
+        cases.push(Case {
+            mpm: block(n, &a)?,
+            steps: a.steps.unwrap_or_else(|| (3e7 / n as f64).max(10.0) as u64),
+            walls: Vec::with_capacity(a.repeats),
+            rates: Vec::with_capacity(a.repeats),
+        });
+    }
+    time_blocks(&mut cases, a.repeats, a.warmup)?;
+    let first: Vec<f64> = cases[0].rates.clone();
+    let mut json = Vec::new();
+    for (k, c) in cases.iter().enumerate() {
+        // the ratio to the first size, block by block (blocks of one round ran back to back)
+        let ratios: Vec<f64> = c.rates.iter().zip(&first).map(|(r, f)| r / f).collect();
+        let r = report(&a, c, (k > 0).then_some((&ratios[..], first.len())))?;
+        json.push(r);
+    }
+    if a.json {
+        let v = if json.len() == 1 {
+            json.pop().expect("one case")
+        } else {
+            serde_json::Value::Array(json)
+        };
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    }
+    Ok(())
+}
+
+/// The benchmark's block of `n` points as a model ready to step.
+fn block(n: usize, a: &BenchArgs) -> Result<Mpm> {
+    let b = ((n as f64) / 8.0).sqrt().round() as usize;
+    if b < 2 || 8 * b * b != n || !b.is_multiple_of(2) {
+        bail!(
+            "--particles {n}: must be 8 b^2 with b even (e.g. 3200, 51200, 204800, 819200, 3276800), as the C reference loop requires"
+        );
     }
     let cells = 5 * b / 2;
     let mut sets = vec![
@@ -52,40 +100,66 @@ pub fn main(a: BenchArgs) -> Result<()> {
         ),
         m => bail!("--model {m:?}: allowed: elastic, decohesive"),
     }
-    super::run::warn_more_threads_than_cores(a.threads);
     let scene = load_scene_text(BLOCK, Path::new("mpm/bench-block.toml"), &sets)?;
-    let mut mpm = build(&scene, Some(a.threads))?;
-    let n = mpm.particles.len();
-    if n != a.particles {
+    let mpm = build(&scene, Some(a.threads))?;
+    if mpm.particles.len() != n {
         bail!(
-            "internal: the block has {n} points, expected {}",
-            a.particles
+            "internal: the block has {} points, expected {n}",
+            mpm.particles.len()
         );
     }
-    let steps = a.steps.unwrap_or_else(|| (3e7 / n as f64).max(10.0) as u64);
-    // the steps as `seaice run` takes them: one after another, the points unchanged between
-    // them (fused where they can be, `Stepper`)
-    let mut st = mpm.stepper();
-    for _ in 0..a.warmup {
-        let dt = st.stable_dt();
-        st.step(dt)?;
-    }
-    let mut rates = Vec::with_capacity(a.repeats);
-    let mut walls = Vec::with_capacity(a.repeats);
-    for _ in 0..a.repeats {
-        let t0 = Instant::now();
-        for _ in 0..steps {
-            let dt = st.stable_dt();
-            st.step(dt)?;
+    Ok(mpm)
+}
+
+/// Warm-up steps, then `repeats` timed blocks of every case in turn, as `seaice run` steps: one
+/// after another, the points unchanged between them (fused where they can be, [`Stepper`]).
+fn time_blocks(cases: &mut [Case], repeats: usize, warmup: u64) -> Result<()> {
+    let steps: Vec<u64> = cases.iter().map(|c| c.steps).collect();
+    let mut timed = vec![Vec::with_capacity(repeats); cases.len()];
+    {
+        let mut steppers: Vec<Stepper> = cases.iter_mut().map(|c| c.mpm.stepper()).collect();
+        for st in &mut steppers {
+            for _ in 0..warmup {
+                let dt = st.stable_dt();
+                st.step(dt)?;
+            }
         }
-        let el = t0.elapsed().as_secs_f64();
-        walls.push(el);
-        rates.push(n as f64 * steps as f64 / el);
+        for _ in 0..repeats {
+            for (k, st) in steppers.iter_mut().enumerate() {
+                let t0 = Instant::now();
+                for _ in 0..steps[k] {
+                    let dt = st.stable_dt();
+                    st.step(dt)?;
+                }
+                timed[k].push(t0.elapsed().as_secs_f64());
+            }
+        }
     }
-    drop(st);
-    let mut sorted = rates.clone();
-    sorted.sort_by(f64::total_cmp);
-    let median = sorted[sorted.len() / 2];
+    for (c, walls) in cases.iter_mut().zip(timed) {
+        let n = c.mpm.particles.len() as f64;
+        c.rates = walls.iter().map(|w| n * c.steps as f64 / w).collect();
+        c.walls = walls;
+    }
+    Ok(())
+}
+
+/// The median of `v` (the upper one of an even count).
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s[s.len() / 2]
+}
+
+/// Prints one case (unless `a.json`) and returns it as JSON; `ratios`: with several sizes, its
+/// rates block by block over the first size's, and the count of rounds.
+fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], usize)>) -> Result<serde_json::Value> {
+    let mpm = &c.mpm;
+    let n = mpm.particles.len();
+    let (steps, walls, rates) = (c.steps, &c.walls, &c.rates);
+    let med = median(rates);
+    let (lo, hi) = rates
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), &r| (l.min(r), h.max(r)));
     let p = &mpm.particles;
     let bytes_per_particle = 8 * 8 // x y vx vy mass area thick len
         + std::mem::size_of_val(&p.stress[0])
@@ -99,74 +173,85 @@ pub fn main(a: BenchArgs) -> Result<()> {
         .filter(|&i| !(p.x[i].is_finite() && p.vy[i].is_finite() && p.stress[i].is_finite()))
         .count();
     if bad > 0 {
-        bail!("{bad} points hold non-finite values after the benchmark: the result is void");
+        bail!("{bad} of {n} points hold non-finite values after the benchmark: the result is void");
     }
     let threads = mpm.threads();
     let simd = format!("{:?}", mpm.simd()).to_lowercase();
+    let mut v = serde_json::json!({
+        "code": "seaice",
+        "model": a.model,
+        "shape": a.shape,
+        "particles": n,
+        "grid_nodes": mpm.nodes.len(),
+        "steps_per_block": steps,
+        "repeats": a.repeats,
+        "threads": threads,
+        "simd": simd,
+        "wall_seconds": walls,
+        "particle_steps_per_s": med,
+        "particle_steps_per_s_blocks": rates,
+        "bytes_per_particle": bytes_per_particle,
+        "grid_bytes": grid_bytes,
+        // over every step, the warm-up included
+        "steps_with_warmup": mpm.counters.steps,
+        "fused_steps_with_warmup": mpm.fused_steps(),
+    });
+    if let Some((r, _)) = ratios {
+        v["ratio_to_first_blocks"] = serde_json::json!(r);
+        v["ratio_to_first_median"] = serde_json::json!(median(r));
+    }
     if a.json {
-        let v = serde_json::json!({
-            "code": "seaice",
-            "model": a.model,
-            "shape": a.shape,
-            "particles": n,
-            "grid_nodes": mpm.nodes.len(),
-            "steps_per_block": steps,
-            "repeats": a.repeats,
-            "threads": threads,
-            "simd": simd,
-            "wall_seconds": walls,
-            "particle_steps_per_s": median,
-            "particle_steps_per_s_blocks": rates,
-            "bytes_per_particle": bytes_per_particle,
-            "grid_bytes": grid_bytes,
-            // over every step, the warm-up included
-            "steps_with_warmup": mpm.counters.steps,
-            "fused_steps_with_warmup": mpm.fused_steps(),
-        });
-        println!("{}", serde_json::to_string_pretty(&v)?);
-    } else {
+        return Ok(v);
+    }
+    println!(
+        "seaice bench: {} block, {} shape functions, USL",
+        a.model, a.shape
+    );
+    println!("  particles             {n}");
+    println!(
+        "  grid nodes            {} ({} bytes, with the fused steps' second grid if used)",
+        mpm.nodes.len(),
+        grid_bytes
+    );
+    println!("  threads               {threads}");
+    println!("  vector level          {simd} (SEAICE_SIMD=off|avx2 caps it)");
+    println!(
+        "  steps per block       {steps} (x {} blocks, {} warm-up)",
+        a.repeats, a.warmup
+    );
+    for (k, (w, r)) in walls.iter().zip(rates).enumerate() {
+        println!("  block {k}: {w:.3} s -> {r:.4e} particle-steps/s");
+    }
+    println!("  particle_steps_per_s  {med:.4e} (median)");
+    let cn = &mpm.counters;
+    let tot = cn.sort_seconds + cn.p2g_seconds + cn.grid_seconds + cn.g2p_seconds;
+    if tot > 0.0 {
         println!(
-            "seaice bench: {} block, {} shape functions, USL",
-            a.model, a.shape
-        );
-        println!("  particles             {n}");
-        println!(
-            "  grid nodes            {} ({} bytes, with the fused steps' second grid if used)",
-            mpm.nodes.len(),
-            grid_bytes
-        );
-        println!("  threads               {threads}");
-        println!("  vector level          {simd} (SEAICE_SIMD=off|avx2 caps it)");
-        println!(
-            "  steps per block       {steps} (x {} blocks, {} warm-up)",
-            a.repeats, a.warmup
-        );
-        for (k, (w, r)) in walls.iter().zip(&rates).enumerate() {
-            println!("  block {k}: {w:.3} s -> {r:.4e} particle-steps/s");
-        }
-        println!("  particle_steps_per_s  {median:.4e} (median)");
-        let c = &mpm.counters;
-        let tot = c.sort_seconds + c.p2g_seconds + c.grid_seconds + c.g2p_seconds;
-        if tot > 0.0 {
-            println!(
-                "  phases (all steps)    sort {:.1} %, P2G {:.1} %, grid {:.1} %, G2P + update {:.1} %; {} sorts in {} steps, {} fused (P2G summed in the G2P before)",
-                100.0 * c.sort_seconds / tot,
-                100.0 * c.p2g_seconds / tot,
-                100.0 * c.grid_seconds / tot,
-                100.0 * c.g2p_seconds / tot,
-                c.sorts,
-                c.steps,
-                mpm.fused_steps()
-            );
-        }
-        println!("  memory per particle   {bytes_per_particle} bytes");
-        println!(
-            "RESULT code=seaice model={} shape={} threads={threads} N={n} median={median:.4e} min={:.4e} max={:.4e}",
-            a.model,
-            a.shape,
-            sorted[0],
-            sorted[sorted.len() - 1]
+            "  phases (all steps)    sort {:.1} %, P2G {:.1} %, grid {:.1} %, G2P + update {:.1} %; {} sorts in {} steps, {} fused (P2G summed in the G2P before)",
+            100.0 * cn.sort_seconds / tot,
+            100.0 * cn.p2g_seconds / tot,
+            100.0 * cn.grid_seconds / tot,
+            100.0 * cn.g2p_seconds / tot,
+            cn.sorts,
+            cn.steps,
+            mpm.fused_steps()
         );
     }
-    Ok(())
+    println!("  memory per particle   {bytes_per_particle} bytes");
+    if let Some((r, rounds)) = ratios {
+        let list: Vec<String> = r.iter().map(|x| format!("{x:.3}")).collect();
+        println!(
+            "  to the first size     {} per round ({rounds} rounds, blocks back to back), median {:.3}",
+            list.join(" "),
+            median(r)
+        );
+    }
+    let ratio = ratios.map_or(String::new(), |(r, _)| {
+        format!(" ratio_to_first={:.4}", median(r))
+    });
+    println!(
+        "RESULT code=seaice model={} shape={} threads={threads} N={n} median={med:.4e} min={lo:.4e} max={hi:.4e}{ratio}",
+        a.model, a.shape
+    );
+    Ok(v)
 }

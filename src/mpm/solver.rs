@@ -669,6 +669,25 @@ pub const AUTO_SLOW_STEPS: u32 = 3;
 /// Automatic threads, in parallel: one serial step in this many re-measures the serial cost.
 pub const AUTO_PROBE_EVERY: u32 = 200;
 
+/// Columns kept on either side of the points' stencils in the column window (`Mpm::cols`): a
+/// point that moves more than this many cells sideways between sorts makes the next step sort
+/// (and recompute the window) as a point leaving its band does.
+pub const WINDOW_MARGIN: usize = 4;
+
+/// Node rows `[rows.0, rows.1)` x storage columns `[cols.0, cols.1)` of a grid.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+struct NodeRect {
+    rows: (usize, usize),
+    cols: (usize, usize),
+}
+
+impl NodeRect {
+    const EMPTY: NodeRect = NodeRect {
+        rows: (0, 0),
+        cols: (0, 0),
+    };
+}
+
 /// An MPM model ready to step.
 pub struct Mpm {
     pub grid: Grid,
@@ -710,12 +729,17 @@ pub struct Mpm {
     perm: Vec<u32>,
     scratch: Particles,
     keep: Vec<bool>,
-    /// Node rows `[dirty.0, dirty.1)` that may hold non-zero values; every other node is zero.
-    dirty: (usize, usize),
+    /// The storage columns `[cols.0, cols.1)` that hold the stencil nodes of every point, with
+    /// [`WINDOW_MARGIN`] columns to spare on either side (set at each sort; the whole width
+    /// unless the step takes the bilinear fast path, whose G2P checks every point against it):
+    /// the grid clear and solve skip the columns no point reaches (a floe in a wide basin).
+    cols: (usize, usize),
+    /// The nodes that may hold non-zero values; every other node is zero.
+    dirty: NodeRect,
     /// Fused steps ([`Stepper`]): the second grid, into which a step's G2P sums the next step's
     /// P2G (empty until the first fused step), and its rows that may be non-zero.
     next_nodes: Vec<Node>,
-    next_dirty: (usize, usize),
+    next_dirty: NodeRect,
     /// `next_nodes` holds the P2G of the points as they are now (set by a fused step that kept
     /// every point in its band; cleared by every other step and when the [`Stepper`] ends).
     prescattered: bool,
@@ -845,10 +869,11 @@ impl Mpm {
             perm: Vec::with_capacity(n),
             scratch: Particles::default(),
             keep: Vec::new(),
-            // the grid starts at zero
-            dirty: (0, 0),
+            // the grid starts at zero; the first step sorts, which sets the window
+            cols: (0, grid.row_len()),
+            dirty: NodeRect::EMPTY,
             next_nodes: Vec::new(),
-            next_dirty: (0, 0),
+            next_dirty: NodeRect::EMPTY,
             prescattered: false,
             fused_steps: 0,
             fuse_wait: 0,
@@ -948,7 +973,30 @@ impl Mpm {
         self.grid.index(bi, bj) as u32
     }
 
-    /// Sorts the points by stencil base node (stable) and recomputes the band offsets.
+    /// The column window of the points as they are ([`Mpm::cols`]): the storage columns of their
+    /// bilinear stencils' nodes and [`WINDOW_MARGIN`] more on either side.
+    fn window(&self) -> (usize, usize) {
+        let rl = self.grid.row_len();
+        let x = &self.particles.x;
+        if x.is_empty() {
+            return (0, rl);
+        }
+        let (mut lo, mut hi) = (x[0], x[0]);
+        for &v in x {
+            lo = if v < lo { v } else { lo };
+            hi = if v > hi { v } else { hi };
+        }
+        // the first node's storage column, as the stencil takes it (`linear_stencil4`)
+        let inv_dx = 1.0 / self.grid.dx;
+        let col = |v: f64| ((v - self.grid.x0) * inv_dx + 1.0) as usize;
+        (
+            col(lo).saturating_sub(WINDOW_MARGIN),
+            (col(hi) + 2 + WINDOW_MARGIN).min(rl),
+        )
+    }
+
+    /// Sorts the points by stencil base node (stable), recomputes the band offsets and the column
+    /// window.
     fn sort(&mut self) {
         let n = self.particles.len();
         let rl = self.grid.row_len();
@@ -1010,6 +1058,7 @@ impl Mpm {
         }
         self.bands[nb] = n;
         cut_pieces(&self.bands, &mut self.pieces);
+        self.cols = self.window();
         if self.cfg.order == UpdateOrder::Musl {
             self.particles.gvx.resize(n, 0.0);
             self.particles.gvy.resize(n, 0.0);
@@ -1134,10 +1183,15 @@ impl Mpm {
         }
         if fuse && self.next_nodes.len() != self.nodes.len() {
             self.next_nodes = zeroed_nodes(self.nodes.len());
-            self.next_dirty = (0, 0);
+            self.next_dirty = NodeRect::EMPTY;
         }
         if self.needs_sort {
             self.sort();
+        }
+        // only the bilinear fast path's G2P keeps its points in the column window; after any
+        // other step the window is the whole width until the next sort
+        if !(S::LINEAR && self.cfg.order == UpdateOrder::Usl && self.materials.len() == 1) {
+            self.cols = (0, self.grid.row_len());
         }
         let t1 = std::time::Instant::now();
 
@@ -1160,6 +1214,7 @@ impl Mpm {
             team,
             parallel,
             dirty,
+            cols,
             simd,
             band_done,
             ..
@@ -1167,23 +1222,24 @@ impl Mpm {
         let (grid, forcing, cfg, mtol, band_rows) = (*grid, *forcing, *cfg, *mtol, *band_rows);
         let team = if *parallel { team.as_ref() } else { None };
         let simd = *simd;
+        let cols = *cols;
         let inv_dx = 1.0 / grid.dx;
         let bands = &bands[..];
         let pieces = &pieces[..];
         let mats = &materials[..];
         let pv = PView::new(particles);
 
-        // Clear the grid: only the rows the last step wrote (the others are zero). This step's
-        // points touch the rows from their first band's to their last band's stencil; the
-        // momentum solve runs over these only (a node without mass is left as it is, zero). The
-        // B-spline's ghost mirror writes along whole walls, so it keeps the whole grid.
+        // Clear the grid: only the nodes the last step wrote (the others are zero). This step's
+        // points touch the rows from their first band's to their last band's stencil, and the
+        // columns of the window (`cols`); the momentum solve runs over these only (a node without
+        // mass is left as it is, zero). The B-spline's ghost mirror writes along whole walls, so
+        // it keeps the whole grid.
         let rl = grid.row_len();
         let rows = grid.rows();
-        let (d0, d1) = *dirty;
         if !pre {
-            clear_rows(team, nodes, (d0, d1), rl);
+            clear_rect(team, nodes, *dirty, rl);
         }
-        let active = if cfg.shape == ShapeKind::Bspline2 {
+        let rows = if cfg.shape == ShapeKind::Bspline2 {
             (0, rows)
         } else {
             let first = (0..nb).find(|&b| bands[b] < bands[b + 1]).unwrap_or(0);
@@ -1196,12 +1252,12 @@ impl Mpm {
                 ((last + 1) * band_rows + S::N - 1).min(rows),
             )
         };
+        let active = NodeRect { rows, cols };
         debug_assert!(
             !pre || *dirty == active,
-            "a prescattered grid has this step's rows"
+            "a prescattered grid has this step's rows and columns"
         );
         *dirty = active;
-        let solve_rows = active.0..active.1;
         let force_in_p2g = cfg.order != UpdateOrder::Usf;
         // 1. P2G, coloured: even bands, then odd bands (summed by the last step if `pre`)
         let np = Ptr(nodes.as_mut_ptr());
@@ -1258,16 +1314,7 @@ impl Mpm {
             }
         };
         let solve = |nodes: &mut [Node]| {
-            grid_solve(
-                nodes,
-                solve_rows.clone(),
-                &grid,
-                &forcing,
-                mtol,
-                dt,
-                team,
-                simd.on(),
-            )
+            grid_solve(nodes, active, &grid, &forcing, mtol, dt, team, simd.on())
         };
         let t_p2g = std::time::Instant::now();
         let mut out = match cfg.order {
@@ -1279,7 +1326,7 @@ impl Mpm {
                 let fast = S::LINEAR && mats.len() == 1;
                 if fuse {
                     // the next step's P2G is summed here, band by band in the coloured order
-                    clear_rows(team, next_nodes, *next_dirty, rl);
+                    clear_rect(team, next_nodes, *next_dirty, rl);
                     *next_dirty = active;
                     let nn = Ptr(next_nodes.as_mut_ptr());
                     let abandon = AtomicBool::new(false);
@@ -1293,7 +1340,7 @@ impl Mpm {
                             nn,
                             pv,
                             (bands[b], bands[b + 1]),
-                            (b, band_rows),
+                            Reach::new(b, band_rows, cols),
                             inv_dx,
                             dt,
                             &cfg,
@@ -1306,7 +1353,16 @@ impl Mpm {
                     Self::over_pieces(team, pieces, |b, lo, hi| unsafe {
                         if fast {
                             return g2p_usl_linear(
-                                &grid, np, pv, lo, hi, b, band_rows, inv_dx, dt, &cfg, &mats[0],
+                                &grid,
+                                np,
+                                pv,
+                                lo,
+                                hi,
+                                Reach::new(b, band_rows, cols),
+                                inv_dx,
+                                dt,
+                                &cfg,
+                                &mats[0],
                                 simd,
                             );
                         }
@@ -1516,6 +1572,7 @@ impl Mpm {
         self.needs_sort = st.needs_sort;
         self.bands = st.bands;
         cut_pieces(&self.bands, &mut self.pieces);
+        self.cols = self.window();
         Ok(())
     }
 
@@ -1593,15 +1650,15 @@ macro_rules! transpose4 {
     }};
 }
 
-/// Step 2 on the nodes of `rows` (node rows: the others hold no mass): momentum solve with the
-/// external terms and boundary conditions.
+/// Step 2 on the nodes of `rect` (the others hold no mass): momentum solve with the external
+/// terms and boundary conditions.
 /// Leaves `v^{n+1}` in `px, py` and `v^{n+1} - v^n` in `fx, fy`. With `simd` (the CPU has AVX2,
 /// [`simd_level`]) a row's inner nodes run four at a time in [`solve_nodes_avx2`], bit for
 /// bit the same.
 #[allow(clippy::too_many_arguments)]
 fn grid_solve(
     nodes: &mut [Node],
-    rows: std::ops::Range<usize>,
+    rect: NodeRect,
     grid: &Grid,
     forcing: &Forcing,
     mtol: f64,
@@ -1619,6 +1676,10 @@ fn grid_solve(
             forcing.water,
             Some(super::forcing::WaterDrag::Quadratic { .. })
         );
+    let ((r0, r1), (c0, c1)) = (rect.rows, rect.cols);
+    if r0 >= r1 || c0 >= c1 {
+        return;
+    }
     let row = |(j, r): (usize, &mut [Node])| {
         let jj = j as i32 - 1;
         // the row's fixity away from the left and right sides (`Grid::fixed` of 1 <= i < nx)
@@ -1639,8 +1700,8 @@ fn grid_solve(
                 contact.then(|| grid.contact(ii, jj)),
             );
         };
-        // the inner nodes (1 <= ii < nx: storage 2..nx + 1), four at a time
-        let (lo, hi) = (2.min(r.len()), (nx as usize + 1).min(r.len()));
+        // the inner nodes (1 <= ii < nx: storage 2..nx + 1) of the columns c0..c1, four at a time
+        let (lo, hi) = (2.max(c0).min(c1), (nx as usize + 1).min(c1).max(c0));
         let hi4 = if vector && hi > lo {
             lo + (hi - lo) / 4 * 4
         } else {
@@ -1651,12 +1712,11 @@ fn grid_solve(
             // SAFETY: `vector` only where the CPU has AVX2
             unsafe { solve_nodes_avx2(&mut r[lo..hi4], forcing, mtol, dt, inner) };
         }
-        for i in (0..lo).chain(hi4..r.len()) {
+        for i in (c0..lo).chain(hi4..c1) {
             one(i, &mut r[i]);
         }
     };
-    let r0 = rows.start;
-    let nodes = &mut nodes[rows.start * rl..rows.end * rl];
+    let nodes = &mut nodes[r0 * rl..r1 * rl];
     chunks_mut(team, nodes, rl, |j, r| row((r0 + j, r)));
 }
 
@@ -1959,11 +2019,19 @@ fn zeroed_nodes(n: usize) -> Vec<Node> {
     }
 }
 
-/// Zeroes the node rows `[r0, r1)` of `nodes` (rows of `rl` nodes), in chunks over the team.
-fn clear_rows(team: Option<&Team>, nodes: &mut [Node], (r0, r1): (usize, usize), rl: usize) {
-    chunks_mut(team, &mut nodes[r0 * rl..r1 * rl], 4096, |_, c| {
-        zero_nodes(c)
-    });
+/// Zeroes the nodes of `rect` in `nodes` (rows of `rl` nodes), in chunks over the team: whole
+/// rows at once where it spans them, else row by row.
+fn clear_rect(team: Option<&Team>, nodes: &mut [Node], rect: NodeRect, rl: usize) {
+    let ((r0, r1), (c0, c1)) = (rect.rows, rect.cols);
+    if r0 >= r1 || c0 >= c1 {
+        return;
+    }
+    let nodes = &mut nodes[r0 * rl..r1 * rl];
+    if (c0, c1) == (0, rl) {
+        chunks_mut(team, nodes, 4096, |_, c| zero_nodes(c));
+    } else {
+        chunks_mut(team, nodes, rl, |_, r| zero_nodes(&mut r[c0..c1]));
+    }
 }
 
 /// Sets the nodes to `Node::default()` (all fields 0.0) as one `memset`, which takes the widest
@@ -2650,8 +2718,7 @@ unsafe fn g2p_usl_linear(
     pv: PView,
     lo: usize,
     hi: usize,
-    band: usize,
-    band_rows: usize,
+    reach: Reach,
     inv_dx: f64,
     dt: f64,
     cfg: &SolverConfig,
@@ -2666,12 +2733,10 @@ unsafe fn g2p_usl_linear(
                 unsafe {
                     if simd == Simd::Avx512 {
                         g2p_linear_avx512::<{ $m }>(
-                            g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat,
+                            g, nodes, pv, lo, hi, reach, inv_dx, dt, cfg, mat,
                         )
                     } else {
-                        g2p_linear_avx2::<{ $m }>(
-                            g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat,
-                        )
+                        g2p_linear_avx2::<{ $m }>(g, nodes, pv, lo, hi, reach, inv_dx, dt, cfg, mat)
                     }
                 }
             };
@@ -2684,7 +2749,7 @@ unsafe fn g2p_usl_linear(
     }
     let _ = simd;
     // SAFETY: as this function's
-    unsafe { g2p_usl_linear_scalar(g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat) }
+    unsafe { g2p_usl_linear_scalar(g, nodes, pv, lo, hi, reach, inv_dx, dt, cfg, mat) }
 }
 
 /// Most plain steps after a fused step whose summed P2G was thrown away (see `Mpm::fuse_wait`).
@@ -2715,7 +2780,7 @@ unsafe fn g2p_p2g_linear(
     next: Ptr<Node>,
     pv: PView,
     (lo, hi): (usize, usize),
-    (band, band_rows): (usize, usize),
+    reach: Reach,
     inv_dx: f64,
     dt: f64,
     cfg: &SolverConfig,
@@ -2728,11 +2793,7 @@ unsafe fn g2p_p2g_linear(
     while a < hi {
         let b = (a + FUSED_RUN).min(hi);
         // SAFETY: (caller) the points a..b are this call's
-        let o = unsafe {
-            g2p_usl_linear(
-                g, nodes, pv, a, b, band, band_rows, inv_dx, dt, cfg, mat, simd,
-            )
-        };
+        let o = unsafe { g2p_usl_linear(g, nodes, pv, a, b, reach, inv_dx, dt, cfg, mat, simd) };
         out = BandOut::merge(out, o);
         // `abandon`: another band has already thrown the summed P2G away
         if out.err.is_some()
@@ -2825,17 +2886,14 @@ unsafe fn g2p_linear_avx2<const M: u8>(
     pv: PView,
     lo: usize,
     hi: usize,
-    band: usize,
-    band_rows: usize,
+    reach: Reach,
     inv_dx: f64,
     dt: f64,
     cfg: &SolverConfig,
     mat: &Material,
 ) -> BandOut {
     // SAFETY: (caller)
-    unsafe {
-        g2p_linear_body::<M, false>(g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat)
-    }
+    unsafe { g2p_linear_body::<M, false>(g, nodes, pv, lo, hi, reach, inv_dx, dt, cfg, mat) }
 }
 
 /// [`g2p_linear_body`] with the eight-wide first pass [`g2p_linear_pass1_avx512`].
@@ -2851,17 +2909,14 @@ unsafe fn g2p_linear_avx512<const M: u8>(
     pv: PView,
     lo: usize,
     hi: usize,
-    band: usize,
-    band_rows: usize,
+    reach: Reach,
     inv_dx: f64,
     dt: f64,
     cfg: &SolverConfig,
     mat: &Material,
 ) -> BandOut {
     // SAFETY: (caller)
-    unsafe {
-        g2p_linear_body::<M, true>(g, nodes, pv, lo, hi, band, band_rows, inv_dx, dt, cfg, mat)
-    }
+    unsafe { g2p_linear_body::<M, true>(g, nodes, pv, lo, hi, reach, inv_dx, dt, cfg, mat) }
 }
 
 /// The point streams of one chunk of [`g2p_linear_body`] (all of one length `m`, a multiple of the
@@ -3058,7 +3113,7 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
     k: &Stiff,
     prm: &crate::material::DecohesiveParams,
     cst: [f64; 6],
-    [x1, y1, zlo, zhi]: [f64; 4],
+    [x1, y1, zlo, zhi, clo, chi]: [f64; 6],
     objective: bool,
     rl: usize,
 ) -> (u64, f64, bool) {
@@ -3092,6 +3147,7 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
     let fv = [half, one, zero, vsa2, vtau_nf, vkappa, vinv_fc2, vmin_kb];
     let rl6 = 6 * rl;
     let (vx1, vy1, vzlo, vzhi, vmaxf) = (set(x1), set(y1), set(zlo), set(zhi), set(f64::MAX));
+    let (vclo, vchi) = (set(clo), set(chi));
     // points for the scalar second pass (bit j: point j of the chunk), the largest squared speed
     // and whether a point left its band, over the points that need no second pass
     let (mut check, mut vmax, mut moved) = (0u64, zero, 0i32);
@@ -3207,9 +3263,16 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
             let done = _mm256_and_pd(fast, _mm256_and_pd(finite, inside));
             vmax = _mm256_max_pd(vmax, _mm256_and_pd(done, sp));
             let z = add(mul(sub(yn, vy0), vinv), one);
+            let zc = add(mul(sub(xn, vx0), vinv), one);
             let in_band = _mm256_and_pd(
-                _mm256_cmp_pd::<_CMP_GE_OQ>(z, vzlo),
-                _mm256_cmp_pd::<_CMP_LT_OQ>(z, vzhi),
+                _mm256_and_pd(
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(z, vzlo),
+                    _mm256_cmp_pd::<_CMP_LT_OQ>(z, vzhi),
+                ),
+                _mm256_and_pd(
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(zc, vclo),
+                    _mm256_cmp_pd::<_CMP_LT_OQ>(zc, vchi),
+                ),
             );
             moved |= _mm256_movemask_pd(_mm256_andnot_pd(in_band, done));
             check |= ((!_mm256_movemask_pd(done) & 15) as u64) << j;
@@ -3244,7 +3307,7 @@ unsafe fn g2p_linear_pass1_avx512<const M: u8>(
     k: &Stiff,
     prm: &crate::material::DecohesiveParams,
     cst: [f64; 6],
-    [x1, y1, zlo, zhi]: [f64; 4],
+    [x1, y1, zlo, zhi, clo, chi]: [f64; 6],
     objective: bool,
     rl: usize,
 ) -> (u64, f64, bool) {
@@ -3283,6 +3346,7 @@ unsafe fn g2p_linear_pass1_avx512<const M: u8>(
     let fv = [half, one, zero, vsa2, vtau_nf, vkappa, vinv_fc2, vmin_kb];
     let rl6 = 6 * rl;
     let (vx1, vy1, vzlo, vzhi, vmaxf) = (set(x1), set(y1), set(zlo), set(zhi), set(f64::MAX));
+    let (vclo, vchi) = (set(clo), set(chi));
     let (mut check, mut vmax, mut moved) = (0u64, zero, 0u8);
     let (rl_i, one_i) = (_mm256_set1_epi32(rl as i32), _mm256_set1_epi32(1));
     // lane q of the stencil's first point of each half
@@ -3408,8 +3472,11 @@ unsafe fn g2p_linear_pass1_avx512<const M: u8>(
             let done = fast & finite & inside;
             vmax = _mm512_max_pd(vmax, _mm512_maskz_mov_pd(done, sp));
             let z = add(mul(sub(yn, vy0), vinv), one);
+            let zc = add(mul(sub(xn, vx0), vinv), one);
             let in_band = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(z, vzlo)
-                & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(z, vzhi);
+                & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(z, vzhi)
+                & _mm512_cmp_pd_mask::<_CMP_GE_OQ>(zc, vclo)
+                & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(zc, vchi);
             moved |= !in_band & done;
             check |= ((!done) as u64) << j;
             let ap = _mm512_loadu_pd(c.area.as_ptr().add(j));
@@ -3541,8 +3608,7 @@ unsafe fn g2p_linear_body<const M: u8, const WIDE: bool>(
     pv: PView,
     lo: usize,
     hi: usize,
-    band: usize,
-    band_rows: usize,
+    reach: Reach,
     inv_dx: f64,
     dt: f64,
     cfg: &SolverConfig,
@@ -3560,7 +3626,7 @@ unsafe fn g2p_linear_body<const M: u8, const WIDE: bool>(
         _ => crate::material::DecohesiveParams::table2(),
     };
     let (x0, y0) = (g.x0, g.y0);
-    let lim = PointLimits::new(g, inv_dx, band, band_rows, remove);
+    let lim = PointLimits::new(g, inv_dx, reach, remove);
     let mut out = BandOut::ID;
     let n = hi - lo;
     // SAFETY: the points lo..hi exist and are written by this call only
@@ -3591,7 +3657,7 @@ unsafe fn g2p_linear_body<const M: u8, const WIDE: bool>(
             };
             let nodes = std::slice::from_raw_parts(nodes, g.len());
             let cst = [x0, y0, inv_dx, dt, alpha, pic];
-            let lims = [lim.x1, lim.y1, lim.zlo, lim.zhi];
+            let lims = [lim.x1, lim.y1, lim.zlo, lim.zhi, lim.clo, lim.chi];
             if WIDE {
                 g2p_linear_pass1_avx512::<M>(nodes, chunk, &k, &prm, cst, lims, objective, rl)
             } else {
@@ -3627,19 +3693,7 @@ unsafe fn g2p_linear_body<const M: u8, const WIDE: bool>(
     if nv < n {
         // SAFETY: as this function's
         let tail = unsafe {
-            g2p_usl_linear_scalar(
-                g,
-                node_ptr,
-                pv,
-                lo + nv,
-                hi,
-                band,
-                band_rows,
-                inv_dx,
-                dt,
-                cfg,
-                mat,
-            )
+            g2p_usl_linear_scalar(g, node_ptr, pv, lo + nv, hi, reach, inv_dx, dt, cfg, mat)
         };
         out = BandOut::merge(out, tail);
     }
@@ -3659,12 +3713,40 @@ struct PointLimits {
     /// `[a, b)` (integers) iff `z` is, so the test needs no conversion.
     zlo: f64,
     zhi: f64,
+    /// The column window `[c0, c1)` ([`Mpm::cols`]) as the bounds `[clo, chi) = [c0, c1 - 1)` of
+    /// the first stencil node's column `trunc((x - x0)/dx + 1)` (its second is the next column).
+    clo: f64,
+    chi: f64,
     remove: bool,
+}
+
+/// Where the bilinear fast path's G2P must keep a point for the grids' sums to stay valid: in
+/// band `band` (of `band_rows` node rows) and in the storage columns `cols` ([`Mpm::cols`]).
+#[derive(Copy, Clone, Debug)]
+struct Reach {
+    band: usize,
+    band_rows: usize,
+    cols: (usize, usize),
+}
+
+impl Reach {
+    fn new(band: usize, band_rows: usize, cols: (usize, usize)) -> Reach {
+        Reach {
+            band,
+            band_rows,
+            cols,
+        }
+    }
 }
 
 impl PointLimits {
     #[inline(always)]
-    fn new(g: &Grid, inv_dx: f64, band: usize, band_rows: usize, remove: bool) -> PointLimits {
+    fn new(g: &Grid, inv_dx: f64, reach: Reach, remove: bool) -> PointLimits {
+        let Reach {
+            band,
+            band_rows,
+            cols: (c0, c1),
+        } = reach;
         PointLimits {
             x0: g.x0,
             y0: g.y0,
@@ -3673,6 +3755,8 @@ impl PointLimits {
             inv_dx,
             zlo: (band * band_rows) as f64,
             zhi: ((band + 1) * band_rows) as f64,
+            clo: c0 as f64,
+            chi: c1.saturating_sub(1) as f64,
             remove,
         }
     }
@@ -3710,7 +3794,8 @@ fn check_point(out: &mut BandOut, lim: &PointLimits, p: usize, [x, y, vx, vy]: [
         return;
     }
     let z = (y - lim.y0) * lim.inv_dx + 1.0;
-    if !(z >= lim.zlo && z < lim.zhi) {
+    let zc = (x - lim.x0) * lim.inv_dx + 1.0;
+    if !(z >= lim.zlo && z < lim.zhi && zc >= lim.clo && zc < lim.chi) {
         out.moved = true;
     }
 }
@@ -3736,8 +3821,7 @@ unsafe fn g2p_usl_linear_scalar(
     pv: PView,
     lo: usize,
     hi: usize,
-    band: usize,
-    band_rows: usize,
+    reach: Reach,
     inv_dx: f64,
     dt: f64,
     cfg: &SolverConfig,
@@ -3750,7 +3834,7 @@ unsafe fn g2p_usl_linear_scalar(
     let remove = cfg.on_exit == ExitPolicy::Remove;
     let k = Stiff::of(mat);
     let (x0, y0) = (g.x0, g.y0);
-    let lim = PointLimits::new(g, inv_dx, band, band_rows, remove);
+    let lim = PointLimits::new(g, inv_dx, reach, remove);
     let mut out = BandOut::ID;
     let n = hi - lo;
     // SAFETY: the points lo..hi exist and are written by this call only
@@ -4499,6 +4583,75 @@ mod tests {
     }
 
     #[test]
+    fn the_column_window_follows_points_that_leave_it_sideways() {
+        // the benchmark's block (8,192 points) and two clusters of 16 points above it, in one
+        // cell each (so that the vector passes take them), thrown left and right at 200 m/s (a
+        // cluster alone on its nodes moves with its own velocity): they leave the column window
+        // of the first sort within a few dozen steps and stop at the side walls. The windowed
+        // fused steps must give the results of the general G2P (a second, identical material for
+        // half the points: no window) at every vector level, and no node outside the bounds may
+        // hold a value after any step.
+        let text = include_str!("../../mpm/bench-block.toml");
+        let path = std::path::Path::new("mpm/bench-block.toml");
+        for (threads, simd) in [(1, Simd::Off), (1, Simd::Avx2), (2, Simd::Avx512)] {
+            if simd > simd_level() {
+                continue;
+            }
+            let sets = [
+                "grid.cell=0.0125".to_string(),
+                format!("solver.threads={threads}"),
+            ];
+            let s = crate::scene::load_scene_text(text, path, &sets).unwrap();
+            let mut fast = crate::mpm::run::build(&s, None).unwrap();
+            let mut general = crate::mpm::run::build(&s, None).unwrap();
+            general.materials.push(general.materials[0]);
+            let n = general.particles.len();
+            for p in (0..n).step_by(2) {
+                general.particles.mat[p] = 1;
+            }
+            for m in [&mut fast, &mut general] {
+                m.simd = simd;
+                for k in 0..32 {
+                    let p = 97 * k;
+                    let right = k < 16;
+                    let q = (k % 16) as f64;
+                    m.particles.x[p] = if right { 0.88 } else { 0.12 } + 4e-4 * (q % 4.0);
+                    m.particles.y[p] = if right { 0.8 } else { 0.9 } + 4e-4 * (q / 4.0).floor();
+                    m.particles.vx[p] = if right { 200.0 } else { -200.0 };
+                    m.particles.vy[p] = 0.0;
+                }
+            }
+            let rl = fast.grid.row_len();
+            let mut st = fast.stepper();
+            let mut windows = vec![];
+            for k in 0..90 {
+                let what = format!("{threads} threads, {simd:?}, step {k}");
+                step_alike(&mut general, &mut st, &what);
+                grid_invariants(st.mpm);
+                if windows.last() != Some(&st.cols) {
+                    windows.push(st.cols);
+                }
+            }
+            let fused = st.fused_steps();
+            drop(st);
+            assert_eq!(
+                general.cols,
+                (0, rl),
+                "the general G2P's window is the whole width"
+            );
+            // the block alone spans storage columns 9..74 (of 83), the clusters 71..12
+            assert!(windows[0].1 - windows[0].0 < rl - 6, "{windows:?}");
+            let last = windows[windows.len() - 1];
+            assert!(
+                last.0 < windows[0].0 && last.1 > windows[0].1,
+                "the window did not follow the points: {windows:?}"
+            );
+            // a step whose points left the window is followed by one that sums its own P2G
+            assert!(fused > 60 && fused < 89, "{fused} fused steps of 90");
+        }
+    }
+
+    #[test]
     fn fused_steps_with_cracks_band_changes_and_removed_points_match_plain_steps() {
         // cracked decohesive points (the G2P's full update), points crossing bands (sorts) and
         // points leaving the grid (removed): the fused steps give the plain steps' results
@@ -4554,18 +4707,20 @@ mod tests {
         [n.m, n.a, n.px, n.py, n.fx, n.fy].map(f64::to_bits)
     }
 
-    /// The grids' invariants after a step: rows outside `dirty` (`next_dirty`) are zero in
+    /// The grids' invariants after a step: nodes outside `dirty` (`next_dirty`) are zero in
     /// `nodes` (`next_nodes`); if `prescattered`, `next_nodes` is bit for bit the P2G of the
     /// points as they are, summed afresh in the coloured order (scalar). Returns `prescattered`.
     fn grid_invariants(m: &mut Mpm) -> bool {
         let rl = m.grid.row_len();
-        let zero_outside = |nodes: &[Node], (r0, r1): (usize, usize), what: &str| {
-            for r in (0..nodes.len() / rl).filter(|&r| r < r0 || r >= r1) {
-                for k in r * rl..(r + 1) * rl {
+        let zero_outside = |nodes: &[Node], rect: NodeRect, what: &str| {
+            let ((r0, r1), (c0, c1)) = (rect.rows, rect.cols);
+            for k in 0..nodes.len() {
+                let (r, c) = (k / rl, k % rl);
+                if !((r0..r1).contains(&r) && (c0..c1).contains(&c)) {
                     assert_eq!(
                         node_bits(&nodes[k]),
                         [0; 6],
-                        "{what}: row {r} of {r0}..{r1}"
+                        "{what}: node ({r}, {c}) outside rows {r0}..{r1} x columns {c0}..{c1}"
                     );
                 }
             }
@@ -4665,7 +4820,7 @@ mod tests {
                 Ptr(next.as_mut_ptr()),
                 pv,
                 (lo, hi),
-                (b, band_rows),
+                Reach::new(b, band_rows, m.cols),
                 inv_dx,
                 dt,
                 &cfg,
@@ -4843,7 +4998,19 @@ mod tests {
                     ),
                     _ => {
                         let simd = [Simd::Off, Simd::Avx2, Simd::Avx512][way as usize - 1];
-                        g2p_usl_linear(&grid, np, pv, lo, n, 0, rows, inv_dx, dt, cfg, mat, simd)
+                        g2p_usl_linear(
+                            &grid,
+                            np,
+                            pv,
+                            lo,
+                            n,
+                            Reach::new(0, rows, (0, grid.row_len())),
+                            inv_dx,
+                            dt,
+                            cfg,
+                            mat,
+                            simd,
+                        )
                     }
                 }
             };
