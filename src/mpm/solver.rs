@@ -238,6 +238,10 @@ struct PView {
     mat: Ptr<u16>,
     gvx: Ptr<f64>,
     gvy: Ptr<f64>,
+    /// Fused steps of points that all have one mass and one thickness ([`Mpm::uniform`]): two
+    /// read-only runs of [`FUSED_RUN`] copies of them, which the P2G reads (from the first-level
+    /// cache) instead of the `mass` and `thick` streams (16 bytes per point from memory).
+    uniform: Option<(Ptr<f64>, Ptr<f64>)>,
 }
 
 /// The point streams P2G reads, as slices of the points `lo..lo + n`.
@@ -256,7 +260,8 @@ impl PView {
     /// The P2G input streams of the points `lo..lo + n`.
     ///
     /// # Safety
-    /// The points exist, and nothing writes these streams while the slices live.
+    /// The points exist, and nothing writes these streams while the slices live; with `uniform`,
+    /// `n <= FUSED_RUN`.
     #[inline(always)]
     unsafe fn p2g_in<'a>(&self, lo: usize, n: usize) -> P2gIn<'a> {
         unsafe {
@@ -265,9 +270,15 @@ impl PView {
                 ys: std::slice::from_raw_parts(self.y.get().add(lo), n),
                 vxs: std::slice::from_raw_parts(self.vx.get().add(lo), n),
                 vys: std::slice::from_raw_parts(self.vy.get().add(lo), n),
-                ms: std::slice::from_raw_parts(self.mass.get().add(lo), n),
+                ms: match self.uniform {
+                    Some((m, _)) => std::slice::from_raw_parts(m.get(), n),
+                    None => std::slice::from_raw_parts(self.mass.get().add(lo), n),
+                },
                 areas: std::slice::from_raw_parts(self.area.get().add(lo), n),
-                th: std::slice::from_raw_parts(self.thick.get().add(lo), n),
+                th: match self.uniform {
+                    Some((_, h)) => std::slice::from_raw_parts(h.get(), n),
+                    None => std::slice::from_raw_parts(self.thick.get().add(lo), n),
+                },
                 st: std::slice::from_raw_parts(self.stress.get().add(lo), n),
             }
         }
@@ -324,6 +335,7 @@ impl PView {
             mat: Ptr(p.mat.as_mut_ptr()),
             gvx: Ptr(p.gvx.as_mut_ptr()),
             gvy: Ptr(p.gvy.as_mut_ptr()),
+            uniform: None,
         }
     }
 }
@@ -653,8 +665,9 @@ impl std::ops::Deref for Stepper<'_> {
 
 impl Drop for Stepper<'_> {
     fn drop(&mut self) {
-        // the points may change after this: the next step sums its own P2G
+        // the points may change after this: the next step sums its own P2G, from their streams
         self.mpm.prescattered = false;
+        self.mpm.uniform = None;
     }
 }
 
@@ -745,6 +758,12 @@ pub struct Mpm {
     prescattered: bool,
     /// Steps that started from a P2G summed by the step before ([`Stepper`]).
     fused_steps: u64,
+    /// While a [`Stepper`] lives (nothing outside the solver can change the points, and the
+    /// solver changes no point's mass or thickness): the mass (kg) and thickness (m) that every
+    /// point has, bit for bit, if they all have the same; the fused steps' P2G then reads these
+    /// instead of two streams (see `PView::uniform`). Set by [`Mpm::stepper`], cleared when the
+    /// stepper ends.
+    uniform: Option<(f64, f64)>,
     /// Fused steps whose summed P2G was thrown away (a point left its band) are followed by
     /// `fuse_wait` plain steps, `fuse_backoff` doubling with each such step in a row (up to
     /// [`FUSE_BACKOFF_MAX`]) and reset by a kept one: where points change bands on most steps,
@@ -876,6 +895,7 @@ impl Mpm {
             next_dirty: NodeRect::EMPTY,
             prescattered: false,
             fused_steps: 0,
+            uniform: None,
             fuse_wait: 0,
             fuse_backoff: 0,
             band_done: (0..nb).map(|_| AtomicBool::new(false)).collect(),
@@ -1137,6 +1157,16 @@ impl Mpm {
     /// be fused ([`Stepper`]); the results are bit for bit those of [`Mpm::step`].
     pub fn stepper(&mut self) -> Stepper<'_> {
         self.prescattered = false;
+        let p = &self.particles;
+        self.uniform = match (p.mass.first(), p.thick.first()) {
+            (Some(&m), Some(&h))
+                if p.mass.iter().all(|v| v.to_bits() == m.to_bits())
+                    && p.thick.iter().all(|v| v.to_bits() == h.to_bits()) =>
+            {
+                Some((m, h))
+            }
+            _ => None,
+        };
         Stepper { mpm: self }
     }
 
@@ -1217,6 +1247,7 @@ impl Mpm {
             cols,
             simd,
             band_done,
+            uniform,
             ..
         } = self;
         let (grid, forcing, cfg, mtol, band_rows) = (*grid, *forcing, *cfg, *mtol, *band_rows);
@@ -1329,6 +1360,15 @@ impl Mpm {
                     clear_rect(team, next_nodes, *next_dirty, rl);
                     *next_dirty = active;
                     let nn = Ptr(next_nodes.as_mut_ptr());
+                    // one mass and thickness for all: the P2G reads runs of their copies
+                    let mut runs = uniform.map(|(m, h)| ([m; FUSED_RUN], [h; FUSED_RUN]));
+                    let pv = match &mut runs {
+                        Some((m, h)) => PView {
+                            uniform: Some((Ptr(m.as_mut_ptr()), Ptr(h.as_mut_ptr()))),
+                            ..pv
+                        },
+                        None => pv,
+                    };
                     let abandon = AtomicBool::new(false);
                     Self::over_bands_ordered(team, band_done, |b| unsafe {
                         // SAFETY: as the P2G's and the G2P's: the bands that run at once read
@@ -4533,7 +4573,8 @@ mod tests {
     fn fused_steps_match_plain_steps_bitwise() {
         // the throughput block at 51,200 points, 1 and 2 threads, every vector level the CPU
         // has: fused steps (Stepper) against plain ones, with changes to the points between
-        // runs of fused steps (which must not see a stale grid)
+        // runs of fused steps (which must not see a stale grid, nor a stale uniform mass and
+        // thickness: one for all points in the first run, not after it)
         let text = include_str!("../../mpm/bench-block.toml");
         let path = std::path::Path::new("mpm/bench-block.toml");
         for threads in [1, 2] {
@@ -4552,6 +4593,7 @@ mod tests {
                 fused.simd = simd;
                 for round in 0..3 {
                     let mut st = fused.stepper();
+                    assert_eq!(st.uniform.is_some(), round == 0, "round {round}");
                     for k in 0..12 {
                         let dt = plain.stable_dt();
                         assert_eq!(dt.to_bits(), st.stable_dt().to_bits());
@@ -4565,10 +4607,17 @@ mod tests {
                         );
                     }
                     drop(st);
-                    // between runs: a kick to some points (the next step must see it)
+                    // between runs: a kick to some points (the next step must see it), and
+                    // thicker and heavier ice at others
                     for p in (round..plain.particles.len()).step_by(97) {
                         plain.particles.vx[p] += 0.01;
                         fused.particles.vx[p] += 0.01;
+                    }
+                    for p in (round..plain.particles.len()).step_by(89) {
+                        for m in [&mut plain, &mut fused] {
+                            m.particles.thick[p] *= 1.5;
+                            m.particles.mass[p] *= 1.25;
+                        }
                     }
                 }
                 // the fused path ran: most steps started from a P2G summed the step before
