@@ -22,6 +22,12 @@ for n in $SIZES; do
     done
   done
 done
+# the 3.3 M target as a ratio measured in one run: both sizes' blocks in turn, 15 rounds
+RATIO_SIZES=${RATIO_SIZES:-"204800,3276800"}
+for t in 1 2; do
+  ./target/release/seaice bench --particles "$RATIO_SIZES" --threads "$t" --repeats 15 --json |
+    python3 -c "import json,sys; d=json.load(sys.stdin); a,b=d[0],d[-1]; r=b['ratio_to_first_blocks']; print('ratio', a['particles'], b['particles'], $t, b['ratio_to_first_median'], min(r), max(r), a['particle_steps_per_s'], b['particle_steps_per_s'])" >> "$out"
+done
 python3 - "$out" > validation/performance.md.tmp <<'PY'
 import sys, subprocess, datetime
 rows = [l.split() for l in open(sys.argv[1])]
@@ -46,6 +52,17 @@ for r in s:
     n, t, m, v, b = int(r[1]), int(r[2]), r[3], float(r[4]), r[5]
     ratio_el = f"{v / el[(n, t)]:.2f}" if m == 'decohesive' else "-"
     print(f"| {n:,} | {t} | {m} | {v:.3e} | {c[n]:.3e} | {v / c[n]:.2f} | {ratio_el} | {b} | `seaice bench --particles {n} --threads {t} --model {m}` |")
+ratios = [r for r in rows if r[0] == 'ratio']
+if ratios:
+    print("\nThe large-size target as one run's ratio: the two sizes' timed blocks in turn (15 rounds, each")
+    print("round a block of each size back to back, so both see the machine's drift alike); the median")
+    print("of the 15 per-round ratios, their range, and each size's median rate (elastic):\n")
+    print("| threads | sizes | ratio (median of rounds) | range of rounds | rates (particle-steps/s) | command |")
+    print("|---|---|---|---|---|---|")
+    for r in ratios:
+        a, b, t = int(r[1]), int(r[2]), int(r[3])
+        med, lo, hi, ra, rb = map(float, r[4:9])
+        print(f"| {t} | {b:,} / {a:,} | {med:.3f} | {lo:.2f}-{hi:.2f} | {rb:.3e} / {ra:.3e} | `seaice bench --particles {a},{b} --threads {t} --repeats 15` |")
 PY
 # keep the hand-written analysis (everything from the first "## " heading) of the previous file
 if [ -f validation/performance.md ]; then
