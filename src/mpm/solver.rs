@@ -24,7 +24,7 @@
 //! Parallel and deterministic: points are kept sorted by the node index of their stencil base, and
 //! grouped into bands of `band_rows` node rows. Two bands two apart never touch the same node, so
 //! P2G scatters the even bands in parallel, then the odd ones (each as soon as its two even
-//! neighbours are done, [`Mpm::over_bands_ordered`]), straight into the one grid: every nodal sum
+//! neighbours are done, `Mpm::over_bands_ordered`), straight into the one grid: every nodal sum
 //! is taken in the same order whatever the number of threads (bitwise identical results on 1 and
 //! N threads). G2P and the constitutive update run over pieces of at most [`PIECE`]
 //! points in parallel (no writes to the grid). The threads are a [`Team`] that stays awake across
@@ -35,7 +35,11 @@
 //! material, their own USL G2P (`g2p_usl_linear`, vectorised across points with AVX2 intrinsics
 //! where the CPU has them, detected at run time; else one scalar loop), with the same sums in the
 //! same order as the general code (bit for bit, on every CPU). The grid is cleared and solved only
-//! over the node rows the points touch (all other nodes are zero).
+//! over the node rows the points touch (all other nodes are zero) and, on the bilinear USL fast
+//! path, the columns of the points' window (`Mpm::cols`: their stencils' columns and
+//! [`WINDOW_MARGIN`] more on either side, set at each sort; the G2P checks every moved point
+//! against it as it checks its band). Fused steps of points that share one mass and thickness read
+//! these two values instead of their streams.
 //!
 //! Fused steps ([`Stepper`], which `seaice run`, `seaice bench` and `seaice validate` step
 //! through): in a bilinear USL scene of one material, a step's G2P also sums the next step's P2G
@@ -598,12 +602,12 @@ fn cut_pieces(bands: &[usize], out: &mut Vec<[u32; 3]>) {
 /// Steps of an [`Mpm`] that the caller runs one after another without changing the points
 /// between them ([`Mpm::stepper`]): it borrows the model, so the points can be read but not
 /// changed while it lives. Bilinear USL steps of one material then sum the next step's P2G during
-/// their G2P, while each point's data are in cache ([`g2p_p2g_linear`]), so that a step reads the
+/// their G2P, while each point's data are in cache (`g2p_p2g_linear`), so that a step reads the
 /// points' streams once instead of twice (at 3.3 M points, where the step is bound by memory
 /// bandwidth, about 145 instead of 210 bytes per point-step). Every nodal sum takes the terms of
 /// [`Mpm::step`]'s P2G in its order: the results are bit for bit those of [`Mpm::step`], and the
 /// model is left as [`Mpm::step`] would leave it. The second grid is allocated at the first fused
-/// step, zeroed ([`zeroed_nodes`]): it takes memory only in the node rows the points touch.
+/// step, zeroed (`zeroed_nodes`): it takes memory only in the node rows the points touch.
 ///
 /// ```
 /// use seaice::mpm::run::build;
@@ -2866,10 +2870,10 @@ unsafe fn g2p_p2g_linear(
 pub enum Simd {
     /// Scalar loops only.
     Off,
-    /// Four lanes: [`p2g_linear_avx2`], [`g2p_linear_avx2`], [`solve_nodes_avx2`].
+    /// Four lanes: `p2g_linear_avx2`, `g2p_linear_avx2`, `solve_nodes_avx2`.
     Avx2,
     /// As `Avx2`, and the P2G's per-point terms and the G2P's first pass eight lanes wide
-    /// ([`p2g_linear_avx512`], [`g2p_linear_pass1_avx512`]); the grid solve stays four wide.
+    /// (`p2g_linear_avx512`, `g2p_linear_pass1_avx512`); the grid solve stays four wide.
     Avx512,
 }
 
@@ -4416,6 +4420,28 @@ mod tests {
 
     /// A model of `mpm/leads-parallel.toml` (800 points with cracks) with `solver.threads = t`;
     /// `team`: give it a 2-thread team whatever the machine has.
+    /// The benchmark's block (`mpm/bench-block.toml`) with cells of `cell` m and `threads`.
+    fn block_model(cell: f64, threads: usize) -> Mpm {
+        let text = include_str!("../../mpm/bench-block.toml");
+        let path = std::path::Path::new("mpm/bench-block.toml");
+        let sets = [
+            format!("grid.cell={cell:e}"),
+            format!("solver.threads={threads}"),
+        ];
+        let s = crate::scene::load_scene_text(text, path, &sets).unwrap();
+        crate::mpm::run::build(&s, None).unwrap()
+    }
+
+    /// `m` with a second, identical material for every other point: its steps take the general
+    /// G2P (several materials), with the whole grid width.
+    fn with_general_g2p(mut m: Mpm) -> Mpm {
+        m.materials.push(m.materials[0]);
+        for p in (0..m.particles.len()).step_by(2) {
+            m.particles.mat[p] = 1;
+        }
+        m
+    }
+
     fn leads_model(t: usize, team: bool) -> Mpm {
         let text = include_str!("../../mpm/leads-parallel.toml");
         let path = std::path::Path::new("mpm/leads-parallel.toml");
@@ -4476,19 +4502,10 @@ mod tests {
     #[test]
     fn the_general_g2p_over_pieces_matches_the_bilinear_fast_path_bitwise() {
         // the throughput block at 51,200 points: bands of 2,560 points, more than one PIECE
-        let text = include_str!("../../mpm/bench-block.toml");
-        let path = std::path::Path::new("mpm/bench-block.toml");
-        let sets = ["grid.cell=5e-3".to_string(), "solver.threads=2".to_string()];
-        let s = crate::scene::load_scene_text(text, path, &sets).unwrap();
-        let mut fast = crate::mpm::run::build(&s, None).unwrap();
-        let mut general = crate::mpm::run::build(&s, None).unwrap();
-        // a second, identical material for half the points: the general G2P
-        general.materials.push(general.materials[0]);
+        let mut fast = block_model(5e-3, 2);
+        let mut general = with_general_g2p(block_model(5e-3, 2));
         let n = general.particles.len();
         assert_eq!(n, 51_200);
-        for p in (0..n).step_by(2) {
-            general.particles.mat[p] = 1;
-        }
         for _ in 0..5 {
             let dt = fast.stable_dt();
             fast.step(dt).unwrap();
@@ -4575,20 +4592,13 @@ mod tests {
         // has: fused steps (Stepper) against plain ones, with changes to the points between
         // runs of fused steps (which must not see a stale grid, nor a stale uniform mass and
         // thickness: one for all points in the first run, not after it)
-        let text = include_str!("../../mpm/bench-block.toml");
-        let path = std::path::Path::new("mpm/bench-block.toml");
         for threads in [1, 2] {
             for simd in [Simd::Off, Simd::Avx2, Simd::Avx512] {
                 if simd > simd_level() {
                     continue;
                 }
-                let sets = [
-                    "grid.cell=5e-3".to_string(),
-                    format!("solver.threads={threads}"),
-                ];
-                let s = crate::scene::load_scene_text(text, path, &sets).unwrap();
-                let mut plain = crate::mpm::run::build(&s, None).unwrap();
-                let mut fused = crate::mpm::run::build(&s, None).unwrap();
+                let mut plain = block_model(5e-3, threads);
+                let mut fused = block_model(5e-3, threads);
                 plain.simd = simd;
                 fused.simd = simd;
                 for round in 0..3 {
@@ -4640,24 +4650,12 @@ mod tests {
         // fused steps must give the results of the general G2P (a second, identical material for
         // half the points: no window) at every vector level, and no node outside the bounds may
         // hold a value after any step.
-        let text = include_str!("../../mpm/bench-block.toml");
-        let path = std::path::Path::new("mpm/bench-block.toml");
         for (threads, simd) in [(1, Simd::Off), (1, Simd::Avx2), (2, Simd::Avx512)] {
             if simd > simd_level() {
                 continue;
             }
-            let sets = [
-                "grid.cell=0.0125".to_string(),
-                format!("solver.threads={threads}"),
-            ];
-            let s = crate::scene::load_scene_text(text, path, &sets).unwrap();
-            let mut fast = crate::mpm::run::build(&s, None).unwrap();
-            let mut general = crate::mpm::run::build(&s, None).unwrap();
-            general.materials.push(general.materials[0]);
-            let n = general.particles.len();
-            for p in (0..n).step_by(2) {
-                general.particles.mat[p] = 1;
-            }
+            let mut fast = block_model(0.0125, threads);
+            let mut general = with_general_g2p(block_model(0.0125, threads));
             for m in [&mut fast, &mut general] {
                 m.simd = simd;
                 for k in 0..32 {
