@@ -42,7 +42,7 @@ fn block(c: &mut Criterion) {
     let steps = 20u64;
     let mut g = c.benchmark_group("block");
     g.sample_size(10);
-    g.throughput(Throughput::Elements(steps * m.particles.len() as u64));
+    g.throughput(Throughput::Elements(steps * m.particles().len() as u64));
     g.bench_function("204800", |b| {
         b.iter(|| {
             for _ in 0..steps {

@@ -80,7 +80,7 @@ fn main() -> anyhow::Result<()> {
         ];
         let s0 = load_scene(Path::new("mpm/schulkes-calc1-nu0.toml"), &sets)?;
         let (m0, _) = run(&s0, &opts)?;
-        let p = &m0.particles;
+        let p = &m0.particles();
         let num: Vec<f64> = p.stress.iter().map(|s| s.yy).collect();
         // reference at the material (initial) positions: ids index the seeding order
         let refs: Vec<f64> = (0..p.len())
@@ -90,7 +90,7 @@ fn main() -> anyhow::Result<()> {
         let c0 = cell_mean_err(&s0.particles, p, &num, &refs);
         let s1 = load_scene(Path::new("mpm/schulkes-calc1.toml"), &sets)?;
         let (m1, sum1) = run(&s1, &opts)?;
-        let p = &m1.particles;
+        let p = &m1.particles();
         let num: Vec<f64> = p.stress.iter().map(|s| s.yy).collect();
         let refs: Vec<f64> = (0..p.len())
             .map(|k| {

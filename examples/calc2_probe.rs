@@ -16,19 +16,19 @@ fn main() {
     let mut reported = 0;
     while m.time < scene.end - 1e-9 {
         let dt = m.stable_dt().min(scene.end - m.time);
-        let pre = m.particles.clone();
+        let pre = m.particles().clone();
         if let Err(e) = m.step(dt) {
             println!("error: {e}");
             break;
         }
-        let p = &m.particles;
+        let p = m.particles();
         let mut vmax = (0.0, 0usize);
         for k in 0..p.len() {
             let v = p.vx[k].hypot(p.vy[k]);
             if v > vmax.0 {
                 vmax = (v, k);
             }
-            if let Material::Decohesive { params, .. } = &m.materials[p.mat[k] as usize] {
+            if let Material::Decohesive { params, .. } = &m.materials()[p.mat[k] as usize] {
                 for c in &p.cracks[k][..p.n_cracks[k] as usize] {
                     fmax = fmax.max(failure::f_n(
                         params,
@@ -64,7 +64,7 @@ fn main() {
             );
         }
     }
-    let p = &m.particles;
+    let p = m.particles();
     let neg = (0..p.len())
         .filter(|&k| {
             p.cracks[k][..p.n_cracks[k] as usize]

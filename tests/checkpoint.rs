@@ -66,7 +66,7 @@ fn resume_from_checkpoint_bytes_is_bitwise_identical() {
         a.step(dt).unwrap();
     }
     assert!(
-        a.particles.n_cracks.iter().any(|&n| n > 0),
+        a.particles().n_cracks.iter().any(|&n| n > 0),
         "the test needs cracked points"
     );
     let mut b = model(&s);
@@ -89,7 +89,7 @@ fn resume_from_checkpoint_bytes_is_bitwise_identical() {
         let dt = dt_of(&c);
         c.step(dt).unwrap();
     }
-    assert_bitwise(&a.particles, &c.particles);
+    assert_bitwise(a.particles(), c.particles());
     assert_eq!(a.time.to_bits(), c.time.to_bits());
     // everything but the wall-clock phase timings
     let strip = |mut s: seaice::mpm::solver::SolverState| {
@@ -115,9 +115,9 @@ fn injected_nan_in_stress_names_point_and_step() {
         let dt = m.stable_dt();
         m.step(dt).unwrap();
     }
-    let k = m.particles.len() / 3;
-    let id = m.particles.id[k];
-    m.particles.stress[k].xy = f64::NAN;
+    let k = m.particles().len() / 3;
+    let id = m.particles().id[k];
+    m.particles_mut().stress[k].xy = f64::NAN;
     let dt = m.stable_dt();
     let e = m.step(dt).unwrap_err();
     let msg = e.to_string();

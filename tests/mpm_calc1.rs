@@ -12,7 +12,7 @@ fn syy_error(text: &str, sets: &[&str], reference: impl Fn(f64, f64) -> f64) -> 
     let s = scene(text, sets);
     let mut m = model(&s);
     advance(&mut m, s.end);
-    let p = &m.particles;
+    let p = m.particles();
     let num: Vec<f64> = p.stress.iter().map(|s| s.yy).collect();
     // references at the material (initial) positions; ids are seeding indices
     let r: Vec<f64> = (0..p.len())
@@ -75,7 +75,7 @@ fn one_and_two_threads_are_bitwise_identical() {
                 let dt = m.stable_dt();
                 m.step(dt).unwrap();
             }
-            m.particles
+            m.particles().clone()
         };
         let a = run(1);
         for th in [2, 3] {
@@ -128,11 +128,11 @@ fn leaving_the_grid_is_reported_or_counted() {
     sets2.push("time.end=160000.0");
     let s = scene(DRIFT, &sets2);
     let mut m = model(&s);
-    let n0 = m.particles.len();
+    let n0 = m.particles().len();
     advance(&mut m, s.end);
     let removed = m.counters.removed;
     assert_eq!(removed, 20, "removed {removed} of {n0}");
-    assert_eq!(m.particles.len() + removed, n0);
+    assert_eq!(m.particles().len() + removed, n0);
 
     // every update order honours the policy (USF moves the points in its own pass)
     for order in ["\"usf\"", "\"musl\""] {
@@ -228,7 +228,7 @@ fn a_checkpoint_right_after_points_left_the_grid_restores_and_resumes_bitwise() 
     }
     let st = m.solver_state();
     let mut p = seaice::mpm::Particles::default();
-    p.copy_from(&m.particles);
+    p.copy_from(m.particles());
     let mut resumed = model(&s);
     resumed.restore(p, st).unwrap();
     for _ in 0..20 {
@@ -237,7 +237,7 @@ fn a_checkpoint_right_after_points_left_the_grid_restores_and_resumes_bitwise() 
         m.step(dt).unwrap();
         resumed.step(dt).unwrap();
     }
-    let (a, b) = (&m.particles, &resumed.particles);
+    let (a, b) = (m.particles(), resumed.particles());
     assert!(!a.is_empty() && a.len() == b.len());
     for k in 0..a.len() {
         assert_eq!(

@@ -25,7 +25,7 @@ fn coarse(end: f64, extra: &[&str]) -> Scene {
 }
 
 fn state(m: &Mpm, k: usize) -> PointState {
-    let p = &m.particles;
+    let p = m.particles();
     PointState {
         stress: p.stress[k],
         n_cracks: p.n_cracks[k],
@@ -38,7 +38,7 @@ fn state(m: &Mpm, k: usize) -> PointState {
 /// Velocity gradient `[dvx/dx, dvx/dy, dvy/dx, dvy/dy]` (1/s) at `(x, y)` from the nodal
 /// velocities `v^{n+1}` the USL step left in the nodes, summed in the solver's order.
 fn grad_at(m: &Mpm, x: f64, y: f64) -> [f64; 4] {
-    let g = &m.grid;
+    let g = &m.grid();
     let inv_dx = 1.0 / g.dx;
     // SAFETY: the point lies in the grid domain (the run checks it every step)
     let ((bi, wx, dwx), (bj, wy, dwy)) = unsafe {
@@ -52,7 +52,7 @@ fn grad_at(m: &Mpm, x: f64, y: f64) -> [f64; 4] {
     let mut l = [0.0; 4];
     for jb in 0..Gimp::N {
         for ia in 0..Gimp::N {
-            let nd = &m.nodes[base + jb * rl + ia];
+            let nd = &m.nodes()[base + jb * rl + ia];
             let gx = dwx[ia] * wy[jb];
             let gy = wx[ia] * dwy[jb];
             l[0] += nd.px * gx;
@@ -69,26 +69,26 @@ fn cracked_points_follow_the_single_point_update_bitwise() {
     let s = coarse(86400.0, &[]);
     assert_eq!(s.solver.shape, seaice::mpm::ShapeKind::Gimp);
     let mut m = build(&s, Some(1)).unwrap();
-    let n = m.particles.len();
+    let n = m.particles().len();
     // per point id: position and state before the step, and the replayed state
     let mut replay: Vec<PointState> = vec![PointState::default(); n];
     let mut pos = vec![(0.0, 0.0); n];
     let (mut cracked_steps, mut steps) = (0usize, 0usize);
     while m.time < s.end {
         for k in 0..n {
-            let id = m.particles.id[k] as usize;
+            let id = m.particles().id[k] as usize;
             replay[id] = state(&m, k);
-            pos[id] = (m.particles.x[k], m.particles.y[k]);
+            pos[id] = (m.particles().x[k], m.particles().y[k]);
         }
         let dt = m.stable_dt().min(s.end - m.time);
         m.step(dt).unwrap();
         steps += 1;
         for k in 0..n {
-            let id = m.particles.id[k] as usize;
+            let id = m.particles().id[k] as usize;
             let l = grad_at(&m, pos[id].0, pos[id].1);
-            let mat = &m.materials[m.particles.mat[k] as usize];
+            let mat = &m.materials()[m.particles().mat[k] as usize];
             let mut st = replay[id];
-            advance_state(mat, &mut st, l, dt, m.particles.len[k], m.cfg.objective).unwrap();
+            advance_state(mat, &mut st, l, dt, m.particles().len[k], m.cfg().objective).unwrap();
             let got = state(&m, k);
             assert_eq!(
                 st, got,
@@ -107,10 +107,10 @@ fn cracked_points_follow_the_single_point_update_bitwise() {
 /// Largest `F_n` over the cracks of every point and, for intact points, `max_n F_n` (`f_n = 1`);
 /// smallest dissipation of a crack.
 fn admissibility(m: &Mpm) -> (f64, f64) {
-    let p = &m.particles;
+    let p = m.particles();
     let (mut fmax, mut dmin) = (f64::NEG_INFINITY, f64::INFINITY);
     for k in 0..p.len() {
-        if let Material::Decohesive { params, .. } = &m.materials[p.mat[k] as usize] {
+        if let Material::Decohesive { params, .. } = &m.materials()[p.mat[k] as usize] {
             let nc = p.n_cracks[k] as usize;
             if nc == 0 {
                 fmax = fmax.max(failure::max_over_directions(params, p.stress[k], 1.0).0);
@@ -147,7 +147,7 @@ fn every_point_stays_admissible_and_dissipative_after_every_step() {
             m.counters.steps
         );
     }
-    let failed = m.particles.n_cracks.iter().filter(|&&c| c > 0).count();
+    let failed = m.particles().n_cracks.iter().filter(|&&c| c > 0).count();
     assert!(failed > 0, "calc 2 must fail somewhere");
     assert!(fmax.is_finite() && dmin.is_finite());
 }
@@ -160,7 +160,7 @@ fn coarse_calc2_completes_without_nan_and_slower_than_free_drift() {
         let dt = m.stable_dt().min(s.end - m.time);
         m.step(dt).unwrap();
     }
-    let p = &m.particles;
+    let p = m.particles();
     for k in 0..p.len() {
         assert!(p.x[k].is_finite() && p.y[k].is_finite() && p.vx[k].is_finite());
         assert!(p.stress[k].is_finite());
@@ -187,7 +187,7 @@ fn unilateral_shore_lets_the_ice_leave_but_not_enter() {
         let dt = m.stable_dt().min(s.end - m.time);
         m.step(dt).unwrap();
     }
-    let p = &m.particles;
+    let p = m.particles();
     let xmin = p.x.iter().cloned().fold(f64::INFINITY, f64::min);
     assert!(xmin >= 0.0, "a point entered the left shore: x = {xmin}");
     assert!(m.max_speed().is_finite());

@@ -17,27 +17,27 @@ fn free_drift_reaches_the_analytic_terminal_velocity() {
     assert!((vt + 0.0515 / 5.5).abs() < 1e-4 * 0.0515 / 5.5);
     advance(&mut m, tau);
     let exact = vt * (1.0 - (-1.0f64).exp());
-    for p in 0..m.particles.len() {
+    for p in 0..m.particles().len() {
         // backward Euler on the nodes: first-order in dt / tau (~0.04 here)
         assert!(
-            (m.particles.vy[p] - exact).abs() < 0.02 * exact.abs(),
+            (m.particles().vy[p] - exact).abs() < 0.02 * exact.abs(),
             "v(tau) = {} vs {exact}",
-            m.particles.vy[p]
+            m.particles().vy[p]
         );
     }
     advance(&mut m, 30.0 * tau);
-    for p in 0..m.particles.len() {
+    for p in 0..m.particles().len() {
         assert!(
-            (m.particles.vy[p] - vt).abs() < 1e-9 * vt.abs(),
+            (m.particles().vy[p] - vt).abs() < 1e-9 * vt.abs(),
             "terminal {} vs {vt}",
-            m.particles.vy[p]
+            m.particles().vy[p]
         );
-        assert!(m.particles.vx[p].abs() < 1e-15);
+        assert!(m.particles().vx[p].abs() < 1e-15);
         // a rigid translation makes no stress
         assert!(
-            m.particles.stress[p].max_abs() < 1e-9,
+            m.particles().stress[p].max_abs() < 1e-9,
             "stress {:?}",
-            m.particles.stress[p]
+            m.particles().stress[p]
         );
     }
 }
@@ -65,9 +65,9 @@ fn wind_spin_up_follows_the_analytic_drift() {
     let exact = ta / (k * t_ramp * t_ramp)
         * (t_ramp * t_ramp - 2.0 * t_ramp / a + 2.0 / (a * a) * (1.0 - (-a * t_ramp).exp()));
     assert!((exact / (ta / k) - 0.432).abs() < 1e-3);
-    for p in 0..m.particles.len() {
+    for p in 0..m.particles().len() {
         // backward Euler on the nodes, midpoint wind: first order in dt / tau (~0.04 here)
-        let v = m.particles.vy[p];
+        let v = m.particles().vy[p];
         assert!(
             (v - exact).abs() < 0.02 * exact.abs(),
             "v(T) = {v} vs {exact}"
@@ -77,8 +77,8 @@ fn wind_spin_up_follows_the_analytic_drift() {
     let end = format!("time.end={:e}", 30.0 * t_ramp);
     let (m, _) = run(&scene(DRIFT, &[&ramp, &end]), &opts).unwrap();
     assert_eq!(m.forcing.wind_stress, [0.0, ta]);
-    for p in 0..m.particles.len() {
-        let v = m.particles.vy[p];
+    for p in 0..m.particles().len() {
+        let v = m.particles().vy[p];
         assert!((v - ta / k).abs() < 1e-9 * (ta / k).abs(), "terminal {v}");
     }
 }
@@ -103,7 +103,7 @@ fn mass_and_momentum_are_conserved() {
         let mut m = model(&s);
         let mass0: f64 = m.total_mass();
         let mom = |m: &seaice::mpm::Mpm| {
-            let p = &m.particles;
+            let p = m.particles();
             (0..p.len()).fold([0.0, 0.0], |a, k| {
                 [a[0] + p.mass[k] * p.vx[k], a[1] + p.mass[k] * p.vy[k]]
             })
@@ -113,7 +113,7 @@ fn mass_and_momentum_are_conserved() {
         for _ in 0..200 {
             let dt = m.stable_dt();
             m.step(dt).unwrap();
-            let grid_mass: f64 = m.nodes.iter().map(|n| n.m).sum();
+            let grid_mass: f64 = m.nodes().iter().map(|n| n.m).sum();
             assert!(
                 (grid_mass - mass0).abs() <= 1e-12 * mass0,
                 "{shape}: grid mass {grid_mass} vs {mass0}"
@@ -148,7 +148,7 @@ fn rigid_rotation_makes_no_interior_stress() {
     // one step: the interior points see a pure spin
     let dt = m.stable_dt();
     m.step(dt).unwrap();
-    let p = &m.particles;
+    let p = m.particles();
     let g = 2.0
         * Material::preset("elastic")
             .unwrap()
@@ -188,7 +188,7 @@ fn optional_terms_reach_their_analytic_steady_drift() {
         let s = scene(DRIFT, sets);
         let mut m = model(&s);
         advance(&mut m, 40.0 * rh / 5.5);
-        let p = &m.particles;
+        let p = m.particles();
         let v = [p.vx[0], p.vy[0]];
         for k in 0..p.len() {
             assert!(
@@ -253,7 +253,7 @@ fn free_drift_across_cells_stays_unstressed() {
         let s = scene(DRIFT, &[&sh]);
         let mut m = model(&s);
         advance(&mut m, 60000.0);
-        let p = &m.particles;
+        let p = m.particles();
         let ymin = p.y.iter().cloned().fold(f64::INFINITY, f64::min);
         assert!(
             ymin < -300.0,

@@ -7,7 +7,7 @@ use seaice::scene::load_scene_text;
 use std::path::Path;
 
 fn assert_same(a: &Mpm, b: &Mpm, what: &str) {
-    let (p, q) = (&a.particles, &b.particles);
+    let (p, q) = (a.particles(), b.particles());
     assert_eq!(p.len(), q.len(), "{what}: point count");
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     for (name, u, v) in [
@@ -50,7 +50,7 @@ fn check(file: &str, sets: &[&str], steps: usize) -> usize {
         vec![m, m],
         &[rho, rho],
         scene.forcing,
-        fast.cfg,
+        *fast.cfg(),
     )
     .unwrap();
     for _ in 0..steps {
@@ -60,7 +60,7 @@ fn check(file: &str, sets: &[&str], steps: usize) -> usize {
         general.step(dt).unwrap();
     }
     assert_same(&fast, &general, file);
-    fast.particles.n_cracks.iter().map(|&c| c as usize).sum()
+    fast.particles().n_cracks.iter().map(|&c| c as usize).sum()
 }
 
 #[test]

@@ -17,7 +17,7 @@ fn scene(text: &str) -> Scene {
 /// sigma_yy relative L2 distance from the seed's 1D calc-1 profile at the points' initial positions.
 fn syy_vs_1d(m: &Mpm, s: &Scene) -> f64 {
     let by = -0.0012 * 1.2 * 5.98 * 5.98 / 2.0;
-    let p = &m.particles;
+    let p = m.particles();
     let num: Vec<f64> = p.stress.iter().map(|s| s.yy).collect();
     let r: Vec<f64> = (0..p.len())
         .map(|k| sigma_yy_1d(s.particles.y[p.id[k] as usize], 50e3, by))
@@ -26,7 +26,7 @@ fn syy_vs_1d(m: &Mpm, s: &Scene) -> f64 {
 }
 
 fn openings(m: &Mpm) -> Vec<f64> {
-    let p = &m.particles;
+    let p = m.particles();
     (0..p.len())
         .filter(|&k| p.n_cracks[k] > 0)
         .map(|k| p.cracks[k][0].un)
@@ -46,7 +46,7 @@ fn leads_parallel_to_the_wind_do_not_evolve() {
     let un = openings(&m);
     // no new cracks anywhere, the leads keep their opening (within the lateral Poisson squeeze)
     assert_eq!(un.len(), cracked0, "new cracks appeared");
-    assert!(m.particles.n_cracks.iter().all(|&n| n <= 1));
+    assert!(m.particles().n_cracks.iter().all(|&n| n <= 1));
     for u in &un {
         assert!(
             (u - 10.0).abs() < 1.5,

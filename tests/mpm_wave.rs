@@ -49,7 +49,7 @@ times = []
     let mut m = model(&s);
     // front position: the right-most point whose sigma_xx is below half the plateau
     let front = |m: &seaice::mpm::Mpm| {
-        let p = &m.particles;
+        let p = m.particles();
         (0..p.len())
             .filter(|&k| p.stress[k].xx < 0.5 * plateau)
             .map(|k| p.x[k])
@@ -66,7 +66,7 @@ times = []
         "front speed {measured:.3} m/s vs c = {c:.3} m/s"
     );
     // plateau between the fronts (behind the right-going one, ahead of the left-going one)
-    let p = &m.particles;
+    let p = m.particles();
     let mid: Vec<f64> = (0..p.len())
         .filter(|&k| (p.x[k] - (20000.0 + 0.5 * c * t2)).abs() < 2000.0)
         .map(|k| p.stress[k].xx)

@@ -350,7 +350,7 @@ fn mpm_vp_rectangle_runs_without_nan_inside_the_ellipse() {
     assert!((s.cfl_speed - 40.667).abs() < 1e-3, "{}", s.cfl_speed);
     assert!(s.dt_max <= 0.5 * 2500.0 / s.cfl_speed + 1e-9);
     assert!(s.steps >= 1406 && s.steps < 1500, "{}", s.steps);
-    let p = &mpm.particles;
+    let p = mpm.particles();
     let Material::ViscousPlastic { vp, .. } = scene.materials[0] else {
         unreachable!()
     };

@@ -102,10 +102,10 @@ fn block(n: usize, a: &BenchArgs) -> Result<Mpm> {
     }
     let scene = load_scene_text(BLOCK, Path::new("mpm/bench-block.toml"), &sets)?;
     let mpm = build(&scene, Some(a.threads))?;
-    if mpm.particles.len() != n {
+    if mpm.particles().len() != n {
         bail!(
             "internal: the block has {} points, expected {n}",
-            mpm.particles.len()
+            mpm.particles().len()
         );
     }
     Ok(mpm)
@@ -136,7 +136,7 @@ fn time_blocks(cases: &mut [Case], repeats: usize, warmup: u64) -> Result<()> {
         }
     }
     for (c, walls) in cases.iter_mut().zip(timed) {
-        let n = c.mpm.particles.len() as f64;
+        let n = c.mpm.particles().len() as f64;
         c.rates = walls.iter().map(|w| n * c.steps as f64 / w).collect();
         c.walls = walls;
     }
@@ -154,13 +154,13 @@ fn median(v: &[f64]) -> f64 {
 /// rates block by block over the first size's, and the count of rounds.
 fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], usize)>) -> Result<serde_json::Value> {
     let mpm = &c.mpm;
-    let n = mpm.particles.len();
+    let n = mpm.particles().len();
     let (steps, walls, rates) = (c.steps, &c.walls, &c.rates);
     let med = median(rates);
     let (lo, hi) = rates
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(l, h), &r| (l.min(r), h.max(r)));
-    let p = &mpm.particles;
+    let p = mpm.particles();
     let bytes_per_particle = 8 * 8 // x y vx vy mass area thick len
         + std::mem::size_of_val(&p.stress[0])
         + 1
@@ -182,7 +182,7 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], usize)>) -> Result<se
         "model": a.model,
         "shape": a.shape,
         "particles": n,
-        "grid_nodes": mpm.nodes.len(),
+        "grid_nodes": mpm.nodes().len(),
         "steps_per_block": steps,
         "repeats": a.repeats,
         "threads": threads,
@@ -210,7 +210,7 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], usize)>) -> Result<se
     println!("  particles             {n}");
     println!(
         "  grid nodes            {} ({} bytes, with the fused steps' second grid if used)",
-        mpm.nodes.len(),
+        mpm.nodes().len(),
         grid_bytes
     );
     println!("  threads               {threads}");

@@ -625,7 +625,7 @@ fn cut_pieces(bands: &[usize], out: &mut Vec<[u32; 3]>) {
 /// }
 /// assert_eq!(st.fused_steps(), 9); // every step but the first started from a summed P2G
 /// drop(st); // now the points may be changed again
-/// mpm.particles.vx[0] += 0.1;
+/// mpm.particles_mut().vx[0] += 0.1;
 /// mpm.step(mpm.stable_dt())?;
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
@@ -706,15 +706,20 @@ impl NodeRect {
 }
 
 /// An MPM model ready to step.
+///
+/// The grid, its nodes, the materials and the solver settings are read through accessors only:
+/// the step's kernels rely on their sizes agreeing. The points are changed through
+/// [`Mpm::particles_mut`], after which the next step checks them (sizes, positions in the grid,
+/// material indices) and sorts them.
 pub struct Mpm {
-    pub grid: Grid,
-    pub nodes: Vec<Node>,
+    pub(crate) grid: Grid,
+    pub(crate) nodes: Vec<Node>,
     /// Second nodal velocity field (USF, MUSL): `[vx, vy]` (m/s), or re-mapped momentum.
     grid2: Vec<[f64; 2]>,
-    pub particles: Particles,
-    pub materials: Vec<Material>,
+    pub(crate) particles: Particles,
+    pub(crate) materials: Vec<Material>,
     pub forcing: Forcing,
-    pub cfg: SolverConfig,
+    pub(crate) cfg: SolverConfig,
     /// Largest CFL speed over the points' materials (m/s, [`Material::cfl_speed`]).
     pub cfl_speed: f64,
     /// Simulated time (s) and step count.
@@ -727,6 +732,8 @@ pub struct Mpm {
     /// pass together.
     pieces: Vec<[u32; 3]>,
     needs_sort: bool,
+    /// The points were handed out mutably ([`Mpm::particles_mut`]): the next step checks them.
+    touched: bool,
     mtol: f64,
     vmax: f64,
     team: Option<Team>,
@@ -790,31 +797,7 @@ impl Mpm {
         forcing: Forcing,
         cfg: SolverConfig,
     ) -> Result<Self, MpmError> {
-        if particles.is_empty() {
-            return Err(MpmError::Setup("no material points".into()));
-        }
-        for p in 0..particles.len() {
-            if !grid.contains(particles.x[p], particles.y[p]) {
-                return Err(MpmError::Setup(format!(
-                    "material point {} at ({}, {}) m lies outside the grid [{}, {}] x [{}, {}] m",
-                    particles.id[p],
-                    particles.x[p],
-                    particles.y[p],
-                    grid.x0,
-                    grid.x1(),
-                    grid.y0,
-                    grid.y1()
-                )));
-            }
-            if particles.mat[p] as usize >= materials.len() {
-                return Err(MpmError::Setup(format!(
-                    "material point {} names material {} of {}",
-                    particles.id[p],
-                    particles.mat[p],
-                    materials.len()
-                )));
-            }
-        }
+        check_points(&grid, &materials, &particles)?;
         if cfg.shape == ShapeKind::Gimp && !super::shape::GIMP_SIDES.contains(&cfg.gimp_side) {
             return Err(MpmError::Setup(format!(
                 "GIMP with {} points per cell per axis: built for {:?}",
@@ -879,6 +862,7 @@ impl Mpm {
             bands: vec![0; nb + 1],
             pieces: Vec::new(),
             needs_sort: true,
+            touched: false,
             mtol: cfg.mass_guard * mmin,
             vmax,
             team,
@@ -904,6 +888,40 @@ impl Mpm {
             fuse_backoff: 0,
             band_done: (0..nb).map(|_| AtomicBool::new(false)).collect(),
         })
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// The grid's nodes after the last step (storage order, [`Grid::index`]).
+    pub fn nodes(&self) -> &[Node] {
+        &self.nodes
+    }
+
+    /// The material points.
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// The material points, to change between steps: the next step checks them (the streams
+    /// of equal length, every point finite and inside the grid with a known material, else a
+    /// setup error naming the point) and sorts them.
+    pub fn particles_mut(&mut self) -> &mut Particles {
+        self.touched = true;
+        self.needs_sort = true;
+        &mut self.particles
+    }
+
+    /// The materials, by index (`Particles::mat`).
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+
+    /// The solver settings.
+    pub fn cfg(&self) -> &SolverConfig {
+        &self.cfg
     }
 
     /// Steps run on the thread team (with `threads = 0`, those the automatic choice sent there).
@@ -1182,6 +1200,17 @@ impl Mpm {
             return Err(MpmError::Setup(format!(
                 "time step {dt} s must be finite and > 0"
             )));
+        }
+        if self.touched {
+            // the points were handed out mutably: the kernels need them whole and in the grid
+            check_points(&self.grid, &self.materials, &self.particles)?;
+            let n = self.particles.len();
+            if self.cfg.order == UpdateOrder::Musl {
+                self.particles.gvx.resize(n, 0.0);
+                self.particles.gvy.resize(n, 0.0);
+            }
+            self.touched = false;
+            self.needs_sort = true;
         }
         match self.cfg.shape {
             ShapeKind::Linear => self.step_s::<Linear>(dt, fuse, pre),
@@ -1594,16 +1623,8 @@ impl Mpm {
                 "checkpoint bands are inconsistent with its points".into(),
             ));
         }
-        for p in 0..n {
-            if !self.grid.contains(particles.x[p], particles.y[p])
-                || particles.mat[p] as usize >= self.materials.len()
-            {
-                return Err(MpmError::Setup(format!(
-                    "checkpoint point {} at ({}, {}) m is outside the grid or names an unknown material",
-                    particles.id[p], particles.x[p], particles.y[p]
-                )));
-            }
-        }
+        check_points(&self.grid, &self.materials, &particles)
+            .map_err(|e| MpmError::Setup(format!("checkpoint: {e}")))?;
         if self.cfg.order == UpdateOrder::Musl {
             particles.gvx.resize(n, 0.0);
             particles.gvy.resize(n, 0.0);
@@ -2041,6 +2062,65 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
         }
     }
     out
+}
+
+/// The checks the step's kernels need of the points: at least one, every stream as long as `x`,
+/// and each point in the (closed) grid, of a known material and with at most [`MAX_CRACKS`]
+/// cracks; the first point that fails is named by its id.
+fn check_points(grid: &Grid, materials: &[Material], p: &Particles) -> Result<(), MpmError> {
+    let n = p.len();
+    if n == 0 {
+        return Err(MpmError::Setup("no material points".into()));
+    }
+    let lens = [
+        ("y", p.y.len()),
+        ("vx", p.vx.len()),
+        ("vy", p.vy.len()),
+        ("mass", p.mass.len()),
+        ("area", p.area.len()),
+        ("thick", p.thick.len()),
+        ("conc", p.conc.len()),
+        ("len", p.len.len()),
+        ("stress", p.stress.len()),
+        ("n_cracks", p.n_cracks.len()),
+        ("cracks", p.cracks.len()),
+        ("mat", p.mat.len()),
+        ("id", p.id.len()),
+    ];
+    if let Some((name, len)) = lens.iter().find(|(_, l)| *l != n) {
+        return Err(MpmError::Setup(format!(
+            "material points: {len} values of `{name}` for {n} points (`x`); every stream needs one per point"
+        )));
+    }
+    for k in 0..n {
+        if !grid.contains(p.x[k], p.y[k]) {
+            return Err(MpmError::Setup(format!(
+                "material point {} at ({}, {}) m lies outside the grid [{}, {}] x [{}, {}] m",
+                p.id[k],
+                p.x[k],
+                p.y[k],
+                grid.x0,
+                grid.x1(),
+                grid.y0,
+                grid.y1()
+            )));
+        }
+        if p.mat[k] as usize >= materials.len() {
+            return Err(MpmError::Setup(format!(
+                "material point {} names material {} of {}",
+                p.id[k],
+                p.mat[k],
+                materials.len()
+            )));
+        }
+        if p.n_cracks[k] as usize > MAX_CRACKS {
+            return Err(MpmError::Setup(format!(
+                "material point {} has {} cracks: at most {MAX_CRACKS}",
+                p.id[k], p.n_cracks[k]
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// `n` nodes at zero (`Node::default()`), allocated zeroed: the operating system maps the pages
@@ -4696,6 +4776,70 @@ mod tests {
             // a step whose points left the window is followed by one that sums its own P2G
             assert!(fused > 60 && fused < 89, "{fused} fused steps of 90");
         }
+    }
+
+    #[test]
+    fn points_changed_through_particles_mut_are_checked_and_sorted_before_the_next_step() {
+        let mut m = block_model(0.0125, 2);
+        for _ in 0..5 {
+            let dt = m.stable_dt();
+            m.step(dt).unwrap();
+        }
+        // every point in the band of its stencil row, and the grid's bookkeeping
+        let banded = |m: &Mpm| {
+            let per_band = (m.band_rows * m.grid.row_len()) as u32;
+            (0..m.bands.len() - 1).all(|b| {
+                (m.bands[b]..m.bands[b + 1]).all(|p| {
+                    let k = m.stencil_key(m.particles.x[p], m.particles.y[p]);
+                    (k / per_band) as usize == b
+                })
+            })
+        };
+        // points moved across bands and sideways out of the column window, between steps
+        let dx = m.grid.dx;
+        let n = m.particles().len();
+        for p in (0..n).step_by(7) {
+            let q = m.particles_mut();
+            q.y[p] += 5.0 * dx;
+            q.x[p] -= 3.0 * dx;
+        }
+        assert!(!banded(&m));
+        let dt = m.stable_dt();
+        m.step(dt).unwrap();
+        assert!(banded(&m), "the step did not sort the moved points");
+        grid_invariants(&mut m);
+        // points the kernels cannot take: a setup error naming them, before anything runs
+        let id = m.particles().id[3];
+        let x = m.particles().x[3];
+        let steps = m.counters.steps;
+        m.particles_mut().x[3] = m.grid.x1() + 1.0;
+        let e = m.step(dt).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("material point {id} at")) && e.contains("outside the grid"),
+            "{e}"
+        );
+        m.particles_mut().x[3] = f64::NAN;
+        let e = m.step(dt).unwrap_err().to_string();
+        assert!(e.contains("outside the grid"), "{e}");
+        m.particles_mut().x[3] = x;
+        let a = m.particles_mut().area.pop().unwrap();
+        let e = m.step(dt).unwrap_err().to_string();
+        assert!(
+            e.contains("`area`") && e.contains(&format!("{n} points")),
+            "{e}"
+        );
+        m.particles_mut().area.push(a);
+        m.particles_mut().mat[5] = 7;
+        let e = m.step(dt).unwrap_err().to_string();
+        assert!(e.contains("names material 7 of 1"), "{e}");
+        m.particles_mut().mat[5] = 0;
+        m.particles_mut().n_cracks[9] = (MAX_CRACKS + 1) as u8;
+        let e = m.step(dt).unwrap_err().to_string();
+        assert!(e.contains("cracks: at most"), "{e}");
+        m.particles_mut().n_cracks[9] = 0;
+        assert_eq!(m.counters.steps, steps, "a refused step ran");
+        m.step(dt).unwrap();
+        assert!(banded(&m));
     }
 
     #[test]
