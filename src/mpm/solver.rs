@@ -47,7 +47,8 @@
 //! P2G's coloured order, so the next step starts from it and the points' streams are read once
 //! per step instead of twice (the step is bound by memory bandwidth once the points outgrow the
 //! last-level cache). Every nodal sum takes the same terms in the same order: bit for bit the
-//! results of [`Mpm::step`]. After a step in which a point leaves its band or the grid, the next
+//! results of [`Mpm::step`]. After a step in which a point leaves its band, the column window or
+//! the grid, the next
 //! step sorts and sums its own P2G (and, after several such steps in a row, a few steps run plain:
 //! `fuse_wait`).
 
@@ -268,6 +269,7 @@ impl PView {
     /// `n <= FUSED_RUN`.
     #[inline(always)]
     unsafe fn p2g_in<'a>(&self, lo: usize, n: usize) -> P2gIn<'a> {
+        debug_assert!(self.uniform.is_none() || n <= FUSED_RUN);
         unsafe {
             P2gIn {
                 xs: std::slice::from_raw_parts(self.x.get().add(lo), n),
@@ -761,11 +763,12 @@ pub struct Mpm {
     /// The nodes that may hold non-zero values; every other node is zero.
     dirty: NodeRect,
     /// Fused steps ([`Stepper`]): the second grid, into which a step's G2P sums the next step's
-    /// P2G (empty until the first fused step), and its rows that may be non-zero.
+    /// P2G (empty until the first fused step), and its nodes that may be non-zero.
     next_nodes: Vec<Node>,
     next_dirty: NodeRect,
     /// `next_nodes` holds the P2G of the points as they are now (set by a fused step that kept
-    /// every point in its band; cleared by every other step and when the [`Stepper`] ends).
+    /// every point in its band and the column window; cleared by every other step and when the
+    /// [`Stepper`] ends).
     prescattered: bool,
     /// Steps that started from a P2G summed by the step before ([`Stepper`]).
     fused_steps: u64,
@@ -954,16 +957,31 @@ impl Mpm {
 
     /// The CFL step `cfl dx / (c + max_p |v_p|)` (s), `c` = [`Mpm::cfl_speed`], bounded by `dt_max`.
     pub fn stable_dt(&self) -> f64 {
-        let dt = self.cfg.cfl * self.grid.dx / (self.cfl_speed + self.vmax);
+        let dt = self.cfg.cfl * self.grid.dx / (self.cfl_speed + self.max_speed());
         match self.cfg.dt_max {
             Some(m) => dt.min(m),
             None => dt,
         }
     }
 
-    /// Largest point speed after the last step (m/s).
+    /// Largest point speed (m/s): after the last step, or of the points as they are if they were
+    /// changed since ([`Mpm::particles_mut`]).
     pub fn max_speed(&self) -> f64 {
-        self.vmax
+        if self.touched {
+            self.speed_now()
+        } else {
+            self.vmax
+        }
+    }
+
+    /// The largest speed of the points as they are (m/s; NaN if any is not finite).
+    fn speed_now(&self) -> f64 {
+        let p = &self.particles;
+        let n = p.vx.len().min(p.vy.len());
+        (0..n).fold(0.0, |m: f64, k| {
+            let v = p.vx[k].hypot(p.vy[k]);
+            if v > m || v.is_nan() { v } else { m }
+        })
     }
 
     /// Total mass (kg).
@@ -1209,10 +1227,11 @@ impl Mpm {
                 self.particles.gvx.resize(n, 0.0);
                 self.particles.gvy.resize(n, 0.0);
             }
+            self.vmax = self.speed_now();
             self.touched = false;
             self.needs_sort = true;
         }
-        match self.cfg.shape {
+        let r = match self.cfg.shape {
             ShapeKind::Linear => self.step_s::<Linear>(dt, fuse, pre),
             ShapeKind::Gimp => match self.cfg.gimp_side {
                 1 => self.step_s::<GimpN<1>>(dt, fuse, pre),
@@ -1221,7 +1240,14 @@ impl Mpm {
                 _ => self.step_s::<GimpN<2>>(dt, fuse, pre),
             },
             ShapeKind::Bspline2 => self.step_s::<Bspline2>(dt, fuse, pre),
+        };
+        if r.is_err() {
+            // a step that failed may have moved its points (out of their bands, the window or the
+            // grid) without the bookkeeping of a finished step: a step after it checks and sorts
+            // them first, as after `particles_mut`
+            self.touched = true;
         }
+        r
     }
 
     /// One step of shape `S`. `fuse`: if this step is a bilinear USL step of one material, its G2P
@@ -1634,7 +1660,9 @@ impl Mpm {
         self.counters = st.counters;
         self.vmax = st.vmax;
         self.mtol = st.mtol;
-        self.needs_sort = st.needs_sort;
+        // the bands are the checkpoint's, but the next step sorts by the points themselves (which
+        // reorders nothing when they are in their bands: a resumed run is bit for bit the same)
+        self.needs_sort = true;
         self.bands = st.bands;
         cut_pieces(&self.bands, &mut self.pieces);
         self.cols = self.window();
@@ -2885,11 +2913,12 @@ const FUSED_RUN: usize = 256;
 
 /// The USL G2P of band `band`'s points `lo..hi` ([`g2p_usl_linear`]) fused with the next step's
 /// P2G of the same points ([`p2g_linear`], into `next`): run by run of [`FUSED_RUN`] points, the
-/// G2P moves and updates the run, then, if every point of the run stayed in its band, the P2G
+/// G2P moves and updates the run, then, if every point of the run stayed in its band and the
+/// column window (`Reach`), the P2G
 /// sums the run into `next` at the points' new positions, in point order. A band's points are
 /// summed in order and the bands in the coloured order of the P2G, so `next` takes the terms of
 /// the next step's P2G in its order: bit for bit its sums, while the points' streams are read
-/// once per step instead of twice. A run that has a point outside its band, a fault, or a point
+/// once per step instead of twice. A run that has a point outside its reach, a fault, or a point
 /// leaving the grid, and every run after it, is not summed (`unscattered`, `moved`), nor are the
 /// runs of any band after that (`abandon`): the runs summed before are thrown away, and the next
 /// step sorts and sums its own P2G (or, after a fault, the step ends with its error).
@@ -4840,6 +4869,155 @@ mod tests {
         assert_eq!(m.counters.steps, steps, "a refused step ran");
         m.step(dt).unwrap();
         assert!(banded(&m));
+    }
+
+    #[test]
+    fn a_step_after_a_failed_step_checks_and_sorts_the_points_first() {
+        // a time step far too long blows the block out of the box: the step fails with its
+        // points' new positions written, some outside the grid; the next step must refuse them
+        // (not run the kernels on them)
+        let mut m = block_model(0.0125, 1);
+        let dt = m.stable_dt();
+        m.step(dt).unwrap();
+        let e = m.step(10.0).unwrap_err();
+        assert!(matches!(e, MpmError::LeftGrid { .. }), "{e}");
+        let g = m.grid;
+        assert!((0..m.particles.len()).any(|p| !g.contains(m.particles.x[p], m.particles.y[p])));
+        for _ in 0..2 {
+            let e = m.step(dt).unwrap_err().to_string();
+            assert!(e.contains("outside the grid"), "{e}");
+        }
+
+        // a failed constitutive update ends a step after another point left the column window
+        // (but not the grid): the next step sorts, so its window holds that point's nodes
+        let text = include_str!("../../mpm/bench-block.toml");
+        let path = std::path::Path::new("mpm/bench-block.toml");
+        let sets = [
+            "grid.cell=0.0125".to_string(),
+            "solver.threads=1".to_string(),
+            "ice.0.material={ model = \"decohesive\", youngs_modulus = 1.0e4, poisson_ratio = 0.3, tau_nf = 1.0e3, tau_sf = 6.0e2, u0 = 1.0, s_m = 4.0, fc = 5.0e3 }".to_string(),
+        ];
+        let sc = crate::scene::load_scene_text(text, path, &sets).unwrap();
+        let mut m = crate::mpm::run::build(&sc, None).unwrap();
+        let dt = m.stable_dt();
+        m.step(dt).unwrap();
+        let n = m.particles.len();
+        {
+            let q = m.particles_mut();
+            // above the block, thrown 0.47 m left in one step: out of the window, in the grid
+            q.x[0] = 0.5;
+            q.y[0] = 0.95;
+            q.vx[0] = -0.47 / dt;
+            q.vy[0] = 0.0;
+            // past its strength with an invalid length: its update in the G2P fails
+            q.stress[n / 2] = Sym2::new(5.0e3, 0.0, 0.0);
+            q.len[n / 2] = -1.0;
+        }
+        let before = m.cols;
+        assert!(m.step(dt).is_err());
+        // stepping on after the error, the points untouched: the step sorts first (the window
+        // now reaches the thrown point's column, 3) and the grids stay consistent
+        assert!(m.step(dt).is_err());
+        assert!(before.0 > 3 && m.cols.0 <= 3, "{before:?} -> {:?}", m.cols);
+        grid_invariants(&mut m);
+    }
+
+    #[test]
+    fn restore_sorts_by_the_restored_points_and_sets_their_window() {
+        // a state whose bands do not fit its points (the same points 20 cells higher), restored
+        // with `needs_sort = false`: the next step sorts them all the same
+        let mut m = block_model(0.0125, 2);
+        for _ in 0..3 {
+            let dt = m.stable_dt();
+            m.step(dt).unwrap();
+        }
+        let mut st = m.solver_state();
+        assert!(!st.needs_sort);
+        let mut p = Particles::default();
+        p.copy_from(&m.particles);
+        for y in p.y.iter_mut() {
+            *y += 20.0 * m.grid.dx;
+        }
+        st.needs_sort = false;
+        m.restore(p, st).unwrap();
+        let dt = m.stable_dt();
+        m.step(dt).unwrap();
+        grid_invariants(&mut m);
+
+        // a roll-back into a model whose window has moved on since the checkpoint: the restored
+        // points get their own window
+        let mut m = block_model(0.0125, 2);
+        for _ in 0..3 {
+            let dt = m.stable_dt();
+            m.step(dt).unwrap();
+        }
+        let st = m.solver_state();
+        let mut p = Particles::default();
+        p.copy_from(&m.particles);
+        let dx = m.grid.dx;
+        for x in m.particles_mut().x.iter_mut() {
+            *x += 8.0 * dx;
+        }
+        let dt = m.stable_dt();
+        m.step(dt).unwrap();
+        m.restore(p, st).unwrap();
+        let mut s = m.stepper();
+        for _ in 0..3 {
+            let dt = s.stable_dt();
+            s.step(dt).unwrap();
+            grid_invariants(s.mpm);
+        }
+    }
+
+    #[test]
+    fn the_column_window_holds_for_points_thrown_at_random() {
+        // 24 points at random places above the block, thrown sideways at random speeds (up to
+        // 200 m/s either way; both edges of the window, in no fixed order): fused steps against
+        // the general G2P bit for bit, and the grids' bounds after every step
+        let mut seed = 12345u64;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for (threads, simd) in [
+            (1, Simd::Off),
+            (2, Simd::Avx2),
+            (1, Simd::Avx512),
+            (2, Simd::Avx512),
+        ] {
+            if simd > simd_level() {
+                continue;
+            }
+            for trial in 0..3 {
+                let mut fast = block_model(0.0125, threads);
+                let mut general = with_general_g2p(block_model(0.0125, threads));
+                let pts: Vec<_> = (0..24)
+                    .map(|k| {
+                        (
+                            131 * k + trial,
+                            0.15 + 0.7 * rnd(),
+                            0.75 + 0.2 * rnd(),
+                            (rnd() - 0.5) * 400.0,
+                        )
+                    })
+                    .collect();
+                for m in [&mut fast, &mut general] {
+                    m.simd = simd;
+                    for &(p, x, y, v) in &pts {
+                        let q = m.particles_mut();
+                        (q.x[p], q.y[p], q.vx[p], q.vy[p]) = (x, y, v, 0.0);
+                    }
+                }
+                let mut st = fast.stepper();
+                for k in 0..60 {
+                    let what = format!("{threads} threads, {simd:?}, trial {trial}, step {k}");
+                    step_alike(&mut general, &mut st, &what);
+                    grid_invariants(st.mpm);
+                }
+            }
+        }
     }
 
     #[test]
