@@ -3403,30 +3403,26 @@ unsafe fn g2p_linear_pass1_avx2<const M: u8>(
             let sp = add(mul(vxn, vxn), mul(vyn, vyn));
             let tot = add(sp, add(add(fxx, fyy), fxy));
             let finite = _mm256_cmp_pd::<_CMP_LE_OQ>(_mm256_and_pd(tot, abs_mask), vmaxf);
-            let inside = _mm256_and_pd(
+            // lanes with `lo <= v <= hi`, and with `lo <= v < hi`
+            let closed = |v, lo, hi| {
                 _mm256_and_pd(
-                    _mm256_cmp_pd::<_CMP_GE_OQ>(xn, vx0),
-                    _mm256_cmp_pd::<_CMP_LE_OQ>(xn, vx1),
-                ),
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(v, lo),
+                    _mm256_cmp_pd::<_CMP_LE_OQ>(v, hi),
+                )
+            };
+            let half_open = |v, lo, hi| {
                 _mm256_and_pd(
-                    _mm256_cmp_pd::<_CMP_GE_OQ>(yn, vy0),
-                    _mm256_cmp_pd::<_CMP_LE_OQ>(yn, vy1),
-                ),
-            );
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(v, lo),
+                    _mm256_cmp_pd::<_CMP_LT_OQ>(v, hi),
+                )
+            };
+            let inside = _mm256_and_pd(closed(xn, vx0, vx1), closed(yn, vy0, vy1));
             let done = _mm256_and_pd(fast, _mm256_and_pd(finite, inside));
             vmax = _mm256_max_pd(vmax, _mm256_and_pd(done, sp));
+            // the band's rows and the window's columns, in cell units of the first stencil node
             let z = add(mul(sub(yn, vy0), vinv), one);
             let zc = add(mul(sub(xn, vx0), vinv), one);
-            let in_band = _mm256_and_pd(
-                _mm256_and_pd(
-                    _mm256_cmp_pd::<_CMP_GE_OQ>(z, vzlo),
-                    _mm256_cmp_pd::<_CMP_LT_OQ>(z, vzhi),
-                ),
-                _mm256_and_pd(
-                    _mm256_cmp_pd::<_CMP_GE_OQ>(zc, vclo),
-                    _mm256_cmp_pd::<_CMP_LT_OQ>(zc, vchi),
-                ),
-            );
+            let in_band = _mm256_and_pd(half_open(z, vzlo, vzhi), half_open(zc, vclo, vchi));
             moved |= _mm256_movemask_pd(_mm256_andnot_pd(in_band, done));
             check |= ((!_mm256_movemask_pd(done) & 15) as u64) << j;
             let ap = _mm256_loadu_pd(c.area.as_ptr().add(j));
