@@ -4547,6 +4547,14 @@ mod tests {
         m
     }
 
+    /// `k` plain steps of `m` at its stable time step.
+    fn run_steps(m: &mut Mpm, k: usize) {
+        for _ in 0..k {
+            let dt = m.stable_dt();
+            m.step(dt).unwrap();
+        }
+    }
+
     fn leads_model(t: usize, team: bool) -> Mpm {
         let text = include_str!("../../mpm/leads-parallel.toml");
         let path = std::path::Path::new("mpm/leads-parallel.toml");
@@ -4806,10 +4814,7 @@ mod tests {
     #[test]
     fn points_changed_through_particles_mut_are_checked_and_sorted_before_the_next_step() {
         let mut m = block_model(0.0125, 2);
-        for _ in 0..5 {
-            let dt = m.stable_dt();
-            m.step(dt).unwrap();
-        }
+        run_steps(&mut m, 5);
         // every point in the band of its stencil row, and the grid's bookkeeping
         let banded = |m: &Mpm| {
             let per_band = (m.band_rows * m.grid.row_len()) as u32;
@@ -4923,10 +4928,7 @@ mod tests {
         // a state whose bands do not fit its points (the same points 20 cells higher), restored
         // with `needs_sort = false`: the next step sorts them all the same
         let mut m = block_model(0.0125, 2);
-        for _ in 0..3 {
-            let dt = m.stable_dt();
-            m.step(dt).unwrap();
-        }
+        run_steps(&mut m, 3);
         let mut st = m.solver_state();
         assert!(!st.needs_sort);
         let mut p = Particles::default();
@@ -4943,10 +4945,7 @@ mod tests {
         // a roll-back into a model whose window has moved on since the checkpoint: the restored
         // points get their own window
         let mut m = block_model(0.0125, 2);
-        for _ in 0..3 {
-            let dt = m.stable_dt();
-            m.step(dt).unwrap();
-        }
+        run_steps(&mut m, 3);
         let st = m.solver_state();
         let mut p = Particles::default();
         p.copy_from(&m.particles);
