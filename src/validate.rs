@@ -240,8 +240,10 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
     for &shape in shapes {
         for &ppc in ppcs {
             for &cell in cells {
-                if cell < 1000.0 && ppc > 4 {
-                    // 0.625 km x 9 points per cell is 1.7e9 particle-steps: left out for time
+                if cell < 1000.0 && ppc > 4 && shape != "linear" {
+                    // 0.625 km x 9 points per cell is 28,800 points x 33,547 steps, twice (about 2e9
+                    // particle-steps): run for the bilinear shape functions (their fast path, about
+                    // a minute), left out for time for GIMP and the B-spline (general kernels)
                     continue;
                 }
                 let sets = vec![
@@ -638,7 +640,7 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
     let _ = writeln!(md, "\n## Calc 1 convergence\n");
     let _ = writeln!(
         md,
-        "Relative L2 error of sigma_yy over all points at {} day(s), reference at the points' initial positions: (a) the nu = 0 variant against the exact 1D solution, (b) the seed's parameters against the static plane-stress FE reference. Figures: `calc1_convergence.svg`, `calc1_pareto.svg`; table: `calc1_convergence.csv` (shape 0 = linear, 1 = gimp, 2 = bspline2). The full study leaves out 0.625 km x 9 points per cell (1.7e9 particle-steps) for time. GIMP's particle half-width is cell / (2 sqrt(ppc)). With 1 point per cell the linear shape functions do not converge (one point per cell cannot see the cell's hourglass mode); the quadratic B-spline does.\n",
+        "Relative L2 error of sigma_yy over all points at {} day(s), reference at the points' initial positions: (a) the nu = 0 variant against the exact 1D solution, (b) the seed's parameters against the static plane-stress FE reference. Figures: `calc1_convergence.svg`, `calc1_pareto.svg`; table: `calc1_convergence.csv` (shape 0 = linear, 1 = gimp, 2 = bspline2). The full study leaves out 0.625 km x 9 points per cell for GIMP and the B-spline (2 x 9.7e8 particle-steps on their general kernels) for time; the linear shape functions run it. GIMP's particle half-width is cell / (2 sqrt(ppc)). With 1 point per cell the linear shape functions do not converge (one point per cell cannot see the cell's hourglass mode); the quadratic B-spline does.\n",
         if opts.quick { 1 } else { 3 }
     );
     let _ = writeln!(

@@ -28,6 +28,11 @@ for t in 1 2; do
   ./target/release/seaice bench --particles "$RATIO_SIZES" --threads "$t" --repeats 15 --json |
     python3 -c "import json,sys; d=json.load(sys.stdin); a,b=d[0],d[-1]; r=b['ratio_to_first_blocks']; print('ratio', a['particles'], b['particles'], $t, b['ratio_to_first_median'], min(r), max(r), a['particle_steps_per_s'], b['particle_steps_per_s'])" >> "$out"
 done
+# the memory floor of the same ratio: the points' 129 bytes per step streamed with next to no
+# arithmetic (validation/stream_floor.c), the two sizes in turn as above
+gcc -O3 -march=native -o /tmp/stream_floor validation/stream_floor.c
+/tmp/stream_floor "${RATIO_SIZES%%,*}" "${RATIO_SIZES##*,}" 15 |
+  awk '/^RESULT/ {for (k = 1; k <= NF; k++) {split($k, kv, "="); v[kv[1]] = kv[2]}; print "floor", v["A"], v["B"], v["ratio_median"], v["median_A"], v["median_B"]}' >> "$out"
 python3 - "$out" > validation/performance.md.tmp <<'PY'
 import sys, subprocess, datetime
 rows = [l.split() for l in open(sys.argv[1])]
@@ -63,6 +68,15 @@ if ratios:
         a, b, t = int(r[1]), int(r[2]), int(r[3])
         med, lo, hi, ra, rb = map(float, r[4:9])
         print(f"| {t} | {b:,} / {a:,} | {med:.3f} | {lo:.2f}-{hi:.2f} | {rb:.3e} / {ra:.3e} | `seaice bench --particles {a},{b} --threads {t} --repeats 15` |")
+    for r in rows:
+        if r[0] == 'floor':
+            a, b = int(r[1]), int(r[2])
+            med, ra, rb = map(float, r[3:6])
+            print(f"| memory floor, 1 thread | {b:,} / {a:,} | {med:.3f} | - | {rb:.3e} / {ra:.3e} points/s | `gcc -O3 -march=native -o /tmp/stream_floor validation/stream_floor.c && /tmp/stream_floor {a} {b} 15` |")
+    print("\nThe memory floor: the points' 129 bytes per step (x, y, vx, vy, area, stress read and written, crack")
+    print("count read) streamed with next to no arithmetic, the two sizes in turn (`validation/stream_floor.c`):")
+    print("the ratio the memory hierarchy alone gives between the two sizes, for a loop that is nothing but")
+    print("the points' traffic.")
 PY
 # keep the hand-written analysis (everything from the first "## " heading) of the previous file
 if [ -f validation/performance.md ]; then
