@@ -1221,12 +1221,8 @@ impl Mpm {
         }
         if self.touched {
             // the points were handed out mutably: the kernels need them whole and in the grid
+            // (the sort this sets up also sizes MUSL's point streams)
             check_points(&self.grid, &self.materials, &self.particles)?;
-            let n = self.particles.len();
-            if self.cfg.order == UpdateOrder::Musl {
-                self.particles.gvx.resize(n, 0.0);
-                self.particles.gvy.resize(n, 0.0);
-            }
             self.vmax = self.speed_now();
             self.touched = false;
             self.needs_sort = true;
@@ -1257,8 +1253,10 @@ impl Mpm {
         let t0 = std::time::Instant::now();
         // a prescattered grid implies that no point left its band, so the points need no sort
         let pre = pre && !self.needs_sort;
-        let fuse =
-            fuse && S::LINEAR && self.cfg.order == UpdateOrder::Usl && self.materials.len() == 1;
+        // the bilinear USL fast path of one material: the only step that can be fused, and the
+        // only G2P that keeps its points in the column window
+        let fast_usl = S::LINEAR && self.cfg.order == UpdateOrder::Usl && self.materials.len() == 1;
+        let fuse = fuse && fast_usl;
         let fuse = if fuse && self.fuse_wait > 0 {
             self.fuse_wait -= 1;
             false
@@ -1277,9 +1275,8 @@ impl Mpm {
         if self.needs_sort {
             self.sort();
         }
-        // only the bilinear fast path's G2P keeps its points in the column window; after any
-        // other step the window is the whole width until the next sort
-        if !(S::LINEAR && self.cfg.order == UpdateOrder::Usl && self.materials.len() == 1) {
+        // after any other step the window is the whole width until the next sort
+        if !fast_usl {
             self.cols = (0, self.grid.row_len());
         }
         let t1 = std::time::Instant::now();
