@@ -51,8 +51,8 @@ pub fn main(a: BenchArgs) -> Result<()> {
         cases.push(Case {
             mpm: block(n, &a)?,
             steps: a.steps.unwrap_or_else(|| (3e7 / n as f64).max(10.0) as u64),
-            walls: Vec::with_capacity(a.repeats),
-            rates: Vec::with_capacity(a.repeats),
+            walls: Vec::new(),
+            rates: Vec::new(),
         });
     }
     time_blocks(&mut cases, a.repeats, a.warmup)?;
@@ -61,7 +61,7 @@ pub fn main(a: BenchArgs) -> Result<()> {
     for (k, c) in cases.iter().enumerate() {
         // the ratio to the first size, block by block (blocks of one round ran back to back)
         let ratios: Vec<f64> = c.rates.iter().zip(&first).map(|(r, f)| r / f).collect();
-        let r = report(&a, c, (k > 0).then_some((&ratios[..], first.len())))?;
+        let r = report(&a, c, (k > 0).then_some(&ratios[..]))?;
         json.push(r);
     }
     if a.json {
@@ -151,8 +151,8 @@ fn median(v: &[f64]) -> f64 {
 }
 
 /// Prints one case (unless `a.json`) and returns it as JSON; `ratios`: with several sizes, its
-/// rates block by block over the first size's, and the count of rounds.
-fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], usize)>) -> Result<serde_json::Value> {
+/// rates block by block (round by round) over the first size's.
+fn report(a: &BenchArgs, c: &Case, ratios: Option<&[f64]>) -> Result<serde_json::Value> {
     let mpm = &c.mpm;
     let n = mpm.particles().len();
     let (steps, walls, rates) = (c.steps, &c.walls, &c.rates);
@@ -196,7 +196,7 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], usize)>) -> Result<se
         "steps_with_warmup": mpm.counters.steps,
         "fused_steps_with_warmup": mpm.fused_steps(),
     });
-    if let Some((r, _)) = ratios {
+    if let Some(r) = ratios {
         v["ratio_to_first_blocks"] = serde_json::json!(r);
         v["ratio_to_first_median"] = serde_json::json!(median(r));
     }
@@ -238,15 +238,16 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], usize)>) -> Result<se
         );
     }
     println!("  memory per particle   {bytes_per_particle} bytes");
-    if let Some((r, rounds)) = ratios {
+    if let Some(r) = ratios {
         let list: Vec<String> = r.iter().map(|x| format!("{x:.3}")).collect();
         println!(
-            "  to the first size     {} per round ({rounds} rounds, blocks back to back), median {:.3}",
+            "  to the first size     {} per round ({} rounds, blocks back to back), median {:.3}",
             list.join(" "),
+            r.len(),
             median(r)
         );
     }
-    let ratio = ratios.map_or(String::new(), |(r, _)| {
+    let ratio = ratios.map_or(String::new(), |r| {
         format!(" ratio_to_first={:.4}", median(r))
     });
     println!(
