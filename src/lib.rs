@@ -5,6 +5,7 @@
 
 pub mod calibrate;
 pub mod driver;
+pub mod elementary;
 pub mod envelope;
 pub mod error;
 pub mod hard_cases;

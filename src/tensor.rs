@@ -240,10 +240,14 @@ pub fn small_sin_cos(theta: f64) -> (f64, f64) {
 }
 
 /// Wraps an angle of an undirected line (a crack normal `n` and `-n` are the same lead)
-/// into (-pi/2, pi/2].
+/// into (-pi/2, pi/2]. An angle already there is returned as it is (the common case: a crack
+/// normal turned by a spin increment); others by the remainder modulo pi.
 #[inline]
 pub fn wrap_line_angle(theta: f64) -> f64 {
     let pi = std::f64::consts::PI;
+    if theta > -0.5 * pi && theta <= 0.5 * pi {
+        return theta;
+    }
     let mut a = theta.rem_euclid(pi);
     if a > 0.5 * pi {
         a -= pi;

@@ -32,6 +32,7 @@
 //! [`Sym2::principal`] (rotation-equivariant), wrapped into (-pi/2, pi/2].
 
 use super::DecohesiveParams;
+use crate::elementary;
 use crate::tensor::{Sym2, wrap_line_angle};
 use std::f64::consts::FRAC_PI_2;
 
@@ -63,7 +64,7 @@ pub struct FGrad {
 /// Tractions of `s` on the plane with normal angle `angle` (rad).
 #[inline]
 pub fn traction(s: Sym2, angle: f64) -> Traction {
-    let (sn, cs) = angle.sin_cos();
+    let (sn, cs) = elementary::sin_cos(angle);
     traction_sc(s, sn, cs)
 }
 
@@ -80,7 +81,7 @@ pub fn traction_sc(s: Sym2, sn: f64, cs: f64) -> Traction {
 
 /// `kappa B_n` (seed eq 5 times kappa), clamped below at [`MIN_KB`].
 #[inline]
-fn kappa_b(p: &DecohesiveParams, tn: f64, stt: f64, fn_soft: f64) -> f64 {
+pub(crate) fn kappa_b(p: &DecohesiveParams, tn: f64, stt: f64, fn_soft: f64) -> f64 {
     let m = (-stt).max(0.0);
     let b = tn / p.tau_nf - fn_soft * (1.0 - m * m / (p.fc * p.fc));
     (p.kappa * b).max(MIN_KB)
@@ -98,7 +99,7 @@ pub fn b_n(p: &DecohesiveParams, tn: f64, stt: f64, fn_soft: f64) -> f64 {
 pub fn f_traction(p: &DecohesiveParams, t: Traction, fn_soft: f64) -> f64 {
     let a = p.s_m * p.tau_sf;
     let r = t.tt / a;
-    r * r + kappa_b(p, t.tn, t.stt, fn_soft).exp() - 1.0
+    r * r + elementary::exp(kappa_b(p, t.tn, t.stt, fn_soft)) - 1.0
 }
 
 /// `F_n(s, n)` (seed eq 6 with eq 5) for the normal at `angle` (rad) and softening factor `fn_soft`.
@@ -126,7 +127,7 @@ pub fn f_traction_upper(p: &DecohesiveParams, t: Traction, fn_soft: f64) -> f64 
 #[inline]
 pub fn f_grad_traction(p: &DecohesiveParams, t: Traction, fn_soft: f64) -> FGrad {
     let a = p.s_m * p.tau_sf;
-    let e = kappa_b(p, t.tn, t.stt, fn_soft).exp();
+    let e = elementary::exp(kappa_b(p, t.tn, t.stt, fn_soft));
     let m = (-t.stt).max(0.0);
     FGrad {
         f: (t.tt / a) * (t.tt / a) + e - 1.0,
@@ -140,7 +141,7 @@ pub fn f_grad_traction(p: &DecohesiveParams, t: Traction, fn_soft: f64) -> FGrad
 /// `dF = G : ds` (so `dF/ds_xx = G.xx`, `dF/ds_yy = G.yy` and, for the shear component `s_xy = s_yx`
 /// varied together, `dF/ds_xy = 2 G.xy`). `G = F_tn n(x)n + F_tt sym(t(x)n) + F_stt t(x)t` (1/Pa).
 pub fn f_grad_stress(p: &DecohesiveParams, s: Sym2, angle: f64, fn_soft: f64) -> (f64, Sym2) {
-    let (sn, cs) = angle.sin_cos();
+    let (sn, cs) = elementary::sin_cos(angle);
     let g = f_grad_traction(p, traction_sc(s, sn, cs), fn_soft);
     let n = [cs, sn];
     let t = [-sn, cs];
@@ -189,14 +190,14 @@ impl Profile {
 
     #[inline]
     fn value(&self, c: f64) -> f64 {
-        self.a * (1.0 - c * c) + self.g(c).exp() - 1.0
+        self.a * (1.0 - c * c) + elementary::exp(self.g(c)) - 1.0
     }
 
     /// `(h, h') = (dF/dc, d2F/dc2)`.
     #[inline]
     fn h(&self, c: f64) -> (f64, f64) {
         let m = (self.q * c - self.p).max(0.0);
-        let e = self.g(c).exp();
+        let e = elementary::exp(self.g(c));
         let g1 = self.kappa * self.q * (self.inv_nf + 2.0 * self.f * m * self.inv_fc2);
         let g2 = if m > 0.0 {
             2.0 * self.kappa * self.f * self.q * self.q * self.inv_fc2
@@ -325,6 +326,47 @@ pub fn max_over_directions_excluding(
     best
 }
 
+/// The value of [`max_over_directions_excluding`]`(prm, s, fn_soft, &[e], min_sep)` (`min_sep` in
+/// (0, pi/4]), without the maximiser's angle and without a search over angles. In the principal
+/// frame the excluded line `e` has `c_e = cos 2(e - theta_1) = (tau_n(e) - p)/q`; a direction is
+/// allowed if `2 phi` is at least `2 min_sep` from `2 (e - theta_1)`, and since `F_n` depends on
+/// `c = cos 2 phi` only (`phi` and `-phi` tie), the allowed values of `c` form one interval
+/// `[c_lo, c_hi]`: `c_hi = cos(2 min_sep - |theta_e|) < 1` only if the `s1` direction is excluded
+/// (`c_e > cos 2 min_sep`), `c_lo = -cos(2 min_sep - (pi - |theta_e|)) > -1` only if the `s2`
+/// direction is. With at most one interior local maximum `c*` of the profile, the maximum over
+/// the interval is at `c_lo`, `c_hi` or `c*` if inside: the candidates of the angular search
+/// include these, so the two agree to rounding.
+pub fn max_excluding_one(
+    prm: &DecohesiveParams,
+    s: Sym2,
+    fn_soft: f64,
+    e: f64,
+    min_sep: f64,
+) -> f64 {
+    let p = 0.5 * (s.xx + s.yy);
+    let d = 0.5 * (s.xx - s.yy);
+    let q = (d * d + s.xy * s.xy).sqrt();
+    let pf = Profile::new(prm, p, q, fn_soft);
+    if !(q > 0.0) {
+        return pf.value(1.0); // every direction alike
+    }
+    let (sn, cs) = elementary::sin_cos(e);
+    let (c2e, s2e) = (cs * cs - sn * sn, 2.0 * sn * cs);
+    let ce = ((c2e * d + s2e * s.xy) / q).clamp(-1.0, 1.0);
+    let se = (1.0 - ce * ce).max(0.0).sqrt();
+    let (ss, cc) = elementary::sin_cos(2.0 * min_sep);
+    let c_hi = if ce > cc { ce * cc + se * ss } else { 1.0 };
+    let c_lo = if ce < -cc { ce * cc - se * ss } else { -1.0 };
+    let mut best = pf.value(c_lo).max(pf.value(c_hi));
+    if let Some(c) = pf.interior_max()
+        && c > c_lo
+        && c < c_hi
+    {
+        best = best.max(pf.value(c));
+    }
+    best
+}
+
 /// A cheap upper bound of `max_n F_n(s, n)` (conservative: never below the true maximum), so a point
 /// with a negative bound skips the orientation search. In the principal frame (module doc):
 /// `tau_t^2 <= q^2`, `tau_n <= s1`, `<-sigma_tt> <= <-s2>`, and `g` is increasing in `c`, so
@@ -368,16 +410,16 @@ fn elastic_bound_exp(
     kb1: f64,
     inv_fc2: f64,
 ) -> f64 {
-    let e1 = kb1.exp();
+    let e1 = elementary::exp(kb1);
     let b1 = a + e1 - 1.0;
     if b1 < 0.0 {
         return b1;
     }
     // chord bound: exp(g(c)) <= al + be c on [-1, 1]
     let m0 = (-q - p).max(0.0); // <-sigma_tt> at c = -1 (sigma_tt = s1)
-    let em = (prm.kappa * ((p - q) / prm.tau_nf - fn_soft + fn_soft * m0 * m0 * inv_fc2))
-        .max(MIN_KB)
-        .exp();
+    let em = elementary::exp(
+        (prm.kappa * ((p - q) / prm.tau_nf - fn_soft + fn_soft * m0 * m0 * inv_fc2)).max(MIN_KB),
+    );
     let al = 0.5 * (e1 + em);
     let be = 0.5 * (e1 - em);
     // max over c in [-1,1] of a (1 - c^2) + al + be c - 1
