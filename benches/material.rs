@@ -71,7 +71,10 @@ fn bench(c: &mut Criterion) {
         b.iter(run(cracked, de_open))
     });
 
-    // 2c. existing shear crack in compression (f_n ~ 1), loading: flow rule + full new-crack check
+    // 2c. existing shear crack in compression (f_n ~ 1), loading: flow rule + full new-crack check.
+    // (The 25 Pa increments of the preparation form the conjugate crack as well, so the state
+    // carries two cracks and the update is the two-crack Gauss-Seidel return of calc 2's points,
+    // both cracks loaded; the name is kept so that the figures stay comparable.)
     let shear_dir = el.strain(Sym2::new(-1.0, -0.3, 0.0));
     let sheared = prepared(&m, &vec![shear_dir * 25.0; 40]);
     assert!(sheared.n_cracks >= 1);

@@ -54,7 +54,8 @@ enum Cmd {
         /// Threads (1 = serial, 0 = automatic), at most 1024.
         #[arg(long, default_value_t = 1, value_parser = parse_threads)]
         threads: usize,
-        /// `elastic` or `decohesive` (intact ice: every point takes the elastic check).
+        /// `elastic`, `decohesive` (intact ice: every point takes the elastic check) or `cracked` (the block
+        /// on the bottom wall in a calc-2-like cracked state, timed in turn with the elastic block there).
         #[arg(long, default_value = "elastic")]
         model: String,
         /// Shape functions: linear, gimp, bspline2.

@@ -5,11 +5,17 @@
 //! rate is reported, in particle-steps per second. Several sizes (`--particles 204800,3276800`) take
 //! their blocks in turn and are reported against the first, round by round: a ratio that the
 //! machine's drift (2-3x through a day here) moves far less than two separate runs.
+//!
+//! `--model cracked`: the block in a calc-2-like cracked state (see [`crack_block`]), resting on the
+//! bottom wall so that its weight keeps loading the cracks, timed in turn with the elastic block
+//! on the same wall (the same points, grid and steps), and reported with the ratio to it.
 
 use anyhow::{Result, bail};
+use seaice::material::PointState;
 use seaice::mpm::run::build;
 use seaice::mpm::solver::{Mpm, Stepper};
 use seaice::scene::load_scene_text;
+use seaice::tensor::Sym2;
 use std::path::Path;
 use std::time::Instant;
 
@@ -32,6 +38,8 @@ pub struct BenchArgs {
 
 /// One block size: its model, steps per block and timed blocks (wall seconds, particle-steps/s).
 struct Case {
+    /// The model the block runs (`elastic-floor`: the cracked block's elastic twin).
+    model: &'static str,
     mpm: Mpm,
     steps: u64,
     walls: Vec<f64>,
@@ -46,23 +54,49 @@ pub fn main(a: BenchArgs) -> Result<()> {
         bail!("--repeats 0: need at least one timed block");
     }
     super::run::warn_more_threads_than_cores(a.threads);
-    let mut cases = Vec::with_capacity(a.particles.len());
+    let models: &[&'static str] = match a.model.as_str() {
+        "elastic" => &["elastic"],
+        "decohesive" => &["decohesive"],
+        "cracked" => &["elastic-floor", "cracked"],
+        m => bail!("--model {m:?}: allowed: elastic, decohesive, cracked"),
+    };
+    let mut cases = Vec::with_capacity(a.particles.len() * models.len());
     for &n in &a.particles {
-        cases.push(Case {
-            mpm: block(n, &a)?,
-            steps: a.steps.unwrap_or_else(|| (3e7 / n as f64).max(10.0) as u64),
-            walls: Vec::new(),
-            rates: Vec::new(),
-        });
+        for &model in models {
+            cases.push(Case {
+                model,
+                mpm: block(n, &a, model)?,
+                steps: a.steps.unwrap_or_else(|| (3e7 / n as f64).max(10.0) as u64),
+                walls: Vec::new(),
+                rates: Vec::new(),
+            });
+        }
     }
     time_blocks(&mut cases, a.repeats, a.warmup)?;
-    let first: Vec<f64> = cases[0].rates.clone();
     let mut json = Vec::new();
-    for (k, c) in cases.iter().enumerate() {
-        // the ratio to the first size, block by block (blocks of one round ran back to back)
-        let ratios: Vec<f64> = c.rates.iter().zip(&first).map(|(r, f)| r / f).collect();
-        let r = report(&a, c, (k > 0).then_some(&ratios[..]))?;
-        json.push(r);
+    if models.len() == 2 {
+        // each cracked block against its elastic twin, round by round
+        for pair in cases.chunks(2) {
+            let ratios: Vec<f64> = pair[1]
+                .rates
+                .iter()
+                .zip(&pair[0].rates)
+                .map(|(r, e)| r / e)
+                .collect();
+            json.push(report(&a, &pair[0], None)?);
+            json.push(report(&a, &pair[1], Some((&ratios[..], "elastic block")))?);
+        }
+    } else {
+        let first: Vec<f64> = cases[0].rates.clone();
+        for (k, c) in cases.iter().enumerate() {
+            // the ratio to the first size, block by block (blocks of one round ran back to back)
+            let ratios: Vec<f64> = c.rates.iter().zip(&first).map(|(r, f)| r / f).collect();
+            json.push(report(
+                &a,
+                c,
+                (k > 0).then_some((&ratios[..], "first size")),
+            )?);
+        }
     }
     if a.json {
         let v = if json.len() == 1 {
@@ -75,8 +109,9 @@ pub fn main(a: BenchArgs) -> Result<()> {
     Ok(())
 }
 
-/// The benchmark's block of `n` points as a model ready to step.
-fn block(n: usize, a: &BenchArgs) -> Result<Mpm> {
+/// The benchmark's block of `n` points running `model` (`elastic`, `decohesive`, `cracked`, or
+/// `elastic-floor`: the elastic block on the bottom wall, the cracked block's twin) ready to step.
+fn block(n: usize, a: &BenchArgs, model: &str) -> Result<Mpm> {
     let b = ((n as f64) / 8.0).sqrt().round() as usize;
     if b < 2 || 8 * b * b != n || !b.is_multiple_of(2) {
         bail!(
@@ -90,7 +125,7 @@ fn block(n: usize, a: &BenchArgs) -> Result<Mpm> {
         format!("solver.threads={}", a.threads),
         "time.end=1e30".to_string(),
     ];
-    match a.model.as_str() {
+    match model {
         "elastic" => {}
         // intact decohesive ice: strengths far above the block's stresses (~10 Pa), so every point
         // takes the elastic check and none cracks
@@ -98,10 +133,29 @@ fn block(n: usize, a: &BenchArgs) -> Result<Mpm> {
             "ice.0.material={ model = \"decohesive\", youngs_modulus = 1.0e4, poisson_ratio = 0.3, tau_nf = 1.0e3, tau_sf = 6.0e2, u0 = 1.0, s_m = 4.0, fc = 5.0e3 }"
                 .to_string(),
         ),
-        m => bail!("--model {m:?}: allowed: elastic, decohesive"),
+        "elastic-floor" | "cracked" => {
+            sets.push(format!("ice.0.y0={FLOOR_Y0}"));
+            sets.push(format!("ice.0.y1={}", FLOOR_Y0 + BLOCK_HEIGHT));
+            if model == "cracked" {
+                // seed Table 3 scaled to the block (module doc of crack_block); u_0 / L = 0.16
+                // as in calc 2 (100 m over 625 m)
+                let len = 0.5 / cells as f64;
+                sets.push(format!(
+                    "ice.0.material={{ model = \"decohesive\", youngs_modulus = 1.0e4, poisson_ratio = 0.3, tau_nf = {:e}, tau_sf = {:e}, u0 = {:e}, s_m = 4.0, fc = {:e} }}",
+                    TAU_NF,
+                    0.6 * TAU_NF,
+                    0.16 * len,
+                    5.0 * TAU_NF
+                ));
+            }
+        }
+        m => bail!("internal: no bench model {m:?}"),
     }
     let scene = load_scene_text(BLOCK, Path::new("mpm/bench-block.toml"), &sets)?;
-    let mpm = build(&scene, Some(a.threads))?;
+    let mut mpm = build(&scene, Some(a.threads))?;
+    if model == "cracked" {
+        crack_block(&mut mpm)?;
+    }
     if mpm.particles().len() != n {
         bail!(
             "internal: the block has {} points, expected {n}",
@@ -109,6 +163,47 @@ fn block(n: usize, a: &BenchArgs) -> Result<Mpm> {
         );
     }
     Ok(mpm)
+}
+
+/// Bottom of the blocks on the wall (m): the bottom wall is the grid's first node row, the slip
+/// boundary holds the row of nodes at y = 0.
+const FLOOR_Y0: f64 = 0.0;
+/// Height of the block (m), as in `mpm/bench-block.toml`.
+const BLOCK_HEIGHT: f64 = 0.4;
+/// Tensile strength of the cracked block (Pa).
+const TAU_NF: f64 = 0.8;
+
+/// Brings the cracked block into a calc-2-like state: every point loaded from zero to its share of
+/// the block's weight, `sigma_yy = -t (y_1 - y) / h` (the body load `t` = 9.8 Pa of the scene over
+/// the thickness h = 1 m), by [`Material::update`] in eight equal increments of the elastic strain:
+/// the points that fail form their cracks and return to their surface, as the ice pushed onto a
+/// shore by the wind in calc 2. The strengths are seed Table 3's ratios (tau_sf = 0.6 tau_nf,
+/// f'_c = 5 tau_nf, s_m = 4) with tau_nf = 0.8 Pa, so that the compression at the bottom (3.9 Pa)
+/// stays below f'_c (as calc 2's stays below its 1.5 kPa) and about nine points in ten fail, most
+/// of them with two conjugate cracks; the warm-up steps then let the failed block settle and flow,
+/// reloading its cracks every step (at 51,200 points 90 % of the points end with two cracks, and
+/// the updates meet both, one or none of their cracks loaded in about the proportions of calc 2).
+fn crack_block(mpm: &mut Mpm) -> Result<()> {
+    let mat = mpm.materials()[0];
+    let el = *mat.elastic();
+    let y1 = FLOOR_Y0 + BLOCK_HEIGHT;
+    let p = mpm.particles_mut();
+    for i in 0..p.len() {
+        let target = Sym2::new(0.0, -9.8 * (y1 - p.y[i]) / p.thick[i], 0.0);
+        let de = el.strain(target * (1.0 / 8.0));
+        let mut st = PointState {
+            stress: Sym2::ZERO,
+            ..Default::default()
+        };
+        for _ in 0..8 {
+            mat.update(&mut st, de, 1.0, p.len[i])
+                .map_err(|e| anyhow::anyhow!("internal: cracking the bench block: {e}"))?;
+        }
+        p.stress[i] = st.stress;
+        p.n_cracks[i] = st.n_cracks;
+        p.cracks[i] = st.cracks;
+    }
+    Ok(())
 }
 
 /// Warm-up steps, then `repeats` timed blocks of every case in turn, as `seaice run` steps: one
@@ -150,9 +245,10 @@ fn median(v: &[f64]) -> f64 {
     s[s.len() / 2]
 }
 
-/// Prints one case (unless `a.json`) and returns it as JSON; `ratios`: with several sizes, its
-/// rates block by block (round by round) over the first size's.
-fn report(a: &BenchArgs, c: &Case, ratios: Option<&[f64]>) -> Result<serde_json::Value> {
+/// Prints one case (unless `a.json`) and returns it as JSON; `ratios`: its rates block by block
+/// (round by round) over those of the case named (the first size, or the cracked block's elastic
+/// twin).
+fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], &str)>) -> Result<serde_json::Value> {
     let mpm = &c.mpm;
     let n = mpm.particles().len();
     let (steps, walls, rates) = (c.steps, &c.walls, &c.rates);
@@ -177,9 +273,14 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<&[f64]>) -> Result<serde_json:
     }
     let threads = mpm.threads();
     let simd = format!("{:?}", mpm.simd()).to_lowercase();
+    // points with no, one and two cracks at the end
+    let mut census = [0usize; 3];
+    for &k in &p.n_cracks {
+        census[(k as usize).min(2)] += 1;
+    }
     let mut v = serde_json::json!({
         "code": "seaice",
-        "model": a.model,
+        "model": c.model,
         "shape": a.shape,
         "particles": n,
         "grid_nodes": mpm.nodes().len(),
@@ -195,19 +296,30 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<&[f64]>) -> Result<serde_json:
         // over every step, the warm-up included
         "steps_with_warmup": mpm.counters.steps,
         "fused_steps_with_warmup": mpm.fused_steps(),
+        "points_with_cracks": [census[0], census[1], census[2]],
     });
-    if let Some(r) = ratios {
-        v["ratio_to_first_blocks"] = serde_json::json!(r);
-        v["ratio_to_first_median"] = serde_json::json!(median(r));
+    let key = |what: &str| match ratios {
+        Some((_, "elastic block")) => format!("ratio_to_elastic_{what}"),
+        _ => format!("ratio_to_first_{what}"),
+    };
+    if let Some((r, _)) = ratios {
+        v[key("blocks")] = serde_json::json!(r);
+        v[key("median")] = serde_json::json!(median(r));
     }
     if a.json {
         return Ok(v);
     }
     println!(
         "seaice bench: {} block, {} shape functions, USL",
-        a.model, a.shape
+        c.model, a.shape
     );
     println!("  particles             {n}");
+    if census[0] < n {
+        println!(
+            "  cracks at the end     {} points intact, {} with one crack, {} with two",
+            census[0], census[1], census[2]
+        );
+    }
     println!(
         "  grid nodes            {} ({} bytes, with the fused steps' second grid if used)",
         mpm.nodes().len(),
@@ -238,21 +350,26 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<&[f64]>) -> Result<serde_json:
         );
     }
     println!("  memory per particle   {bytes_per_particle} bytes");
-    if let Some(r) = ratios {
+    if let Some((r, what)) = ratios {
         let list: Vec<String> = r.iter().map(|x| format!("{x:.3}")).collect();
         println!(
-            "  to the first size     {} per round ({} rounds, blocks back to back), median {:.3}",
+            "  to the {what:<14} {} per round ({} rounds, blocks back to back), median {:.3}",
             list.join(" "),
             r.len(),
             median(r)
         );
     }
-    let ratio = ratios.map_or(String::new(), |r| {
-        format!(" ratio_to_first={:.4}", median(r))
+    let ratio = ratios.map_or(String::new(), |(r, what)| {
+        let tag = if what == "elastic block" {
+            "ratio_to_elastic"
+        } else {
+            "ratio_to_first"
+        };
+        format!(" {tag}={:.4}", median(r))
     });
     println!(
         "RESULT code=seaice model={} shape={} threads={threads} N={n} median={med:.4e} min={lo:.4e} max={hi:.4e}{ratio}",
-        a.model, a.shape
+        c.model, a.shape
     );
     Ok(v)
 }

@@ -673,6 +673,23 @@ mod tests {
         assert!(s_uc <= p.fc * (1.0 + 1e-9), "uniaxial compression {s_uc}");
     }
 
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+        /// The interval form of the one-crack exclusion gives the value of the angular search.
+        #[test]
+        fn excluding_one_crack_by_its_c_interval(which in any::<bool>(), s1 in -1.5f64..1.2, s2 in -1.5f64..1.2,
+                                                 th in -3.2f64..3.2, e in -1.5707f64..1.5707,
+                                                 f in prop_oneof![Just(1.0), 0.0f64..1.0]) {
+            let p = params(which);
+            let sc = |x: f64| if x < 0.0 { x * p.fc } else { x * p.tau_nf };
+            let s = Sym2::from_principal(sc(s1).max(sc(s2)), sc(s1).min(sc(s2)), th);
+            let sep = 30f64.to_radians();
+            let (fx, _) = max_over_directions_excluding(&p, s, f, &[e], sep).unwrap();
+            let v = max_excluding_one(&p, s, f, e, sep);
+            prop_assert!((v - fx).abs() <= 1e-12 * (1.0 + fx.abs()), "{v} vs {fx}: {s:?} e {e}");
+        }
+    }
+
     #[test]
     fn excluding_directions() {
         let p = DecohesiveParams::table3();

@@ -93,9 +93,17 @@ impl<'a> Cohesive<'a> {
         } else {
             (MIN_KB.exp(), 0.0)
         };
-        let q = 1.0 / (e + fr.c_t * x);
-        let tt = self.tr.tt * e * q;
-        let dtt = self.tr.tt * fr.c_t * q * q * (x * de - e);
+        // (an overflowed E: tau_t unrelieved, dw = 0, and R = +inf as the search expects)
+        let (tt, dtt, q) = if e < f64::INFINITY {
+            let q = 1.0 / (e + fr.c_t * x);
+            (
+                self.tr.tt * e * q,
+                self.tr.tt * fr.c_t * q * q * (x * de - e),
+                q,
+            )
+        } else {
+            (self.tr.tt, 0.0, 0.0)
+        };
         Eval {
             r: tt * tt * fr.inv_a2 + e - 1.0,
             dr: 2.0 * tt * dtt * fr.inv_a2 + de,
@@ -254,7 +262,7 @@ impl<'a> Cohesive<'a> {
     /// the following ones Newton's. The common case, every step inside the bracket, runs in
     /// `solve_newton`; at the first step that is not, the iteration starts again in
     /// `solve_bracketed`, which takes the same steps up to there.
-    #[inline(never)]
+    #[inline]
     pub(super) fn solve(&self, r0: f64) -> Result<Correction, MaterialError> {
         let (d1, d2) = self.derivs0();
         if !(d1 < 0.0) {
@@ -549,5 +557,200 @@ mod tests {
         }
         eprintln!("{full} full openings, {cohesive} cohesive returns checked");
         assert!(full > 1000 && cohesive > 1000, "{full} {cohesive}");
+    }
+
+    /// A random cohesive crack to correct (`F_n > TOL_F`): `(params, L, frame, tractions, u_n + u_c,
+    /// x_k, kappa B_n, F_n)`, as in the first-root test; `None` if the draw is admissible.
+    #[allow(clippy::type_complexity)]
+    fn random_case(
+        rng: &mut Rng,
+        el: &Elastic,
+    ) -> Option<(DecohesiveParams, f64, Frame, Traction, f64, f64, f64, f64)> {
+        let mut p = if rng.u() < 0.5 {
+            DecohesiveParams::table3()
+        } else {
+            DecohesiveParams::table2()
+        };
+        p.flow = if rng.u() < 0.5 {
+            Flow::Printed
+        } else {
+            Flow::Dissipative
+        };
+        let len = [10.0, 100.0, 625.0, 1000.0, 5000.0][(rng.u() * 5.0) as usize];
+        let fr = Frame::new(el, &p, len);
+        // tractions from a tenth of tau_nf to its size: the range the MPM's increments reach
+        let sc = p.tau_nf * 10f64.powf(-1.0 + 1.5 * rng.u());
+        let tr = Traction {
+            tn: (2.0 * rng.u() - 1.0) * sc,
+            tt: (2.0 * rng.u() - 1.0) * sc,
+            stt: (2.0 * rng.u() - 1.0) * sc * 3.0,
+        };
+        let un0 = p.u0 * rng.u() * rng.u();
+        let fs = (1.0 - un0 * fr.inv_u0).max(0.0);
+        let kb0 = failure::kappa_b(&p, tr.tn, tr.stt, fs);
+        let f0 = failure::f_traction(&p, tr, fs);
+        if !(f0 > TOL_F && f0.is_finite()) {
+            return None;
+        }
+        let xk = match p.flow {
+            Flow::Printed => f64::INFINITY,
+            Flow::Dissipative => tr.tn.max(0.0) / fr.d_l,
+        };
+        Some((p, len, fr, tr, un0, xk, kb0, f0))
+    }
+
+    /// Every cohesive return satisfies, computed independently of the solver's formulas: the
+    /// consistency `|F_n| <= 1e-11` at its end tractions ([`failure::f_traction`]) and the
+    /// backward-Euler flow rule `dw = x tau_nf / (kappa exp(kappa B_n))`,
+    /// `tau_t = tau_t,tr / (1 + 2 G dw / (L (s_m tau_sf)^2))`, `du_t = 2 dw tau_t / (s_m tau_sf)^2`
+    /// (the one-division forms of `eval` and `eval_scaled` against the printed ones). No finite
+    /// state gives a non-finite error (an overflowing `exp` is `R = +inf`).
+    #[test]
+    fn returns_satisfy_consistency_and_the_flow_rule() {
+        let el = Elastic::seed();
+        let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+        let (mut checked, mut fast) = (0, 0);
+        for _ in 0..20_000 {
+            let Some((p, len, fr, tr, un0, xk, kb0, f0)) = random_case(&mut rng, &el) else {
+                continue;
+            };
+            let c = Cohesive::new(&p, &fr, tr, un0, xk, kb0, crate::elementary::exp(kb0));
+            let k = match c.solve(f0) {
+                Ok(k) => k,
+                Err(e) => {
+                    assert!(
+                        matches!(e, MaterialError::NoConvergence { .. }),
+                        "{e}: {p:?} L {len} {tr:?} u {un0}"
+                    );
+                    continue;
+                }
+            };
+            if k.breaks {
+                continue;
+            }
+            let x = k.dun + k.duc;
+            let tn = tr.tn - fr.d_l * k.dun;
+            let stt = tr.stt - fr.nu_dl * k.dun;
+            let fs = (1.0 - (un0 + x) / p.u0).max(0.0);
+            let end = Traction { tn, tt: k.tt, stt };
+            let f = failure::f_traction(&p, end, fs);
+            let ctx = format!("{p:?} L {len} {tr:?} u {un0}: x {x}, F {f:e}");
+            assert!(f.abs() <= 1e-11, "{ctx}");
+            let a = p.s_m * p.tau_sf;
+            let dw = x * p.tau_nf / (p.kappa * (p.kappa * failure::b_n(&p, tn, stt, fs)).exp());
+            let g = el.shear_modulus();
+            let tt = tr.tt / (1.0 + 2.0 * g * dw / (len * a * a));
+            let dut = 2.0 * dw * tt / (a * a);
+            assert!(
+                (k.tt - tt).abs() <= 1e-12 * tr.tt.abs() + 1e-12 * p.tau_nf,
+                "tau_t {} vs {tt}: {ctx}",
+                k.tt
+            );
+            assert!(
+                (k.dut - dut).abs() <= 1e-10 * dut.abs() + 1e-15 * p.u0,
+                "du_t {} vs {dut}: {ctx}",
+                k.dut
+            );
+            checked += 1;
+            fast += c.solve_newton(halley_of(&c, f0)).is_some() as usize;
+        }
+        eprintln!("{checked} returns checked, {fast} by the Newton path");
+        assert!(checked > 5000 && fast > checked / 2, "{checked} {fast}");
+    }
+
+    /// The Halley step `solve` starts from (NaN if none).
+    fn halley_of(c: &Cohesive, r0: f64) -> f64 {
+        let (d1, d2) = c.derivs0();
+        let den = 2.0 * d1 * d1 - r0 * d2;
+        if r0 <= 0.25 && den > 0.0 && d1 < 0.0 {
+            -2.0 * r0 * d1 * c.e0 / den
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// Where the Newton path returns, the bracketed search from the same Halley step returns the
+    /// same correction to the solver's tolerance: `x` within `1e-12` of `F_n` over `|R'|`.
+    #[test]
+    fn the_newton_path_agrees_with_the_bracketed_search() {
+        let el = Elastic::seed();
+        let mut rng = Rng(0x1234_5678_9ABC_DEF1);
+        let mut n = 0;
+        for _ in 0..20_000 {
+            let Some((p, _, fr, tr, un0, xk, kb0, f0)) = random_case(&mut rng, &el) else {
+                continue;
+            };
+            let c = Cohesive::new(&p, &fr, tr, un0, xk, kb0, crate::elementary::exp(kb0));
+            let h = halley_of(&c, f0);
+            let Some(a) = c.solve_newton(h) else { continue };
+            let (d1, _) = c.derivs0();
+            let b = c
+                .solve_bracketed(f0, d1 / c.e0, h)
+                .expect("bracketed search");
+            let (xa, xb) = (a.dun + a.duc, b.dun + b.duc);
+            let dr = c.eval(xa, false).dr.abs();
+            assert!(!b.breaks, "{tr:?}");
+            assert!(
+                (xa - xb).abs() <= 3.0 * SOLVE_TOL / dr + 1e-14 * xa,
+                "{xa} vs {xb}, R' {dr}: {tr:?}"
+            );
+            n += 1;
+        }
+        assert!(n > 2000, "{n}");
+    }
+
+    /// `derivs0` against central differences of `eval` on the first piece, and `eval_scaled`
+    /// against `eval`: `N / S^3 = R`, `D / S^3 = R'`.
+    #[test]
+    fn derivatives_at_zero_and_the_scaled_residual() {
+        let el = Elastic::seed();
+        let mut rng = Rng(0x0DDB_1A5E_5BAD_5EED);
+        let mut n = 0;
+        for _ in 0..20_000 {
+            let Some((p, _, fr, tr, un0, xk, kb0, f0)) = random_case(&mut rng, &el) else {
+                continue;
+            };
+            if !(xk > 0.0) || tr.stt.abs() < 0.1 * p.tau_nf {
+                continue; // the first piece opens; away from the kink of <-sigma_tt>
+            }
+            let c = Cohesive::new(&p, &fr, tr, un0, xk, kb0, crate::elementary::exp(kb0));
+            let (d1, d2) = c.derivs0();
+            let (e0, r0) = (c.e0, f0);
+            let h = 1e-4 * r0 / (d1 / e0).abs();
+            if !(2.0 * h < xk && 2.0 * h * fr.nu_dl < tr.stt.abs()) {
+                continue;
+            }
+            let (rp, rm) = (c.eval(h, false), c.eval(-h, false));
+            let fd1 = (rp.r - rm.r) / (2.0 * h);
+            let fd2 = (rp.dr - rm.dr) / (2.0 * h);
+            assert!(
+                (fd1 - d1 / e0).abs() <= 1e-6 * fd1.abs() + 1e-12,
+                "R' {fd1} vs {}",
+                d1 / e0
+            );
+            assert!(
+                (fd2 - d2 / (e0 * e0)).abs() <= 1e-4 * fd2.abs() + 1e-9 * (d1 / e0).abs(),
+                "R'' {fd2} vs {}",
+                d2 / (e0 * e0)
+            );
+            for x in [0.3 * h, 10.0 * h] {
+                let v = c.eval(x, false);
+                let (nn, dd, s3, _, _) = c.eval_scaled(x, c.kb0, c.e0).expect("finite");
+                assert!(
+                    (nn / s3 - v.r).abs() <= 1e-13 + 1e-12 * v.r.abs(),
+                    "R {} vs {}",
+                    nn / s3,
+                    v.r
+                );
+                assert!(
+                    (dd / s3 - v.dr).abs() <= 1e-12 * v.dr.abs() + 1e-15,
+                    "R' {} vs {}",
+                    dd / s3,
+                    v.dr
+                );
+            }
+            n += 1;
+        }
+        assert!(n > 2000, "{n}");
     }
 }

@@ -169,7 +169,7 @@ fn admissible_without_exp(r2: f64, kb: f64) -> bool {
 }
 
 /// The correction crack `c` (frame `ax`) needs at stress `s`, or `None` if it is admissible.
-#[inline]
+#[inline(always)]
 fn crack_correction(
     p: &DecohesiveParams,
     fr: &Frame,
@@ -190,7 +190,20 @@ fn crack_correction(
     if admissible_without_exp(r2, kb) {
         return Ok(None);
     }
-    // F_n exactly ([`failure::f_traction`], the same operations)
+    cohesive_correction(p, fr, c, tr, r2, kb)
+}
+
+/// A cohesive crack the exp-free test did not decide: `F_n = r2 + exp(kb) - 1` (seed eq 6) and, if
+/// it exceeds `TOL_F`, the return of the flow rule ([`Cohesive::solve`]).
+#[inline(never)]
+fn cohesive_correction(
+    p: &DecohesiveParams,
+    fr: &Frame,
+    c: &Crack,
+    tr: Traction,
+    r2: f64,
+    kb: f64,
+) -> Result<Option<Correction>, MaterialError> {
     let e0 = elementary::exp(kb);
     let f0 = r2 + e0 - 1.0;
     if !(f0 > TOL_F) {
@@ -544,4 +557,167 @@ pub fn update(
     state.n_cracks = w.n as u8;
     state.cracks = w.cracks;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::decohesive::Flow;
+
+    /// xorshift64: reproducible samples without a dependency.
+    struct Rng(u64);
+    impl Rng {
+        fn u(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// The (2,2) Pade approximant bounds `exp` from above on `x <= 0`, and whenever
+    /// `admissible_without_exp` holds, the exact `F_n <= TOL_F` (library `exp`), near the surface
+    /// above all.
+    #[test]
+    fn pade_bound_and_the_exp_free_test() {
+        for i in 0..=700_000 {
+            let x = -(i as f64) * 1e-3;
+            let q = x * x + 12.0;
+            // to rounding: near 0 the two agree to far below an ulp (the test keeps its margin)
+            assert!(
+                (q + 6.0 * x) / (q - 6.0 * x) >= x.exp() * (1.0 - 4.0 * f64::EPSILON),
+                "{x}"
+            );
+        }
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let (mut decided, mut below) = (0, 0);
+        for _ in 0..1_000_000 {
+            // kappa B_n of cracks near their surface (calc 2: -0.2 to 0) and beyond
+            let kb = -0.5 * rng.u() * rng.u() + 0.01 * rng.u();
+            // r2 so that F = r2 + e^kb - 1 lies within +-1e-3 of 0, many within 1e-9
+            let f = (2.0 * rng.u() - 1.0) * 10f64.powf(-3.0 - 9.0 * rng.u());
+            let r2 = (f + 1.0 - kb.exp()).max(0.0);
+            let exact = r2 + kb.exp() - 1.0;
+            if exact < -1e-6 {
+                below += 1;
+            }
+            if admissible_without_exp(r2, kb) {
+                assert!(exact <= TOL_F, "r2 {r2} kb {kb}: F {exact:e}");
+                decided += (exact < -1e-6) as usize;
+            }
+        }
+        eprintln!("{decided} of {below} states with F < -1e-6 decided without exp");
+        assert!(decided * 10 > below * 6, "{decided} {below}");
+    }
+
+    /// The sweeps as first written: every crack checked in every sweep, until one changes nothing.
+    fn relax_plain(
+        p: &DecohesiveParams,
+        fr: &Frame,
+        w: &mut Work,
+        axes: &[Axes; MAX_CRACKS],
+    ) -> Result<(), MaterialError> {
+        let n = w.n;
+        let mut hist = History { s: [None, None] };
+        for _ in 0..MAX_SWEEPS {
+            let mut changed = false;
+            let mut all_done = true;
+            for i in 0..n {
+                if let Some(k) = crack_correction(p, fr, &w.cracks[i], w.stress, &axes[i])? {
+                    apply(fr, &mut w.stress, &mut w.cracks[i], &axes[i], &k);
+                    changed = true;
+                    all_done &= k.done;
+                }
+            }
+            if !changed || (n == 1 && all_done) {
+                return Ok(());
+            }
+            if n > 1 {
+                if extrapolate(w, &hist) {
+                    hist.s = [None, None];
+                    continue;
+                }
+                hist.push(w);
+            }
+        }
+        Err(MaterialError::NoConvergence {
+            iterations: MAX_SWEEPS,
+            residual: f64::NAN,
+            tol: TOL_F,
+        })
+    }
+
+    /// `relax` (the sweeps skip the crack whose `done` correction changed the state last, and end
+    /// once every other crack was checked since) gives bit for bit the result of the plain sweeps:
+    /// random points with one or two cracks (Tables 2 and 3, both flows, cohesive and fully open
+    /// cracks, stresses up to a few `tau_nf`), many of them needing several sweeps.
+    #[test]
+    fn skipping_the_fresh_crack_changes_nothing() {
+        let el = Elastic::seed();
+        let mut rng = Rng(0xC0FF_EE00_DEAD_BEEF);
+        let (mut multi, mut corrected) = (0, 0);
+        for _ in 0..20_000 {
+            let mut p = if rng.u() < 0.5 {
+                DecohesiveParams::table3()
+            } else {
+                DecohesiveParams::table2()
+            };
+            if rng.u() < 0.3 {
+                p.flow = Flow::Dissipative;
+            }
+            let len = [100.0, 625.0, 5000.0][(rng.u() * 3.0) as usize];
+            let fr = Frame::new(&el, &p, len);
+            let sc = p.tau_nf * (0.3 + 3.0 * rng.u());
+            let mut w = Work {
+                stress: Sym2::new(
+                    (2.0 * rng.u() - 1.5) * sc,
+                    (2.0 * rng.u() - 1.5) * sc,
+                    (2.0 * rng.u() - 1.0) * sc,
+                ),
+                n: 1 + (rng.u() < 0.8) as usize,
+                cracks: [Crack::default(); MAX_CRACKS],
+            };
+            let a0 = std::f64::consts::PI * (rng.u() - 0.5);
+            let mut axes = [Axes::default(); MAX_CRACKS];
+            for i in 0..w.n {
+                let a = crate::tensor::wrap_line_angle(a0 + (i as f64) * (0.6 + 1.5 * rng.u()));
+                w.cracks[i] = Crack {
+                    angle: a,
+                    un: p.u0 * 0.5 * rng.u() * rng.u(),
+                    ut: p.u0 * (rng.u() - 0.5) * rng.u(),
+                    broken: rng.u() < 0.1,
+                    ..Default::default()
+                };
+                axes[i] = Axes::new(a);
+            }
+            let (mut a, mut b) = (w, w);
+            let ra = relax(&p, &fr, &mut a, &axes);
+            let rb = relax_plain(&p, &fr, &mut b, &axes);
+            assert_eq!(ra.is_ok(), rb.is_ok(), "{w:?}");
+            if ra.is_err() {
+                continue;
+            }
+            assert_eq!(a.stress, b.stress, "{w:?}");
+            assert_eq!(a.cracks, b.cracks, "{w:?}");
+            if a.stress != w.stress {
+                corrected += 1;
+                // several sweeps: the second crack checked after the first's correction needed one too
+                let mut c = w;
+                let _ = sweep(
+                    &p,
+                    &fr,
+                    &mut c,
+                    &axes,
+                    w.n,
+                    &mut Sweeps {
+                        fresh: usize::MAX,
+                        clean: 0,
+                    },
+                );
+                multi += (c.stress != a.stress) as usize;
+            }
+        }
+        eprintln!("{corrected} corrected points, {multi} needing more than one sweep");
+        assert!(corrected > 5000 && multi > 500, "{corrected} {multi}");
+    }
 }
