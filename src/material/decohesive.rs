@@ -34,7 +34,8 @@
 //!      evaluated at the end state, with the consistency condition `F_n = 0`. With `x = du_n` as the
 //!      unknown, `dw = x tau_nf / (kappa exp(kappa B_n))` and `tau_t = tau_t,tr / (1 + 2 G dw /
 //!      (L (s_m tau_sf)^2))` are explicit, so consistency is one scalar equation `R(x) = F_n = 0`, solved
-//!      by Newton's method on `ln(1 + R)` with the analytical `R'(x)`, safeguarded by a bracket and
+//!      by Newton's method on `ln(1 + R)` with the analytical `R'(x)` (the first step Halley's,
+//!      with `R''(0)`: most returns need two evaluations of `R`), safeguarded by a bracket and
 //!      bisection (`R` need not be monotone: see `Cohesive::solve`), to
 //!      `|F_n| <= SOLVE_TOL`; a typed [`MaterialError::NoConvergence`] if that fails in
 //!      [`MAX_NEWTON`] iterations. Since `dF/dtau_n > 0`, the flow rule only opens (`du_n >= 0`).
@@ -48,7 +49,9 @@
 //! 4. New crack (crack branching), if fewer than [`MAX_CRACKS`]: after returning
 //!    the existing cracks, a new crack is admitted when `max F_n` with `f_n = 1`, over the directions
 //!    at least [`MIN_SEPARATION`] (30 deg) away from every existing crack, exceeds `TOL_F`
-//!    ([`failure::max_over_directions_excluding`], preceded by the cheap bound); then step 3 repeats.
+//!    ([`failure::max_over_directions_excluding`], preceded by the cheap bound and, for one crack,
+//!    by the exact maximum over the allowed interval of `cos 2 phi`, [`failure::max_excluding_one`],
+//!    which decides without angles where the search finds nothing); then step 3 repeats.
 //!    Directions closer than 30 deg to an existing crack are represented by that crack (a point can
 //!    therefore sit outside the intact surface `f_n = 1` in directions within 30 deg of a softened
 //!    crack). With `MAX_CRACKS` cracks no further direction is checked.
@@ -104,9 +107,16 @@
 //!
 //! # Tolerances
 //! `TOL_F = 1e-10` (dimensionless, on `F_n`; stresses of fully open cracks to `TOL_F tau_nf`);
-//! consistency solved to `SOLVE_TOL = 1e-12`. Cheap exp-free upper bounds
-//! ([`failure::f_traction_upper`], the first stage of [`failure::elastic_bound`]) let admissible
-//! states skip the exact evaluations.
+//! consistency solved to `SOLVE_TOL = 1e-12`. Cheap exp-free upper bounds (the (2,2) Pade
+//! approximant of `exp` on a crack's `kappa B_n <= 0`, [`failure::f_traction_upper`] above, the
+//! first stage of [`failure::elastic_bound`] for intact points) let admissible states skip the
+//! exact evaluations; each gives the decision of the evaluation it replaces.
+//!
+//! # Layout
+//! `decohesive/return_mapping.rs`: the update, the Gauss-Seidel sweeps over the cracks, their
+//! extrapolation, the orientation of a new crack; `decohesive/cohesive.rs`: the consistency
+//! equation `R(x) = 0` of a cohesive crack and its solution; `decohesive/closing.rs`: fully open
+//! cracks (free surface, closing, sliding limit).
 
 use super::failure;
 use crate::tensor::Sym2;
