@@ -391,14 +391,17 @@ fn every_table3_path_runs_with_the_dissipative_flow() {
             );
             last = last.max(d);
         }
-        // rows while every crack of the printed history is in tension
+        // rows while every crack of the printed history is cohesive and in tension (once a crack
+        // is fully open, a free surface, the mixed-control state is not unique: with the stress
+        // targets met its jumps and the free strains form a one-parameter family, which each
+        // run's iteration picks from, and its tractions are zero to rounding, of either sign)
         let tension = hp
             .iter()
             .position(|r| {
                 r.state
                     .live_cracks()
                     .iter()
-                    .any(|c| traction(r.state.stress, c.angle).tn < 0.0)
+                    .any(|c| c.broken || traction(r.state.stress, c.angle).tn < 0.0)
             })
             .unwrap_or(hp.len());
         for k in 0..tension {
