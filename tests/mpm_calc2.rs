@@ -40,11 +40,12 @@ fn state(m: &Mpm, k: usize) -> PointState {
 fn grad_at(m: &Mpm, x: f64, y: f64) -> [f64; 4] {
     let g = &m.grid();
     let inv_dx = 1.0 / g.dx;
+    let hw = m.cfg().gimp_half_width();
     // SAFETY: the point lies in the grid domain (the run checks it every step)
     let ((bi, wx, dwx), (bj, wy, dwy)) = unsafe {
         (
-            Gimp::eval((x - g.x0) * inv_dx),
-            Gimp::eval((y - g.y0) * inv_dx),
+            Gimp::eval((x - g.x0) * inv_dx, hw),
+            Gimp::eval((y - g.y0) * inv_dx, hw),
         )
     };
     let base = g.index(bi, bj);

@@ -112,7 +112,7 @@ fn block(n: usize, a: &BenchArgs) -> Result<Mpm> {
 }
 
 /// Warm-up steps, then `repeats` timed blocks of every case in turn, as `seaice run` steps: one
-/// after another, the points unchanged between them (fused where they can be, [`Stepper`]).
+/// after another through a [`Stepper`], the points unchanged between them.
 fn time_blocks(cases: &mut [Case], repeats: usize, warmup: u64) -> Result<()> {
     let steps: Vec<u64> = cases.iter().map(|c| c.steps).collect();
     let mut timed = vec![Vec::with_capacity(repeats); cases.len()];
@@ -167,7 +167,6 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<&[f64]>) -> Result<serde_json:
         + std::mem::size_of_val(&p.cracks[0])
         + 2
         + 4;
-    // the grid and the fused steps' second grid
     let grid_bytes = mpm.grid_bytes();
     let bad = (0..n)
         .filter(|&i| !(p.x[i].is_finite() && p.vy[i].is_finite() && p.stress[i].is_finite()))
@@ -194,7 +193,6 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<&[f64]>) -> Result<serde_json:
         "grid_bytes": grid_bytes,
         // over every step, the warm-up included
         "steps_with_warmup": mpm.counters.steps,
-        "fused_steps_with_warmup": mpm.fused_steps(),
     });
     if let Some(r) = ratios {
         v["ratio_to_first_blocks"] = serde_json::json!(r);
@@ -209,7 +207,7 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<&[f64]>) -> Result<serde_json:
     );
     println!("  particles             {n}");
     println!(
-        "  grid nodes            {} ({} bytes, with the fused steps' second grid if used)",
+        "  grid nodes            {} ({} bytes)",
         mpm.nodes().len(),
         grid_bytes
     );
@@ -227,14 +225,13 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<&[f64]>) -> Result<serde_json:
     let tot = cn.sort_seconds + cn.p2g_seconds + cn.grid_seconds + cn.g2p_seconds;
     if tot > 0.0 {
         println!(
-            "  phases (all steps)    sort {:.1} %, P2G {:.1} %, grid {:.1} %, G2P + update {:.1} %; {} sorts in {} steps, {} fused (P2G summed in the G2P before)",
+            "  phases (all steps)    sort {:.1} %, P2G {:.1} %, grid {:.1} %, G2P + update {:.1} %; {} sorts in {} steps",
             100.0 * cn.sort_seconds / tot,
             100.0 * cn.p2g_seconds / tot,
             100.0 * cn.grid_seconds / tot,
             100.0 * cn.g2p_seconds / tot,
             cn.sorts,
             cn.steps,
-            mpm.fused_steps()
         );
     }
     println!("  memory per particle   {bytes_per_particle} bytes");

@@ -1,26 +1,53 @@
 //! 2D material-point method (Sulsky et al. 1995, 2005; the seed's "The material-point method").
 //!
-//! - [`grid`]: regular square background grid, nodal accumulators, boundary conditions;
-//! - [`shape`]: linear (the seed's) and quadratic B-spline shape functions;
-//! - [`particles`]: material points, struct-of-arrays;
-//! - [`forcing`]: wind, water drag, Coriolis, tilt, ocean current; implicit nodal integration;
-//! - [`solver`]: the step (USL / USF / MUSL), CFL step, parallel deterministic P2G;
-//! - [`checkpoint`]: checkpoint files (bitwise resume);
-//! - [`run`]: time loop, snapshots, checkpoints, summary.
+//! The model and its step:
+//! - [`solver`]: the facade: [`Mpm::new`], [`Mpm::step`], [`Stepper`], accessors, checkpoint state;
+//! - [`config`]: solver settings and errors;
+//! - [`schemes`]: USL, USF and MUSL as orderings of the phases;
+//! - the phases: [`p2g`] (particle to grid), [`grid_update`] (momentum solve, boundary
+//!   conditions), [`g2p`] (grid to particle with the constitutive update), [`velocity_field`]
+//!   (USF's and MUSL's second nodal velocity field);
+//! - [`constitutive`]: a point's constitutive step inside the MPM;
+//! - [`bands`]: the sort into bands, the coloured and the piecewise parallel passes;
+//! - [`points`]: the points as the kernels see them, their checks;
+//! - [`simd`]: the lane types the kernels are generic over, and the one place that picks the
+//!   vector level;
+//! - [`reference`]: the plain reference step, the tests' oracle;
+//! - [`team`]: the threads of a step.
+//!
+//! The state: [`grid`] (regular square background grid, nodes, boundary conditions), [`shape`]
+//! (linear, GIMP and quadratic B-spline shape functions), [`particles`] (material points,
+//! struct-of-arrays), [`forcing`] (wind, water drag, Coriolis, tilt, ocean current).
+//!
+//! Around the step: [`run`] (time loop, snapshots, checkpoints, summary), [`snapshot`],
+//! [`checkpoint`] (bitwise resume), [`leads`] (lead statistics).
 
+pub mod bands;
 pub mod checkpoint;
+pub mod config;
+pub mod constitutive;
 pub mod forcing;
+pub mod g2p;
 pub mod grid;
+pub mod grid_update;
 pub mod leads;
+pub mod p2g;
 pub mod particles;
+pub mod points;
+pub mod reference;
 pub mod run;
+pub mod schemes;
 pub mod shape;
+pub mod simd;
 pub mod snapshot;
 pub mod solver;
 pub mod team;
+#[cfg(test)]
+mod tests;
+pub mod velocity_field;
 
 pub use forcing::{Forcing, WaterDrag};
 pub use grid::{Boundary, Grid, Node, Sides};
 pub use particles::{NewPoint, Particles};
 pub use shape::ShapeKind;
-pub use solver::{ExitPolicy, Mpm, MpmError, Simd, SolverConfig, UpdateOrder, simd_level};
+pub use solver::{ExitPolicy, Mpm, MpmError, Simd, SolverConfig, Stepper, UpdateOrder, simd_level};

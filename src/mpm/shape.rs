@@ -7,18 +7,34 @@
 //! (`sum_a w[a] = 1`, `sum_a dw[a] = 0`) and reproduce linear fields exactly
 //! (`sum_a (base + a) w[a] = X`, `sum_a (base + a) dw[a] = 1`).
 
-/// A 1D shape-function family (the 2D shape is `N_i(x) N_j(y)`).
+use super::simd::Lanes;
+
+/// A 1D shape-function family (the 2D shape is `N_i(x) N_j(y)`), in two forms: [`Shape::eval`]
+/// for one point (the reference step, the sort) and [`Shape::coord`] with [`Shape::weights`] for
+/// `L::N` points at once (the kernels, [`super::simd`]); the two give the same bits
+/// (`lanes_match_the_scalar_form_bitwise`).
+///
+/// `hw` is the particle half-width in cell units that GIMP reads (the others ignore it).
 pub trait Shape: Copy + Send + Sync + 'static {
     /// Nodes per dimension in the stencil.
     const N: usize;
     /// Linear hats: `dw = [-1, 1]`, so gradients are differences of nodal values.
     const LINEAR: bool = false;
+    /// The stencil reaches the ghost layer, whose velocities the walls then set
+    /// ([`super::grid_update::mirror_ghosts`]); the grid update then writes along whole walls.
+    const MIRRORS_GHOSTS: bool = false;
     /// `(base, w, dw)` at `X` (cell units); entries `>= N` are zero.
     ///
     /// # Safety
     /// `x` must be finite and in `[-0.5, 2^30]`: the stencil base is found by an unchecked float to
     /// integer truncation. Every material point lies in the grid domain, `0 <= X <= nx`.
-    unsafe fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]);
+    unsafe fn eval(x: f64, hw: f64) -> (i32, [f64; 3], [f64; 3]);
+    /// The coordinate whose truncation is `base + 1` (the storage column or row of the stencil's
+    /// first node), at `X` (cell units, in the domain).
+    fn coord<L: Lanes>(x: L, hw: L) -> L;
+    /// `(w, dw)` at `X` (cell units) with the stencil's first node `base` (as `f64`: `trunc(coord) -
+    /// 1`), as [`Shape::eval`] computes them.
+    fn weights<L: Lanes>(x: L, base: L, hw: L) -> ([L; 3], [L; 3]);
 }
 
 /// Linear hat functions (the seed's bilinear elements; Sulsky et al. 1995): `N(X) = 1 - |X - i|`
@@ -30,12 +46,22 @@ impl Shape for Linear {
     const N: usize = 2;
     const LINEAR: bool = true;
     #[inline(always)]
-    unsafe fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
+    unsafe fn eval(x: f64, _hw: f64) -> (i32, [f64; 3], [f64; 3]) {
         // truncation of x + 1 is floor for x >= -1 (every point lies in the domain, x >= 0) and
         // avoids a libm call
         let i = unsafe { (x + 1.0).to_int_unchecked::<i32>() } - 1;
         let f = x - i as f64;
         (i, [1.0 - f, f, 0.0], [-1.0, 1.0, 0.0])
+    }
+    #[inline(always)]
+    fn coord<L: Lanes>(x: L, _hw: L) -> L {
+        x.add(L::splat(1.0))
+    }
+    #[inline(always)]
+    fn weights<L: Lanes>(x: L, base: L, _hw: L) -> ([L; 3], [L; 3]) {
+        let (one, zero) = (L::splat(1.0), L::splat(0.0));
+        let f = x.sub(base);
+        ([one.sub(f), f, zero], [one.neg(), one, zero])
     }
 }
 
@@ -47,8 +73,9 @@ pub struct Bspline2;
 
 impl Shape for Bspline2 {
     const N: usize = 3;
+    const MIRRORS_GHOSTS: bool = true;
     #[inline(always)]
-    unsafe fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
+    unsafe fn eval(x: f64, _hw: f64) -> (i32, [f64; 3], [f64; 3]) {
         // floor(x - 0.5) by truncation, valid for x >= -0.5
         let b = unsafe { (x + 0.5).to_int_unchecked::<i32>() } - 1;
         let f = x - b as f64;
@@ -59,31 +86,43 @@ impl Shape for Bspline2 {
             [-a0, -2.0 * a1, a2],
         )
     }
+    #[inline(always)]
+    fn coord<L: Lanes>(x: L, _hw: L) -> L {
+        x.add(L::splat(0.5))
+    }
+    #[inline(always)]
+    fn weights<L: Lanes>(x: L, base: L, _hw: L) -> ([L; 3], [L; 3]) {
+        let f = x.sub(base);
+        let half = L::splat(0.5);
+        let (a0, a1, a2) = (L::splat(1.5).sub(f), f.sub(L::splat(1.0)), f.sub(half));
+        (
+            [
+                half.mul(a0).mul(a0),
+                L::splat(0.75).sub(a1.mul(a1)),
+                half.mul(a2).mul(a2),
+            ],
+            [a0.neg(), L::splat(-2.0).mul(a1), a2],
+        )
+    }
 }
 
 /// Uniform GIMP (Bardenhagen & Kober 2004): the linear hat convolved with a particle
-/// characteristic function of half-width `lp = dx / (2 Q)`, the size of a point at `Q x Q` points per
-/// cell (`Q = 2`, 4 points per cell: `lp = dx/4`), kept fixed over the run. With `xi = X - i` (cell
-/// units) and `l = lp/dx = 1/(2Q)`:
+/// characteristic function of half-width `lp` (m), `l = lp/dx` in cell units (`hw`): at `Q x Q`
+/// points per cell `lp = dx / (2 Q)` (`Q = 2`, 4 points per cell: `l = 1/4`,
+/// [`SolverConfig::gimp_half_width`](super::SolverConfig::gimp_half_width)). With `xi = X - i`:
 /// `S = 1 - (xi^2 + l^2)/(2l)` for `|xi| < l`, `1 - |xi|` for `l <= |xi| <= 1 - l`,
 /// `(1 + l - |xi|)^2/(4l)` for `1 - l < |xi| < 1 + l`. C1 in the point position: the gradient
 /// changes continuously when a point crosses a cell edge. The support is at most 3 nodes per axis
 /// (`l <= 1/2`). A scene with GIMP needs the same points per cell in every region ([`GIMP_SIDES`]).
 #[derive(Copy, Clone, Debug)]
-pub struct GimpN<const Q: usize>;
+pub struct Gimp;
 
-/// GIMP at 4 points per cell (`lp = dx/4`).
-pub type Gimp = GimpN<2>;
-
-/// Points per cell per axis for which GIMP is built (1, 4, 9 or 16 points per cell).
+/// Points per cell per axis for which a scene may ask GIMP (1, 4, 9 or 16 points per cell).
 pub const GIMP_SIDES: [usize; 4] = [1, 2, 3, 4];
 
-impl<const Q: usize> GimpN<Q> {
-    /// Particle half-width in cell units, `1/(2Q)`.
-    pub const L: f64 = 0.5 / Q as f64;
+impl Gimp {
     #[inline(always)]
-    fn s(xi: f64) -> (f64, f64) {
-        let l = Self::L;
+    fn s(xi: f64, l: f64) -> (f64, f64) {
         let a = xi.abs();
         let sg = if xi < 0.0 { -1.0 } else { 1.0 };
         if a < l {
@@ -97,19 +136,53 @@ impl<const Q: usize> GimpN<Q> {
             (0.0, 0.0)
         }
     }
+
+    /// [`Gimp::s`] over lanes: every branch, then the one that holds (the same tests in the same
+    /// order, so the same bits).
+    #[inline(always)]
+    fn s_lanes<L: Lanes>(xi: L, l: L) -> (L, L) {
+        let (one, zero) = (L::splat(1.0), L::splat(0.0));
+        let two_l = L::splat(2.0).mul(l);
+        let a = xi.abs();
+        let below = xi.lt(zero);
+        let msg = L::select(below, one, one.neg()); // -sg
+        let w1 = one.sub(xi.mul(xi).add(l.mul(l)).div(two_l));
+        let d1 = xi.neg().div(l);
+        let w2 = one.sub(a);
+        let r = one.add(l).sub(a);
+        let w3 = r.mul(r).div(L::splat(4.0).mul(l));
+        let d3 = msg.mul(r).div(two_l);
+        let (c1, c2, c3) = (a.lt(l), a.le(one.sub(l)), a.lt(one.add(l)));
+        (
+            L::select(c1, w1, L::select(c2, w2, L::select(c3, w3, zero))),
+            L::select(c1, d1, L::select(c2, msg, L::select(c3, d3, zero))),
+        )
+    }
 }
 
-impl<const Q: usize> Shape for GimpN<Q> {
+impl Shape for Gimp {
     const N: usize = 3;
     #[inline(always)]
-    unsafe fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
+    unsafe fn eval(x: f64, l: f64) -> (i32, [f64; 3], [f64; 3]) {
         // floor(x - l) by truncation, valid for x >= l - 1
-        let b = unsafe { (x - Self::L + 1.0).to_int_unchecked::<i32>() } - 1;
+        let b = unsafe { (x - l + 1.0).to_int_unchecked::<i32>() } - 1;
         let xi = x - b as f64;
-        let (w0, d0) = Self::s(xi);
-        let (w1, d1) = Self::s(xi - 1.0);
-        let (w2, d2) = Self::s(xi - 2.0);
+        let (w0, d0) = Self::s(xi, l);
+        let (w1, d1) = Self::s(xi - 1.0, l);
+        let (w2, d2) = Self::s(xi - 2.0, l);
         (b, [w0, w1, w2], [d0, d1, d2])
+    }
+    #[inline(always)]
+    fn coord<L: Lanes>(x: L, hw: L) -> L {
+        x.sub(hw).add(L::splat(1.0))
+    }
+    #[inline(always)]
+    fn weights<L: Lanes>(x: L, base: L, hw: L) -> ([L; 3], [L; 3]) {
+        let xi = x.sub(base);
+        let (w0, d0) = Self::s_lanes(xi, hw);
+        let (w1, d1) = Self::s_lanes(xi.sub(L::splat(1.0)), hw);
+        let (w2, d2) = Self::s_lanes(xi.sub(L::splat(2.0)), hw);
+        ([w0, w1, w2], [d0, d1, d2])
     }
 }
 
@@ -151,12 +224,13 @@ impl ShapeKind {
 
 #[cfg(test)]
 mod tests {
+    use super::super::simd::{Kernel, Simd, dispatch, simd_level};
     use super::*;
 
-    fn check<S: Shape>() {
+    fn check<S: Shape>(hw: f64) {
         for k in 0..1000 {
             let x = 3.0 + k as f64 * 0.001_7;
-            let (b, w, dw) = unsafe { S::eval(x) };
+            let (b, w, dw) = unsafe { S::eval(x, hw) };
             let (mut sw, mut sdw, mut sx, mut sdx) = (0.0, 0.0, 0.0, 0.0);
             for a in 0..S::N {
                 assert!(w[a] >= 0.0);
@@ -178,8 +252,8 @@ mod tests {
             );
             // derivative is the derivative of the weights (central difference)
             let h = 1e-6;
-            let (bp, wp, _) = unsafe { S::eval(x + h) };
-            let (bm, wm, _) = unsafe { S::eval(x - h) };
+            let (bp, wp, _) = unsafe { S::eval(x + h, hw) };
+            let (bm, wm, _) = unsafe { S::eval(x - h, hw) };
             if bp == b && bm == b {
                 for a in 0..S::N {
                     assert!(((wp[a] - wm[a]) / (2.0 * h) - dw[a]).abs() < 1e-6);
@@ -190,11 +264,88 @@ mod tests {
 
     #[test]
     fn partition_of_unity_and_linear_reproduction() {
-        check::<Linear>();
-        check::<Bspline2>();
-        check::<Gimp>();
-        check::<GimpN<1>>();
-        check::<GimpN<3>>();
-        check::<GimpN<4>>();
+        check::<Linear>(0.0);
+        check::<Bspline2>(0.0);
+        for q in GIMP_SIDES {
+            check::<Gimp>(0.5 / q as f64);
+        }
+    }
+
+    /// `(base, w, dw)` of `xs` through the lanes at one level, as bits.
+    struct Eval<S>(Vec<f64>, f64, S);
+
+    impl<S: Shape> Kernel for Eval<S> {
+        type Output = Vec<[u64; 7]>;
+        #[inline(always)]
+        fn run<L: Lanes>(self) -> Self::Output {
+            let (xs, hw) = (&self.0, L::splat(self.1));
+            let mut out = Vec::new();
+            for c in xs.chunks_exact(L::N) {
+                // SAFETY: N values
+                let x = unsafe { L::load(c.as_ptr()) };
+                let base = S::coord(x, hw).trunc().sub(L::splat(1.0));
+                let (w, dw) = S::weights(x, base, hw);
+                let mut v = [[0.0f64; 8]; 7];
+                for (k, q) in [base, w[0], w[1], w[2], dw[0], dw[1], dw[2]]
+                    .into_iter()
+                    .enumerate()
+                {
+                    // SAFETY: N <= 8
+                    unsafe { q.store(v[k].as_mut_ptr()) };
+                }
+                for l in 0..L::N {
+                    out.push(v.map(|r| r[l].to_bits()));
+                }
+            }
+            out
+        }
+    }
+
+    fn lanes_match<S: Shape>(s: S, hw: f64) {
+        // points on and next to cell edges and centres, and on both sides of GIMP's branch ends
+        let mut xs = vec![0.0, 1.0, 7.0, 0.5, 2.5];
+        for c in [0.0, 1.0, 3.0, 40.0] {
+            for d in [0.0, hw, 0.5, 1.0 - hw, 1.0, 0.25, 0.75] {
+                let x: f64 = c + d;
+                xs.extend([x, x.next_up(), x.next_down().max(0.0)]);
+            }
+        }
+        let mut u = 0x2545_f491_4f6c_dd1du64;
+        while xs.len() % 8 != 0 || xs.len() < 200 {
+            u ^= u << 13;
+            u ^= u >> 7;
+            u ^= u << 17;
+            xs.push(50.0 * (u >> 11) as f64 / (1u64 << 53) as f64);
+        }
+        let want: Vec<[u64; 7]> = xs
+            .iter()
+            .map(|&x| {
+                let (b, w, dw) = unsafe { S::eval(x, hw) };
+                let mut r = [(b as f64).to_bits(), 0, 0, 0, 0, 0, 0];
+                for a in 0..3 {
+                    r[1 + a] = w[a].to_bits();
+                    r[4 + a] = dw[a].to_bits();
+                }
+                r
+            })
+            .collect();
+        for level in [Simd::Off, Simd::Avx2, Simd::Avx512] {
+            if level <= simd_level() {
+                let got = dispatch(level, Eval(xs.clone(), hw, s));
+                for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+                    assert_eq!(g, w, "{level:?} at x = {:e} (hw {hw})", xs[k]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_match_the_scalar_form_bitwise() {
+        lanes_match(Linear, 0.0);
+        lanes_match(Bspline2, 0.0);
+        for q in GIMP_SIDES {
+            lanes_match(Gimp, 0.5 / q as f64);
+        }
+        lanes_match(Gimp, 0.3);
     }
 }

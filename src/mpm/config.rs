@@ -1,0 +1,128 @@
+//! Solver settings and errors: the validated objects a scene hands to [`super::Mpm::new`].
+
+use super::shape::ShapeKind;
+use crate::material::MaterialError;
+use serde::Serialize;
+
+/// Order of the stress update in the step.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UpdateOrder {
+    /// Update stress last (the seed's cycle: stress from the nodal velocity after the momentum solve).
+    Usl,
+    /// Update stress first (from the velocity of the mapped momentum, before the forces).
+    Usf,
+    /// Modified USL: stress from the nodal velocity of the re-mapped, updated point momentum.
+    Musl,
+}
+
+impl UpdateOrder {
+    pub const NAMES: &'static [&'static str] = &["usl", "usf", "musl"];
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "usl" => Some(UpdateOrder::Usl),
+            "usf" => Some(UpdateOrder::Usf),
+            "musl" => Some(UpdateOrder::Musl),
+            _ => None,
+        }
+    }
+}
+
+/// What happens to a point that leaves the grid.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ExitPolicy {
+    /// Stop with an error naming the point, its position and the step.
+    Error,
+    /// Remove it and count it.
+    Remove,
+}
+
+/// Solver settings (validated).
+#[derive(Copy, Clone, Debug, PartialEq, Serialize)]
+pub struct SolverConfig {
+    pub shape: ShapeKind,
+    pub order: UpdateOrder,
+    /// FLIP fraction of the velocity update, in [0, 1] (1 = pure FLIP, 0 = PIC).
+    pub flip: f64,
+    /// Courant factor: `dt = cfl dx / (c + max|v_p|)`, `c` the largest plane-stress wave speed.
+    pub cfl: f64,
+    /// Upper bound of dt (s), if any.
+    pub dt_max: Option<f64>,
+    /// Nodes with `m_i < mass_guard * min_p m_p` get no internal force. Scene default: 0.5 for the
+    /// linear and GIMP shapes (whose gradient does not vanish with the weight), 0 for the B-spline
+    /// (whose does; a guard there only removes the restoring force of the edge nodes).
+    pub mass_guard: f64,
+    /// Rotate the state by the spin increment before the constitutive update.
+    pub objective: bool,
+    /// 0 = automatic (all cores for the steps that gain from them: [`AUTO_PARALLEL_SECONDS`]),
+    /// 1 = serial, n = n threads.
+    pub threads: usize,
+    pub on_exit: ExitPolicy,
+    /// GIMP only: points per cell per axis `Q` (particle half-width `dx / (2Q)`), one of
+    /// [`super::shape::GIMP_SIDES`]; the scene sets it from its regions' `points_per_cell`.
+    pub gimp_side: usize,
+}
+
+impl SolverConfig {
+    /// GIMP's particle half-width in cell units, `1 / (2 Q)` (`Q` = [`SolverConfig::gimp_side`]);
+    /// the other shapes read no half-width.
+    pub fn gimp_half_width(&self) -> f64 {
+        0.5 / self.gimp_side as f64
+    }
+}
+
+impl Default for SolverConfig {
+    fn default() -> Self {
+        SolverConfig {
+            shape: ShapeKind::Linear,
+            order: UpdateOrder::Usl,
+            flip: 1.0,
+            cfl: 0.5,
+            dt_max: None,
+            mass_guard: 0.5,
+            objective: true,
+            threads: 0,
+            on_exit: ExitPolicy::Error,
+            gimp_side: 2,
+        }
+    }
+}
+
+/// A run that cannot continue.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum MpmError {
+    #[error(
+        "material point {id} left the grid at step {step} (t = {time:.6e} s): position ({x:.6e}, {y:.6e}) m outside [{gx0}, {gx1}] x [{gy0}, {gy1}] m (enlarge the grid or set solver.on_exit = \"remove\")"
+    )]
+    LeftGrid {
+        id: u32,
+        x: f64,
+        y: f64,
+        step: u64,
+        time: f64,
+        gx0: f64,
+        gx1: f64,
+        gy0: f64,
+        gy1: f64,
+    },
+    #[error("non-finite {quantity} of material point {id} at step {step} (t = {time:.6e} s)")]
+    NonFinite {
+        id: u32,
+        quantity: &'static str,
+        step: u64,
+        time: f64,
+    },
+    #[error(
+        "constitutive update of material point {id} failed at step {step} (t = {time:.6e} s): {source}"
+    )]
+    Material {
+        id: u32,
+        step: u64,
+        time: f64,
+        #[source]
+        source: MaterialError,
+    },
+    #[error("invalid setup: {0}")]
+    Setup(String),
+}
