@@ -19,7 +19,7 @@
 use super::grid::Grid;
 use super::particles::Particles;
 use super::points::BandOut;
-use super::shape::Shape;
+use super::shape::{HalfWidth, Shape};
 use super::team::{Team, map_reduce, wait_until};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -189,7 +189,8 @@ impl Bands {
         }
         // the first node's storage column, as the stencil takes it
         let inv_dx = 1.0 / grid.dx;
-        let col = |v: f64| S::coord((v - grid.x0) * inv_dx, hw) as usize;
+        let hw = HalfWidth::uniform(hw);
+        let col = |v: f64| S::coord((v - grid.x0) * inv_dx, &hw) as usize;
         (
             col(lo).saturating_sub(WINDOW_MARGIN),
             (col(hi) + S::N + WINDOW_MARGIN).min(rl),

@@ -18,7 +18,7 @@ use super::config::{ExitPolicy, SolverConfig};
 use super::constitutive::{IntactStep, Stiff, point_update};
 use super::grid::{Grid, Node};
 use super::points::{BandOut, Fault, PView, PointLimits, Reach, check_point};
-use super::shape::Shape;
+use super::shape::{HalfWidth, Shape};
 use super::simd::{Kernel, Lanes, MAX_LANES};
 use super::team::Ptr;
 use crate::material::{Material, MaterialError};
@@ -60,18 +60,24 @@ impl<S: Shape, const M: u8> Kernel for G2pUsl<'_, S, M> {
             self.cfg.on_exit == ExitPolicy::Remove,
         );
         let mut out = BandOut::ID;
+        // the velocity gradient [dvx/dx, dvx/dy, dvy/dx, dvy/dy] of a chunk's points
+        let mut lg = [[0.0f64; CHUNK]; 4];
+        let (hw, hw1) = (
+            HalfWidth::<L>::uniform(self.hw),
+            HalfWidth::uniform(self.hw),
+        );
         let nv = self.lo + (self.hi - self.lo) / L::N * L::N;
         let mut c0 = self.lo;
         while c0 < nv {
             let c1 = (c0 + CHUNK).min(nv);
             // SAFETY: the points c0..c1 exist (the struct's contract)
-            unsafe { self.chunk::<L>(c0, c1, &lim, &mut out) };
+            unsafe { self.chunk::<L>(c0, c1, &lim, &mut out, &mut lg, &hw, &hw1) };
             c0 = c1;
         }
         if nv < self.hi {
             // the last points, fewer than the lanes
             // SAFETY: as above
-            unsafe { self.chunk::<f64>(nv, self.hi, &lim, &mut out) };
+            unsafe { self.chunk::<f64>(nv, self.hi, &lim, &mut out, &mut lg, &hw1, &hw1) };
         }
         out
     }
@@ -80,14 +86,22 @@ impl<S: Shape, const M: u8> Kernel for G2pUsl<'_, S, M> {
 impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
     /// The points `c0..c1` (a multiple of `L::N`, at most [`CHUNK`]).
     #[inline(always)]
-    unsafe fn chunk<L: Lanes>(&self, c0: usize, c1: usize, lim: &PointLimits, out: &mut BandOut) {
+    unsafe fn chunk<L: Lanes>(
+        &self,
+        c0: usize,
+        c1: usize,
+        lim: &PointLimits,
+        out: &mut BandOut,
+        lg: &mut [[f64; CHUNK]; 4],
+        hw: &HalfWidth<L>,
+        hw1: &HalfWidth<f64>,
+    ) {
         let (g, pv, cfg) = (self.grid, self.pv, self.cfg);
         let m = c1 - c0;
         debug_assert!(m.is_multiple_of(L::N) && m <= CHUNK);
         let (one, zero) = (L::splat(1.0), L::splat(0.0));
         let inv_dx = 1.0 / g.dx;
         let inv = L::splat(inv_dx);
-        let hw = L::splat(self.hw);
         let (vx0, vy0) = (L::splat(g.x0), L::splat(g.y0));
         let (dt, alpha, pic) = (
             L::splat(self.dt),
@@ -95,8 +109,6 @@ impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
             L::splat(1.0 - cfg.flip),
         );
         let all = (1u64 << L::N) - 1;
-        // the velocity gradient [dvx/dx, dvx/dy, dvy/dx, dvy/dy] of the chunk's points
-        let mut lg = [[0.0f64; CHUNK]; 4];
         let at = |s: Ptr<f64>, p: usize| unsafe { PView::at(s, p) };
         // pass 1a: kinematics
         for j in (0..m).step_by(L::N) {
@@ -140,11 +152,7 @@ impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
                 let sp_ = pv.stress.get().add(p) as *mut f64;
                 let s = L::load_sym(sp_);
                 let st = step.run::<M>(gr, s);
-                let mut intact = 0u64;
-                for l in 0..L::N {
-                    intact |= u64::from(*pv.ncr.get().add(p + l) == 0) << l;
-                }
-                let fast = L::and(L::mask(intact), st.ok);
+                let fast = L::and(L::zero_bytes(pv.ncr.get().add(p)), st.ok);
                 let ns = [
                     L::select(fast, st.stress[0], s[0]),
                     L::select(fast, st.stress[1], s[1]),
@@ -174,7 +182,6 @@ impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
         out.moved |= moved != 0;
         // pass 2, over the points the first did not finish: the full update where needed, then
         // the checks
-        let hw = self.hw;
         while check != 0 {
             let j = check.trailing_zeros() as usize;
             check &= check - 1;
@@ -189,7 +196,7 @@ impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
                     }
                 }
                 let xv = [pv.x, pv.y, pv.vx, pv.vy].map(|s| *at(s, p));
-                check_point::<S>(out, lim, p, xv, *pv.stress.get().add(p), hw);
+                check_point::<S>(out, lim, p, xv, *pv.stress.get().add(p), hw1);
             }
         }
     }
@@ -200,7 +207,13 @@ impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
     /// # Safety
     /// The points lie in the domain (their stencils are in storage).
     #[inline(always)]
-    unsafe fn interpolate<L: Lanes>(&self, x: L, y: L, hw: L, inv: L) -> (L, L, L, L, [L; 4]) {
+    unsafe fn interpolate<L: Lanes>(
+        &self,
+        x: L,
+        y: L,
+        hw: &HalfWidth<L>,
+        inv: L,
+    ) -> (L, L, L, L, [L; 4]) {
         let g = self.grid;
         let rl = g.row_len();
         let one = L::splat(1.0);
@@ -210,15 +223,12 @@ impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
         let (wx, dwx) = S::weights(bx, tx.sub(one), hw);
         let (wy, dwy) = S::weights(by, ty.sub(one), hw);
         let mut idx = [0u32; MAX_LANES];
+        let base = ty.mul(L::splat(rl as f64)).add(tx);
         // SAFETY: N indices below 2^31 (the caller checks the grid's size)
-        unsafe {
-            ty.mul(L::splat(rl as f64))
-                .add(tx)
-                .store_index(idx.as_mut_ptr())
-        };
+        unsafe { base.store_index(idx.as_mut_ptr()) };
         // [px, py, fx, fy] of stencil node k = jb N + ia over the lanes; when the points share
         // their stencil (points sorted by stencil: the common case), each field is a broadcast
-        let same = (1..L::N).all(|l| idx[l] == idx[0]);
+        let same = base.all_equal();
         let n = S::N;
         // SAFETY: (caller) the stencil nodes are in storage
         let node = |k: usize| unsafe { self.node::<L>(&idx, same, (k / n) * rl + k % n) };

@@ -13,7 +13,7 @@
 
 use super::grid::{Grid, Node};
 use super::points::{BandOut, Fault, PView};
-use super::shape::Shape;
+use super::shape::{HalfWidth, Shape};
 use super::simd::{Kernel, Lanes, MAX_LANES, Pair, Quad};
 use super::team::Ptr;
 use std::marker::PhantomData;
@@ -38,28 +38,57 @@ impl<S: Shape, const MOM: bool, const FORCE: bool> Kernel for P2g<'_, S, MOM, FO
     #[inline(always)]
     fn run<L: Lanes>(self) -> BandOut {
         let mut out = BandOut::ID;
+        let mut buf = Terms::default();
+        let (hw, hw1) = (
+            HalfWidth::<L>::uniform(self.hw),
+            HalfWidth::uniform(self.hw),
+        );
         let nv = self.lo + (self.hi - self.lo) / L::N * L::N;
         for p in (self.lo..nv).step_by(L::N) {
             // SAFETY: the points p..p + N exist (the struct's contract)
-            unsafe { self.group::<L>(p, &mut out) };
+            unsafe { self.group::<L>(p, &mut out, &mut buf, &hw) };
         }
         for p in nv..self.hi {
             // SAFETY: as above
-            unsafe { self.group::<f64>(p, &mut out) };
+            unsafe { self.group::<f64>(p, &mut out, &mut buf, &hw1) };
         }
         out
+    }
+}
+
+/// The terms of one group of points, lane by lane, in the order the scatter reads them: the weight
+/// of each stencil node, its force increment `[fx, fy]`, and `[m, area, m vx, m vy]` (allocated once
+/// per task: a zeroed buffer per group would cost a `memset` of 2 KiB).
+struct Terms {
+    w: [[f64; MAX_LANES]; 9],
+    df: [[f64; 2 * MAX_LANES]; 9],
+    mam: [f64; 4 * MAX_LANES],
+}
+
+impl Default for Terms {
+    fn default() -> Self {
+        Terms {
+            w: [[0.0; MAX_LANES]; 9],
+            df: [[0.0; 2 * MAX_LANES]; 9],
+            mam: [0.0; 4 * MAX_LANES],
+        }
     }
 }
 
 impl<S: Shape, const MOM: bool, const FORCE: bool> P2g<'_, S, MOM, FORCE> {
     /// The points `p0..p0 + L::N`.
     #[inline(always)]
-    unsafe fn group<L: Lanes>(&self, p0: usize, out: &mut BandOut) {
+    unsafe fn group<L: Lanes>(
+        &self,
+        p0: usize,
+        out: &mut BandOut,
+        t: &mut Terms,
+        hw: &HalfWidth<L>,
+    ) {
         let (g, pv) = (self.grid, self.pv);
         let rl = g.row_len();
         let inv_dx = 1.0 / g.dx;
         let (one, inv) = (L::splat(1.0), L::splat(inv_dx));
-        let hw = L::splat(self.hw);
         let ld = |s: Ptr<f64>| unsafe { L::load(PView::at(s, p0)) };
         let bx = ld(pv.x).sub(L::splat(g.x0)).mul(inv);
         let by = ld(pv.y).sub(L::splat(g.y0)).mul(inv);
@@ -111,31 +140,39 @@ impl<S: Shape, const MOM: bool, const FORCE: bool> P2g<'_, S, MOM, FORCE> {
         }
         // the terms of each stencil node k = jb N + ia, lane by lane: the weight `w`, and the
         // force increment `-(a gx + c gy, c gx + b gy)` with `gx = dwx wy`, `gy = wx dwy`
-        // (bilinear: dw = -+1, so gx = -+wy, the same bits)
         let n = S::N;
-        let mut w = [[0.0f64; MAX_LANES]; 9];
-        let mut df = [[0.0f64; 2 * MAX_LANES]; 9];
-        let mut mam = [0.0f64; 4 * MAX_LANES];
+        let Terms { w, df, mam } = t;
         for jb in 0..n {
             for ia in 0..n {
                 let k = jb * n + ia;
-                // SAFETY: N (2N) values into the buffers
+                // SAFETY: N values into the buffer
                 unsafe {
                     if MOM {
                         wx[ia].mul(wy[jb]).store(w[k].as_mut_ptr());
                     }
-                    if FORCE {
-                        let (gx, gy) = if S::LINEAR {
-                            let flip = |v: L, first: bool| if first { v.neg() } else { v };
-                            (flip(wy[jb], ia == 0), flip(wx[ia], jb == 0))
-                        } else {
-                            (dwx[ia].mul(wy[jb]), wx[ia].mul(dwy[jb]))
-                        };
+                    if FORCE && !S::LINEAR {
+                        let (gx, gy) = (dwx[ia].mul(wy[jb]), wx[ia].mul(dwy[jb]));
                         let fx = a.mul(gx).add(c.mul(gy)).neg();
                         let fy = c.mul(gx).add(b.mul(gy)).neg();
                         L::store_pairs([fx, fy], df[k].as_mut_ptr());
                     }
                 }
+            }
+        }
+        if FORCE && S::LINEAR {
+            // bilinear (`dw = -+1`, so `gx = -+wy`, `gy = -+wx`): the products shared by the four
+            // nodes, and sign flips and `x - y = x + (-y)`, which are exact: the same bits
+            let (pa, pc) = ([a.mul(wy[0]), a.mul(wy[1])], [c.mul(wy[0]), c.mul(wy[1])]);
+            let (qc, qb) = ([c.mul(wx[0]), c.mul(wx[1])], [b.mul(wx[0]), b.mul(wx[1])]);
+            let f = [
+                [pa[0].add(qc[0]), pc[0].add(qb[0])],
+                [qc[1].sub(pa[0]), qb[1].sub(pc[0])],
+                [pa[1].sub(qc[0]), pc[1].sub(qb[0])],
+                [pa[1].add(qc[1]).neg(), pc[1].add(qb[1]).neg()],
+            ];
+            for (k, f) in f.into_iter().enumerate() {
+                // SAFETY: 2N values into the buffer
+                unsafe { L::store_pairs(f, df[k].as_mut_ptr()) };
             }
         }
         if MOM {

@@ -6,7 +6,7 @@
 use super::config::MpmError;
 use super::grid::Grid;
 use super::particles::Particles;
-use super::shape::Shape;
+use super::shape::{HalfWidth, Shape};
 use super::team::Ptr;
 use crate::material::{Crack, MAX_CRACKS, Material, MaterialError};
 use crate::tensor::Sym2;
@@ -240,7 +240,7 @@ pub(crate) fn check_point<S: Shape>(
     p: usize,
     [x, y, vx, vy]: [f64; 4],
     s: Sym2,
-    hw: f64,
+    hw: &HalfWidth<f64>,
 ) {
     let sp = vx * vx + vy * vy;
     let finite = finite_f64(sp + (s.xx + s.yy + s.xy));

@@ -14,7 +14,8 @@ use super::simd::Lanes;
 /// `L::N` points at once (the kernels, [`super::simd`]); the two give the same bits
 /// (`lanes_match_the_scalar_form_bitwise`).
 ///
-/// `hw` is the particle half-width in cell units that GIMP reads (the others ignore it).
+/// `hw` is the particle half-width in cell units that GIMP reads ([`HalfWidth`] over lanes; the
+/// others ignore it).
 pub trait Shape: Copy + Send + Sync + 'static {
     /// Nodes per dimension in the stencil.
     const N: usize;
@@ -31,10 +32,55 @@ pub trait Shape: Copy + Send + Sync + 'static {
     unsafe fn eval(x: f64, hw: f64) -> (i32, [f64; 3], [f64; 3]);
     /// The coordinate whose truncation is `base + 1` (the storage column or row of the stencil's
     /// first node), at `X` (cell units, in the domain).
-    fn coord<L: Lanes>(x: L, hw: L) -> L;
+    fn coord<L: Lanes>(x: L, hw: &HalfWidth<L>) -> L;
     /// `(w, dw)` at `X` (cell units) with the stencil's first node `base` (as `f64`: `trunc(coord) -
     /// 1`), as [`Shape::eval`] computes them.
-    fn weights<L: Lanes>(x: L, base: L, hw: L) -> ([L; 3], [L; 3]);
+    fn weights<L: Lanes>(x: L, base: L, hw: &HalfWidth<L>) -> ([L; 3], [L; 3]);
+}
+
+/// GIMP's particle half-width `l` (cell units) over lanes, with the values its weights take from
+/// it. `uniform`: one width for every point (today's `1 / (2 sqrt(ppc))`); `lanes`: a width per
+/// point (read from a point stream).
+#[derive(Copy, Clone)]
+pub struct HalfWidth<L> {
+    pub l: L,
+    l2: L,
+    /// `[l, 2l, 4l]`, the divisors of the weights, and their reciprocals (exact for a power of two
+    /// `l`: then dividing is multiplying by them, with the same bits: [`Gimp`]`<true>`).
+    div: [L; 3],
+    inv: [L; 3],
+    one_minus: L,
+    one_plus: L,
+}
+
+/// Whether `l` is a power of two (GIMP's divisions by `l`, `2l`, `4l` are then exact products).
+pub fn power_of_two(l: f64) -> bool {
+    l.is_normal() && l > 0.0 && l.to_bits() & ((1 << 52) - 1) == 0
+}
+
+impl<L: Lanes> HalfWidth<L> {
+    /// The width `l` (cell units) for every lane.
+    #[inline(always)]
+    pub fn uniform(l: f64) -> Self {
+        HalfWidth {
+            inv: [L::splat(1.0 / l), L::splat(0.5 / l), L::splat(0.25 / l)],
+            ..Self::lanes(L::splat(l))
+        }
+    }
+
+    /// A width per lane (the reciprocals left at 1: for [`Gimp`]`<false>`, which divides).
+    #[inline(always)]
+    pub fn lanes(l: L) -> Self {
+        let one = L::splat(1.0);
+        HalfWidth {
+            l,
+            l2: l.mul(l),
+            div: [l, L::splat(2.0).mul(l), L::splat(4.0).mul(l)],
+            inv: [one; 3],
+            one_minus: one.sub(l),
+            one_plus: one.add(l),
+        }
+    }
 }
 
 /// Linear hat functions (the seed's bilinear elements; Sulsky et al. 1995): `N(X) = 1 - |X - i|`
@@ -54,11 +100,11 @@ impl Shape for Linear {
         (i, [1.0 - f, f, 0.0], [-1.0, 1.0, 0.0])
     }
     #[inline(always)]
-    fn coord<L: Lanes>(x: L, _hw: L) -> L {
+    fn coord<L: Lanes>(x: L, _hw: &HalfWidth<L>) -> L {
         x.add(L::splat(1.0))
     }
     #[inline(always)]
-    fn weights<L: Lanes>(x: L, base: L, _hw: L) -> ([L; 3], [L; 3]) {
+    fn weights<L: Lanes>(x: L, base: L, _hw: &HalfWidth<L>) -> ([L; 3], [L; 3]) {
         let (one, zero) = (L::splat(1.0), L::splat(0.0));
         let f = x.sub(base);
         ([one.sub(f), f, zero], [one.neg(), one, zero])
@@ -87,11 +133,11 @@ impl Shape for Bspline2 {
         )
     }
     #[inline(always)]
-    fn coord<L: Lanes>(x: L, _hw: L) -> L {
+    fn coord<L: Lanes>(x: L, _hw: &HalfWidth<L>) -> L {
         x.add(L::splat(0.5))
     }
     #[inline(always)]
-    fn weights<L: Lanes>(x: L, base: L, _hw: L) -> ([L; 3], [L; 3]) {
+    fn weights<L: Lanes>(x: L, base: L, _hw: &HalfWidth<L>) -> ([L; 3], [L; 3]) {
         let f = x.sub(base);
         let half = L::splat(0.5);
         let (a0, a1, a2) = (L::splat(1.5).sub(f), f.sub(L::splat(1.0)), f.sub(half));
@@ -114,13 +160,27 @@ impl Shape for Bspline2 {
 /// `(1 + l - |xi|)^2/(4l)` for `1 - l < |xi| < 1 + l`. C1 in the point position: the gradient
 /// changes continuously when a point crosses a cell edge. The support is at most 3 nodes per axis
 /// (`l <= 1/2`). A scene with GIMP needs the same points per cell in every region ([`GIMP_SIDES`]).
+///
+/// `EXACT`: the kernels multiply by the reciprocals of `l`, `2l`, `4l` instead of dividing, which
+/// gives the same bits when `l` is a power of two ([`power_of_two`]: 1, 4 and 16 points per cell);
+/// the scalar [`Shape::eval`] always divides.
 #[derive(Copy, Clone, Debug)]
-pub struct Gimp;
+pub struct Gimp<const EXACT: bool = false>;
 
 /// Points per cell per axis for which a scene may ask GIMP (1, 4, 9 or 16 points per cell).
 pub const GIMP_SIDES: [usize; 4] = [1, 2, 3, 4];
 
-impl Gimp {
+impl<const EXACT: bool> Gimp<EXACT> {
+    /// `x / hw.div[k]`.
+    #[inline(always)]
+    fn div<L: Lanes>(x: L, hw: &HalfWidth<L>, k: usize) -> L {
+        if EXACT {
+            x.mul(hw.inv[k])
+        } else {
+            x.div(hw.div[k])
+        }
+    }
+
     #[inline(always)]
     fn s(xi: f64, l: f64) -> (f64, f64) {
         let a = xi.abs();
@@ -140,19 +200,18 @@ impl Gimp {
     /// [`Gimp::s`] over lanes: every branch, then the one that holds (the same tests in the same
     /// order, so the same bits).
     #[inline(always)]
-    fn s_lanes<L: Lanes>(xi: L, l: L) -> (L, L) {
+    fn s_lanes<L: Lanes>(xi: L, hw: &HalfWidth<L>) -> (L, L) {
         let (one, zero) = (L::splat(1.0), L::splat(0.0));
-        let two_l = L::splat(2.0).mul(l);
         let a = xi.abs();
         let below = xi.lt(zero);
         let msg = L::select(below, one, one.neg()); // -sg
-        let w1 = one.sub(xi.mul(xi).add(l.mul(l)).div(two_l));
-        let d1 = xi.neg().div(l);
+        let w1 = one.sub(Self::div(xi.mul(xi).add(hw.l2), hw, 1));
+        let d1 = Self::div(xi.neg(), hw, 0);
         let w2 = one.sub(a);
-        let r = one.add(l).sub(a);
-        let w3 = r.mul(r).div(L::splat(4.0).mul(l));
-        let d3 = msg.mul(r).div(two_l);
-        let (c1, c2, c3) = (a.lt(l), a.le(one.sub(l)), a.lt(one.add(l)));
+        let r = hw.one_plus.sub(a);
+        let w3 = Self::div(r.mul(r), hw, 2);
+        let d3 = Self::div(msg.mul(r), hw, 1);
+        let (c1, c2, c3) = (a.lt(hw.l), a.le(hw.one_minus), a.lt(hw.one_plus));
         (
             L::select(c1, w1, L::select(c2, w2, L::select(c3, w3, zero))),
             L::select(c1, d1, L::select(c2, msg, L::select(c3, d3, zero))),
@@ -160,7 +219,7 @@ impl Gimp {
     }
 }
 
-impl Shape for Gimp {
+impl<const EXACT: bool> Shape for Gimp<EXACT> {
     const N: usize = 3;
     #[inline(always)]
     unsafe fn eval(x: f64, l: f64) -> (i32, [f64; 3], [f64; 3]) {
@@ -173,11 +232,11 @@ impl Shape for Gimp {
         (b, [w0, w1, w2], [d0, d1, d2])
     }
     #[inline(always)]
-    fn coord<L: Lanes>(x: L, hw: L) -> L {
-        x.sub(hw).add(L::splat(1.0))
+    fn coord<L: Lanes>(x: L, hw: &HalfWidth<L>) -> L {
+        x.sub(hw.l).add(L::splat(1.0))
     }
     #[inline(always)]
-    fn weights<L: Lanes>(x: L, base: L, hw: L) -> ([L; 3], [L; 3]) {
+    fn weights<L: Lanes>(x: L, base: L, hw: &HalfWidth<L>) -> ([L; 3], [L; 3]) {
         let xi = x.sub(base);
         let (w0, d0) = Self::s_lanes(xi, hw);
         let (w1, d1) = Self::s_lanes(xi.sub(L::splat(1.0)), hw);
@@ -216,7 +275,7 @@ impl ShapeKind {
     pub fn width(&self) -> usize {
         match self {
             ShapeKind::Linear => Linear::N,
-            ShapeKind::Gimp => Gimp::N,
+            ShapeKind::Gimp => <Gimp>::N,
             ShapeKind::Bspline2 => Bspline2::N,
         }
     }
@@ -269,6 +328,7 @@ mod tests {
         for q in GIMP_SIDES {
             check::<Gimp>(0.5 / q as f64);
         }
+        check::<Gimp<true>>(0.25);
     }
 
     /// `(base, w, dw)` of `xs` through the lanes at one level, as bits.
@@ -278,13 +338,13 @@ mod tests {
         type Output = Vec<[u64; 7]>;
         #[inline(always)]
         fn run<L: Lanes>(self) -> Self::Output {
-            let (xs, hw) = (&self.0, L::splat(self.1));
+            let (xs, hw) = (&self.0, HalfWidth::<L>::uniform(self.1));
             let mut out = Vec::new();
             for c in xs.chunks_exact(L::N) {
                 // SAFETY: N values
                 let x = unsafe { L::load(c.as_ptr()) };
-                let base = S::coord(x, hw).trunc().sub(L::splat(1.0));
-                let (w, dw) = S::weights(x, base, hw);
+                let base = S::coord(x, &hw).trunc().sub(L::splat(1.0));
+                let (w, dw) = S::weights(x, base, &hw);
                 let mut v = [[0.0f64; 8]; 7];
                 for (k, q) in [base, w[0], w[1], w[2], dw[0], dw[1], dw[2]]
                     .into_iter()
@@ -344,8 +404,11 @@ mod tests {
         lanes_match(Linear, 0.0);
         lanes_match(Bspline2, 0.0);
         for q in GIMP_SIDES {
-            lanes_match(Gimp, 0.5 / q as f64);
+            lanes_match(Gimp::<false>, 0.5 / q as f64);
         }
-        lanes_match(Gimp, 0.3);
+        for q in [1, 2, 4] {
+            lanes_match(Gimp::<true>, 0.5 / q as f64);
+        }
+        lanes_match(Gimp::<false>, 0.3);
     }
 }

@@ -23,7 +23,7 @@ use super::grid_update::zeroed_nodes;
 use super::particles::Particles;
 use super::points::{BandOut, Fault, PView, check_points};
 use super::schemes::{self, Phases};
-use super::shape::{Bspline2, Gimp, Linear, Shape, ShapeKind};
+use super::shape::{Bspline2, Gimp, Linear, Shape, ShapeKind, power_of_two};
 use super::team::Team;
 use crate::material::Material;
 use serde::Serialize;
@@ -183,12 +183,14 @@ pub struct Mpm {
     pub(crate) dirty: NodeRect,
 }
 
-/// Calls `$f::<S>` with the shape `S` of `$kind`.
+/// Calls `$f::<S>` with the shape `S` of `$kind` and half-width `$hw` (GIMP with a power-of-two
+/// half-width multiplies by exact reciprocals: [`Gimp`]).
 macro_rules! with_shape {
-    ($kind:expr, $f:ident ( $($a:expr),* )) => {
+    ($kind:expr, $hw:expr, $f:ident ( $($a:expr),* )) => {
         match $kind {
             ShapeKind::Linear => $f::<Linear>($($a),*),
-            ShapeKind::Gimp => $f::<Gimp>($($a),*),
+            ShapeKind::Gimp if power_of_two($hw) => $f::<Gimp<true>>($($a),*),
+            ShapeKind::Gimp => $f::<Gimp<false>>($($a),*),
             ShapeKind::Bspline2 => $f::<Bspline2>($($a),*),
         }
     };
@@ -431,7 +433,7 @@ impl Mpm {
     pub fn reference_step(&mut self, dt: f64) -> Result<(Particles, Vec<Node>), MpmError> {
         self.prepare()?;
         if self.needs_sort {
-            with_shape!(self.cfg.shape, sort_s(self));
+            with_shape!(self.cfg.shape, self.half_width(), sort_s(self));
         }
         let mut p = self.particles.clone();
         let nodes = super::reference::step(self, &mut p, &self.p2g_order(), dt)?;
@@ -462,7 +464,7 @@ impl Mpm {
             )));
         }
         self.prepare()?;
-        let r = with_shape!(self.cfg.shape, step_s(self, dt));
+        let r = with_shape!(self.cfg.shape, self.half_width(), step_s(self, dt));
         if r.is_err() {
             // a step that failed may have moved its points (out of their bands, the window or the
             // grid) without the bookkeeping of a finished step: a step after it checks and sorts
@@ -661,7 +663,7 @@ impl Mpm {
         self.needs_sort = true;
         let hw = self.half_width();
         let (b, g, x) = (&mut self.bands, &self.grid, &self.particles.x);
-        with_shape!(self.cfg.shape, restore_bands(b, st.bands, g, x, hw));
+        with_shape!(self.cfg.shape, hw, restore_bands(b, st.bands, g, x, hw));
         Ok(())
     }
 

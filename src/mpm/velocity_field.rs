@@ -13,7 +13,7 @@ use super::config::{ExitPolicy, SolverConfig};
 use super::constitutive::{Stiff, point_update};
 use super::grid::{Grid, Node};
 use super::points::{BandOut, Fault, PView, PointLimits, Reach, check_point};
-use super::shape::Shape;
+use super::shape::{HalfWidth, Shape};
 use super::team::{Ptr, Team, chunks_mut};
 use crate::material::Material;
 
@@ -121,6 +121,7 @@ impl Pass<'_> {
     ) -> BandOut {
         let (g, pv, alpha) = (self.grid, self.pv, self.cfg.flip);
         let lim = self.limits::<S>(reach);
+        let hw = HalfWidth::uniform(self.hw);
         let mut out = BandOut::ID;
         for p in lo..hi {
             // SAFETY: (caller)
@@ -132,10 +133,10 @@ impl Pass<'_> {
                 let (vx, vy) = (&mut *pv.vx.get().add(p), &mut *pv.vy.get().add(p));
                 *vx = alpha * (*vx + dux) + (1.0 - alpha) * ux;
                 *vy = alpha * (*vy + duy) + (1.0 - alpha) * uy;
-                *px += dt_mul(self.dt, ux);
-                *py += dt_mul(self.dt, uy);
+                *px += self.dt * ux;
+                *py += self.dt * uy;
                 let s = *pv.stress.get().add(p);
-                check_point::<S>(&mut out, &lim, p, [*px, *py, *vx, *vy], s, self.hw);
+                check_point::<S>(&mut out, &lim, p, [*px, *py, *vx, *vy], s, &hw);
             }
         }
         out
@@ -200,6 +201,7 @@ impl Pass<'_> {
         let (g, pv) = (self.grid, self.pv);
         let (rl, inv_dx) = (g.row_len(), 1.0 / g.dx);
         let lim = self.limits::<S>(reach);
+        let hw = HalfWidth::uniform(self.hw);
         let mut out = BandOut::ID;
         for p in lo..hi {
             // SAFETY: (caller)
@@ -237,10 +239,10 @@ impl Pass<'_> {
                     Err(e) => out.fail(p, Fault::Material(e)),
                 }
                 if MOVE {
-                    *px += dt_mul(self.dt, *pv.gvx.get().add(p));
-                    *py += dt_mul(self.dt, *pv.gvy.get().add(p));
+                    *px += self.dt * *pv.gvx.get().add(p);
+                    *py += self.dt * *pv.gvy.get().add(p);
                     let (vx, vy) = (*pv.vx.get().add(p), *pv.vy.get().add(p));
-                    check_point::<S>(&mut out, &lim, p, [*px, *py, vx, vy], *s, self.hw);
+                    check_point::<S>(&mut out, &lim, p, [*px, *py, vx, vy], *s, &hw);
                 } else if !s.is_finite() {
                     out.fail(p, Fault::NonFinite("stress"));
                 }
@@ -248,10 +250,4 @@ impl Pass<'_> {
         }
         out
     }
-}
-
-/// `dt u` (m): the displacement of a step.
-#[inline(always)]
-fn dt_mul(dt: f64, u: f64) -> f64 {
-    dt * u
 }

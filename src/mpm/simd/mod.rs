@@ -65,6 +65,10 @@ pub trait Lanes: Copy + 'static {
     fn mask(b: u64) -> Self::Mask;
     /// The largest lane (the lanes are numbers).
     fn reduce_max(self) -> f64;
+    /// Whether every lane equals lane 0.
+    fn all_equal(self) -> bool;
+    /// The lanes whose byte `p[l]` is zero.
+    unsafe fn zero_bytes(p: *const u8) -> Self::Mask;
     /// Each lane (an integer in `[0, 2^31)`) as `u32`, to `idx[0..N]`.
     unsafe fn store_index(self, idx: *mut u32);
     /// Lane `l` of `[a, b, c, d]` (four vectors) is `q[l][0..4]` (four adjacent `f64` at each
@@ -283,6 +287,14 @@ impl Lanes for f64 {
     #[inline(always)]
     fn reduce_max(self) -> f64 {
         self
+    }
+    #[inline(always)]
+    fn all_equal(self) -> bool {
+        true
+    }
+    #[inline(always)]
+    unsafe fn zero_bytes(p: *const u8) -> bool {
+        unsafe { *p == 0 }
     }
     #[inline(always)]
     unsafe fn store_index(self, idx: *mut u32) {

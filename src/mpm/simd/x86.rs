@@ -184,6 +184,21 @@ impl Lanes for F64x4 {
         unsafe { _mm_storeu_si128(idx as *mut __m128i, _mm256_cvttpd_epi32(self.0)) }
     }
     #[inline(always)]
+    fn all_equal(self) -> bool {
+        unsafe {
+            let first = _mm256_permute4x64_pd::<0>(self.0);
+            _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_EQ_OQ>(self.0, first)) == 0xF
+        }
+    }
+    #[inline(always)]
+    unsafe fn zero_bytes(p: *const u8) -> __m256d {
+        unsafe {
+            let b = _mm_cvtsi32_si128((p as *const i32).read_unaligned());
+            let v = _mm256_cvtepu8_epi64(b);
+            _mm256_castsi256_pd(_mm256_cmpeq_epi64(v, _mm256_setzero_si256()))
+        }
+    }
+    #[inline(always)]
     unsafe fn gather_quads(q: &[*const f64; MAX_LANES]) -> [Self; 4] {
         unsafe {
             let (r0, r1) = (_mm256_loadu_pd(q[0]), _mm256_loadu_pd(q[1]));
@@ -366,6 +381,20 @@ impl Lanes for F64x8 {
     #[inline(always)]
     unsafe fn store_index(self, idx: *mut u32) {
         unsafe { _mm256_storeu_si256(idx as *mut __m256i, _mm512_cvttpd_epi32(self.0)) }
+    }
+    #[inline(always)]
+    fn all_equal(self) -> bool {
+        unsafe {
+            let first = _mm512_permutexvar_pd(_mm512_setzero_si512(), self.0);
+            _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(self.0, first) == 0xFF
+        }
+    }
+    #[inline(always)]
+    unsafe fn zero_bytes(p: *const u8) -> __mmask8 {
+        unsafe {
+            let b = _mm_cvtsi64_si128((p as *const i64).read_unaligned());
+            _mm512_cmpeq_epi64_mask(_mm512_cvtepu8_epi64(b), _mm512_setzero_si512())
+        }
     }
     #[inline(always)]
     unsafe fn gather_quads(q: &[*const f64; MAX_LANES]) -> [Self; 4] {
