@@ -469,7 +469,6 @@ pub fn run_case(case: &HardCase) -> Result<CaseResult, crate::SpecError> {
             r.max_f = r.max_f.max(max_f(&st));
         }
     }
-    drop(st);
     r.max_f = r.max_f.max(max_f(&m));
     let ls = lead_stats(&m.particles, m.time);
     r.steps = m.counters.steps;

@@ -57,9 +57,10 @@ enum Cmd {
         /// `elastic` or `decohesive` (intact ice: every point takes the elastic check).
         #[arg(long, default_value = "elastic")]
         model: String,
-        /// Shape functions: linear, gimp, bspline2.
-        #[arg(long, default_value = "linear")]
-        shape: String,
+        /// Shape functions: linear, gimp, bspline2; several, comma-separated, take their timed
+        /// blocks in turn (with every size) and are reported against the first.
+        #[arg(long, default_value = "linear", value_delimiter = ',', num_args = 1)]
+        shape: Vec<String>,
         /// Timed blocks (the median is reported).
         #[arg(long, default_value_t = 3)]
         repeats: usize,

@@ -1,10 +1,11 @@
 //! `seaice bench`: MPM throughput on the scene of the C reference loop (`shared/anchors/mpm2d.c`):
 //! an elastic block of 2b x b cells with 4 points per cell (N = 8 b^2) in a box of 2.5 b cells,
-//! slip walls, a uniform body load (as wind stress) and linear drag, bilinear shape functions, USL,
-//! FLIP/PIC 0.95, CFL 0.3. Timing: warm-up steps, then `repeats` blocks of `steps`; the median block
-//! rate is reported, in particle-steps per second. Several sizes (`--particles 204800,3276800`) take
-//! their blocks in turn and are reported against the first, round by round: a ratio that the
-//! machine's drift (2-3x through a day here) moves far less than two separate runs.
+//! slip walls, a uniform body load (as wind stress) and linear drag, bilinear shape functions (or
+//! `--shape`), USL, FLIP/PIC 0.95, CFL 0.3. Timing: warm-up steps, then `repeats` blocks of `steps`;
+//! the median block rate is reported, in particle-steps per second. Several sizes (`--particles
+//! 204800,3276800`) or shapes (`--shape linear,gimp,bspline2`) take their blocks in turn and are
+//! reported against the first, round by round: a ratio that the machine's drift (2-3x through a day
+//! here) moves far less than two separate runs.
 
 use anyhow::{Result, bail};
 use seaice::mpm::run::build;
@@ -24,14 +25,18 @@ pub struct BenchArgs {
     pub steps: Option<u64>,
     pub threads: usize,
     pub model: String,
-    pub shape: String,
+    /// One or more shape functions; with several, every size runs with each, their blocks in
+    /// turn, reported against the first case.
+    pub shape: Vec<String>,
     pub repeats: usize,
     pub warmup: u64,
     pub json: bool,
 }
 
-/// One block size: its model, steps per block and timed blocks (wall seconds, particle-steps/s).
+/// One block size and shape: its model, steps per block and timed blocks (wall seconds,
+/// particle-steps/s).
 struct Case {
+    shape: String,
     mpm: Mpm,
     steps: u64,
     walls: Vec<f64>,
@@ -42,18 +47,24 @@ pub fn main(a: BenchArgs) -> Result<()> {
     if a.particles.is_empty() {
         bail!("--particles: give at least one size");
     }
+    if a.shape.is_empty() {
+        bail!("--shape: give at least one shape function");
+    }
     if a.repeats == 0 {
         bail!("--repeats 0: need at least one timed block");
     }
     super::run::warn_more_threads_than_cores(a.threads);
     let mut cases = Vec::with_capacity(a.particles.len());
     for &n in &a.particles {
-        cases.push(Case {
-            mpm: block(n, &a)?,
-            steps: a.steps.unwrap_or_else(|| (3e7 / n as f64).max(10.0) as u64),
-            walls: Vec::new(),
-            rates: Vec::new(),
-        });
+        for shape in &a.shape {
+            cases.push(Case {
+                shape: shape.clone(),
+                mpm: block(n, shape, &a)?,
+                steps: a.steps.unwrap_or_else(|| (3e7 / n as f64).max(10.0) as u64),
+                walls: Vec::new(),
+                rates: Vec::new(),
+            });
+        }
     }
     time_blocks(&mut cases, a.repeats, a.warmup)?;
     let first: Vec<f64> = cases[0].rates.clone();
@@ -75,8 +86,8 @@ pub fn main(a: BenchArgs) -> Result<()> {
     Ok(())
 }
 
-/// The benchmark's block of `n` points as a model ready to step.
-fn block(n: usize, a: &BenchArgs) -> Result<Mpm> {
+/// The benchmark's block of `n` points with shape functions `shape` as a model ready to step.
+fn block(n: usize, shape: &str, a: &BenchArgs) -> Result<Mpm> {
     let b = ((n as f64) / 8.0).sqrt().round() as usize;
     if b < 2 || 8 * b * b != n || !b.is_multiple_of(2) {
         bail!(
@@ -86,7 +97,7 @@ fn block(n: usize, a: &BenchArgs) -> Result<Mpm> {
     let cells = 5 * b / 2;
     let mut sets = vec![
         format!("grid.cell={:e}", 1.0 / cells as f64),
-        format!("solver.shape=\"{}\"", a.shape),
+        format!("solver.shape=\"{shape}\""),
         format!("solver.threads={}", a.threads),
         "time.end=1e30".to_string(),
     ];
@@ -179,7 +190,7 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<&[f64]>) -> Result<serde_json:
     let mut v = serde_json::json!({
         "code": "seaice",
         "model": a.model,
-        "shape": a.shape,
+        "shape": c.shape,
         "particles": n,
         "grid_nodes": mpm.nodes().len(),
         "steps_per_block": steps,
@@ -203,7 +214,7 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<&[f64]>) -> Result<serde_json:
     }
     println!(
         "seaice bench: {} block, {} shape functions, USL",
-        a.model, a.shape
+        a.model, c.shape
     );
     println!("  particles             {n}");
     println!(
@@ -249,7 +260,7 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<&[f64]>) -> Result<serde_json:
     });
     println!(
         "RESULT code=seaice model={} shape={} threads={threads} N={n} median={med:.4e} min={lo:.4e} max={hi:.4e}{ratio}",
-        a.model, a.shape
+        a.model, c.shape
     );
     Ok(v)
 }

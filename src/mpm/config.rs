@@ -55,7 +55,7 @@ pub struct SolverConfig {
     pub mass_guard: f64,
     /// Rotate the state by the spin increment before the constitutive update.
     pub objective: bool,
-    /// 0 = automatic (all cores for the steps that gain from them: [`AUTO_PARALLEL_SECONDS`]),
+    /// 0 = automatic (all cores for the steps that gain from them: [`AUTO_PARALLEL_SECONDS`](super::solver::AUTO_PARALLEL_SECONDS)),
     /// 1 = serial, n = n threads.
     pub threads: usize,
     pub on_exit: ExitPolicy,

@@ -71,30 +71,29 @@ impl<S: Shape, const M: u8> Kernel for G2pUsl<'_, S, M> {
         while c0 < nv {
             let c1 = (c0 + CHUNK).min(nv);
             // SAFETY: the points c0..c1 exist (the struct's contract)
-            unsafe { self.chunk::<L>(c0, c1, &lim, &mut out, &mut lg, &hw, &hw1) };
+            unsafe { self.chunk::<L>((c0, c1), &lim, &mut out, &mut lg, (&hw, &hw1)) };
             c0 = c1;
         }
         if nv < self.hi {
             // the last points, fewer than the lanes
             // SAFETY: as above
-            unsafe { self.chunk::<f64>(nv, self.hi, &lim, &mut out, &mut lg, &hw1, &hw1) };
+            unsafe { self.chunk::<f64>((nv, self.hi), &lim, &mut out, &mut lg, (&hw1, &hw1)) };
         }
         out
     }
 }
 
 impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
-    /// The points `c0..c1` (a multiple of `L::N`, at most [`CHUNK`]).
+    /// The points `c0..c1` (a multiple of `L::N`, at most [`CHUNK`]); `hw`, `hw1`: the half-width
+    /// over `L` and over one lane.
     #[inline(always)]
     unsafe fn chunk<L: Lanes>(
         &self,
-        c0: usize,
-        c1: usize,
+        (c0, c1): (usize, usize),
         lim: &PointLimits,
         out: &mut BandOut,
         lg: &mut [[f64; CHUNK]; 4],
-        hw: &HalfWidth<L>,
-        hw1: &HalfWidth<f64>,
+        (hw, hw1): (&HalfWidth<L>, &HalfWidth<f64>),
     ) {
         let (g, pv, cfg) = (self.grid, self.pv, self.cfg);
         let m = c1 - c0;

@@ -3,17 +3,20 @@
 //! The model and its step:
 //! - [`solver`]: the facade: [`Mpm::new`], [`Mpm::step`], [`Stepper`], accessors, checkpoint state;
 //! - [`config`]: solver settings and errors;
-//! - [`schemes`]: USL, USF and MUSL as orderings of the phases;
-//! - the phases: [`p2g`] (particle to grid), [`grid_update`] (momentum solve, boundary
-//!   conditions), [`g2p`] (grid to particle with the constitutive update), [`velocity_field`]
-//!   (USF's and MUSL's second nodal velocity field);
-//! - [`constitutive`]: a point's constitutive step inside the MPM;
-//! - [`bands`]: the sort into bands, the coloured and the piecewise parallel passes;
-//! - [`points`]: the points as the kernels see them, their checks;
-//! - [`simd`]: the lane types the kernels are generic over, and the one place that picks the
-//!   vector level;
-//! - [`reference`]: the plain reference step, the tests' oracle;
+//! - `schemes`: USL, USF and MUSL as orderings of the phases;
+//! - the phases: `p2g` (particle to grid), `grid_update` (momentum solve, boundary conditions),
+//!   `g2p` (grid to particle with the constitutive update), `velocity_field` (USF's and MUSL's
+//!   second nodal velocity field);
+//! - `constitutive`: a point's constitutive step inside the MPM;
+//! - `bands`: the sort into bands, the coloured and the piecewise parallel passes;
+//! - `points`: the points as the kernels see them, their checks;
+//! - `simd`: the lane types the kernels are generic over, and the one place that picks the vector
+//!   level ([`Simd`]);
+//! - `reference`: the plain reference step, the tests' oracle ([`Mpm::reference_step`]);
 //! - [`team`]: the threads of a step.
+//!
+//! The modules of the step are private to the crate; `ARCHITECTURE.md` maps them, and
+//! `cargo doc --document-private-items` renders their documentation.
 //!
 //! The state: [`grid`] (regular square background grid, nodes, boundary conditions), [`shape`]
 //! (linear, GIMP and quadratic B-spline shape functions), [`particles`] (material points,
@@ -22,29 +25,29 @@
 //! Around the step: [`run`] (time loop, snapshots, checkpoints, summary), [`snapshot`],
 //! [`checkpoint`] (bitwise resume), [`leads`] (lead statistics).
 
-pub mod bands;
+mod bands;
 pub mod checkpoint;
 pub mod config;
-pub mod constitutive;
+mod constitutive;
 pub mod forcing;
-pub mod g2p;
+mod g2p;
 pub mod grid;
-pub mod grid_update;
+mod grid_update;
 pub mod leads;
-pub mod p2g;
+mod p2g;
 pub mod particles;
-pub mod points;
-pub mod reference;
+mod points;
+mod reference;
 pub mod run;
-pub mod schemes;
+mod schemes;
 pub mod shape;
-pub mod simd;
+mod simd;
 pub mod snapshot;
 pub mod solver;
 pub mod team;
 #[cfg(test)]
 mod tests;
-pub mod velocity_field;
+mod velocity_field;
 
 pub use forcing::{Forcing, WaterDrag};
 pub use grid::{Boundary, Grid, Node, Sides};

@@ -502,7 +502,6 @@ pub fn run_with(
             });
         }
     }
-    drop(st);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }

@@ -11,7 +11,7 @@ use super::simd::Lanes;
 
 /// A 1D shape-function family (the 2D shape is `N_i(x) N_j(y)`), in two forms: [`Shape::eval`]
 /// for one point (the reference step, the sort) and [`Shape::coord`] with [`Shape::weights`] for
-/// `L::N` points at once (the kernels, [`super::simd`]); the two give the same bits
+/// `L::N` points at once (the kernels, `mpm::simd`); the two give the same bits
 /// (`lanes_match_the_scalar_form_bitwise`).
 ///
 /// `hw` is the particle half-width in cell units that GIMP reads ([`HalfWidth`] over lanes; the
@@ -22,7 +22,7 @@ pub trait Shape: Copy + Send + Sync + 'static {
     /// Linear hats: `dw = [-1, 1]`, so gradients are differences of nodal values.
     const LINEAR: bool = false;
     /// The stencil reaches the ghost layer, whose velocities the walls then set
-    /// ([`super::grid_update::mirror_ghosts`]); the grid update then writes along whole walls.
+    /// (`mpm::grid_update::mirror_ghosts`); the grid update then writes along whole walls.
     const MIRRORS_GHOSTS: bool = false;
     /// `(base, w, dw)` at `X` (cell units); entries `>= N` are zero.
     ///
@@ -46,7 +46,7 @@ pub struct HalfWidth<L> {
     pub l: L,
     l2: L,
     /// `[l, 2l, 4l]`, the divisors of the weights, and their reciprocals (exact for a power of two
-    /// `l`: then dividing is multiplying by them, with the same bits: [`Gimp`]`<true>`).
+    /// `l`: then dividing is multiplying by them, with the same bits: [`GimpExact`]).
     div: [L; 3],
     inv: [L; 3],
     one_minus: L,
@@ -68,7 +68,7 @@ impl<L: Lanes> HalfWidth<L> {
         }
     }
 
-    /// A width per lane (the reciprocals left at 1: for [`Gimp`]`<false>`, which divides).
+    /// A width per lane (the reciprocals left at 1: for [`Gimp`], which divides).
     #[inline(always)]
     pub fn lanes(l: L) -> Self {
         let one = L::splat(1.0);
@@ -162,15 +162,20 @@ impl Shape for Bspline2 {
 /// (`l <= 1/2`). A scene with GIMP needs the same points per cell in every region ([`GIMP_SIDES`]).
 ///
 /// `EXACT`: the kernels multiply by the reciprocals of `l`, `2l`, `4l` instead of dividing, which
-/// gives the same bits when `l` is a power of two ([`power_of_two`]: 1, 4 and 16 points per cell);
-/// the scalar [`Shape::eval`] always divides.
+/// gives the same bits when `l` is a power of two ([`power_of_two`]: 1, 4 and 16 points per cell;
+/// [`GimpExact`]); the scalar [`Shape::eval`] always divides.
 #[derive(Copy, Clone, Debug)]
-pub struct Gimp<const EXACT: bool = false>;
+pub struct GimpShape<const EXACT: bool>;
+
+/// GIMP, dividing by the half-width (any width).
+pub type Gimp = GimpShape<false>;
+/// GIMP for a power-of-two half-width, multiplying by its exact reciprocals (the same bits).
+pub type GimpExact = GimpShape<true>;
 
 /// Points per cell per axis for which a scene may ask GIMP (1, 4, 9 or 16 points per cell).
 pub const GIMP_SIDES: [usize; 4] = [1, 2, 3, 4];
 
-impl<const EXACT: bool> Gimp<EXACT> {
+impl<const EXACT: bool> GimpShape<EXACT> {
     /// `x / hw.div[k]`.
     #[inline(always)]
     fn div<L: Lanes>(x: L, hw: &HalfWidth<L>, k: usize) -> L {
@@ -219,7 +224,7 @@ impl<const EXACT: bool> Gimp<EXACT> {
     }
 }
 
-impl<const EXACT: bool> Shape for Gimp<EXACT> {
+impl<const EXACT: bool> Shape for GimpShape<EXACT> {
     const N: usize = 3;
     #[inline(always)]
     unsafe fn eval(x: f64, l: f64) -> (i32, [f64; 3], [f64; 3]) {
@@ -275,7 +280,7 @@ impl ShapeKind {
     pub fn width(&self) -> usize {
         match self {
             ShapeKind::Linear => Linear::N,
-            ShapeKind::Gimp => <Gimp>::N,
+            ShapeKind::Gimp => Gimp::N,
             ShapeKind::Bspline2 => Bspline2::N,
         }
     }
@@ -328,7 +333,7 @@ mod tests {
         for q in GIMP_SIDES {
             check::<Gimp>(0.5 / q as f64);
         }
-        check::<Gimp<true>>(0.25);
+        check::<GimpExact>(0.25);
     }
 
     /// `(base, w, dw)` of `xs` through the lanes at one level, as bits.
@@ -404,11 +409,11 @@ mod tests {
         lanes_match(Linear, 0.0);
         lanes_match(Bspline2, 0.0);
         for q in GIMP_SIDES {
-            lanes_match(Gimp::<false>, 0.5 / q as f64);
+            lanes_match(GimpShape::<false>, 0.5 / q as f64);
         }
         for q in [1, 2, 4] {
-            lanes_match(Gimp::<true>, 0.5 / q as f64);
+            lanes_match(GimpShape::<true>, 0.5 / q as f64);
         }
-        lanes_match(Gimp::<false>, 0.3);
+        lanes_match(GimpShape::<false>, 0.3);
     }
 }

@@ -2,14 +2,14 @@
 //! 2005): [`Mpm::new`] from validated objects, [`Mpm::step`] (or a [`Stepper`]), accessors,
 //! checkpoint state.
 //!
-//! A step of length `dt`: check and sort the points if they changed ([`super::bands`]), then the
-//! phases of the update scheme ([`super::schemes`]: P2G [`super::p2g`], grid update
-//! [`super::grid_update`], G2P [`super::g2p`]; USF and MUSL [`super::velocity_field`]), then the
+//! A step of length `dt`: check and sort the points if they changed (`mpm::bands`), then the
+//! phases of the update scheme (`mpm::schemes`: P2G `mpm::p2g`, grid update
+//! `mpm::grid_update`, G2P `mpm::g2p`; USF and MUSL `mpm::velocity_field`), then the
 //! bookkeeping: time and counters, points that left the grid, the next step's CFL speed, whether
 //! the next step sorts, and the automatic choice of threads. The same grid is kept (seed step 4).
-//! Every phase runs at the model's vector level ([`super::simd`]) and on its thread team
+//! Every phase runs at the model's vector level (`mpm::simd`) and on its thread team
 //! ([`Team`]) with the same results, bit for bit, as the plain reference step
-//! ([`super::reference`]).
+//! (`mpm::reference`).
 
 pub use super::config::{ExitPolicy, MpmError, SolverConfig, UpdateOrder};
 pub use super::constitutive::{advance_state, strain_and_spin};
@@ -23,7 +23,7 @@ use super::grid_update::zeroed_nodes;
 use super::particles::Particles;
 use super::points::{BandOut, Fault, PView, check_points};
 use super::schemes::{self, Phases};
-use super::shape::{Bspline2, Gimp, Linear, Shape, ShapeKind, power_of_two};
+use super::shape::{Bspline2, Gimp, GimpExact, Linear, Shape, ShapeKind, power_of_two};
 use super::team::Team;
 use crate::material::Material;
 use serde::Serialize;
@@ -175,7 +175,7 @@ pub struct Mpm {
     /// Automatic mode, in parallel: steps left until the next serial step that re-measures the
     /// serial cost.
     probe_in: u32,
-    /// Automatic mode, serial: consecutive serial steps slower than [`AUTO_PARALLEL_SECONDS`].
+    /// Automatic mode, serial: consecutive serial steps slower than [`AUTO_PARALLEL_SECONDS`](super::solver::AUTO_PARALLEL_SECONDS).
     slow_steps: u32,
     parallel_steps: u64,
     keep: Vec<bool>,
@@ -189,8 +189,8 @@ macro_rules! with_shape {
     ($kind:expr, $hw:expr, $f:ident ( $($a:expr),* )) => {
         match $kind {
             ShapeKind::Linear => $f::<Linear>($($a),*),
-            ShapeKind::Gimp if power_of_two($hw) => $f::<Gimp<true>>($($a),*),
-            ShapeKind::Gimp => $f::<Gimp<false>>($($a),*),
+            ShapeKind::Gimp if power_of_two($hw) => $f::<GimpExact>($($a),*),
+            ShapeKind::Gimp => $f::<Gimp>($($a),*),
             ShapeKind::Bspline2 => $f::<Bspline2>($($a),*),
         }
     };
@@ -427,7 +427,7 @@ impl Mpm {
         }
     }
 
-    /// The plain reference step ([`super::reference`]) of the points as the next step takes them:
+    /// The plain reference step (`mpm::reference`) of the points as the next step takes them:
     /// checks and sorts them as [`Mpm::step`] would (which then does not sort again), then runs
     /// the reference on a copy. Returns the copy after the step and the nodes as it left them.
     pub fn reference_step(&mut self, dt: f64) -> Result<(Particles, Vec<Node>), MpmError> {
@@ -441,7 +441,7 @@ impl Mpm {
     }
 
     /// The order in which the P2G sums the points (storage indices): the even bands, then the odd
-    /// ones ([`super::bands::over_bands_ordered`]).
+    /// ones (`mpm::bands::over_bands_ordered`).
     pub fn p2g_order(&self) -> Vec<usize> {
         let (s, nb) = (&self.bands.starts, self.bands.count());
         let evens = (0..nb).step_by(2);
@@ -582,7 +582,7 @@ impl Mpm {
     }
 
     /// Automatic threads: the next step runs serially or on the team. A serial step that took more
-    /// than [`AUTO_PARALLEL_SECONDS`], [`AUTO_SLOW_STEPS`] times in a row, moves the run to the
+    /// than [`AUTO_PARALLEL_SECONDS`](super::solver::AUTO_PARALLEL_SECONDS), [`AUTO_SLOW_STEPS`] times in a row, moves the run to the
     /// team (which then re-measures with one serial step every [`AUTO_PROBE_EVERY`]); from
     /// [`AUTO_PARALLEL_POINTS`] points on, always the team. The per-point cost differs by more
     /// than ten times between an elastic point and a point whose cracks are being returned, and

@@ -10,7 +10,7 @@ use super::grid::{Boundary, Grid, Node, Sides};
 use super::p2g::P2g;
 use super::particles::{NewPoint, Particles};
 use super::points::{BandOut, PView, Reach};
-use super::shape::{Bspline2, Gimp, Linear, Shape, ShapeKind};
+use super::shape::{Bspline2, Gimp, GimpExact, Linear, Shape, ShapeKind};
 use super::simd::{Simd, dispatch, simd_level};
 use super::solver::*;
 use super::team::{Ptr, Team};
@@ -664,7 +664,7 @@ fn g2p_on_random_nodes<S: Shape>(shape: ShapeKind) {
 fn the_g2p_kernel_on_random_nodes_matches_the_reference_at_every_level() {
     g2p_on_random_nodes::<Linear>(ShapeKind::Linear);
     g2p_on_random_nodes::<Gimp>(ShapeKind::Gimp);
-    g2p_on_random_nodes::<Gimp<true>>(ShapeKind::Gimp);
+    g2p_on_random_nodes::<GimpExact>(ShapeKind::Gimp);
     g2p_on_random_nodes::<Bspline2>(ShapeKind::Bspline2);
 }
 
@@ -755,6 +755,6 @@ fn p2g_matches<S: Shape>(shape: ShapeKind) {
 fn the_p2g_kernel_matches_the_reference_at_every_level() {
     p2g_matches::<Linear>(ShapeKind::Linear);
     p2g_matches::<Gimp>(ShapeKind::Gimp);
-    p2g_matches::<Gimp<true>>(ShapeKind::Gimp);
+    p2g_matches::<GimpExact>(ShapeKind::Gimp);
     p2g_matches::<Bspline2>(ShapeKind::Bspline2);
 }

@@ -18,11 +18,12 @@
 #[cfg(target_arch = "x86_64")]
 mod x86;
 
-/// `N` lanes of `f64`: the dozen operations the MPM kernels need.
+/// `N` lanes of `f64`: the operations the MPM kernels need.
 ///
 /// # Safety (of the `unsafe fn`s)
 /// Pointers point to enough readable (writable) `f64` for the access stated; they need no
 /// alignment.
+#[allow(clippy::missing_safety_doc)]
 pub trait Lanes: Copy + 'static {
     /// Lanes (1, 4 or 8; at most [`MAX_LANES`]).
     const N: usize;
@@ -91,7 +92,8 @@ pub trait Lanes: Copy + 'static {
 /// The widest lane type's lane count.
 pub const MAX_LANES: usize = 8;
 
-/// Four adjacent `f64` of a node, updated together.
+/// Four adjacent `f64` of a node, updated together (the pointers as [`Lanes`]').
+#[allow(clippy::missing_safety_doc)]
 pub trait Quad: Copy {
     fn zero() -> Self;
     unsafe fn load(p: *const f64) -> Self;
@@ -101,7 +103,8 @@ pub trait Quad: Copy {
     fn scale(self, w: f64) -> Self;
 }
 
-/// Two adjacent `f64` of a node.
+/// Two adjacent `f64` of a node (the pointers as [`Lanes`]').
+#[allow(clippy::missing_safety_doc)]
 pub trait Pair: Copy {
     fn zero() -> Self;
     unsafe fn load(p: *const f64) -> Self;
@@ -155,15 +158,7 @@ pub fn dispatch<K: Kernel>(level: Simd, k: K) -> K::Output {
 /// The widest level this CPU runs.
 fn cpu_level() -> Simd {
     #[cfg(target_arch = "x86_64")]
-    {
-        if !std::arch::is_x86_feature_detected!("avx2") {
-            Simd::Off
-        } else if std::arch::is_x86_feature_detected!("avx512f") {
-            Simd::Avx512
-        } else {
-            Simd::Avx2
-        }
-    }
+    return x86::cpu_level();
     #[cfg(not(target_arch = "x86_64"))]
     Simd::Off
 }

@@ -6,7 +6,7 @@
 //! `#[inline(always)]` wrappers of single instructions (or short shuffles), so that a kernel
 //! generic over [`Lanes`] compiles, inside those two functions, to the level's instructions.
 
-use super::{Kernel, Lanes, MAX_LANES, Pair, Quad};
+use super::{Kernel, Lanes, MAX_LANES, Pair, Quad, Simd};
 use std::arch::x86_64::*;
 
 /// Four `f64` lanes in a 256-bit register.
@@ -24,6 +24,17 @@ pub(super) struct Q4(__m256d);
 /// Two adjacent node fields.
 #[derive(Copy, Clone)]
 pub(super) struct Q2(__m128d);
+
+/// The widest level this CPU runs (detected once by `std`, then cached).
+pub(super) fn cpu_level() -> Simd {
+    if !std::arch::is_x86_feature_detected!("avx2") {
+        Simd::Off
+    } else if std::arch::is_x86_feature_detected!("avx512f") {
+        Simd::Avx512
+    } else {
+        Simd::Avx2
+    }
+}
 
 /// Runs `k` four lanes wide.
 ///

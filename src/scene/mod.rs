@@ -1,220 +1,37 @@
-//! Scene input layer: `*Spec` structs only parse (serde, unknown keys are errors); [`Scene::from_spec`]
-//! validates them into typed objects. Every key, its unit and default is listed in `mpm/README.md`.
-//! Errors name the file, the key, the value and what is allowed ([`SpecError`]).
-//!
-//! Overrides (`seaice run SCENE --set KEY=VALUE`) edit the parsed TOML tree before validation: the
-//! key is a dotted path (`grid.cell`, `ice.0.thickness`: an integer segment indexes an array), the
-//! value is parsed as TOML (falling back to a string).
+//! Scene input, in two layers: [`spec`]'s `*Spec` structs only parse (serde, unknown keys are
+//! errors); [`Scene::from_spec`] validates them into typed objects (grid, points, materials,
+//! forcing, solver and output settings). [`load`] reads scene text and files and applies the
+//! `--set` overrides; [`output`] holds the output settings and snapshot names. Every key, its unit
+//! and default is listed in `mpm/README.md`. Errors name the file, the key, the value and what is
+//! allowed ([`SpecError`]).
 
-use crate::error::{SpecError, at_most, finite, non_negative, positive, read_text};
+pub mod load;
+pub mod output;
+pub mod spec;
+
+pub use load::{apply_override, load_scene, load_scene_text};
+use output::snapshot_tag_decimals;
+pub use output::{MAX_TAG_DECIMALS, OutputConfig, snapshot_tag};
+pub use spec::*;
+
+use crate::error::{SpecError, at_most, finite, non_negative, positive};
 use crate::material::{Material, resolve_material};
 use crate::mpm::forcing::{Forcing, WaterDrag};
 use crate::mpm::grid::{Boundary, Grid, Sides};
 use crate::mpm::particles::{NewPoint, Particles};
 use crate::mpm::shape::ShapeKind;
 use crate::mpm::solver::{ExitPolicy, SolverConfig, UpdateOrder};
-use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// The embedded default scene (`seaice run` with no scene): the seed's calculation 1.
-pub const DEFAULT_SCENE: &str = include_str!("../mpm/schulkes-calc1.toml");
+pub const DEFAULT_SCENE: &str = include_str!("../../mpm/schulkes-calc1.toml");
 /// Its name in messages.
 pub const DEFAULT_SCENE_NAME: &str = "<embedded mpm/schulkes-calc1.toml>";
 /// The seed's calculation 2 (leads), embedded: what `seaice run` and `cargo run --release` run
 /// with no scene.
-pub const CALC2_SCENE: &str = include_str!("../mpm/schulkes-calc2.toml");
+pub const CALC2_SCENE: &str = include_str!("../../mpm/schulkes-calc2.toml");
 /// Its name in messages.
 pub const CALC2_SCENE_NAME: &str = "<embedded mpm/schulkes-calc2.toml>";
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SceneSpec {
-    pub name: Option<String>,
-    pub description: Option<String>,
-    pub grid: GridSpec,
-    pub time: TimeSpec,
-    #[serde(default)]
-    pub solver: SolverSpec,
-    #[serde(default)]
-    pub forcing: ForcingSpec,
-    pub ice: Vec<IceSpec>,
-    /// Pre-existing leads (the seed's discussion cases).
-    #[serde(default)]
-    pub lead: Vec<LeadSpec>,
-    #[serde(default)]
-    pub output: OutputSpec,
-}
-
-/// A set of pre-existing leads: every decohesive point whose centre lies in `region` (or, with
-/// `spacing`, on one of the lines of the set) starts with one crack of normal `normal_deg` and jumps
-/// `opening` (u_n) and `shear` (u_t).
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LeadSpec {
-    /// `[x0, x1, y0, y1]` (m).
-    pub region: [f64; 4],
-    /// Direction of the crack normal (deg from +x). A lead parallel to a wind along y has its
-    /// normal along x (0 deg); perpendicular to it, along y (90 deg).
-    pub normal_deg: f64,
-    /// Initial normal opening u_n (m, >= 0; default 0).
-    pub opening: Option<f64>,
-    /// `false` (default): a pre-existing lead has no cohesion (a fully open crack, `f_n = 0`: it
-    /// carries no traction while the gap is open, closes under compression and then transmits it).
-    /// `true`: a cohesive crack softened to `f_n = <1 - opening/u_0>` (fully open if
-    /// `opening >= u_0`).
-    pub cohesive: Option<bool>,
-    /// Initial tangential jump u_t (m; default 0).
-    pub shear: Option<f64>,
-    /// Spacing (m) of parallel lead lines across the region, the first through `offset`; only the
-    /// points within half a point spacing of a line are cracked. Omitted: a band (every point in the
-    /// region).
-    pub spacing: Option<f64>,
-    /// A point (m) on the first line (default: the region's centre).
-    pub offset: Option<[f64; 2]>,
-    /// Width (m) of each line of the set: the points within `width/2` of it are cracked. Default:
-    /// one grid cell. A lead must span a whole cell row to act as a weak band: with bilinear shape
-    /// functions the two point rows of a cell share one strain, so a single cracked point row inside
-    /// an intact cell cannot open or close. Put the lines through cell centres.
-    pub width: Option<f64>,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GridSpec {
-    pub cell: f64,
-    pub x0: Option<f64>,
-    pub y0: Option<f64>,
-    pub width: f64,
-    pub height: f64,
-    #[serde(default)]
-    pub boundary: BoundarySpec,
-}
-
-#[derive(Clone, Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BoundarySpec {
-    pub left: Option<String>,
-    pub right: Option<String>,
-    pub bottom: Option<String>,
-    pub top: Option<String>,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TimeSpec {
-    pub end: f64,
-    pub cfl: Option<f64>,
-    pub dt_max: Option<f64>,
-}
-
-#[derive(Clone, Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SolverSpec {
-    pub shape: Option<String>,
-    pub update: Option<String>,
-    pub flip: Option<f64>,
-    pub mass_guard: Option<f64>,
-    pub objective_rate: Option<bool>,
-    pub threads: Option<i64>,
-    pub on_exit: Option<String>,
-}
-
-#[derive(Clone, Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ForcingSpec {
-    pub wind: Option<WindSpec>,
-    pub water: Option<WaterSpec>,
-    pub coriolis: Option<CoriolisSpec>,
-    pub tilt: Option<TiltSpec>,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct WindSpec {
-    pub velocity: [f64; 2],
-    pub air_density: Option<f64>,
-    pub drag_coefficient: Option<f64>,
-    pub turning_angle_deg: Option<f64>,
-    /// Time (s) at which the wind reverses (`velocity` becomes `-velocity`).
-    pub reverse_at: Option<f64>,
-    /// Piecewise-constant wind: `[[t, vx, vy], ...]` (s, m/s, m/s), increasing `t`: from `t` on the
-    /// wind is `(vx, vy)`; before the first entry it is `velocity`.
-    pub schedule: Option<Vec<[f64; 3]>>,
-    /// Spin-up time (s): the wind speed rises linearly from 0 at t = 0 to its full value at
-    /// t = `ramp` (the stress, quadratic in the speed, as `(t/ramp)^2`). 0 (default): none.
-    pub ramp: Option<f64>,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct WaterSpec {
-    pub law: Option<String>,
-    pub density: Option<f64>,
-    pub drag_coefficient: Option<f64>,
-    pub turning_angle_deg: Option<f64>,
-    pub current: Option<[f64; 2]>,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CoriolisSpec {
-    pub parameter: f64,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TiltSpec {
-    pub gradient: [f64; 2],
-    pub gravity: Option<f64>,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct IceSpec {
-    pub x0: f64,
-    pub x1: f64,
-    pub y0: f64,
-    pub y1: f64,
-    pub material: toml::Value,
-    pub thickness: f64,
-    pub density: f64,
-    /// Ice compactness A (-), in (0, 1], default 1 (read by the viscous-plastic strength only; the
-    /// point mass stays `density * thickness * area`).
-    pub compactness: Option<f64>,
-    pub points_per_cell: Option<i64>,
-    pub velocity: Option<[f64; 2]>,
-    pub angular_velocity: Option<f64>,
-    /// Regularisation length `L` (m) of seed eq 7 for the points of this region. Default: the
-    /// point's size `sqrt(A_0)` (half a cell with 4 points per cell). `L` sets the energy dissipated
-    /// per unit lead area and scales every jump (`[u] = L x smeared strain`).
-    pub length: Option<f64>,
-}
-
-#[derive(Clone, Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct OutputSpec {
-    pub times: Option<Vec<f64>>,
-    pub csv: Option<bool>,
-    pub vtk: Option<bool>,
-    pub figures: Option<bool>,
-    pub checkpoint_every: Option<i64>,
-}
-
-/// Output settings (validated).
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct OutputConfig {
-    /// Snapshot times (s), increasing, in (0, end] (0 writes the initial state).
-    pub times: Vec<f64>,
-    /// Fractional digits of the snapshot names (`t0000043200s` with 0, `t0000043200.2s` with 1),
-    /// chosen once per run from `times`: 0 when every time is a whole number of seconds, else the
-    /// fewest (at most [`MAX_TAG_DECIMALS`]) that write every time exactly.
-    pub tag_decimals: usize,
-    pub csv: bool,
-    pub vtk: bool,
-    pub figures: bool,
-    /// Steps between in-memory checkpoints (the state written if a later step fails).
-    pub checkpoint_every: u64,
-}
 
 /// A validated scene.
 #[derive(Clone, Debug)]
@@ -238,198 +55,6 @@ pub struct Scene {
     pub wind_schedule: Vec<(f64, [f64; 2])>,
     /// Wind spin-up time (s), 0 = none: the wind speed is scaled by `min(1, t/ramp)`.
     pub wind_ramp: f64,
-}
-
-/// Most fractional digits (1 ns) of a snapshot name.
-pub const MAX_TAG_DECIMALS: usize = 9;
-
-/// The name tag of a snapshot at time `t` (s) with `decimals` fractional digits: ten integer
-/// digits, zero-padded (`t0000043200s`, `t0000000000.001s`).
-pub fn snapshot_tag(t: f64, decimals: usize) -> String {
-    if decimals == 0 {
-        format!("t{t:010.0}s")
-    } else {
-        format!("t{t:0w$.decimals$}s", w = 11 + decimals)
-    }
-}
-
-/// Fractional digits of the snapshot names of a run with snapshot `times` (s, as given, finite and
-/// non-negative): 0 when all are whole seconds (the names of whole-second runs never change), else
-/// the fewest digits, up to [`MAX_TAG_DECIMALS`], that write every time exactly. Two different
-/// times that would still share a name (closer than 1 ns) are an error naming both keys.
-fn snapshot_tag_decimals(f: &str, times: &[f64]) -> Result<usize, SpecError> {
-    let exact = |d: usize| {
-        times
-            .iter()
-            .all(|&t| format!("{t:.d$}").parse::<f64>().ok() == Some(t))
-    };
-    let decimals = if times.iter().all(|t| t.fract() == 0.0) {
-        0
-    } else {
-        (1..=MAX_TAG_DECIMALS)
-            .find(|&d| exact(d))
-            .unwrap_or(MAX_TAG_DECIMALS)
-    };
-    // (tag, index) sorted: equal tags are neighbours (O(n log n) for long lists of times)
-    let mut tags: Vec<(String, usize)> = times
-        .iter()
-        .enumerate()
-        .map(|(k, &t)| (snapshot_tag(t, decimals), k))
-        .collect();
-    tags.sort();
-    for w in tags.windows(2) {
-        let ((ta, a), (tb, b)) = (&w[0], &w[1]);
-        let (i, j) = ((*a).min(*b), (*a).max(*b));
-        if ta == tb && times[i] != times[j] {
-            return Err(SpecError::invalid(
-                f,
-                format!(
-                    "keys `output.times[{i}]` = {} and `output.times[{j}]` = {} give the same \
-                     snapshot name {ta}: snapshot times must differ by at least 1e-{MAX_TAG_DECIMALS} s",
-                    times[i], times[j]
-                ),
-            ));
-        }
-    }
-    Ok(decimals)
-}
-
-/// Sets `key` (dotted path) in `root` to `raw` parsed as TOML (or a string).
-pub fn apply_override(
-    root: &mut toml::Value,
-    key: &str,
-    raw: &str,
-    file: &str,
-) -> Result<(), SpecError> {
-    let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
-        Ok(mut t) => t
-            .remove("v")
-            .unwrap_or_else(|| toml::Value::String(raw.to_string())),
-        Err(_) => toml::Value::String(raw.to_string()),
-    };
-    let parts: Vec<&str> = key.split('.').collect();
-    if parts.iter().any(|p| p.is_empty()) {
-        return Err(SpecError::value(
-            file,
-            "--set",
-            format!("{key}={raw}"),
-            "KEY=VALUE with KEY a dotted path such as grid.cell or ice.0.thickness",
-        ));
-    }
-    let mut cur = root;
-    for (k, part) in parts.iter().enumerate() {
-        let last = k + 1 == parts.len();
-        let here = parts[..=k].join(".");
-        cur = match cur {
-            toml::Value::Table(t) => {
-                if last {
-                    t.insert(part.to_string(), value);
-                    return Ok(());
-                }
-                // a missing key followed by an index is an array (`--set lead.0={...}` on a
-                // scene without leads creates the first)
-                let next_is_index = parts[k + 1].parse::<usize>().is_ok();
-                t.entry(part.to_string()).or_insert_with(|| {
-                    if next_is_index {
-                        toml::Value::Array(Vec::new())
-                    } else {
-                        toml::Value::Table(toml::Table::new())
-                    }
-                })
-            }
-            toml::Value::Array(a) => {
-                let i: usize = part.parse().map_err(|_| {
-                    SpecError::value(file, &here, part, "an array index (0, 1, ...)")
-                })?;
-                let n = a.len();
-                if i == n && last {
-                    // one past the end appends (`--set ice.1={...}` adds a region)
-                    a.push(value);
-                    return Ok(());
-                }
-                let slot = a.get_mut(i).ok_or_else(|| {
-                    SpecError::value(
-                        file,
-                        &here,
-                        i,
-                        format!("an index below the array length {n}"),
-                    )
-                })?;
-                if last {
-                    *slot = value;
-                    return Ok(());
-                }
-                slot
-            }
-            other => {
-                return Err(SpecError::value(
-                    file,
-                    &parts[..k].join("."),
-                    other.to_string(),
-                    format!("a table or array to hold `{part}`"),
-                ));
-            }
-        };
-    }
-    Ok(())
-}
-
-/// Parses scene text (with overrides `KEY=VALUE` applied) and validates it. `file` names the source
-/// in errors and anchors relative material paths.
-pub fn load_scene_text(text: &str, file: &Path, overrides: &[String]) -> Result<Scene, SpecError> {
-    let fname = file.display().to_string();
-    let mut root: toml::Value = toml::from_str::<toml::Table>(text)
-        .map(toml::Value::Table)
-        .map_err(|e| SpecError::parse(&fname, e))?;
-    for o in overrides {
-        let (k, v) = o
-            .split_once('=')
-            .ok_or_else(|| SpecError::value(&fname, "--set", o, "KEY=VALUE"))?;
-        apply_override(&mut root, k.trim(), v.trim(), &fname)?;
-    }
-    let spec: SceneSpec = match root.clone().try_into() {
-        Ok(s) => s,
-        Err(e) => return Err(locate_array_error(&root, &fname, e)),
-    };
-    Scene::from_spec(&spec, file)
-}
-
-/// toml names a bad key inside an array of tables without its index (`ice.thickness`): find the
-/// entry of `[[ice]]` or `[[lead]]` that fails and name it (`ice.0.thickness`).
-fn locate_array_error(root: &toml::Value, fname: &str, e: toml::de::Error) -> SpecError {
-    fn entry<T: serde::de::DeserializeOwned>(v: &toml::Value) -> Option<toml::de::Error> {
-        v.clone().try_into::<T>().err()
-    }
-    for (name, check) in [
-        (
-            "ice",
-            entry::<IceSpec> as fn(&toml::Value) -> Option<toml::de::Error>,
-        ),
-        ("lead", entry::<LeadSpec>),
-    ] {
-        if let Some(toml::Value::Array(a)) = root.get(name) {
-            for (i, v) in a.iter().enumerate() {
-                if let Some(e2) = check(v) {
-                    let m = crate::error::one_line(&e2.to_string());
-                    let m = match m.strip_prefix("key `") {
-                        Some(rest) => format!("key `{name}.{i}.{rest}"),
-                        None => format!("key `{name}.{i}`: {m}"),
-                    };
-                    return SpecError::Parse {
-                        file: fname.to_string(),
-                        message: m,
-                    };
-                }
-            }
-        }
-    }
-    SpecError::parse(fname, e)
-}
-
-/// Loads a scene file.
-pub fn load_scene(path: &Path, overrides: &[String]) -> Result<Scene, SpecError> {
-    let text = read_text(path)?;
-    load_scene_text(&text, path, overrides)
 }
 
 fn choose<T: Copy>(
