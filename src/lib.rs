@@ -7,13 +7,17 @@ pub mod calibrate;
 pub mod driver;
 pub mod envelope;
 pub mod error;
+pub mod field;
 pub mod hard_cases;
+pub mod io;
+pub mod lkf;
 pub mod material;
 pub mod mpm;
 pub mod output;
 pub mod plot;
 pub mod reference;
 pub mod scene;
+pub mod scene_files;
 pub mod tensor;
 pub mod validate;
 

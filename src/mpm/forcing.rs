@@ -54,13 +54,9 @@ impl Forcing {
 
     /// Seed eqs 2-3: `t_a = c_a rho_a |v_a| R_a v_a` (N/m2) for air density `rho_a` (kg/m3), drag
     /// coefficient `c_a` (-), wind `v_a` (m/s) and turning angle `alpha` (rad).
+    /// ([`super::surface_stress::air_stress`], the same law at a point.)
     pub fn wind_stress(c_a: f64, rho_a: f64, v_a: [f64; 2], alpha: f64) -> [f64; 2] {
-        let s = c_a * rho_a * v_a[0].hypot(v_a[1]);
-        let (sn, cs) = alpha.sin_cos();
-        [
-            s * (cs * v_a[0] - sn * v_a[1]),
-            s * (sn * v_a[0] + cs * v_a[1]),
-        ]
+        super::surface_stress::air_stress(rho_a, c_a, v_a, alpha)
     }
 
     /// Terminal free-drift velocity with linear drag, no Coriolis: `v = v_w + t_a / (c_w rho_w)` (m/s).
@@ -94,6 +90,51 @@ impl Forcing {
         dt: f64,
         fixed: (bool, bool),
     ) -> [f64; 2] {
+        let (alpha, beta, rx, ry) = self.node_system(m, a, v, f, dt);
+        match fixed {
+            (false, false) => {
+                let det = alpha * alpha + beta * beta;
+                [
+                    (alpha * rx + beta * ry) / det,
+                    (alpha * ry - beta * rx) / det,
+                ]
+            }
+            (true, false) => [0.0, ry / alpha],
+            (false, true) => [rx / alpha, 0.0],
+            (true, true) => [0.0, 0.0],
+        }
+    }
+
+    /// [`Forcing::solve_node`] restricted to the direction of the unit vector `t` (a coast along
+    /// `t`, its normal `n` fixed): `v' = s t` with the reaction along `n` unknown, and `t` of
+    /// `[[alpha, -beta], [beta, alpha]] s t = r + lambda n` gives `s = (t . r) / alpha`. For
+    /// `t = (0, 1)` this is the `fixed = (true, false)` solve.
+    #[inline]
+    pub fn solve_node_along(
+        &self,
+        m: f64,
+        a: f64,
+        v: [f64; 2],
+        f: [f64; 2],
+        dt: f64,
+        t: [f64; 2],
+    ) -> [f64; 2] {
+        let (alpha, _, rx, ry) = self.node_system(m, a, v, f, dt);
+        let s = (t[0] * rx + t[1] * ry) / alpha;
+        [s * t[0], s * t[1]]
+    }
+
+    /// The nodal system of [`Forcing::solve_node`]: `(alpha, beta, rx, ry)` of
+    /// `[[alpha, -beta], [beta, alpha]] v' = r`.
+    #[inline(always)]
+    fn node_system(
+        &self,
+        m: f64,
+        a: f64,
+        v: [f64; 2],
+        f: [f64; 2],
+        dt: f64,
+    ) -> (f64, f64, f64, f64) {
         let mdt = m / dt;
         let mut rx = mdt * v[0] + f[0] + self.wind_stress[0] * a + m * self.tilt_accel[0];
         let mut ry = mdt * v[1] + f[1] + self.wind_stress[1] * a + m * self.tilt_accel[1];
@@ -117,18 +158,7 @@ impl Forcing {
                 ry += d * (s * self.current[0] + c * self.current[1]);
             }
         }
-        match fixed {
-            (false, false) => {
-                let det = alpha * alpha + beta * beta;
-                [
-                    (alpha * rx + beta * ry) / det,
-                    (alpha * ry - beta * rx) / det,
-                ]
-            }
-            (true, false) => [0.0, ry / alpha],
-            (false, true) => [rx / alpha, 0.0],
-            (true, true) => [0.0, 0.0],
-        }
+        (alpha, beta, rx, ry)
     }
 }
 

@@ -19,6 +19,7 @@
 use super::bands::NodeRect;
 use super::forcing::{Forcing, WaterDrag};
 use super::grid::{Boundary, Grid, Node};
+use super::node_data::NodeData;
 use super::simd::{Kernel, Lanes, MAX_LANES, Simd, dispatch};
 use super::team::{Team, chunks_mut};
 
@@ -30,11 +31,17 @@ pub(crate) fn grid_solve(
     rect: NodeRect,
     grid: &Grid,
     forcing: &Forcing,
+    node_data: &NodeData,
     mtol: f64,
     dt: f64,
     team: Option<&Team>,
     simd: Simd,
 ) {
+    if !node_data.is_empty() {
+        // per-node conditions or forcing: node by node (src/mpm/node_data.rs)
+        let r = (rect.rows, rect.cols);
+        return super::node_data::grid_solve(nodes, r, grid, forcing, node_data, mtol, dt, team);
+    }
     let rl = grid.row_len();
     let contact = grid.has_contact();
     let nx = grid.nx as i32;

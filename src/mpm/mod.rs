@@ -20,21 +20,36 @@
 //!
 //! The state: [`grid`] (regular square background grid, nodes, boundary conditions), [`shape`]
 //! (linear, GIMP and quadratic B-spline shape functions), [`particles`] (material points,
-//! struct-of-arrays), [`forcing`] (wind, water drag, Coriolis, tilt, ocean current).
+//! struct-of-arrays), [`forcing`] (wind, water drag, Coriolis, tilt, ocean current; implicit nodal
+//! integration), [`node_data`] (per-node boundary conditions and forcing: coasts, forcing files),
+//! [`mask`] (coastlines from a land mask), [`forcing_fields`] (wind and currents from files),
+//! [`surface_stress`] (the air, water and Coriolis stresses at a point), [`free_drift`] (the
+//! analytic steady free drift), [`ice_state`] (how a point's thickness and concentration follow
+//! its area change and leads).
 //!
-//! Around the step: [`run`] (time loop, snapshots, checkpoints, summary), [`snapshot`],
-//! [`checkpoint`] (bitwise resume), [`leads`] (lead statistics).
+//! Around the step: [`run`] (time loop, snapshots, checkpoints, summary), [`snapshot`], [`fields`]
+//! (gridded fields: cell means, divergence and shear), [`nc_output`] (CF netCDF), [`paraview`]
+//! (VTK XML points and `.pvd` series), [`checkpoint`] (bitwise resume), [`leads`] (lead
+//! statistics).
 
 mod bands;
 pub mod checkpoint;
 pub mod config;
 mod constitutive;
+pub mod fields;
 pub mod forcing;
+pub mod forcing_fields;
+pub mod free_drift;
 mod g2p;
 pub mod grid;
 mod grid_update;
+pub mod ice_state;
 pub mod leads;
+pub mod mask;
+pub mod nc_output;
+pub mod node_data;
 mod p2g;
+pub mod paraview;
 pub mod particles;
 mod points;
 mod reference;
@@ -44,6 +59,7 @@ pub mod shape;
 mod simd;
 pub mod snapshot;
 pub mod solver;
+pub mod surface_stress;
 pub mod team;
 #[cfg(test)]
 mod tests;

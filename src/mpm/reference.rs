@@ -212,6 +212,17 @@ impl<S: Shape> Ref<'_, S> {
     /// ghosts mirror the walls.
     fn solve(&self, nodes: &mut [Node]) {
         let (g, f) = (&self.g, &self.m.forcing);
+        let data = self.m.node_data();
+        if !data.is_empty() {
+            // per-node conditions and forcing: the one node solve of `node_data` (serial here)
+            let all = ((0, g.rows()), (0, g.row_len()));
+            let mtol = self.m.mass_guard();
+            super::node_data::grid_solve(nodes, all, g, f, data, mtol, self.dt, None);
+            if S::MIRRORS_GHOSTS {
+                super::grid_update::mirror_solved(g, nodes);
+            }
+            return;
+        }
         for j in -1..=g.ny as i32 + 1 {
             for i in -1..=g.nx as i32 + 1 {
                 let nd = &mut nodes[g.index(i, j)];
@@ -354,7 +365,10 @@ impl<S: Shape> Ref<'_, S> {
                 let k = g.index(i, j);
                 let (nd, (fx, fy)) = (&nodes[k], g.fixed(i, j));
                 let [qx, qy] = q.map_or([nd.px, nd.py], |q| q[k]);
-                if nd.m > 0.0 {
+                let data = self.m.node_data();
+                if nd.m > 0.0 && !data.conditions().is_empty() {
+                    v[k] = data.condition(g, k, i, j).project([qx / nd.m, qy / nd.m]);
+                } else if nd.m > 0.0 {
                     v[k] = [
                         if fx { 0.0 } else { qx / nd.m },
                         if fy { 0.0 } else { qy / nd.m },

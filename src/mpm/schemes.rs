@@ -20,6 +20,7 @@ use super::forcing::Forcing;
 use super::g2p::G2pUsl;
 use super::grid::{Grid, Node};
 use super::grid_update::{clear_rect, grid_solve, mirror_ghosts, mirror_solved};
+use super::node_data::NodeData;
 use super::p2g::P2g;
 use super::points::{BandOut, PView, Reach};
 use super::shape::Shape;
@@ -85,6 +86,8 @@ pub(crate) struct Phases<'a> {
     /// [`super::constitutive::model_code`] of `mats`.
     pub model: u8,
     pub forcing: &'a Forcing,
+    /// Per-node conditions and forcing (empty: the grid's sides and the uniform forcing).
+    pub node_data: &'a NodeData,
     pub cfg: &'a SolverConfig,
     pub mtol: f64,
     pub dt: f64,
@@ -157,6 +160,7 @@ impl<'a> Phases<'a> {
             *self.dirty,
             self.grid,
             self.forcing,
+            self.node_data,
             self.mtol,
             self.dt,
             self.team,
@@ -228,7 +232,14 @@ impl<'a> Phases<'a> {
     /// The second velocity field: of the mapped momentum (`remapped` false, USF) or of the
     /// re-mapped one (MUSL), then (a shape reaching the ghost layer) the walls' ghosts.
     fn velocity_field<S: Shape>(&mut self, remapped: bool) {
-        grid_velocity(self.nodes, self.grid2, self.grid, remapped, self.team);
+        grid_velocity(
+            self.nodes,
+            self.grid2,
+            self.grid,
+            self.node_data,
+            remapped,
+            self.team,
+        );
         if S::MIRRORS_GHOSTS {
             let ptr = self.grid2.as_mut_ptr();
             // SAFETY: serial; indices from grid.index are in storage

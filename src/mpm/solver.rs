@@ -20,6 +20,7 @@ use super::constitutive::{Stiff, model_code};
 use super::forcing::Forcing;
 use super::grid::{Grid, Node};
 use super::grid_update::zeroed_nodes;
+use super::node_data::NodeData;
 use super::particles::Particles;
 use super::points::{BandOut, Fault, PView, check_points};
 use super::schemes::{self, Phases};
@@ -113,6 +114,11 @@ impl Stepper<'_> {
         &mut self.mpm.forcing
     }
 
+    /// The per-node conditions and forcing, to change between steps (as [`Stepper::forcing_mut`]).
+    pub fn node_data_mut(&mut self) -> &mut NodeData {
+        &mut self.mpm.node_data
+    }
+
     /// Sets the simulated time (s) (a run that lands on an output time).
     pub fn set_time(&mut self, t: f64) {
         self.mpm.time = t;
@@ -153,6 +159,9 @@ pub struct Mpm {
     /// The plane-stress stiffness of each material, taken once.
     stiff: Vec<Stiff>,
     pub forcing: Forcing,
+    /// Per-node conditions and forcing (coasts of a land mask, forcing from files); empty: the
+    /// grid's sides and the uniform `forcing` ([`super::node_data`]).
+    node_data: NodeData,
     pub(crate) cfg: SolverConfig,
     /// Largest CFL speed over the points' materials (m/s, [`Material::cfl_speed`]).
     pub cfl_speed: f64,
@@ -267,6 +276,7 @@ impl Mpm {
             stiff: materials.iter().map(Stiff::of).collect(),
             materials,
             forcing,
+            node_data: NodeData::default(),
             cfg,
             cfl_speed,
             time: 0.0,
@@ -293,6 +303,16 @@ impl Mpm {
     /// The grid.
     pub fn grid(&self) -> &Grid {
         &self.grid
+    }
+
+    /// Per-node conditions and forcing ([`super::node_data`]).
+    pub fn node_data(&self) -> &NodeData {
+        &self.node_data
+    }
+
+    /// Per-node conditions and forcing, to set between steps (they enter the grid update only).
+    pub fn node_data_mut(&mut self) -> &mut NodeData {
+        &mut self.node_data
     }
 
     /// The grid's nodes after the last step (storage order, [`Grid::index`]).
@@ -527,6 +547,7 @@ impl Mpm {
             stiff: &self.stiff,
             model: model_code(&self.materials),
             forcing: &self.forcing,
+            node_data: &self.node_data,
             cfg: &self.cfg,
             mtol: self.mtol,
             dt,

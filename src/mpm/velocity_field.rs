@@ -12,6 +12,7 @@
 use super::config::{ExitPolicy, SolverConfig};
 use super::constitutive::{Stiff, point_update};
 use super::grid::{Grid, Node};
+use super::node_data::NodeData;
 use super::points::{BandOut, Fault, PView, PointLimits, Reach, check_point};
 use super::shape::{HalfWidth, Shape};
 use super::team::{Ptr, Team, chunks_mut};
@@ -23,6 +24,7 @@ pub(crate) fn grid_velocity(
     nodes: &[Node],
     grid2: &mut [[f64; 2]],
     grid: &Grid,
+    node_data: &NodeData,
     from_grid2: bool,
     team: Option<&Team>,
 ) {
@@ -35,7 +37,11 @@ pub(crate) fn grid_velocity(
             } else {
                 (nd.px, nd.py)
             };
-            if nd.m > 0.0 {
+            if nd.m > 0.0 && !node_data.conditions().is_empty() {
+                // per-node conditions (src/mpm/node_data.rs)
+                let bc = node_data.condition(grid, j * rl + i, i as i32 - 1, j as i32 - 1);
+                *g = bc.project([qx / nd.m, qy / nd.m]);
+            } else if nd.m > 0.0 {
                 let (fx, fy) = grid.fixed(i as i32 - 1, j as i32 - 1);
                 *g = [
                     if fx { 0.0 } else { qx / nd.m },

@@ -15,6 +15,7 @@ pub use output::{MAX_TAG_DECIMALS, OutputConfig, snapshot_tag};
 pub use spec::*;
 
 use crate::error::{SpecError, at_most, finite, non_negative, positive};
+use crate::field::ScalarField;
 use crate::material::{Material, resolve_material};
 use crate::mpm::forcing::{Forcing, WaterDrag};
 use crate::mpm::grid::{Boundary, Grid, Sides};
@@ -55,6 +56,10 @@ pub struct Scene {
     pub wind_schedule: Vec<(f64, [f64; 2])>,
     /// Wind spin-up time (s), 0 = none: the wind speed is scaled by `min(1, t/ramp)`.
     pub wind_ramp: f64,
+    /// Date of simulated time 0 (`time.start`).
+    pub start: crate::io::cf_time::Epoch,
+    /// Inputs read from data files: land mask, forcing fields.
+    pub files: crate::scene_files::SceneFiles,
 }
 
 fn choose<T: Copy>(
@@ -148,6 +153,10 @@ impl Scene {
             sides,
         };
         let grid_extent = (grid.x1() - grid.x0).max(grid.y1() - grid.y0);
+        let mut files = crate::scene_files::SceneFiles::default();
+        if let Some(m) = &g.mask {
+            files.mask = Some(crate::scene_files::load_mask(f, file, m, &grid)?);
+        }
 
         // time
         let end = positive(f, "time.end", s.time.end)?;
@@ -159,6 +168,13 @@ impl Scene {
             Some(v) => Some(positive(f, "time.dt_max", v)?),
             None => None,
         };
+        let start = crate::io::cf_time::parse_date(
+            s.time
+                .start
+                .as_deref()
+                .unwrap_or(crate::io::cf_time::DEFAULT_START),
+        )
+        .map_err(|m| SpecError::value(f, "time.start", format!("{:?}", s.time.start), m))?;
 
         // solver
         let sv = &s.solver;
@@ -247,10 +263,7 @@ impl Scene {
         let mut wind_schedule: Vec<(f64, [f64; 2])> = Vec::new();
         let mut wind_ramp = 0.0;
         if let Some(w) = &s.forcing.wind {
-            let v = [
-                finite(f, "forcing.wind.velocity[0]", w.velocity[0])?,
-                finite(f, "forcing.wind.velocity[1]", w.velocity[1])?,
-            ];
+            let v = crate::scene_files::wind_velocity(f, w)?;
             let rho_a = non_negative(f, "forcing.wind.air_density", w.air_density.unwrap_or(1.2))?;
             let c_a = non_negative(
                 f,
@@ -264,6 +277,14 @@ impl Scene {
             )?
             .to_radians();
             forcing.wind_stress = Forcing::wind_stress(c_a, rho_a, v, alpha);
+            files.forcing.wind = crate::scene_files::wind_file_of(
+                f,
+                file,
+                w,
+                &grid,
+                [end, start.0],
+                [c_a, rho_a, alpha],
+            )?;
             if w.reverse_at.is_some() && w.schedule.is_some() {
                 return Err(SpecError::value(
                     f,
@@ -339,6 +360,8 @@ impl Scene {
                     finite(f, "forcing.water.current[1]", c[1])?,
                 ];
             }
+            files.forcing.current =
+                crate::scene_files::current_file_of(f, file, w, &grid, [end, start.0])?;
         }
         if let Some(c) = &s.forcing.coriolis {
             forcing.coriolis = finite(f, "forcing.coriolis.parameter", c.parameter)?;
@@ -358,6 +381,7 @@ impl Scene {
         let mut materials: Vec<Material> = Vec::new();
         let mut densities: Vec<f64> = Vec::new();
         let mut regions: Vec<[f64; 4]> = Vec::new();
+        let mut region_points: Vec<std::ops::Range<usize>> = Vec::new();
         for (r, ice) in s.ice.iter().enumerate() {
             let k = |n: &str| format!("ice.{r}.{n}");
             let rx0 = finite(f, &k("x0"), ice.x0)?;
@@ -409,25 +433,43 @@ impl Scene {
                     ));
                 }
             }
-            let thick = positive(f, &k("thickness"), ice.thickness)?;
-            if !(MIN_THICKNESS..=MAX_THICKNESS).contains(&thick) {
-                return Err(SpecError::value(
-                    f,
-                    &k("thickness"),
-                    thick,
-                    format!("must lie in [{MIN_THICKNESS:e}, {MAX_THICKNESS:e}] m"),
-                ));
-            }
+            let thick_range = format!("in [{MIN_THICKNESS:e}, {MAX_THICKNESS:e}] m");
+            let in_thick = |v: f64| (MIN_THICKNESS..=MAX_THICKNESS).contains(&v);
+            let from_file = ice.fields.as_ref().is_some_and(|fl| fl.thickness.is_some());
+            let thick_field = match (&ice.thickness, from_file) {
+                (Some(t), _) => {
+                    if let Some(v) = t.as_float().or(t.as_integer().map(|i| i as f64)) {
+                        positive(f, &k("thickness"), v)?;
+                    }
+                    ScalarField::from_toml(f, &k("thickness"), t, in_thick, &thick_range, "m")?
+                }
+                // the file's thickness replaces this one after seeding
+                (None, true) => ScalarField::Constant(1.0),
+                (None, false) => {
+                    return Err(SpecError::invalid(
+                        f,
+                        format!(
+                            "key `{}` (m) is required (or `{}` naming a thickness variable)",
+                            k("thickness"),
+                            k("fields.thickness")
+                        ),
+                    ));
+                }
+            };
             let rho = positive(f, &k("density"), ice.density)?;
-            let conc = ice.compactness.unwrap_or(1.0);
-            if !(conc.is_finite() && conc > 0.0 && conc <= 1.0) {
-                return Err(SpecError::value(
+            let conc_field = match &ice.compactness {
+                None => ScalarField::Constant(1.0),
+                Some(v) => ScalarField::from_toml(
                     f,
                     &k("compactness"),
-                    conc,
-                    "must lie in (0, 1]",
-                ));
-            }
+                    v,
+                    |a| a > 0.0 && a <= 1.0,
+                    "in (0, 1]",
+                    "-",
+                )?,
+            };
+            // the thinnest and thickest ice of the region bound the point masses
+            let (thick_lo, thick) = thick_field.bounds();
             let ppc = ice.points_per_cell.unwrap_or(4);
             let side = (ppc as f64).sqrt().round() as i64;
             if ppc < 1 || side * side != ppc || side > 10 {
@@ -519,7 +561,7 @@ impl Scene {
             }
             let (hx, hy) = ((rx1 - rx0) / npx as f64, (ry1 - ry0) / npy as f64);
             let mass = rho * thick * hx * hy;
-            if !(mass.is_finite() && mass > 0.0) {
+            if !(mass.is_finite() && mass > 0.0 && rho * thick_lo * hx * hy > 0.0) {
                 return Err(SpecError::value(
                     f,
                     &k("density"),
@@ -541,8 +583,8 @@ impl Scene {
                         x,
                         y,
                         area: hx * hy,
-                        thick,
-                        compactness: conc,
+                        thick: thick_field.at(x, y),
+                        compactness: conc_field.at(x, y),
                         density: rho,
                         mat: mi as u16,
                     });
@@ -555,6 +597,23 @@ impl Scene {
                 }
             }
             regions.push([rx0, rx1, ry0, ry1]);
+            let seeded = region_points.last().map_or(0, |r| r.end)..particles.len();
+            if let Some(spec) = &ice.fields {
+                crate::scene_files::apply_ice_fields(
+                    f,
+                    file,
+                    r,
+                    spec,
+                    &mut particles,
+                    seeded.clone(),
+                    rho,
+                    (MIN_THICKNESS, MAX_THICKNESS),
+                )?;
+            }
+            region_points.push(seeded);
+        }
+        if let Some(mask) = &files.mask {
+            crate::scene_files::check_ice_on_ocean(f, mask, &grid, &particles, &region_points)?;
         }
 
         // pre-existing leads
@@ -698,6 +757,8 @@ impl Scene {
             csv: o.csv.unwrap_or(true),
             vtk: o.vtk.unwrap_or(true),
             figures: o.figures.unwrap_or(true),
+            fields: o.fields.unwrap_or(true),
+            netcdf: o.netcdf.unwrap_or(false),
             checkpoint_every: ce as u64,
         };
         let name = s.name.clone().unwrap_or_else(|| {
@@ -727,6 +788,8 @@ impl Scene {
             regions,
             wind_schedule,
             wind_ramp,
+            start,
+            files,
         })
     }
 

@@ -14,6 +14,10 @@ pub struct OutputConfig {
     pub csv: bool,
     pub vtk: bool,
     pub figures: bool,
+    /// Gridded fields per snapshot (`fields_t...s.csv`, with `vtk` also `.vti`).
+    pub fields: bool,
+    /// `fields.nc` and `particles.nc`.
+    pub netcdf: bool,
     /// Steps between in-memory checkpoints (the state written if a later step fails).
     pub checkpoint_every: u64,
 }

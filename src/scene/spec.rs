@@ -66,6 +66,8 @@ pub struct GridSpec {
     pub height: f64,
     #[serde(default)]
     pub boundary: BoundarySpec,
+    /// Coastlines from a land mask file (`src/scene_files.rs`).
+    pub mask: Option<crate::scene_files::MaskSpec>,
 }
 
 #[derive(Clone, Debug, Default, Deserialize)]
@@ -83,6 +85,9 @@ pub struct TimeSpec {
     pub end: f64,
     pub cfl: Option<f64>,
     pub dt_max: Option<f64>,
+    /// Date of t = 0 (UTC, proleptic Gregorian): the outputs' `seconds since` and the reference of
+    /// forcing files' CF times. Default [`crate::io::cf_time::DEFAULT_START`].
+    pub start: Option<String>,
 }
 
 #[derive(Clone, Debug, Default, Deserialize)]
@@ -109,7 +114,13 @@ pub struct ForcingSpec {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WindSpec {
-    pub velocity: [f64; 2],
+    /// Uniform wind (m/s); required unless `file` gives the wind.
+    pub velocity: Option<[f64; 2]>,
+    /// Wind from a netCDF file (`src/scene_files.rs`): variables `u`, `v` (names, default "u",
+    /// "v") on `(time, y, x)` or `(y, x)`.
+    pub file: Option<String>,
+    pub u: Option<String>,
+    pub v: Option<String>,
     pub air_density: Option<f64>,
     pub drag_coefficient: Option<f64>,
     pub turning_angle_deg: Option<f64>,
@@ -131,6 +142,10 @@ pub struct WaterSpec {
     pub drag_coefficient: Option<f64>,
     pub turning_angle_deg: Option<f64>,
     pub current: Option<[f64; 2]>,
+    /// Ocean current from a netCDF file (in place of `current`): variables `u`, `v`.
+    pub file: Option<String>,
+    pub u: Option<String>,
+    pub v: Option<String>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -154,11 +169,17 @@ pub struct IceSpec {
     pub y0: f64,
     pub y1: f64,
     pub material: toml::Value,
-    pub thickness: f64,
+    /// Ice thickness h (m): a number, or a field of space ([`ScalarField`]: `{ mean, sines }` or
+    /// `{ preset = "mehlmann2021-thickness" }`) evaluated at each point's centre; required unless
+    /// `fields` names a thickness variable.
+    pub thickness: Option<toml::Value>,
+    /// Initial thickness and concentration from a file (`src/scene_files.rs`).
+    pub fields: Option<crate::scene_files::IceFieldsSpec>,
     pub density: f64,
-    /// Ice compactness A (-), in (0, 1], default 1 (read by the viscous-plastic strength only; the
-    /// point mass stays `density * thickness * area`).
-    pub compactness: Option<f64>,
+    /// Ice compactness A (-), in (0, 1], default 1: a number or a field of space like
+    /// `thickness` (read by the viscous-plastic strength only; the point mass stays
+    /// `density * thickness * area`).
+    pub compactness: Option<toml::Value>,
     pub points_per_cell: Option<i64>,
     pub velocity: Option<[f64; 2]>,
     pub angular_velocity: Option<f64>,
@@ -175,5 +196,9 @@ pub struct OutputSpec {
     pub csv: Option<bool>,
     pub vtk: Option<bool>,
     pub figures: Option<bool>,
+    /// Gridded fields `fields_t...s.csv` (and, with `vtk`, `fields_t...s.vti`).
+    pub fields: Option<bool>,
+    /// `fields.nc` and `particles.nc` (CF netCDF).
+    pub netcdf: Option<bool>,
     pub checkpoint_every: Option<i64>,
 }
