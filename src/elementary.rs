@@ -138,6 +138,7 @@ pub fn sin_cos(a: f64) -> (f64, f64) {
 
 /// `sin x` for `|x| <= pi/4` (fdlibm `__kernel_sin` with a zero tail).
 #[inline(always)]
+#[allow(clippy::excessive_precision)] // fdlibm's coefficients as published
 fn kernel_sin(x: f64) -> f64 {
     const S1: f64 = -1.66666666666666324348e-01;
     const S2: f64 = 8.33333333332248946124e-03;
@@ -154,6 +155,7 @@ fn kernel_sin(x: f64) -> f64 {
 
 /// `cos x` for `|x| <= pi/4` (fdlibm `__kernel_cos` with a zero tail).
 #[inline(always)]
+#[allow(clippy::excessive_precision)] // fdlibm's coefficients as published
 fn kernel_cos(x: f64) -> f64 {
     const C1: f64 = 4.16666666666666019037e-02;
     const C2: f64 = -1.38888888888741095749e-03;

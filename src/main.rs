@@ -58,9 +58,10 @@ enum Cmd {
         /// on the bottom wall in a calc-2-like cracked state, timed in turn with the elastic block there).
         #[arg(long, default_value = "elastic")]
         model: String,
-        /// Shape functions: linear, gimp, bspline2.
-        #[arg(long, default_value = "linear")]
-        shape: String,
+        /// Shape functions: linear, gimp, bspline2; several, comma-separated, take their timed
+        /// blocks in turn (with every size) and are reported against the first.
+        #[arg(long, default_value = "linear", value_delimiter = ',', num_args = 1)]
+        shape: Vec<String>,
         /// Timed blocks (the median is reported).
         #[arg(long, default_value_t = 3)]
         repeats: usize,
@@ -250,16 +251,8 @@ fn main() {
         ),
     };
     if let Err(e) = res {
-        // print the chain of causes once each: a cause whose text the message already contains
-        // (typed errors that embed their source) is not repeated
-        let mut msg = e.to_string();
-        for cause in e.chain().skip(1) {
-            let c = cause.to_string();
-            if !msg.contains(&c) {
-                msg = format!("{msg}: {c}");
-            }
-        }
-        eprintln!("error: {msg}");
+        // the chain of causes once each (the Python bindings raise the same message)
+        eprintln!("error: {}", seaice::error::chain_message(e.as_ref()));
         std::process::exit(1);
     }
 }

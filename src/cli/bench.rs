@@ -1,14 +1,16 @@
 //! `seaice bench`: MPM throughput on the scene of the C reference loop (`shared/anchors/mpm2d.c`):
 //! an elastic block of 2b x b cells with 4 points per cell (N = 8 b^2) in a box of 2.5 b cells,
-//! slip walls, a uniform body load (as wind stress) and linear drag, bilinear shape functions, USL,
-//! FLIP/PIC 0.95, CFL 0.3. Timing: warm-up steps, then `repeats` blocks of `steps`; the median block
-//! rate is reported, in particle-steps per second. Several sizes (`--particles 204800,3276800`) take
-//! their blocks in turn and are reported against the first, round by round: a ratio that the
-//! machine's drift (2-3x through a day here) moves far less than two separate runs.
+//! slip walls, a uniform body load (as wind stress) and linear drag, bilinear shape functions (or
+//! `--shape`), USL, FLIP/PIC 0.95, CFL 0.3. Timing: warm-up steps, then `repeats` blocks of `steps`;
+//! the median block rate is reported, in particle-steps per second. Several sizes (`--particles
+//! 204800,3276800`) or shapes (`--shape linear,gimp,bspline2`) take their blocks in turn and are
+//! reported against the first, round by round: a ratio that the machine's drift (2-3x through a day
+//! here) moves far less than two separate runs.
 //!
 //! `--model cracked`: the block in a calc-2-like cracked state (see [`crack_block`]), resting on the
 //! bottom wall so that its weight keeps loading the cracks, timed in turn with the elastic block
-//! on the same wall (the same points, grid and steps), and reported with the ratio to it.
+//! on the same wall (the same points, shape functions, grid and steps), and reported with the
+//! ratio to it.
 
 use anyhow::{Result, bail};
 use seaice::material::PointState;
@@ -30,16 +32,20 @@ pub struct BenchArgs {
     pub steps: Option<u64>,
     pub threads: usize,
     pub model: String,
-    pub shape: String,
+    /// One or more shape functions; with several, every size runs with each, their blocks in
+    /// turn, reported against the first case.
+    pub shape: Vec<String>,
     pub repeats: usize,
     pub warmup: u64,
     pub json: bool,
 }
 
-/// One block size: its model, steps per block and timed blocks (wall seconds, particle-steps/s).
+/// One block size and shape: its model, steps per block and timed blocks (wall seconds,
+/// particle-steps/s).
 struct Case {
     /// The model the block runs (`elastic-floor`: the cracked block's elastic twin).
     model: &'static str,
+    shape: String,
     mpm: Mpm,
     steps: u64,
     walls: Vec<f64>,
@@ -49,6 +55,9 @@ struct Case {
 pub fn main(a: BenchArgs) -> Result<()> {
     if a.particles.is_empty() {
         bail!("--particles: give at least one size");
+    }
+    if a.shape.is_empty() {
+        bail!("--shape: give at least one shape function");
     }
     if a.repeats == 0 {
         bail!("--repeats 0: need at least one timed block");
@@ -60,16 +69,19 @@ pub fn main(a: BenchArgs) -> Result<()> {
         "cracked" => &["elastic-floor", "cracked"],
         m => bail!("--model {m:?}: allowed: elastic, decohesive, cracked"),
     };
-    let mut cases = Vec::with_capacity(a.particles.len() * models.len());
+    let mut cases = Vec::with_capacity(a.particles.len() * a.shape.len() * models.len());
     for &n in &a.particles {
-        for &model in models {
-            cases.push(Case {
-                model,
-                mpm: block(n, &a, model)?,
-                steps: a.steps.unwrap_or_else(|| (3e7 / n as f64).max(10.0) as u64),
-                walls: Vec::new(),
-                rates: Vec::new(),
-            });
+        for shape in &a.shape {
+            for &model in models {
+                cases.push(Case {
+                    model,
+                    shape: shape.clone(),
+                    mpm: block(n, shape, &a, model)?,
+                    steps: a.steps.unwrap_or_else(|| (3e7 / n as f64).max(10.0) as u64),
+                    walls: Vec::new(),
+                    rates: Vec::new(),
+                });
+            }
         }
     }
     time_blocks(&mut cases, a.repeats, a.warmup)?;
@@ -89,12 +101,12 @@ pub fn main(a: BenchArgs) -> Result<()> {
     } else {
         let first: Vec<f64> = cases[0].rates.clone();
         for (k, c) in cases.iter().enumerate() {
-            // the ratio to the first size, block by block (blocks of one round ran back to back)
+            // the ratio to the first case, block by block (blocks of one round ran back to back)
             let ratios: Vec<f64> = c.rates.iter().zip(&first).map(|(r, f)| r / f).collect();
             json.push(report(
                 &a,
                 c,
-                (k > 0).then_some((&ratios[..], "first size")),
+                (k > 0).then_some((&ratios[..], "first case")),
             )?);
         }
     }
@@ -109,9 +121,10 @@ pub fn main(a: BenchArgs) -> Result<()> {
     Ok(())
 }
 
-/// The benchmark's block of `n` points running `model` (`elastic`, `decohesive`, `cracked`, or
-/// `elastic-floor`: the elastic block on the bottom wall, the cracked block's twin) ready to step.
-fn block(n: usize, a: &BenchArgs, model: &str) -> Result<Mpm> {
+/// The benchmark's block of `n` points with shape functions `shape` running `model` (`elastic`,
+/// `decohesive`, `cracked`, or `elastic-floor`: the elastic block on the bottom wall, the cracked
+/// block's twin) as a model ready to step.
+fn block(n: usize, shape: &str, a: &BenchArgs, model: &str) -> Result<Mpm> {
     let b = ((n as f64) / 8.0).sqrt().round() as usize;
     if b < 2 || 8 * b * b != n || !b.is_multiple_of(2) {
         bail!(
@@ -121,7 +134,7 @@ fn block(n: usize, a: &BenchArgs, model: &str) -> Result<Mpm> {
     let cells = 5 * b / 2;
     let mut sets = vec![
         format!("grid.cell={:e}", 1.0 / cells as f64),
-        format!("solver.shape=\"{}\"", a.shape),
+        format!("solver.shape=\"{shape}\""),
         format!("solver.threads={}", a.threads),
         "time.end=1e30".to_string(),
     ];
@@ -207,7 +220,7 @@ fn crack_block(mpm: &mut Mpm) -> Result<()> {
 }
 
 /// Warm-up steps, then `repeats` timed blocks of every case in turn, as `seaice run` steps: one
-/// after another, the points unchanged between them (fused where they can be, [`Stepper`]).
+/// after another through a [`Stepper`], the points unchanged between them.
 fn time_blocks(cases: &mut [Case], repeats: usize, warmup: u64) -> Result<()> {
     let steps: Vec<u64> = cases.iter().map(|c| c.steps).collect();
     let mut timed = vec![Vec::with_capacity(repeats); cases.len()];
@@ -246,7 +259,7 @@ fn median(v: &[f64]) -> f64 {
 }
 
 /// Prints one case (unless `a.json`) and returns it as JSON; `ratios`: its rates block by block
-/// (round by round) over those of the case named (the first size, or the cracked block's elastic
+/// (round by round) over those of the case named (the first size or shape, or the cracked block's elastic
 /// twin).
 fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], &str)>) -> Result<serde_json::Value> {
     let mpm = &c.mpm;
@@ -263,7 +276,6 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], &str)>) -> Result<ser
         + std::mem::size_of_val(&p.cracks[0])
         + 2
         + 4;
-    // the grid and the fused steps' second grid
     let grid_bytes = mpm.grid_bytes();
     let bad = (0..n)
         .filter(|&i| !(p.x[i].is_finite() && p.vy[i].is_finite() && p.stress[i].is_finite()))
@@ -281,7 +293,7 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], &str)>) -> Result<ser
     let mut v = serde_json::json!({
         "code": "seaice",
         "model": c.model,
-        "shape": a.shape,
+        "shape": c.shape,
         "particles": n,
         "grid_nodes": mpm.nodes().len(),
         "steps_per_block": steps,
@@ -295,7 +307,6 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], &str)>) -> Result<ser
         "grid_bytes": grid_bytes,
         // over every step, the warm-up included
         "steps_with_warmup": mpm.counters.steps,
-        "fused_steps_with_warmup": mpm.fused_steps(),
         "points_with_cracks": [census[0], census[1], census[2]],
     });
     let key = |what: &str| match ratios {
@@ -311,7 +322,7 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], &str)>) -> Result<ser
     }
     println!(
         "seaice bench: {} block, {} shape functions, USL",
-        c.model, a.shape
+        c.model, c.shape
     );
     println!("  particles             {n}");
     if census[0] < n {
@@ -321,7 +332,7 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], &str)>) -> Result<ser
         );
     }
     println!(
-        "  grid nodes            {} ({} bytes, with the fused steps' second grid if used)",
+        "  grid nodes            {} ({} bytes)",
         mpm.nodes().len(),
         grid_bytes
     );
@@ -339,14 +350,13 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], &str)>) -> Result<ser
     let tot = cn.sort_seconds + cn.p2g_seconds + cn.grid_seconds + cn.g2p_seconds;
     if tot > 0.0 {
         println!(
-            "  phases (all steps)    sort {:.1} %, P2G {:.1} %, grid {:.1} %, G2P + update {:.1} %; {} sorts in {} steps, {} fused (P2G summed in the G2P before)",
+            "  phases (all steps)    sort {:.1} %, P2G {:.1} %, grid {:.1} %, G2P + update {:.1} %; {} sorts in {} steps",
             100.0 * cn.sort_seconds / tot,
             100.0 * cn.p2g_seconds / tot,
             100.0 * cn.grid_seconds / tot,
             100.0 * cn.g2p_seconds / tot,
             cn.sorts,
             cn.steps,
-            mpm.fused_steps()
         );
     }
     println!("  memory per particle   {bytes_per_particle} bytes");
@@ -369,7 +379,7 @@ fn report(a: &BenchArgs, c: &Case, ratios: Option<(&[f64], &str)>) -> Result<ser
     });
     println!(
         "RESULT code=seaice model={} shape={} threads={threads} N={n} median={med:.4e} min={lo:.4e} max={hi:.4e}{ratio}",
-        c.model, a.shape
+        c.model, c.shape
     );
     Ok(v)
 }

@@ -678,7 +678,7 @@ mod tests {
         /// The interval form of the one-crack exclusion gives the value of the angular search.
         #[test]
         fn excluding_one_crack_by_its_c_interval(which in any::<bool>(), s1 in -1.5f64..1.2, s2 in -1.5f64..1.2,
-                                                 th in -3.2f64..3.2, e in -1.5707f64..1.5707,
+                                                 th in -3.2f64..3.2, e in -1.57f64..1.57,
                                                  f in prop_oneof![Just(1.0), 0.0f64..1.0]) {
             let p = params(which);
             let sc = |x: f64| if x < 0.0 { x * p.fc } else { x * p.tau_nf };

@@ -2,9 +2,10 @@
 //! checkpoints (written if a later step fails, so no output holds a NaN), progress bar, summary.
 
 use super::checkpoint::{self, Checkpoint, LoopState, SceneSource};
+use super::fields::GriddedFields;
 use super::particles::Particles;
 use super::snapshot;
-use super::solver::{Mpm, MpmError};
+use super::solver::{Mpm, MpmError, Stepper};
 use crate::output::{ensure_dir, write_atomic};
 use crate::scene::Scene;
 use serde::Serialize;
@@ -109,26 +110,61 @@ pub enum RunError {
     Io(#[from] std::io::Error),
 }
 
-/// Builds the model of a scene.
+/// Builds the model of a scene: with the coast conditions of its land mask, and its forcing
+/// fields (if any) at t = 0 (a caller that steps the model itself refreshes them with
+/// [`fill_field_forcing`] before each step).
 pub fn build(scene: &Scene, threads: Option<usize>) -> Result<Mpm, MpmError> {
     let mut cfg = scene.solver;
     if let Some(t) = threads {
         cfg.threads = t;
     }
-    Mpm::new(
+    let mut m = Mpm::new(
         scene.grid,
         scene.particles.clone(),
         scene.materials.clone(),
         &scene.densities,
         scene.forcing,
         cfg,
-    )
+    )?;
+    if let Some(mask) = &scene.files.mask {
+        m.node_data_mut()
+            .set_conditions(&scene.grid, mask.node_conditions(&scene.grid))
+            .map_err(MpmError::Setup)?;
+    }
+    fill_field_forcing(scene, m.node_data_mut(), 0.0)?;
+    Ok(m)
 }
 
+/// Sets the per-node wind stress and current of the scene's forcing files at time `t` (s) (the
+/// run takes each step's midpoint), with the wind spin-up (`forcing.wind.ramp`) as for a uniform
+/// wind; nothing without forcing files.
+pub fn fill_field_forcing(
+    scene: &Scene,
+    data: &mut super::node_data::NodeData,
+    t: f64,
+) -> Result<(), MpmError> {
+    let ff = &scene.files.forcing;
+    if ff.is_empty() {
+        return Ok(());
+    }
+    let scale = if t < scene.wind_ramp {
+        let r = (t / scene.wind_ramp).max(0.0);
+        r * r
+    } else {
+        1.0
+    };
+    ff.fill(&scene.grid, t, scale, data)
+        .map_err(|e| MpmError::Setup(e.to_string()))
+}
+
+/// Writes the files of one snapshot of the points `p` at `time` (s); `model`: the model they are
+/// the points of (its grid velocities enter the gridded fields; `None`: the points alone, a last
+/// good state). A regular snapshot (empty `prefix`) is also added to the netCDF files.
 fn write_snapshot(
     dir: &Path,
     scene: &Scene,
     p: &Particles,
+    model: Option<&Mpm>,
     time: f64,
     prefix: &str,
 ) -> std::io::Result<String> {
@@ -145,11 +181,34 @@ fn write_snapshot(
         snapshot::write_particles_csv(&dir.join(format!("particles_{tg}.csv")), p)?;
     }
     if o.vtk {
-        snapshot::write_particles_vtk(
-            &dir.join(format!("particles_{tg}.vtk")),
-            p,
-            &format!("{} t = {time} s", scene.name),
-        )?;
+        super::paraview::write_particles_vtp(&dir.join(format!("particles_{tg}.vtp")), p, time)?;
+    }
+    let regular = prefix.is_empty();
+    if o.fields || (o.netcdf && regular) {
+        let f = match model {
+            Some(m) => GriddedFields::of_model(m),
+            None => GriddedFields::of_points(&scene.grid, p),
+        };
+        if o.fields {
+            f.write_csv(&dir.join(format!("fields_{tg}.csv")))?;
+            if o.vtk {
+                f.write_vti(&dir.join(format!("fields_{tg}.vti")), time)?;
+            }
+            if o.figures {
+                super::fields::write_field_figures(dir, &tg, &f, time)?;
+            }
+        }
+        if o.netcdf && regular {
+            let h = nc_header(scene);
+            super::nc_output::append_fields(&dir.join("fields.nc"), &h, time, &f)?;
+            super::nc_output::append_particles(
+                &dir.join("particles.nc"),
+                &h,
+                time,
+                p,
+                scene.particles.len(),
+            )?;
+        }
     }
     if o.figures {
         let g = &scene.grid;
@@ -161,6 +220,41 @@ fn write_snapshot(
         }
     }
     Ok(tg)
+}
+
+/// The global attributes of the run's netCDF files.
+fn nc_header(scene: &Scene) -> super::nc_output::NcHeader {
+    super::nc_output::NcHeader {
+        scene: scene.name.clone(),
+        scene_file: scene.file.clone(),
+        start: scene.start,
+    }
+}
+
+/// Writes a snapshot ([`write_snapshot`]), adds its tag to `snaps` and rewrites the ParaView
+/// series over all of them (`particles.pvd`, and `fields.pvd` with the gridded fields).
+fn record_snapshot(
+    dir: &Path,
+    scene: &Scene,
+    p: &Particles,
+    model: Option<&Mpm>,
+    time: f64,
+    snaps: &mut Vec<String>,
+) -> std::io::Result<()> {
+    snaps.push(write_snapshot(dir, scene, p, model, time, "")?);
+    if scene.output.vtk {
+        let series = |stem: &str, ext: &str| -> Vec<(f64, String)> {
+            snaps
+                .iter()
+                .filter_map(|t| Some((super::paraview::tag_time(t)?, format!("{stem}_{t}.{ext}"))))
+                .collect()
+        };
+        super::paraview::write_pvd(&dir.join("particles.pvd"), &series("particles", "vtp"))?;
+        if scene.output.fields {
+            super::paraview::write_pvd(&dir.join("fields.pvd"), &series("fields", "vti"))?;
+        }
+    }
+    Ok(())
 }
 
 /// `u_0` (m) of the scene's first decohesive material, if it has one (scales the lead figures).
@@ -214,6 +308,100 @@ fn write_leads(dir: &Path, rows: &[super::leads::LeadStats], u0: f64) -> std::io
     c.save(&dir.join("leads.svg"))
 }
 
+/// One step of a scene's time loop ([`SceneClock::step`]).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct ClockStep {
+    /// The step taken (s): the CFL step, or shorter to land on the target; 0 if the target was
+    /// reached without a step.
+    pub dt: f64,
+    /// The CFL step at its start (s, [`Mpm::stable_dt`]).
+    pub dt_cfl: f64,
+    /// The step landed exactly on the target or on a change of the wind.
+    pub landed: bool,
+    /// Wall time of the step (s).
+    pub seconds: f64,
+}
+
+/// The time stepping of a scene's run, one step at a time, as [`run_with`] takes it: the CFL
+/// step, shortened to land exactly on a target time (the next output time, the end) and on the
+/// wind schedule's changes; the spin-up wind of the step's midpoint (`forcing.wind.ramp`) and the
+/// scheduled wind. A library user that steps a scene itself (the Python `Simulation`) takes the
+/// steps of `seaice run`, bit for bit.
+#[derive(Clone, Debug)]
+pub struct SceneClock {
+    ramping: bool,
+}
+
+impl SceneClock {
+    /// The clock of `scene`, for a model built from it ([`build`]) whose wind is that of its
+    /// current time ([`wind_at`]).
+    pub fn new(scene: &Scene) -> SceneClock {
+        SceneClock {
+            ramping: scene.wind_ramp > 0.0,
+        }
+    }
+
+    /// One step toward `target` (s, later than the model's time; `f64::INFINITY`: none): the
+    /// stable step, shortened to land on `target` or on the next change of the wind, where the
+    /// model's time is then set exactly.
+    pub fn step(
+        &mut self,
+        scene: &Scene,
+        st: &mut Stepper,
+        target: f64,
+    ) -> Result<ClockStep, MpmError> {
+        let mut target = target;
+        // land exactly on the next change of the wind
+        if let Some(&(ts, _)) = scene.wind_schedule.iter().find(|e| e.0 > st.time) {
+            target = target.min(ts);
+        }
+        let rem = target - st.time;
+        let dt_cfl = st.stable_dt();
+        let mut dt = dt_cfl;
+        let lands = dt >= rem;
+        // a target closer than LAND_WITHOUT_STEP stable steps (an output time of 1e-300 s, say)
+        // is reached without a step: the state would change by less than that fraction of one
+        // step's change, and a step that short overflows the nodal `m / dt`
+        let skip = lands && rem <= LAND_WITHOUT_STEP * dt;
+        if lands {
+            dt = rem;
+        }
+        if self.ramping {
+            // spin-up: the wind of the step's midpoint; after it, the full (or scheduled) wind
+            self.ramping = st.time < scene.wind_ramp;
+            let t = if self.ramping {
+                st.time + 0.5 * dt
+            } else {
+                st.time
+            };
+            st.forcing_mut().wind_stress = wind_at(scene, t);
+        }
+        if !scene.files.forcing.is_empty() {
+            // forcing fields from files: the nodes' wind and current at the step's midpoint
+            let t = st.time + 0.5 * dt;
+            fill_field_forcing(scene, st.node_data_mut(), t)?;
+        }
+        let t0 = Instant::now();
+        if !skip {
+            st.step(dt)?;
+        }
+        let seconds = t0.elapsed().as_secs_f64();
+        if lands {
+            st.set_time(target);
+            if !scene.wind_schedule.is_empty() {
+                let w = wind_at(scene, st.time);
+                st.forcing_mut().wind_stress = w;
+            }
+        }
+        Ok(ClockStep {
+            dt: if skip { 0.0 } else { dt },
+            dt_cfl,
+            landed: lands,
+            seconds,
+        })
+    }
+}
+
 /// Runs `scene` to its end time.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<(Mpm, Summary), RunError> {
     run_with(scene, opts, &RunControl::default())
@@ -240,25 +428,41 @@ pub fn wind_at(scene: &Scene, t: f64) -> [f64; 2] {
 pub const MAX_RUN_STEPS: f64 = 1e9;
 
 /// Whether `name` is one of the files a run writes: `summary.json`, `leads.csv`, `leads.svg`,
-/// `checkpoint.bin`, or a snapshot `PREFIX_t<digits>...` (`.csv`, `.vtk`, `.svg`) of the prefixes
-/// `particles`, `particles_last_good`, `syy`, `velocity`, `un`, `ut`, `leads`.
+/// `checkpoint.bin`, `fields.nc`, `particles.nc`, `particles.pvd`, `fields.pvd`, or a snapshot
+/// `PREFIX_t<digits>...` (`.csv`, `.vtp`, `.vti`, `.vtk`, `.svg`) of the prefixes `particles`,
+/// `particles_last_good`, `fields`, `fields_last_good`, `syy`, `velocity`, `un`, `ut`, `leads`,
+/// `shear`, `thickness`, `concentration`.
 fn is_run_output(name: &str) -> bool {
     if matches!(
         name,
-        "summary.json" | "leads.csv" | "leads.svg" | checkpoint::FILE_NAME
+        "summary.json"
+            | "leads.csv"
+            | "leads.svg"
+            | "fields.nc"
+            | "particles.nc"
+            | "particles.pvd"
+            | "fields.pvd"
+            | checkpoint::FILE_NAME
     ) {
         return true;
     }
-    let snapshot_ext = [".csv", ".vtk", ".svg"].iter().any(|e| name.ends_with(e));
+    let snapshot_ext = [".csv", ".vtp", ".vti", ".vtk", ".svg"]
+        .iter()
+        .any(|e| name.ends_with(e));
     snapshot_ext
         && [
             "particles_last_good_t",
             "particles_t",
+            "fields_last_good_t",
+            "fields_t",
             "syy_t",
             "velocity_t",
             "un_t",
             "ut_t",
             "leads_t",
+            "shear_t",
+            "thickness_t",
+            "concentration_t",
         ]
         .iter()
         .any(|p| {
@@ -352,13 +556,14 @@ pub fn run_with(
     };
     while !resumed && next < times.len() && times[next] <= 0.0 {
         if opts.write {
-            snaps.push(write_snapshot(
+            record_snapshot(
                 &opts.out_dir,
                 scene,
                 &mpm.particles,
+                Some(&mpm),
                 0.0,
-                "",
-            )?);
+                &mut snaps,
+            )?;
         }
         next += 1;
     }
@@ -388,68 +593,44 @@ pub fn run_with(
     if lead_u0.is_some() && !resumed {
         lead_rows.push(super::leads::lead_stats(&mpm.particles, mpm.time));
     }
-    let mut ramping = scene.wind_ramp > 0.0;
+    let mut clock = SceneClock::new(scene);
     // the steps run one after another with the points unchanged between them: fused where the
     // scene allows (`Stepper`), bit for bit the results of single steps
     let mut st = mpm.stepper();
     while st.time < end {
-        let mut target = if next < times.len() { times[next] } else { end };
-        // land exactly on the next change of the wind
-        if let Some(&(ts, _)) = scene.wind_schedule.iter().find(|e| e.0 > st.time) {
-            target = target.min(ts);
-        }
-        let rem = target - st.time;
-        let mut dt = st.stable_dt();
-        dt_cfl_min = dt_cfl_min.min(dt);
-        let lands = dt >= rem;
-        // a target closer than LAND_WITHOUT_STEP stable steps (an output time of 1e-300 s, say)
-        // is reached without a step: the state would change by less than that fraction of one
-        // step's change, and a step that short overflows the nodal `m / dt`
-        let skip = lands && rem <= LAND_WITHOUT_STEP * dt;
-        if lands {
-            dt = rem;
-        }
-        if ramping {
-            // spin-up: the wind of the step's midpoint; after it, the full (or scheduled) wind
-            ramping = st.time < scene.wind_ramp;
-            let t = if ramping { st.time + 0.5 * dt } else { st.time };
-            st.forcing_mut().wind_stress = wind_at(scene, t);
-        }
-        let t0 = Instant::now();
-        let res = if skip { Ok(()) } else { st.step(dt) };
-        step_secs += t0.elapsed().as_secs_f64();
-        if let Err(source) = res {
-            if let Some(b) = &bar {
-                b.abandon();
+        let target = if next < times.len() { times[next] } else { end };
+        let done = match clock.step(scene, &mut st, target) {
+            Ok(done) => done,
+            Err(source) => {
+                if let Some(b) = &bar {
+                    b.abandon();
+                }
+                if opts.write
+                    && let Some(u0) = lead_u0
+                {
+                    write_leads(&opts.out_dir, &lead_rows, u0)?;
+                }
+                let last_good = if opts.write {
+                    let tg =
+                        write_snapshot(&opts.out_dir, scene, &ckpt, None, ckpt_time, "last_good_")?;
+                    Some(
+                        opts.out_dir
+                            .join(format!("particles_{tg}.csv"))
+                            .display()
+                            .to_string(),
+                    )
+                } else {
+                    None
+                };
+                return Err(RunError::Mpm {
+                    error: source,
+                    last_good,
+                });
             }
-            if opts.write
-                && let Some(u0) = lead_u0
-            {
-                write_leads(&opts.out_dir, &lead_rows, u0)?;
-            }
-            let last_good = if opts.write {
-                let tg = write_snapshot(&opts.out_dir, scene, &ckpt, ckpt_time, "last_good_")?;
-                Some(
-                    opts.out_dir
-                        .join(format!("particles_{tg}.csv"))
-                        .display()
-                        .to_string(),
-                )
-            } else {
-                None
-            };
-            return Err(RunError::Mpm {
-                error: source,
-                last_good,
-            });
-        }
-        if lands {
-            st.set_time(target);
-            if !scene.wind_schedule.is_empty() {
-                let w = wind_at(scene, st.time);
-                st.forcing_mut().wind_stress = w;
-            }
-        }
+        };
+        dt_cfl_min = dt_cfl_min.min(done.dt_cfl);
+        step_secs += done.seconds;
+        let (lands, dt) = (done.landed, done.dt);
         let steps = st.counters.steps;
         if lead_u0.is_some() && (steps % LEADS_EVERY == 0 || lands) {
             lead_rows.push(super::leads::lead_stats(&st.particles, st.time));
@@ -460,13 +641,14 @@ pub fn run_with(
         }
         if lands && next < times.len() && times[next] <= st.time {
             if opts.write {
-                snaps.push(write_snapshot(
+                record_snapshot(
                     &opts.out_dir,
                     scene,
                     &st.particles,
+                    Some(&st),
                     st.time,
-                    "",
-                )?);
+                    &mut snaps,
+                )?;
             }
             next += 1;
         }
@@ -502,7 +684,6 @@ pub fn run_with(
             });
         }
     }
-    drop(st);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
