@@ -11,7 +11,7 @@
 //! sigma = E : (e - sum_cracks e_d)                                                    (seed eq 8, Pa)
 //! ```
 //!
-//! with `E` the plane-stress elasticity ([`Elastic`]). In the crack's frame a jump increment
+//! with `E` the plane-stress elasticity ([`Elastic`](super::Elastic)). In the crack's frame a jump increment
 //! `(du_n, du_t)` changes the tractions by
 //! `d tau_n = -D du_n / L`, `d sigma_tt = -nu D du_n / L`, `d tau_t = -G du_t / L`
 //! (`D = E/(1-nu^2)`, `G = E/(2(1+nu))`).
@@ -37,7 +37,7 @@
 //!      by Newton's method on `ln(1 + R)` with the analytical `R'(x)` (the first step Halley's,
 //!      with `R''(0)`: most returns need two evaluations of `R`), safeguarded by a bracket and
 //!      bisection (`R` need not be monotone: see `Cohesive::solve`), to
-//!      `|F_n| <= SOLVE_TOL`; a typed [`MaterialError::NoConvergence`] if that fails in
+//!      `|F_n| <= SOLVE_TOL`; a typed [`MaterialError::NoConvergence`](super::MaterialError::NoConvergence) if that fails in
 //!      [`MAX_NEWTON`] iterations. Since `dF/dtau_n > 0`, the flow rule only opens (`du_n >= 0`).
 //!      If the solution would pass `u_n = u_0`, the crack is opened to exactly `u_n = u_0` along the
 //!      flow rule and becomes **fully open** (`broken`). If no cohesive state is consistent (snap-back,
@@ -46,7 +46,7 @@
 //!      `sigma_tt` more compressive), the crack loses its cohesion at once (fully open, jumps
 //!      unchanged) and the fully-open rules below apply.
 //!    - **fully open crack** (`broken`): see "Closing model" below.
-//! 4. New crack (crack branching), if fewer than [`MAX_CRACKS`]: after returning
+//! 4. New crack (crack branching), if fewer than [`MAX_CRACKS`](super::MAX_CRACKS): after returning
 //!    the existing cracks, a new crack is admitted when `max F_n` with `f_n = 1`, over the directions
 //!    at least [`MIN_SEPARATION`] (30 deg) away from every existing crack, exceeds `TOL_F`
 //!    ([`failure::max_over_directions_excluding`], preceded by the cheap bound and, for one crack,
