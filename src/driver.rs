@@ -42,6 +42,7 @@
 
 use crate::error::{SpecError, at_most, finite, read_text};
 use crate::material::failure::{self, traction};
+use crate::material::substep::{self, SubstepError, Substepping, integrate};
 use crate::material::{
     MAX_CRACKS, Material, MaterialError, PointState, decohesive, resolve_material,
 };
@@ -63,6 +64,8 @@ pub struct PathSpec {
     pub length: f64,
     pub compactness: Option<f64>,
     pub thickness: Option<f64>,
+    pub substep_tolerance: Option<f64>,
+    #[serde(default)]
     pub leg: Vec<LegSpec>,
 }
 
@@ -115,6 +118,8 @@ pub struct PointPath {
     /// Ice compactness A (-, in (0, 1]) and thickness h (m) of the point (constant).
     pub compactness: f64,
     pub thickness: f64,
+    /// Sub-stepping of every increment (`None`: one update per increment, `substep_tolerance = 0`).
+    pub substep: Option<Substepping>,
     pub legs: Vec<Leg>,
 }
 
@@ -140,10 +145,26 @@ impl PathSpec {
             ));
         }
         let thickness = crate::error::positive(&fname, "thickness", self.thickness.unwrap_or(1.0))?;
+        let substep = match self.substep_tolerance {
+            None => Some(Substepping::DRIVER),
+            Some(t) if t == 0.0 => None,
+            Some(t) if t.is_finite() && (1e-12..=0.1).contains(&t) => Some(Substepping {
+                tolerance: t,
+                ..Substepping::DRIVER
+            }),
+            Some(t) => {
+                return Err(SpecError::value(
+                    &fname,
+                    "substep_tolerance",
+                    t,
+                    "in [1e-12, 0.1] (local error estimate of a sub-increment, default 1e-5), or 0 for one update per increment",
+                ));
+            }
+        };
         if self.leg.is_empty() {
             return Err(SpecError::invalid(
                 &fname,
-                "no `[[leg]]`: a path needs at least one leg",
+                "no `[[leg]]` table: a path needs at least one leg (`[[leg]]` with duration, steps, strain and/or stress)",
             ));
         }
         let mut legs = Vec::with_capacity(self.leg.len());
@@ -224,6 +245,7 @@ impl PathSpec {
             length,
             compactness,
             thickness,
+            substep,
             legs,
         })
     }
@@ -255,13 +277,24 @@ pub enum DriverError {
         source: MaterialError,
     },
     #[error(
-        "leg {leg}, increment {step}: the stress-controlled components did not reach their targets in {iterations} iterations (largest residual {residual:e} Pa); a stress target beyond what the material can carry (its strength, or the failed point's residual strength) cannot be reached: prescribe strain there instead"
+        "leg {leg}, increment {step}: the stress-controlled components did not reach their targets in {iterations} iterations (largest residual {residual:e} Pa) at {at} of the increment, with sub-increments down to the smallest; a stress target beyond what the material can carry (its strength, or the failed point's residual strength) cannot be reached: prescribe strain there instead"
     )]
     MixedControl {
         leg: usize,
         step: usize,
+        /// Fraction of the increment reached.
+        at: f64,
         iterations: usize,
         residual: f64,
+    },
+    #[error(
+        "leg {leg}, increment {step}: more than {substeps} sub-increments needed (at {at} of the increment) to meet substep_tolerance: raise substep_tolerance or give the leg more steps"
+    )]
+    Substeps {
+        leg: usize,
+        step: usize,
+        at: f64,
+        substeps: u32,
     },
 }
 
@@ -390,72 +423,122 @@ pub fn run(path: &PointPath) -> Result<Vec<Record>, DriverError> {
         let stress_idx: Vec<usize> = (0..3)
             .filter(|&j| matches!(leg.control[j], Control::Stress(_)))
             .collect();
-        let ns = stress_idx.len();
-        // time step of the increments (s): the rate-dependent (viscous-plastic) model's de/dt
+        // time of one output increment (s): the rate-dependent (viscous-plastic) model's de/dt is
+        // the leg's strain change over its duration, whatever the sub-increments
         let dt = leg.duration / leg.steps as f64;
-        // strain increment of the previous increment of this leg (continuation start of the
-        // mixed-control solve)
+        // strain increment per unit fraction of the leg of the previous (sub-)increment: the
+        // continuation start of the mixed-control solve, scaled to the next sub-increment
         let mut prev: Option<Sym2> = None;
         for k in 1..=leg.steps {
-            let frac = k as f64 / leg.steps as f64;
-            // prescribed strain increments, stress targets of this increment
-            let mut de = Sym2::ZERO;
-            let mut target = [0.0; 3];
-            for j in 0..3 {
-                match leg.control[j] {
-                    Control::Strain(e) => {
-                        let e0 = comp(&start_strain, j);
-                        set_comp(&mut de, j, e0 + (e - e0) * frac - comp(&strain, j));
-                    }
-                    Control::Stress(s) => {
-                        let s0 = comp(&start_stress, j);
-                        target[j] = s0 + (s - s0) * frac;
+            // total strain targets (strain-controlled components) and stress targets at the
+            // fraction `frac` of the leg
+            let at = |frac: f64| -> (Sym2, [f64; 3]) {
+                let mut e = Sym2::ZERO;
+                let mut target = [0.0; 3];
+                for j in 0..3 {
+                    match leg.control[j] {
+                        Control::Strain(x) => {
+                            let e0 = comp(&start_strain, j);
+                            set_comp(&mut e, j, e0 + (x - e0) * frac);
+                        }
+                        Control::Stress(s) => {
+                            let s0 = comp(&start_stress, j);
+                            target[j] = s0 + (s - s0) * frac;
+                        }
                     }
                 }
-            }
-            let err = |source| DriverError::Material {
-                leg: li + 1,
-                step: k,
-                source,
+                (e, target)
             };
-            if ns > 0 {
-                de = solve_mixed(
-                    m,
-                    &st,
-                    de,
-                    &stress_idx,
-                    &target,
-                    dt,
-                    path.length,
-                    &cmat,
-                    prev,
-                )
+            let frac_of = |x: f64| (k as f64 - 1.0 + x) / leg.steps as f64;
+            // one sub-increment from `s` (at the fraction `a` of this output increment) to `b`
+            let sub = |s: &SubState, a: f64, b: f64| -> Result<SubState, MixedFail> {
+                let (fa, fb) = (frac_of(a), frac_of(b));
+                let (e, target) = at(fb);
+                let mut de = Sym2::ZERO;
+                for j in 0..3 {
+                    if matches!(leg.control[j], Control::Strain(_)) {
+                        set_comp(&mut de, j, comp(&e, j) - comp(&s.strain, j));
+                    }
+                }
+                let w = fb - fa;
+                let dts = dt * (b - a);
+                if !stress_idx.is_empty() {
+                    de = solve_mixed(
+                        m,
+                        &s.state,
+                        de,
+                        &stress_idx,
+                        &target,
+                        dts,
+                        path.length,
+                        &cmat,
+                        s.prev.map(|p| p * w),
+                    )?;
+                }
+                let mut n = s.state;
+                m.update(&mut n, de, dts, path.length)
+                    .map_err(MixedFail::Material)?;
+                if !(n.stress.is_finite() && de.is_finite()) {
+                    return Err(MixedFail::Material(MaterialError::NonFinite {
+                        what: "stress or strain increment",
+                    }));
+                }
+                Ok(SubState {
+                    state: n,
+                    strain: s.strain + de,
+                    prev: Some(de * (1.0 / w)),
+                })
+            };
+            let start = SubState {
+                state: st,
+                strain,
+                prev,
+            };
+            let done = match path.substep {
+                None => sub(&start, 0.0, 1.0).map_err(|e| (e, 0.0)),
+                Some(ctl) => integrate(&start, &ctl, sub, |x, y| {
+                    let mut e = substep::state_error(m, path.length, &x.state, &y.state);
+                    // the strains of the stress-controlled components, relative to the strain
+                    // that changes the stress by the material's stress scale
+                    let e_scale = substep::stress_scale(m) / el.e;
+                    for &j in &stress_idx {
+                        let (a, b) = (comp(&x.strain, j), comp(&y.strain, j));
+                        e = e.max((a - b).abs() / (e_scale + b.abs()));
+                    }
+                    e
+                })
+                .map(|(s, _)| s)
                 .map_err(|e| match e {
-                    MixedFail::Material(source) => DriverError::Material {
-                        leg: li + 1,
-                        step: k,
-                        source,
-                    },
+                    SubstepError::Update { at, error } => (error, at),
+                    SubstepError::TooMany { at, substeps } => (MixedFail::TooMany(substeps), at),
+                }),
+            };
+            let done = done.map_err(|(e, at)| {
+                let (leg, step) = (li + 1, k);
+                match e {
+                    MixedFail::Material(source) => DriverError::Material { leg, step, source },
                     MixedFail::NoConvergence {
                         iterations,
                         residual,
                     } => DriverError::MixedControl {
-                        leg: li + 1,
-                        step: k,
+                        leg,
+                        step,
+                        at,
                         iterations,
                         residual,
                     },
-                })?;
-            }
-            m.update(&mut st, de, dt, path.length).map_err(err)?;
-            if !(st.stress.is_finite() && de.is_finite()) {
-                return Err(err(MaterialError::NonFinite {
-                    what: "stress or strain increment",
-                }));
-            }
-            strain += de;
-            prev = Some(de);
-            time = t0 + leg.duration * frac;
+                    MixedFail::TooMany(substeps) => DriverError::Substeps {
+                        leg,
+                        step,
+                        at,
+                        substeps,
+                    },
+                }
+            })?;
+            st = done.state;
+            strain = done.strain;
+            prev = done.prev;
+            time = t0 + leg.duration * (k as f64 / leg.steps as f64);
             hist.push(Record {
                 time,
                 strain,
@@ -467,9 +550,19 @@ pub fn run(path: &PointPath) -> Result<Vec<Record>, DriverError> {
     Ok(hist)
 }
 
+/// The state [`run`] integrates over an output increment: the point, its total strain and the
+/// previous sub-increment's strain increment per unit fraction of the leg.
+#[derive(Copy, Clone, Debug)]
+struct SubState {
+    state: PointState,
+    strain: Sym2,
+    prev: Option<Sym2>,
+}
+
 enum MixedFail {
     Material(MaterialError),
     NoConvergence { iterations: usize, residual: f64 },
+    TooMany(u32),
 }
 
 /// Finds the strain increments of the stress-controlled components `idx` so that one update from

@@ -5,6 +5,7 @@ pub mod decohesive;
 pub mod elastic;
 pub mod failure;
 pub mod spec;
+pub mod substep;
 pub mod viscous_plastic;
 
 pub use decohesive::{Crack, DecohesiveParams};

@@ -515,7 +515,9 @@ fn update_out_of_line(
     dt: f64,
     len: f64,
 ) -> Result<(), MaterialError> {
-    mat.update(st, de, dt, len)
+    // sub-stepped where the step's strain increment is large (src/material/substep.rs)
+    use crate::material::substep::{Substepping, update};
+    update(mat, st, de, dt, len, &Substepping::MPM).map(|_| ())
 }
 
 /// One constitutive step of a state, as the MPM applies it (for tests and the single-point driver).
