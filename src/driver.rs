@@ -496,8 +496,10 @@ pub fn run(path: &PointPath) -> Result<Vec<Record>, DriverError> {
             };
             let done = match path.substep {
                 None => sub(&start, 0.0, 1.0).map_err(|e| (e, 0.0)),
-                Some(ctl) => integrate(&start, &ctl, sub, |x, y| {
-                    let mut e = substep::state_error(m, path.length, &x.state, &y.state);
+                Some(ctl) => integrate(&start, &ctl, sub, |s0, x, y, _| {
+                    let de = y.strain - s0.strain;
+                    let mut e =
+                        substep::state_error(m, path.length, &s0.state, &x.state, &y.state, de);
                     // the strains of the stress-controlled components, relative to the strain
                     // that changes the stress by the material's stress scale
                     let e_scale = substep::stress_scale(m) / el.e;

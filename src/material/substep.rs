@@ -16,7 +16,12 @@
 //!   is the jump whose decohesion strain changes the stress by `s`);
 //! - crack normals: the angle between them (rad, modulo pi);
 //! - a different number of cracks counts as [`DISCRETE`] (rejected until the step is
-//!   [`Substepping::min_fraction`] small, then taken).
+//!   [`Substepping::min_fraction`] small, then taken);
+//! - where the crack state changes discretely in the sub-increment ([`crack_event`]: a crack
+//!   created, fully open, closing or reopening), also its elastic stress increment
+//!   `|C : de|_max / (s + |sigma_b|_max)`: the event is located by smaller steps to within the
+//!   tolerance (both estimates can take it the same way in their first half, where step
+//!   doubling sees no difference).
 //!
 //! A sub-increment is accepted when the error is at most [`Substepping::tolerance`]; the next size
 //! is `h 0.9 sqrt(tol/err)` (local error of order `h^2`), at most 4 times larger and at least 10
@@ -98,14 +103,14 @@ pub enum SubstepError<E> {
 }
 
 /// Integrates an increment over its fraction `[0, 1]` from `start` with error control.
-/// `step(s, a, b)` advances the state `s` (at fraction `a`) to fraction `b`; `error(one, two)`
-/// compares the result of one step over a sub-increment with that of two half steps (the module
-/// documentation). Returns the final state (made of the two-half results) and the counts.
+/// `step(s, a, b)` advances the state `s` (at fraction `a`) to fraction `b`;
+/// `error(start, one, two, h)` compares the result of one step over a sub-increment of size `h`
+/// from `start` with that of two half steps (the module documentation). Returns the final state (made of the two-half results) and the counts.
 pub fn integrate<S: Clone, E>(
     start: &S,
     ctl: &Substepping,
     mut step: impl FnMut(&S, f64, f64) -> Result<S, E>,
-    error: impl Fn(&S, &S) -> f64,
+    error: impl Fn(&S, &S, &S, f64) -> f64,
 ) -> Result<(S, Stats), SubstepError<E>> {
     let mut s = start.clone();
     let mut a = 0.0f64;
@@ -155,7 +160,7 @@ pub fn integrate<S: Clone, E>(
                 h = (0.25 * hh).max(hmin);
             }
             Ok((one, two)) => {
-                let err = error(&one, &two);
+                let err = error(&s, &one, &two, hh);
                 let err = if err.is_nan() { f64::INFINITY } else { err };
                 if err <= ctl.tolerance || smallest {
                     s = two;
@@ -195,15 +200,42 @@ pub fn stress_scale(m: &Material) -> f64 {
     }
 }
 
-/// The error estimate between two results `a` (one step) and `b` (two half steps) of the same
-/// sub-increment at a point of regularisation length `len` (m), as in the module documentation.
-pub fn state_error(m: &Material, len: f64, a: &PointState, b: &PointState) -> f64 {
+/// Does the crack state change discretely from `a` to `b`: a crack created, a crack fully open,
+/// a fully open lead closing (`u_n` to 0) or reopening? Across such an event the update is not
+/// smooth in the increment and step doubling can miss its error (both estimates take the event
+/// in the same first half), so the step that contains it is made small instead.
+pub fn crack_event(a: &PointState, b: &PointState) -> bool {
+    a.n_cracks != b.n_cracks
+        || a.live_cracks()
+            .iter()
+            .zip(b.live_cracks())
+            .any(|(x, y)| x.broken != y.broken || (x.broken && (x.un > 0.0) != (y.un > 0.0)))
+}
+
+/// The error estimate of a sub-increment with the strain increment `de` from `start`, between its
+/// results `one` (one step) and `two` (two half steps) at a point of regularisation length `len`
+/// (m), as in the module documentation; where a [`crack_event`] happens in either, also the
+/// sub-increment's elastic stress increment `|C : de|_max / (s + |sigma|_max)`, so that an event
+/// is located to within the tolerance.
+pub fn state_error(
+    m: &Material,
+    len: f64,
+    start: &PointState,
+    one: &PointState,
+    two: &PointState,
+    de: Sym2,
+) -> f64 {
+    let (a, b) = (one, two);
     if a.n_cracks != b.n_cracks {
         return DISCRETE;
     }
     let s = stress_scale(m);
-    let mut e = (a.stress - b.stress).max_abs() / (s + b.stress.max_abs());
+    let scale = s + b.stress.max_abs();
+    let mut e = (a.stress - b.stress).max_abs() / scale;
     let el = m.elastic();
+    if crack_event(start, a) || crack_event(start, b) {
+        e = e.max(el.stress(de).max_abs() / scale);
+    }
     let u_scale = s * len / el.plate_modulus();
     for (ca, cb) in a.live_cracks().iter().zip(b.live_cracks()) {
         e = e.max(wrap_line_angle(ca.angle - cb.angle).abs());
@@ -243,7 +275,7 @@ pub fn update(
             m.update(&mut n, de * (b - a), dt * (b - a), length)?;
             Ok(n)
         },
-        |x, y| state_error(m, length, x, y),
+        |s0, x, y, h| state_error(m, length, s0, x, y, de * h),
     );
     match r {
         Ok((s, stats)) => {
@@ -271,7 +303,7 @@ mod tests {
             &0.0f64,
             &ctl,
             |x: &f64, a, b| Ok::<f64, ()>(x + (b - a)),
-            |p, q| (p - q).abs(),
+            |_, p, q, _| (p - q).abs(),
         )
         .unwrap();
         assert!((x - 1.0).abs() < 1e-15);
@@ -293,7 +325,7 @@ mod tests {
                 &1.0f64,
                 &ctl,
                 |x: &f64, a, b| Ok::<f64, ()>(x * (1.0 - 10.0 * (b - a))),
-                |p, q| (p - q).abs(),
+                |_, p, q, _| (p - q).abs(),
             )
             .unwrap();
             let e = (x - exact).abs();
@@ -318,7 +350,7 @@ mod tests {
                     Ok(x + (b - a))
                 }
             },
-            |p, q| (p - q).abs(),
+            |_, p, q, _| (p - q).abs(),
         )
         .unwrap();
         assert!((x - 1.0).abs() < 1e-12);
@@ -327,7 +359,7 @@ mod tests {
             &0.0f64,
             &ctl,
             |_: &f64, _, _| Err::<f64, _>("never"),
-            |p, q| (p - q).abs(),
+            |_, p, q, _| (p - q).abs(),
         );
         assert!(matches!(r, Err(SubstepError::Update { error: "never", .. })));
     }
