@@ -4,9 +4,12 @@
 //!
 //! Every target reduces to rays: a loading direction `beta`, a target radius `r_t` (Pa) and a weight
 //! `w`. The residual of a ray is `sqrt(w) (r_model(beta) - r_t) / r_t`, with `r_model` the distance to
-//! `max_n F_n = 0` ([`crate::envelope::failure_radius`]). Parameters are fitted as
-//! `x = ln(value / start)`, so they stay positive; `s_m` is kept > 1 through `s_m = 1 + exp(x)`
-//! scaling of `s_m - 1`. `kappa` always follows `s_m` (`s_m^2 (1 - exp(-kappa)) = 1`).
+//! `max_n F_n = 0` ([`crate::envelope::failure_radius`]). Every parameter is bounded ([`bounds`]:
+//! the strengths to [`STRENGTH_RANGE`] and to within [`TARGET_FACTOR`] of the targets, `s_m` to
+//! [`SM_RANGE`]) and fitted as `x` with `ln v = ln lo + (ln hi - ln lo) / (1 + exp(-x))` (for `s_m`,
+//! `v = s_m - 1`), so it stays inside its bounds. `kappa` always follows `s_m`
+//! (`s_m^2 (1 - exp(-kappa)) = 1`). A fit whose parameter ends at a bound, or that leaves a target
+//! of an exactly determined problem unreached, is reported by [`Fit::unreachable`].
 
 use crate::envelope::{Strengths, default_r_max, failure_radius};
 use crate::material::DecohesiveParams;
@@ -93,6 +96,31 @@ pub const MIN_TARGET_STRESS: f64 = 1e-3;
 /// strength (and above the elastic modulus of Table 1), well inside f64 range for the fit and the
 /// figure.
 pub const MAX_TARGET_STRESS: f64 = 1e9;
+
+/// Physical range of a fitted strength `tau_nf`, `tau_sf`, `f'_c` (Pa): from 1 Pa (pack ice
+/// weakened by leads fails at 1e2 Pa) to 10 MPa (above laboratory compressive strengths of sea
+/// ice, a few MPa).
+pub const STRENGTH_RANGE: (f64, f64) = (1.0, 1e7);
+/// Range of a fitted shear magnification `s_m` (-): `kappa` from 3.9 down to 1e-4.
+pub const SM_RANGE: (f64, f64) = (1.01, 100.0);
+/// A fitted strength stays within this factor of the targets' stress magnitudes: a strength 100
+/// times beyond every target no longer shapes the surface near them (e.g. `f'_c` so large that the
+/// compressive cap is gone), so a fit running there has no finite answer.
+pub const TARGET_FACTOR: f64 = 100.0;
+
+/// Bounds `(lo, hi)` of a fitted parameter for the targets `rays`: [`SM_RANGE`] for `s_m`; for a
+/// strength [`STRENGTH_RANGE`] narrowed to `[r_min / TARGET_FACTOR, TARGET_FACTOR r_max]` with
+/// `r_min`, `r_max` the smallest and largest target stress magnitudes (Pa).
+pub fn bounds(prm: Param, rays: &[Ray]) -> (f64, f64) {
+    if prm == Param::Sm {
+        return SM_RANGE;
+    }
+    let rmin = rays.iter().map(|r| r.radius).fold(f64::INFINITY, f64::min);
+    let rmax = rays.iter().map(|r| r.radius).fold(0.0, f64::max);
+    let lo = STRENGTH_RANGE.0.max(rmin / TARGET_FACTOR);
+    let hi = STRENGTH_RANGE.1.min(TARGET_FACTOR * rmax);
+    if lo < hi { (lo, hi) } else { STRENGTH_RANGE }
+}
 
 /// Whether a target stress magnitude `r` (Pa) lies in the accepted physical range.
 fn in_target_range(r: f64) -> bool {
@@ -252,11 +280,22 @@ pub fn csv_rays(path: &Path) -> Result<Vec<Ray>, CalibrateError> {
 }
 
 /// Rays from named strengths (Pa, in [[`MIN_TARGET_STRESS`], [`MAX_TARGET_STRESS`]]): order as
-/// [`Strengths::NAMES`].
+/// [`Strengths::NAMES`]. The uniaxial compressive and the pure-shear strength are magnitudes (a
+/// negative value is taken as the signed stress at failure); a negative tensile strength is an
+/// error.
 pub fn strength_rays(s: [Option<f64>; 4]) -> Result<Vec<Ray>, CalibrateError> {
     let mut rays = Vec::new();
     for (k, v) in s.iter().enumerate() {
         if let Some(v) = *v {
+            // compressive and shear strengths may be given as signed stresses (sigma_2 = -600 Pa
+            // in uniaxial compression; pure shear is symmetric in the sign)
+            let v = if k == 1 || k == 2 { v.abs() } else { v };
+            if v < 0.0 {
+                return Err(bad(format!(
+                    "strength {} = {v} Pa: a tensile strength is the positive stress at failure and must lie in [{MIN_TARGET_STRESS:e}, {MAX_TARGET_STRESS:e}] Pa (a compressive strength is --uniaxial-compression, which takes either sign)",
+                    Strengths::NAMES[k]
+                )));
+            }
             if !(v.is_finite() && in_target_range(v)) {
                 return Err(bad(format!(
                     "strength {} = {v}: must lie in [{MIN_TARGET_STRESS:e}, {MAX_TARGET_STRESS:e}] Pa",
@@ -289,21 +328,35 @@ pub fn model_radii(p: &DecohesiveParams, rays: &[Ray]) -> Vec<Option<f64>> {
 
 struct Problem<'a> {
     base: DecohesiveParams,
-    start: Vec<f64>,
+    /// `ln lo`, `ln hi` of each fitted parameter (of `s_m - 1` for `s_m`).
+    log_bounds: Vec<(f64, f64)>,
     fit: &'a [Param],
     rays: &'a [Ray],
     x: DVector<f64>,
 }
 
+fn sigmoid(x: f64) -> f64 {
+    1.0 / (1.0 + (-x).exp())
+}
+
 impl Problem<'_> {
+    /// The bounded parameter's value at `x` (of `s_m - 1` for `s_m`).
+    fn value(&self, k: usize, x: f64) -> f64 {
+        let (a, b) = self.log_bounds[k];
+        let v = (a + (b - a) * sigmoid(x)).exp();
+        if self.fit[k] == Param::Sm { 1.0 + v } else { v }
+    }
+    /// `x` of a parameter value, kept 1e-6 of the log range inside the bounds.
+    fn x_of(&self, k: usize, v: f64) -> f64 {
+        let (a, b) = self.log_bounds[k];
+        let v = if self.fit[k] == Param::Sm { v - 1.0 } else { v };
+        let f = ((v.max(1e-300).ln() - a) / (b - a)).clamp(1e-6, 1.0 - 1e-6);
+        (f / (1.0 - f)).ln()
+    }
     fn params_at(&self, x: &DVector<f64>) -> DecohesiveParams {
         let mut p = self.base;
         for (k, prm) in self.fit.iter().enumerate() {
-            let v = match prm {
-                Param::Sm => 1.0 + (self.start[k] - 1.0) * x[k].exp(),
-                _ => self.start[k] * x[k].exp(),
-            };
-            prm.set(&mut p, v);
+            prm.set(&mut p, self.value(k, x[k]));
         }
         p
     }
@@ -336,7 +389,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
         r.iter().all(|v| v.is_finite()).then_some(r)
     }
     fn jacobian(&self) -> Option<DMatrix<f64>> {
-        // central differences in x = ln(value/start); the radii are resolved to 1e-14 relative
+        // central differences in the bounded coordinate x; the radii are resolved to 1e-14 relative
         let h = 1e-6;
         let mut j = DMatrix::zeros(self.rays.len(), self.fit.len());
         for k in 0..self.fit.len() {
@@ -366,6 +419,79 @@ pub struct Fit {
     pub converged: bool,
     pub termination: String,
     pub evaluations: usize,
+    /// Bounds `(lo, hi)` of each fitted parameter ([`bounds`]).
+    pub bounds: Vec<(f64, f64)>,
+}
+
+/// Which side of its bounds a fitted parameter ended on.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Side {
+    Lower,
+    Upper,
+}
+
+/// A target the fit does not reach ([`Fit::unreachable`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Unreached {
+    /// Index of the ray.
+    pub ray: usize,
+    /// Target and best-fit radius along the ray (Pa; the model radius `None` if the surface is not
+    /// reached along it).
+    pub target: f64,
+    pub model: Option<f64>,
+}
+
+/// Largest relative radial misfit of a target of an exactly determined fit (no more targets than
+/// parameters) that still counts as reached.
+pub const REACH_TOL: f64 = 1e-6;
+
+impl Fit {
+    /// The fitted parameters that ended within 0.1 % of the log range of a bound: the fit wanted to
+    /// go beyond the physical range ([`bounds`]).
+    pub fn at_bounds(&self) -> Vec<(Param, Side, f64)> {
+        self.fitted
+            .iter()
+            .zip(&self.bounds)
+            .filter_map(|(p, &(lo, hi))| {
+                let v = p.get(&self.params);
+                let (v, lo, hi) = if *p == Param::Sm {
+                    (v - 1.0, lo - 1.0, hi - 1.0)
+                } else {
+                    (v, lo, hi)
+                };
+                let f = (v.ln() - lo.ln()) / (hi.ln() - lo.ln());
+                if f < 1e-3 {
+                    Some((*p, Side::Lower, p.get(&self.params)))
+                } else if f > 1.0 - 1e-3 {
+                    Some((*p, Side::Upper, p.get(&self.params)))
+                } else {
+                    None
+                }
+            })
+            .collect()
+    }
+
+    /// The targets the fit cannot reach: if a parameter ended at a bound, or the problem is
+    /// exactly determined (no more rays than parameters), every ray whose relative misfit exceeds
+    /// [`REACH_TOL`] (at a bound, 1e-4); empty otherwise (a least-squares fit of more targets than
+    /// parameters leaves residuals by design).
+    pub fn unreachable(&self, rays: &[Ray]) -> Vec<Unreached> {
+        let bound = !self.at_bounds().is_empty();
+        if !bound && rays.len() > self.fitted.len() {
+            return Vec::new();
+        }
+        let tol = if bound { 1e-4 } else { REACH_TOL };
+        rays.iter()
+            .zip(&self.model_radii)
+            .enumerate()
+            .filter(|(_, (r, m))| m.is_none_or(|m| ((m - r.radius) / r.radius).abs() > tol))
+            .map(|(k, (r, m))| Unreached {
+                ray: k,
+                target: r.radius,
+                model: *m,
+            })
+            .collect()
+    }
 }
 
 /// Fits `fit` (the other parameters stay as in `start`) to `rays` (radii in
@@ -416,14 +542,29 @@ pub fn calibrate(
     // Levenberg-Marquardt from the given start; if that does not fit the target exactly (rms
     // relative misfit > 1e-8), also from starts with one fitted parameter halved or doubled, keeping
     // the best: the radial misfit has local minima (e.g. tau_sf so large that shear never governs).
+    let bnds: Vec<(f64, f64)> = fit.iter().map(|p| bounds(*p, rays)).collect();
+    let log_bounds: Vec<(f64, f64)> = fit
+        .iter()
+        .zip(&bnds)
+        .map(|(p, &(lo, hi))| {
+            if *p == Param::Sm {
+                ((lo - 1.0).ln(), (hi - 1.0).ln())
+            } else {
+                (lo.ln(), hi.ln())
+            }
+        })
+        .collect();
     let run = |from: &DecohesiveParams| {
-        let problem = Problem {
+        let mut problem = Problem {
             base: *from,
-            start: fit.iter().map(|p| p.get(from)).collect(),
+            log_bounds: log_bounds.clone(),
             fit,
             rays,
             x: DVector::zeros(fit.len()),
         };
+        for (k, p) in fit.iter().enumerate() {
+            problem.x[k] = problem.x_of(k, p.get(from));
+        }
         let (problem, report) = LevenbergMarquardt::new()
             .with_tol(1e-14)
             .with_patience(200)
@@ -482,5 +623,6 @@ pub fn calibrate(
         converged: report.termination.was_successful(),
         termination: format!("{:?}", report.termination),
         evaluations,
+        bounds: bnds,
     })
 }

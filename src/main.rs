@@ -101,22 +101,22 @@ enum Cmd {
         #[arg(long)]
         ellipse: Option<String>,
         /// Arc of loading directions FROM:TO (deg) for the `ellipse` target; default the compressive quadrant.
-        #[arg(long, default_value = "180:270")]
+        #[arg(long, default_value = "180:270", allow_hyphen_values = true)]
         arc: String,
         /// Number of sample directions on the arc.
         #[arg(long, default_value_t = 46)]
         samples: usize,
-        /// Target uniaxial tensile strength (Pa), for the `strengths` target.
-        #[arg(long)]
+        /// Target uniaxial tensile strength (Pa, > 0), for the `strengths` target.
+        #[arg(long, allow_negative_numbers = true)]
         uniaxial_tension: Option<f64>,
-        /// Target uniaxial compressive strength (Pa, positive).
-        #[arg(long)]
+        /// Target uniaxial compressive strength (Pa; its magnitude: -600 and 600 are the same).
+        #[arg(long, allow_negative_numbers = true)]
         uniaxial_compression: Option<f64>,
-        /// Target pure-shear strength (Pa).
-        #[arg(long)]
+        /// Target pure-shear strength (Pa; its magnitude).
+        #[arg(long, allow_negative_numbers = true)]
         pure_shear: Option<f64>,
-        /// Target equibiaxial tensile strength (Pa).
-        #[arg(long)]
+        /// Target equibiaxial tensile strength (Pa, > 0).
+        #[arg(long, allow_negative_numbers = true)]
         equibiaxial_tension: Option<f64>,
         /// Output directory (default out/calibrate).
         #[arg(long)]

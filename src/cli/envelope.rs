@@ -179,6 +179,24 @@ pub fn calibrate_cmd(
             )
         }
     };
+    // what each ray is, in the user's terms: (name, the target's value, factor from the ray radius)
+    let ray_name = |k: usize| -> (String, f64) {
+        if target == "strengths" {
+            let i = (0..4).filter(|&i| strengths[i].is_some()).nth(k).unwrap_or(0);
+            (Strengths::NAMES[i].to_string(), Strengths::RAYS[i].1)
+        } else {
+            let r = rays[k];
+            (
+                format!(
+                    "point {} (sigma1, sigma2) = ({:.6e}, {:.6e}) Pa",
+                    k + 1,
+                    r.radius * r.beta.cos(),
+                    r.radius * r.beta.sin()
+                ),
+                1.0,
+            )
+        }
+    };
     let t0 = std::time::Instant::now();
     // errors of a file's targets name the file
     let fitres = calibrate::calibrate(&start, &fit, &rays).map_err(|e| match &csv_file {
@@ -225,14 +243,36 @@ pub fn calibrate_cmd(
         (ss / rays.len() as f64).sqrt()
     };
     println!("  the starting material ({material}) misfits the same target by rms {start_rms:.4e}");
+    let at_bounds = fitres.at_bounds();
+    let unreached = fitres.unreachable(&rays);
+    for (p, side, v) in &at_bounds {
+        let (lo, hi) = fitres.bounds[fitres.fitted.iter().position(|q| q == p).unwrap_or(0)];
+        println!(
+            "  {} ended at its {} bound {v:.6e} (bounds [{lo:.4e}, {hi:.4e}])",
+            p.name(),
+            if *side == calibrate::Side::Upper { "upper" } else { "lower" }
+        );
+    }
+    for u in &unreached {
+        let (name, f) = ray_name(u.ray);
+        println!(
+            "  NOT reached: {name}: target {:.6e} Pa, best fit within bounds {}",
+            u.target * f,
+            u.model
+                .map(|m| format!("{:.6e} Pa ({:+.2} %)", m * f, 100.0 * (m - u.target) / u.target))
+                .unwrap_or_else(|| "no failure along the ray".into())
+        );
+    }
     let fitted = Material::Decohesive {
         elastic,
         params: fitres.params,
     };
     let toml_text = format!(
-        "# fitted by `seaice calibrate {target}` to {label}\n# rms relative radial misfit {:.4e}; converged: {}\n{}",
+        "# fitted by `seaice calibrate {target}` to {label}\n# rms relative radial misfit {:.4e}; converged: {}; targets not reached: {}; parameters at a bound: {}\n{}",
         (fitres.total / rays.len() as f64).sqrt(),
         fitres.converged,
+        fitres.unreachable(&rays).len(),
+        fitres.at_bounds().len(),
         toml::to_string(&MaterialSpec::from_material(&fitted))
             .context("serialising the fitted material")?
     );
@@ -309,6 +349,80 @@ pub fn calibrate_cmd(
         "wrote {}/{{fitted.toml, residuals.csv, calibration.svg}}",
         dir.display()
     );
+    if !(at_bounds.is_empty() && unreached.is_empty()) {
+        let which: Vec<String> = unreached
+            .iter()
+            .map(|u| {
+                let (name, f) = ray_name(u.ray);
+                format!(
+                    "{name} = {} Pa (best fit within bounds {})",
+                    fmt_pa(u.target * f),
+                    u.model
+                        .map(|m| format!("{} Pa", fmt_pa(m * f)))
+                        .unwrap_or_else(|| "no failure".into())
+                )
+            })
+            .collect();
+        let why: Vec<String> = at_bounds
+            .iter()
+            .map(|(p, side, v)| {
+                let why = match (p, side) {
+                    (calibrate::Param::Sm, _) => format!(
+                        "s_m at its {} bound {v:.4} (allowed [{}, {}])",
+                        if *side == calibrate::Side::Upper { "upper" } else { "lower" },
+                        calibrate::SM_RANGE.0,
+                        calibrate::SM_RANGE.1
+                    ),
+                    (_, side) => format!(
+                        "{} ran to its {} bound {} Pa (strengths are bounded to [{}, {}] Pa and to within {} times the targets: {})",
+                        p.name(),
+                        if *side == calibrate::Side::Upper { "upper" } else { "lower" },
+                        fmt_pa(*v),
+                        fmt_pa(calibrate::STRENGTH_RANGE.0),
+                        fmt_pa(calibrate::STRENGTH_RANGE.1),
+                        calibrate::TARGET_FACTOR,
+                        if *side == calibrate::Side::Upper {
+                            "even without that term the surface does not reach the targets"
+                        } else {
+                            "even that weak a term does not bring the surface down to the targets"
+                        }
+                    ),
+                };
+                why
+            })
+            .collect();
+        let mut why = why;
+        for u in &unreached {
+            let (name, f) = ray_name(u.ray);
+            let v = u.target * f;
+            let (lo, hi) = calibrate::STRENGTH_RANGE;
+            if !(lo..=hi).contains(&v) {
+                why.insert(
+                    0,
+                    format!(
+                        "{name} = {} Pa lies outside the range the strengths are fitted in, [{}, {}] Pa (sea-ice strengths are 1e2 to 1e6 Pa: check the unit)",
+                        fmt_pa(v),
+                        fmt_pa(lo),
+                        fmt_pa(hi)
+                    ),
+                );
+            }
+        }
+        let why = if why.is_empty() {
+            "the elastic-decohesive surface cannot pass through all of these targets at once (its strengths are coupled through F_n)".to_string()
+        } else {
+            why.join("; ")
+        };
+        bail!(
+            "calibration to {label}: {}; why: {why}; the best fit within bounds is in {}",
+            if which.is_empty() {
+                "the fit ends at a bound of the physical range".to_string()
+            } else {
+                format!("cannot reach {}", which.join(", "))
+            },
+            dir.join("fitted.toml").display()
+        );
+    }
     if !fitres.converged {
         bail!(
             "the optimiser did not converge ({}); the best parameters found were written",
@@ -316,4 +430,17 @@ pub fn calibrate_cmd(
         );
     }
     Ok(())
+}
+
+/// A stress in Pa for a message: shortest of plain and exponent form, no trailing ".0".
+fn fmt_pa(v: f64) -> String {
+    if v != 0.0 && (v.abs() >= 1e6 || v.abs() < 1e-2) {
+        let s = format!("{v:.4e}");
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = m.trim_end_matches('0').trim_end_matches('.');
+        format!("{m}e{e}")
+    } else {
+        let s = format!("{v:.2}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
 }
