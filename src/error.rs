@@ -20,6 +20,13 @@ pub enum SpecError {
     /// Malformed TOML, an unknown key or a wrong type (toml's message carries line and column).
     #[error("{file}: {message}")]
     Parse { file: String, message: String },
+    /// An error that a `--set KEY=VALUE` override brings into a file that is fine without it.
+    #[error("key `--set` = {set} (an override of {file}): {message}")]
+    Override {
+        set: String,
+        file: String,
+        message: String,
+    },
     /// The file cannot be read.
     #[error("cannot read {file}: {source}")]
     Io {
@@ -126,6 +133,57 @@ pub fn one_line(msg: &str) -> String {
         out.push_str(&format!(" (at `{t}`)"));
     }
     out
+}
+
+impl SpecError {
+    /// The message without the leading file name.
+    pub fn message(&self) -> String {
+        match self {
+            SpecError::Value {
+                key, value, allowed, ..
+            } => format!("key `{key}` = {value}: {allowed}"),
+            SpecError::Invalid { message, .. } | SpecError::Parse { message, .. } => {
+                message.clone()
+            }
+            SpecError::Override { message, .. } => message.clone(),
+            SpecError::Io { file, source } => format!("cannot read {file}: {source}"),
+        }
+    }
+}
+
+/// Names the override that brings `e` into a file: if loading with none of `overrides` (`load`
+/// with a prefix of them) does not fail the same way, the first override whose prefix fails is
+/// blamed ([`SpecError::Override`]); otherwise (the file itself is at fault) `e` is returned.
+pub fn blame_override<T>(
+    e: SpecError,
+    overrides: &[String],
+    load: impl Fn(&[String]) -> Result<T, SpecError>,
+) -> SpecError {
+    let file = match &e {
+        SpecError::Value { key, .. } if key == "--set" => return e,
+        SpecError::Value { file, .. }
+        | SpecError::Invalid { file, .. }
+        | SpecError::Parse { file, .. } => file.clone(),
+        _ => return e,
+    };
+    if overrides.is_empty() {
+        return e;
+    }
+    if let Err(base) = load(&[]) {
+        if base.to_string() == e.to_string() {
+            return e;
+        }
+    }
+    for k in 0..overrides.len() {
+        if load(&overrides[..=k]).is_err() {
+            return SpecError::Override {
+                set: overrides[k].clone(),
+                file,
+                message: e.message(),
+            };
+        }
+    }
+    e
 }
 
 /// Reads a whole text file, mapping the error to [`SpecError::Io`].

@@ -11,6 +11,7 @@ pub mod hard_cases;
 pub mod material;
 pub mod mpm;
 pub mod output;
+pub mod plausible;
 pub mod plot;
 pub mod reference;
 pub mod scene;

@@ -74,10 +74,11 @@ enum Cmd {
     Run(cli::run::RunArgs),
     /// Trace the decohesive failure surface F = 0 (f_n = 1) and Hibler's ellipse in principal stress space.
     Envelope {
-        /// Material: a preset (table2, table3) or a material TOML file.
+        /// Material: a preset (table2, table3), a material TOML file, or an inline table
+        /// '{ preset = "table3", tau_nf = 400.0 }'.
         #[arg(long, default_value = "table3")]
         material: String,
-        /// Ellipse parameters KEY=VALUE,... (p_star N/m2 [5e3], k [15], a [0.9], h m [2], e [2], keep_a [false]).
+        /// Ellipse parameters KEY=VALUE,... (p_star N/m2 [5e3], k [15], a [0.9], e [2], keep_a [false]).
         #[arg(long)]
         ellipse: Option<String>,
         /// Number of loading directions over the full circle.
@@ -94,7 +95,7 @@ enum Cmd {
         /// Parameters to fit, comma separated: tau_nf, tau_sf, fc, sm.
         #[arg(long, default_value = "tau_nf,tau_sf,fc")]
         fit: String,
-        /// Starting material (preset or file); parameters not fitted keep its values.
+        /// Starting material (preset, file or inline table); parameters not fitted keep its values.
         #[arg(long, default_value = "table3")]
         material: String,
         /// Ellipse parameters for the `ellipse` target (as for `envelope`).

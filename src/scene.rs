@@ -117,6 +117,9 @@ pub struct SolverSpec {
     pub objective_rate: Option<bool>,
     pub threads: Option<i64>,
     pub on_exit: Option<String>,
+    /// Kinetic-energy guard of `seaice run` (src/mpm/energy.rs): a multiple of the energy given to
+    /// the ice, 0 = off.
+    pub energy_limit: Option<f64>,
 }
 
 #[derive(Clone, Debug, Default, Deserialize)]
@@ -238,6 +241,11 @@ pub struct Scene {
     pub wind_schedule: Vec<(f64, [f64; 2])>,
     /// Wind spin-up time (s), 0 = none: the wind speed is scaled by `min(1, t/ramp)`.
     pub wind_ramp: f64,
+    /// The kinetic energy may reach this multiple of the energy given to the ice (initial energy
+    /// plus the work of the forcing; `solver.energy_limit`, [`crate::mpm::energy`]); 0 = no guard.
+    pub energy_limit: f64,
+    /// Notes on how the input was read (`output.times` past `time.end` dropped), one line each.
+    pub notes: Vec<String>,
 }
 
 /// Most fractional digits (1 ns) of a snapshot name.
@@ -376,7 +384,16 @@ pub fn apply_override(
 
 /// Parses scene text (with overrides `KEY=VALUE` applied) and validates it. `file` names the source
 /// in errors and anchors relative material paths.
+///
+/// An error that an override brings into a file that is fine without it is reported as an error of
+/// that `--set` argument ([`SpecError::Override`]).
 pub fn load_scene_text(text: &str, file: &Path, overrides: &[String]) -> Result<Scene, SpecError> {
+    load_scene_raw(text, file, overrides).map_err(|e| {
+        crate::error::blame_override(e, overrides, |o| load_scene_raw(text, file, o))
+    })
+}
+
+fn load_scene_raw(text: &str, file: &Path, overrides: &[String]) -> Result<Scene, SpecError> {
     let fname = file.display().to_string();
     let mut root: toml::Value = toml::from_str::<toml::Table>(text)
         .map(toml::Value::Table)
@@ -603,6 +620,12 @@ impl Scene {
                 "0 (automatic) or a thread count 1..=1024",
             ));
         }
+        let energy_limit = non_negative(
+            f,
+            "solver.energy_limit",
+            sv.energy_limit
+                .unwrap_or(crate::mpm::energy::DEFAULT_RATIO),
+        )?;
         let mut solver = SolverConfig {
             shape,
             order,
@@ -1045,6 +1068,24 @@ impl Scene {
         // output
         let o = &s.output;
         let mut times = o.times.clone().unwrap_or_else(|| vec![end]);
+        let mut notes = Vec::new();
+        // snapshot times past the end (a shorter `--set time.end` against the file's times) are
+        // dropped, the end written instead
+        let past: Vec<String> = times
+            .iter()
+            .filter(|t| t.is_finite() && **t > end)
+            .map(|t| t.to_string())
+            .collect();
+        if !past.is_empty() {
+            times.retain(|t| !(t.is_finite() && *t > end));
+            if !times.contains(&end) {
+                times.push(end);
+            }
+            notes.push(format!(
+                "{f}: `output.times` {} after `time.end` = {end} s: dropped, a snapshot at time.end written instead",
+                past.join(", ")
+            ));
+        }
         for (i, t) in times.iter().enumerate() {
             if !(t.is_finite() && *t >= 0.0 && *t <= end) {
                 return Err(SpecError::value(
@@ -1102,6 +1143,8 @@ impl Scene {
             regions,
             wind_schedule,
             wind_ramp,
+            energy_limit,
+            notes,
         })
     }
 

@@ -1,4 +1,4 @@
-//! The static FE reference against the numbers of PHYSICS.md, and its mesh convergence.
+//! The static FE reference against the numbers of validation/physics.md, and its mesh convergence.
 use seaice::material::Elastic;
 use seaice::reference::{rel_l2, sigma_yy_1d, static_fe::StaticFe};
 

@@ -9,13 +9,14 @@ use seaice::material::{Material, MaterialSpec};
 use seaice::plot::{Chart, Series};
 use std::path::{Path, PathBuf};
 
-/// Parses `--ellipse p_star=5e3,k=15,a=0.9,h=2,e=2,keep_a=false`.
+/// Parses `--ellipse p_star=5e3,k=15,a=0.9,e=2,keep_a=false`. The thickness `h` is refused: the
+/// ellipse in stress space is `P/h`, in which it cancels.
 pub fn parse_ellipse(arg: Option<&str>) -> Result<Ellipse> {
     let mut el = Ellipse::default();
     if let Some(arg) = arg {
         for kv in arg.split(',').filter(|s| !s.trim().is_empty()) {
             let (k, v) = kv.split_once('=').ok_or_else(|| {
-                anyhow!("--ellipse: {kv:?} is not KEY=VALUE (keys: p_star, k, a, h, e, keep_a)")
+                anyhow!("--ellipse: {kv:?} is not KEY=VALUE (keys: p_star, k, a, e, keep_a)")
             })?;
             let (k, v) = (k.trim(), v.trim());
             if k == "keep_a" {
@@ -31,10 +32,12 @@ pub fn parse_ellipse(arg: Option<&str>) -> Result<Ellipse> {
                 "p_star" => el.p_star = x,
                 "k" => el.k = x,
                 "a" => el.a = x,
-                "h" => el.h = x,
                 "e" => el.e = x,
+                "h" => bail!(
+                    "--ellipse: h = {v}: the thickness does not change the ellipse in stress space (its strength per unit thickness P/h = P* A exp(-K(1-A)) does not depend on h); omit it. Keys: p_star (N/m2), k, a, e, keep_a"
+                ),
                 _ => bail!(
-                    "--ellipse: unknown key {k:?}; allowed: p_star (N/m2), k, a, h (m), e, keep_a"
+                    "--ellipse: unknown key {k:?}; allowed: p_star (N/m2), k, a, e, keep_a"
                 ),
             }
         }
@@ -66,10 +69,14 @@ pub fn envelope(
     }
     let params = decohesive(material)?;
     let el = parse_ellipse(ellipse)?;
-    let name = Path::new(material)
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| material.into());
+    let name = if material.trim_start().starts_with('{') {
+        "inline".to_string()
+    } else {
+        Path::new(material)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| material.into())
+    };
     let dir = out.unwrap_or_else(|| PathBuf::from("out/envelope").join(&name));
     let t0 = std::time::Instant::now();
     let rep = write_envelope(&dir, &name, &params, &el, n)?;

@@ -7,6 +7,11 @@ use std::path::{Path, PathBuf};
 
 pub fn point(path: &Path, out: Option<PathBuf>) -> Result<()> {
     let p = PointPath::load(path)?;
+    if let Ok(text) = std::fs::read_to_string(path) {
+        for w in seaice::plausible::path_warnings(&text, path) {
+            eprintln!("warning: {w}");
+        }
+    }
     let t0 = std::time::Instant::now();
     let hist = driver::run(&p).with_context(|| format!("running {}", path.display()))?;
     let dt = t0.elapsed();

@@ -33,6 +33,9 @@ pub struct RunArgs {
     /// Continue the run whose checkpoint.bin is in DIR (scene and overrides come from the checkpoint).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "set"])]
     pub resume: Option<PathBuf>,
+    /// Run a CFL factor above the measured stability limit (time.cfl > 0.9) all the same.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Set by SIGINT / SIGTERM.
@@ -80,6 +83,26 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
         },
     };
     let scene = load_scene_text(&source.text, Path::new(&source.file), &source.overrides)?;
+    if resume.is_none() {
+        let cfl = scene.solver.cfl;
+        if cfl > seaice::plausible::CFL_STABLE_MAX && !a.force {
+            anyhow::bail!(
+                "{}: key `time.cfl` = {cfl}: above the measured stability limit {} of the scheme (validation/report: calc 1 stable up to 0.9, unstable at 1.0); give --force to run it anyway",
+                source.file,
+                seaice::plausible::CFL_STABLE_MAX
+            );
+        }
+        for w in seaice::plausible::scene_warnings(
+            &source.text,
+            Path::new(&source.file),
+            &source.overrides,
+        ) {
+            eprintln!("warning: {w}");
+        }
+        for n in &scene.notes {
+            eprintln!("note: {n}");
+        }
+    }
     let out_dir = a
         .out
         .clone()

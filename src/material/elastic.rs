@@ -1,6 +1,6 @@
 //! Plane-stress isotropic linear elasticity.
 //!
-//! `sigma = E/(1-nu^2) [ (1-nu) e + nu tr(e) I ]` for the in-plane 2x2 strain `e` (PHYSICS.md; seed eq 8
+//! `sigma = E/(1-nu^2) [ (1-nu) e + nu tr(e) I ]` for the in-plane 2x2 strain `e` (validation/physics.md; seed eq 8
 //! with the plane-stress reduction). `E` in Pa, `nu` dimensionless, strain tensor components.
 //! The seed's Table 1 gives the 3D bulk and shear moduli `B`, `G`; they map to `E`, `nu` through the 3D
 //! relations `E = 9BG/(3B+G)`, `nu = (3B-2G)/(2(3B+G))` ([`Elastic::from_bulk_shear`]).

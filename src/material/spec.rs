@@ -494,10 +494,19 @@ pub fn load_material_file(path: &Path) -> Result<Material, SpecError> {
     spec.validate(&fname, "")
 }
 
-/// Resolves a material named on the command line: a preset name or a file path.
+/// Resolves a material named on the command line: a preset name, a file path, or an inline TOML
+/// table (`{ preset = "table3", tau_nf = 400.0 }`, the keys of [`MaterialSpec`]).
 pub fn material_from_arg(arg: &str) -> Result<Material, SpecError> {
     if let Some(m) = Material::preset(arg) {
         return Ok(m);
+    }
+    // an inline table, as in scene and path files: `{ preset = "table3", tau_nf = 400.0 }`
+    if arg.trim_start().starts_with('{') {
+        let v = toml::from_str::<toml::Table>(&format!("material = {arg}"))
+            .map_err(|e| SpecError::parse("command line: --material", e))?
+            .remove("material")
+            .unwrap_or(toml::Value::Boolean(false));
+        return resolve_material(&v, Path::new("command line"), "--material");
     }
     let p = Path::new(arg);
     if p.exists() || arg.ends_with(".toml") {

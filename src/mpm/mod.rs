@@ -6,9 +6,11 @@
 //! - [`forcing`]: wind, water drag, Coriolis, tilt, ocean current; implicit nodal integration;
 //! - [`solver`]: the step (USL / USF / MUSL), CFL step, parallel deterministic P2G;
 //! - [`checkpoint`]: checkpoint files (bitwise resume);
+//! - [`energy`]: the kinetic-energy guard of a run (work of the forcing);
 //! - [`run`]: time loop, snapshots, checkpoints, summary.
 
 pub mod checkpoint;
+pub mod energy;
 pub mod forcing;
 pub mod grid;
 pub mod leads;

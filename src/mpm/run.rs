@@ -74,6 +74,8 @@ pub struct Summary {
     pub total_mass: f64,
     pub removed_particles: usize,
     pub snapshots: Vec<String>,
+    /// Why the run stopped before its end (the error's message); `null` for a completed run.
+    pub failure: Option<String>,
 }
 
 /// Wall time (s) of the phases of the steps ([`super::solver::Counters`]).
@@ -101,6 +103,23 @@ pub enum RunError {
     Interrupted {
         step: u64,
         time: f64,
+        checkpoint: Option<String>,
+    },
+    #[error(
+        "the kinetic energy {kinetic:.4e} J at step {step} (t = {time:e} s) exceeds {ratio} times the energy given to the ice ({given:.4e} J: initial energy plus the work of the forcing), bound {bound:.4e} J (solver.energy_limit): the run is unstable; fastest point id {id} at ({x:.1}, {y:.1}) m, |v| = {speed:.4e} m/s{}",
+        match .checkpoint { Some(p) => format!("; checkpoint of this step written to {p}"), None => String::new() }
+    )]
+    Energy {
+        step: u64,
+        time: f64,
+        kinetic: f64,
+        bound: f64,
+        given: f64,
+        ratio: f64,
+        id: u32,
+        x: f64,
+        y: f64,
+        speed: f64,
         checkpoint: Option<String>,
     },
     #[error(transparent)]
@@ -212,6 +231,101 @@ fn write_leads(dir: &Path, rows: &[super::leads::LeadStats], u0: f64) -> std::io
     c.notes
         .push(format!("u_0 = {u0} m; ice area {:.1} km2", n * 1e-6));
     c.save(&dir.join("leads.svg"))
+}
+
+/// Timing and bookkeeping of a run loop for its [`Summary`].
+struct LoopTally<'a> {
+    t_start: Instant,
+    step_secs: f64,
+    dt_cfl_min: f64,
+    snaps: &'a [String],
+}
+
+fn summary_of(scene: &Scene, mpm: &Mpm, t: &LoopTally, failure: Option<String>) -> Summary {
+    let c = mpm.counters;
+    let step_secs = t.step_secs;
+    Summary {
+        scene: scene.name.clone(),
+        particles: mpm.particles.len(),
+        grid_cells: [scene.grid.nx, scene.grid.ny],
+        threads: mpm.threads(),
+        parallel_steps: mpm.parallel_steps(),
+        shape: scene.solver.shape.name().into(),
+        update: format!("{:?}", scene.solver.order).to_lowercase(),
+        cfl: scene.solver.cfl,
+        cfl_speed: mpm.cfl_speed,
+        steps: c.steps,
+        dt_min: c.dt_min,
+        dt_mean: if c.steps > 0 {
+            c.dt_sum / c.steps as f64
+        } else {
+            0.0
+        },
+        dt_max: c.dt_max,
+        dt_cfl_min: t.dt_cfl_min,
+        simulated_time: mpm.time,
+        wall_seconds: t.t_start.elapsed().as_secs_f64(),
+        step_seconds: step_secs,
+        phase_seconds: PhaseSeconds {
+            sort: c.sort_seconds,
+            p2g: c.p2g_seconds,
+            grid: c.grid_seconds,
+            g2p_and_material: c.g2p_seconds,
+        },
+        particle_steps_per_second: if step_secs > 0.0 {
+            c.particle_steps as f64 / step_secs
+        } else {
+            0.0
+        },
+        kinetic_energy: finite_or_zero(mpm.kinetic_energy()),
+        elastic_energy: finite_or_zero(mpm.elastic_energy()),
+        max_speed: finite_or_zero(mpm.max_speed()),
+        total_mass: mpm.total_mass(),
+        removed_particles: c.removed,
+        snapshots: t.snaps.to_vec(),
+        failure,
+    }
+}
+
+/// JSON has no NaN or inf: a failed run's energies are written as 0 when they are not finite
+/// (the failure says why).
+fn finite_or_zero(v: f64) -> f64 {
+    if v.is_finite() { v } else { 0.0 }
+}
+
+fn write_summary(dir: &Path, s: &Summary) -> std::io::Result<()> {
+    let js = serde_json::to_string_pretty(s).map_err(std::io::Error::other)?;
+    write_atomic(&dir.join("summary.json"), js.as_bytes())
+}
+
+/// Progress of a run whose stderr is not a terminal: one line per tenth of the simulated time.
+struct ProgressLines {
+    next_tenth: u32,
+    start: f64,
+}
+
+impl ProgressLines {
+    fn report(&mut self, time: f64, end: f64, steps: u64, dt: f64, wall: f64) {
+        let span = end - self.start;
+        if !(span > 0.0) {
+            return;
+        }
+        let frac = ((time - self.start) / span).clamp(0.0, 1.0);
+        let tenth = (frac * 10.0 + 1e-9).floor() as u32;
+        if tenth < self.next_tenth {
+            return;
+        }
+        self.next_tenth = tenth + 1;
+        let eta = if frac > 0.0 {
+            wall * (1.0 - frac) / frac
+        } else {
+            0.0
+        };
+        eprintln!(
+            "progress: {:3}% t = {time:.0} of {end:.0} s, step {steps}, dt {dt:.3} s, {wall:.1} s elapsed, ETA {eta:.1} s",
+            tenth * 10
+        );
+    }
 }
 
 /// Runs `scene` to its end time.
@@ -365,8 +479,13 @@ pub fn run_with(
     let mut ckpt = Particles::default();
     ckpt.copy_from(&mpm.particles);
     let mut ckpt_time = 0.0;
-    let bar = if opts.progress && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        let b = indicatif::ProgressBar::new(scene.end.ceil() as u64);
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let bar = if opts.progress && terminal {
+        // hidden until the first step has set its position and message (no empty first frame)
+        let b = indicatif::ProgressBar::with_draw_target(
+            Some(scene.end.ceil() as u64),
+            indicatif::ProgressDrawTarget::hidden(),
+        );
         b.set_style(
             indicatif::ProgressStyle::with_template(
                 "{bar:40} {pos}/{len} s simulated, {msg}, ETA {eta}",
@@ -377,6 +496,16 @@ pub fn run_with(
     } else {
         None
     };
+    let mut lines = (opts.progress && !terminal).then_some(ProgressLines {
+        next_tenth: 1,
+        start: mpm.time,
+    });
+    let mut guard = super::energy::EnergyGuard::new(
+        scene.energy_limit,
+        mpm.kinetic_energy() + mpm.elastic_energy(),
+        &mpm.forcing,
+        &mpm.particles,
+    );
     let mut step_secs = 0.0;
     let mut dt_cfl_min = ctl
         .resume
@@ -438,10 +567,23 @@ pub fn run_with(
             } else {
                 None
             };
-            return Err(RunError::Mpm {
+            let err = RunError::Mpm {
                 error: source,
                 last_good,
-            });
+            };
+            if opts.write {
+                let tally = LoopTally {
+                    t_start,
+                    step_secs,
+                    dt_cfl_min,
+                    snaps: &snaps,
+                };
+                write_summary(
+                    &opts.out_dir,
+                    &summary_of(scene, &st, &tally, Some(err.to_string())),
+                )?;
+            }
+            return Err(err);
         }
         if lands {
             st.set_time(target);
@@ -451,6 +593,60 @@ pub fn run_with(
             }
         }
         let steps = st.counters.steps;
+        if !skip && let Err(x) = guard.after_step(dt, &st.forcing, &st.particles) {
+            if let Some(b) = &bar {
+                b.abandon();
+            }
+            let (k, speed) = super::energy::fastest(&st.particles).unwrap_or((0, 0.0));
+            let p = &st.particles;
+            let (id, x0, y0) = if p.is_empty() {
+                (0, 0.0, 0.0)
+            } else {
+                (p.id[k], p.x[k], p.y[k])
+            };
+            let checkpoint = if opts.write {
+                write_ckpt(&st, next, &snaps, &lead_rows, dt_cfl_min)?;
+                if let Some(u0) = lead_u0 {
+                    write_leads(&opts.out_dir, &lead_rows, u0)?;
+                }
+                write_snapshot(&opts.out_dir, scene, &ckpt, ckpt_time, "last_good_")?;
+                Some(ckpt_path.display().to_string())
+            } else {
+                None
+            };
+            let err = RunError::Energy {
+                step: steps,
+                time: st.time,
+                kinetic: x.kinetic,
+                bound: x.bound,
+                given: guard.start + guard.work,
+                ratio: guard.ratio,
+                id,
+                x: x0,
+                y: y0,
+                speed,
+                checkpoint,
+            };
+            if opts.write {
+                let tally = LoopTally {
+                    t_start,
+                    step_secs,
+                    dt_cfl_min,
+                    snaps: &snaps,
+                };
+                write_summary(
+                    &opts.out_dir,
+                    &summary_of(scene, &st, &tally, Some(err.to_string())),
+                )?;
+            }
+            return Err(err);
+        }
+        if lands && !scene.wind_schedule.is_empty() || ramping {
+            guard.forcing_changed(&st.forcing, &st.particles);
+        }
+        if let Some(l) = &mut lines {
+            l.report(st.time, end, steps, dt, t_start.elapsed().as_secs_f64());
+        }
         if lead_u0.is_some() && (steps % LEADS_EVERY == 0 || lands) {
             lead_rows.push(super::leads::lead_stats(&st.particles, st.time));
         }
@@ -471,10 +667,13 @@ pub fn run_with(
             next += 1;
         }
         if let Some(b) = &bar
-            && (steps % 64 == 0 || st.time >= end)
+            && (steps % 64 == 0 || steps == 1 || st.time >= end)
         {
             b.set_position(st.time.min(end) as u64);
             b.set_message(format!("step {steps}, dt {dt:.2} s"));
+            if b.is_hidden() {
+                b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            }
         }
         if opts.write
             && let Some(every) = ctl.checkpoint_every
@@ -495,66 +694,48 @@ pub fn run_with(
             } else {
                 None
             };
-            return Err(RunError::Interrupted {
+            let err = RunError::Interrupted {
                 step: steps,
                 time: st.time,
                 checkpoint,
-            });
+            };
+            if opts.write {
+                let tally = LoopTally {
+                    t_start,
+                    step_secs,
+                    dt_cfl_min,
+                    snaps: &snaps,
+                };
+                write_summary(
+                    &opts.out_dir,
+                    &summary_of(scene, &st, &tally, Some(err.to_string())),
+                )?;
+            }
+            return Err(err);
         }
     }
     drop(st);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let c = mpm.counters;
-    let summary = Summary {
-        scene: scene.name.clone(),
-        particles: mpm.particles.len(),
-        grid_cells: [scene.grid.nx, scene.grid.ny],
-        threads: mpm.threads(),
-        parallel_steps: mpm.parallel_steps(),
-        shape: scene.solver.shape.name().into(),
-        update: format!("{:?}", scene.solver.order).to_lowercase(),
-        cfl: scene.solver.cfl,
-        cfl_speed: mpm.cfl_speed,
-        steps: c.steps,
-        dt_min: c.dt_min,
-        dt_mean: if c.steps > 0 {
-            c.dt_sum / c.steps as f64
-        } else {
-            0.0
+    let summary = summary_of(
+        scene,
+        &mpm,
+        &LoopTally {
+            t_start,
+            step_secs,
+            dt_cfl_min,
+            snaps: &snaps,
         },
-        dt_max: c.dt_max,
-        dt_cfl_min,
-        simulated_time: mpm.time,
-        wall_seconds: t_start.elapsed().as_secs_f64(),
-        step_seconds: step_secs,
-        phase_seconds: PhaseSeconds {
-            sort: c.sort_seconds,
-            p2g: c.p2g_seconds,
-            grid: c.grid_seconds,
-            g2p_and_material: c.g2p_seconds,
-        },
-        particle_steps_per_second: if step_secs > 0.0 {
-            c.particle_steps as f64 / step_secs
-        } else {
-            0.0
-        },
-        kinetic_energy: mpm.kinetic_energy(),
-        elastic_energy: mpm.elastic_energy(),
-        max_speed: mpm.max_speed(),
-        total_mass: mpm.total_mass(),
-        removed_particles: c.removed,
-        snapshots: snaps,
-    };
+        None,
+    );
     if opts.write
         && let Some(u0) = lead_u0
     {
         write_leads(&opts.out_dir, &lead_rows, u0)?;
     }
     if opts.write {
-        let js = serde_json::to_string_pretty(&summary).map_err(std::io::Error::other)?;
-        write_atomic(&opts.out_dir.join("summary.json"), js.as_bytes())?;
+        write_summary(&opts.out_dir, &summary)?;
         // the run is complete: a checkpoint of it would only redo its tail
         if ckpt_path.exists() {
             std::fs::remove_file(&ckpt_path)?;

@@ -1,0 +1,186 @@
+//! The kinetic-energy guard of a run: the ice cannot hold more kinetic energy than it started with
+//! plus the work the external forcing has done on it (the water drag, the decohesion and the shores
+//! only take energy out). A run whose kinetic energy grows past a multiple of that bound is
+//! unstable (a CFL factor above the stability limit, a model creating energy) and is stopped.
+//!
+//! The bound at time `t` is
+//! `K(t) <= ratio (E_0 + W(t)) + M v_floor^2 / 2`, with `E_0` the kinetic + elastic energy at the
+//! start (J), `W(t)` the work of the forcing so far (J, trapezoidal in time over the steps, from
+//! [`forcing_power`]) and `M` the ice's mass (kg); the floor `v_floor` = [`FLOOR_SPEED`] keeps a
+//! scene with no energy at all from stopping on round-off.
+
+use super::forcing::{Forcing, WaterDrag};
+use super::particles::Particles;
+
+/// Speed of the floor of the bound (m/s).
+pub const FLOOR_SPEED: f64 = 1e-3;
+
+/// Default of `solver.energy_limit`: the kinetic energy may reach 10 times the energy the ice
+/// was given. An unstable run (CFL 1.0 on calc 1) passes it within a few hundred steps of the
+/// instability's onset, while the stable runs stay below 1 (calc 1 and calc 2 below 0.2).
+pub const DEFAULT_RATIO: f64 = 10.0;
+
+/// Power (W) the external forcing feeds the points with: the wind stress `t_a . v A`, the tilt
+/// `m a_tilt . v` and the ocean current's share of the water drag `D R_w v_w . v` (`D = k A` for the
+/// linear law, `k A |v_w - v|` for the quadratic one). The drag's `-D |v|^2` (dissipation) and
+/// Coriolis (no work) are left out, so the integral of this bounds the work of the forcing from
+/// above.
+pub fn forcing_power(f: &Forcing, p: &Particles) -> f64 {
+    let [tx, ty] = f.wind_stress;
+    let [gx, gy] = f.tilt_accel;
+    let [cx, cy] = f.current;
+    let mut w = 0.0;
+    for k in 0..p.len() {
+        let (vx, vy, a) = (p.vx[k], p.vy[k], p.area[k]);
+        w += (tx * vx + ty * vy) * a + p.mass[k] * (gx * vx + gy * vy);
+        match f.water {
+            None => {}
+            Some(WaterDrag::Linear { k: kw }) => w += kw * a * (cx * vx + cy * vy),
+            Some(WaterDrag::Quadratic { k: kw, turning }) => {
+                let d = kw * a * (cx - vx).hypot(cy - vy);
+                let (s, c) = turning.sin_cos();
+                w += d * ((c * cx - s * cy) * vx + (s * cx + c * cy) * vy);
+            }
+        }
+    }
+    w
+}
+
+/// The fastest point: `(index, speed)` (m/s), `None` without points.
+pub fn fastest(p: &Particles) -> Option<(usize, f64)> {
+    (0..p.len())
+        .map(|k| (k, p.vx[k].hypot(p.vy[k])))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+/// The guard's running state.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct EnergyGuard {
+    /// Multiple of the given energy the kinetic energy may reach (0: off).
+    pub ratio: f64,
+    /// Kinetic + elastic energy at the start (J).
+    pub start: f64,
+    /// Work of the forcing so far (J).
+    pub work: f64,
+    /// `M v_floor^2 / 2` (J).
+    pub floor: f64,
+    /// Forcing power at the end of the last step (W).
+    power: f64,
+}
+
+/// A run past the bound.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Exceeded {
+    pub kinetic: f64,
+    pub bound: f64,
+}
+
+impl EnergyGuard {
+    /// A guard from the state `p` under forcing `f`, with its kinetic + elastic energy `energy` (J).
+    pub fn new(ratio: f64, energy: f64, f: &Forcing, p: &Particles) -> Self {
+        let mass: f64 = p.mass.iter().sum();
+        EnergyGuard {
+            ratio,
+            start: energy,
+            work: 0.0,
+            floor: 0.5 * mass * FLOOR_SPEED * FLOOR_SPEED,
+            power: forcing_power(f, p),
+        }
+    }
+
+    /// The bound on the kinetic energy now (J).
+    pub fn bound(&self) -> f64 {
+        self.ratio * (self.start + self.work) + self.floor
+    }
+
+    /// After a step of `dt` (s) that ended with the points `p` under the forcing `f` of the step
+    /// (before any change of it): adds the step's work and checks the kinetic energy.
+    pub fn after_step(&mut self, dt: f64, f: &Forcing, p: &Particles) -> Result<(), Exceeded> {
+        if self.ratio <= 0.0 {
+            return Ok(());
+        }
+        let p1 = forcing_power(f, p);
+        self.work += 0.5 * (self.power + p1) * dt;
+        self.power = p1;
+        let kinetic: f64 = (0..p.len())
+            .map(|k| 0.5 * p.mass[k] * (p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k]))
+            .sum();
+        let bound = self.bound();
+        if kinetic > bound || !kinetic.is_finite() {
+            return Err(Exceeded { kinetic, bound });
+        }
+        Ok(())
+    }
+
+    /// The forcing changed (wind schedule, spin-up): the power at its start is taken anew.
+    pub fn forcing_changed(&mut self, f: &Forcing, p: &Particles) {
+        self.power = forcing_power(f, p);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one_point(v: [f64; 2]) -> Particles {
+        let mut p = Particles::default();
+        p.push(crate::mpm::NewPoint {
+            x: 0.0,
+            y: 0.0,
+            area: 2.0,
+            thick: 1.0,
+            compactness: 1.0,
+            density: 900.0,
+            mat: 0,
+        });
+        p.vx[0] = v[0];
+        p.vy[0] = v[1];
+        p
+    }
+
+    /// The power of each term: wind t.v A, tilt m a.v, linear current drag k A v_w.v.
+    #[test]
+    fn power_of_each_forcing_term() {
+        let p = one_point([0.5, -1.0]);
+        let f = Forcing {
+            wind_stress: [0.1, 0.2],
+            ..Forcing::NONE
+        };
+        assert!((forcing_power(&f, &p) - (0.05 - 0.2) * 2.0).abs() < 1e-15);
+        let f = Forcing {
+            tilt_accel: [0.0, -1e-3],
+            ..Forcing::NONE
+        };
+        assert!((forcing_power(&f, &p) - 1800.0 * 1e-3).abs() < 1e-12);
+        let f = Forcing {
+            water: Some(WaterDrag::Linear { k: 5.5 }),
+            current: [0.2, 0.0],
+            ..Forcing::NONE
+        };
+        assert!((forcing_power(&f, &p) - 5.5 * 2.0 * 0.1).abs() < 1e-12);
+    }
+
+    /// A point accelerated by the wind without drag: K = W exactly in the continuum; the guard
+    /// passes it at ratio 1.1 and stops a point that gains speed from nothing.
+    #[test]
+    fn guard_passes_work_and_stops_energy_from_nothing() {
+        let f = Forcing {
+            wind_stress: [0.0, 0.1],
+            ..Forcing::NONE
+        };
+        let mut p = one_point([0.0, 0.0]);
+        let mut g = EnergyGuard::new(1.1, 0.0, &f, &p);
+        let (m, a, dt) = (p.mass[0], p.area[0], 10.0);
+        for _ in 0..100 {
+            p.vy[0] += 0.1 * a / m * dt;
+            g.after_step(dt, &f, &p).unwrap();
+        }
+        assert!(g.work > 0.0);
+        let mut q = one_point([0.0, 0.0]);
+        let mut g = EnergyGuard::new(10.0, 0.0, &Forcing::NONE, &q);
+        q.vx[0] = 1.0; // 900 J from nothing, the floor is 9e-4 J
+        let e = g.after_step(1.0, &Forcing::NONE, &q).unwrap_err();
+        assert!(e.kinetic > e.bound && e.bound < 1e-3);
+        assert_eq!(fastest(&q), Some((0, 1.0)));
+    }
+}
