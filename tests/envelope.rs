@@ -349,11 +349,12 @@ fn out_of_range_target_stresses_are_refused_naming_file_line_column_value() {
 
 #[test]
 fn a_fit_with_infinite_misfit_is_an_error_not_converged() {
-    // weights so large that the weighted squared residuals overflow
+    // weights so large that the weighted squared residuals overflow: milli-pascal targets, which
+    // the strengths (bounded below by 1 Pa) miss by a factor of about 1000
     let rays = [
-        Ray::through(100.0, 0.0, 1e308),
-        Ray::through(0.0, 100.0, 1e308),
-        Ray::through(-100.0, -100.0, 1e308),
+        Ray::through(1e-3, 0.0, 1e308),
+        Ray::through(0.0, 1e-3, 1e308),
+        Ray::through(-1e-3, -1e-3, 1e308),
     ];
     let r = calibrate::calibrate(
         &DecohesiveParams::table3(),

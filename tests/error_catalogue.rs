@@ -286,9 +286,9 @@ fn cases() -> Vec<Case> {
             &["solver.shape", "cubic"],
         ),
         c(
-            "snapshot after end",
-            set(&["output.times=[1e9]"]),
-            &["output.times[0]"],
+            "snapshot before the start",
+            set(&["output.times=[-1.0]"]),
+            &["output.times[0]", "[0, time.end"],
         ),
         c(
             "wind schedule not increasing",
@@ -437,10 +437,104 @@ fn cases() -> Vec<Case> {
             "calibrate: infinite misfit",
             Input::File(
                 "targets.csv",
-                b"sigma1,sigma2,weight\n100,0,1e308\n0,100,1e308\n-100,-100,1e308\n".to_vec(),
+                b"sigma1,sigma2,weight\n1e-3,0,1e308\n0,1e-3,1e308\n-1e-3,-1e-3,1e308\n".to_vec(),
                 &["calibrate", "{dir}/targets.csv", "--out", "{dir}/out"],
             ),
             &["the fit failed", "inf, not finite"],
+        ),
+        // issue 24: what a new user trips over
+        c(
+            "CFL above the measured stability limit",
+            set(&["time.cfl=0.95"]),
+            &["time.cfl", "0.95", "stability limit 0.9", "--force"],
+        ),
+        c(
+            "CFL 1.0 forced: the energy guard stops the run",
+            Input::File(
+                "c1.toml",
+                SCENE.as_bytes().to_vec(),
+                &[
+                    "run",
+                    "{dir}/c1.toml",
+                    "--quiet",
+                    "--force",
+                    "--set",
+                    "time.cfl=1.0",
+                    "--set",
+                    "output.figures=false",
+                    "--out",
+                    "{dir}/out",
+                ],
+            ),
+            &[
+                "kinetic energy",
+                "at step",
+                "fastest point id",
+                "checkpoint of this step written to",
+                "solver.energy_limit",
+            ],
+        ),
+        c(
+            "a --set typo",
+            set(&["time.ends=86400"]),
+            &["`--set` = time.ends=86400", "unknown field `ends`"],
+        ),
+        c(
+            "path: no legs",
+            Input::Path("material = \"table3\"\nlength = 625.0\n".into()),
+            &["no `[[leg]]`", "at least one leg"],
+        ),
+        c(
+            "calibrate: strengths the surface cannot reach",
+            Input::Args(&[
+                "calibrate",
+                "strengths",
+                "--uniaxial-tension",
+                "250",
+                "--uniaxial-compression",
+                "600",
+                "--pure-shear",
+                "160",
+                "--out",
+                "{dir}/out",
+            ]),
+            &["cannot reach", "fc ran to its upper bound", "best fit within bounds"],
+        ),
+        c(
+            "calibrate: a strength in the wrong unit",
+            Input::Args(&[
+                "calibrate",
+                "strengths",
+                "--uniaxial-tension",
+                "1e9",
+                "--uniaxial-compression",
+                "600",
+                "--pure-shear",
+                "160",
+                "--out",
+                "{dir}/out",
+            ]),
+            &["uniaxial_tension = 1e9 Pa", "outside the range", "check the unit"],
+        ),
+        c(
+            "calibrate: negative tensile strength",
+            Input::Args(&[
+                "calibrate",
+                "strengths",
+                "--uniaxial-tension",
+                "-200",
+            ]),
+            &["uniaxial_tension = -200 Pa", "positive"],
+        ),
+        c(
+            "envelope: ellipse thickness",
+            Input::Args(&["envelope", "--ellipse", "h=1"]),
+            &["--ellipse", "h = 1", "does not change the ellipse"],
+        ),
+        c(
+            "path: sub-step tolerance out of range",
+            path("length = 625.0", "length = 625.0\nsubstep_tolerance = 0.5"),
+            &["substep_tolerance", "0.5", "[1e-12, 0.1]"],
         ),
     ]
 }
@@ -502,7 +596,12 @@ fn run_case(d: &Path, k: usize, case: &Case) -> Result<String, String> {
         }
     }
     let o = cmd.output().map_err(|e| e.to_string())?;
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    // warnings on plausible but unusual values (src/plausible.rs) and notes may precede the error
+    let err: String = String::from_utf8_lossy(&o.stderr)
+        .lines()
+        .filter(|l| !l.starts_with("warning: ") && !l.starts_with("note: "))
+        .map(|l| format!("{l}\n"))
+        .collect();
     let mut problems = Vec::new();
     if o.status.success() {
         problems.push("exit status 0".to_string());

@@ -16,8 +16,10 @@ use super::particles::Particles;
 pub const FLOOR_SPEED: f64 = 1e-3;
 
 /// Default of `solver.energy_limit`: the kinetic energy may reach 10 times the energy the ice
-/// was given. An unstable run (CFL 1.0 on calc 1) passes it within a few hundred steps of the
-/// instability's onset, while the stable runs stay below 1 (calc 1 and calc 2 below 0.2).
+/// was given. Stable runs stay below 1: calc 1 (CFL 0.5 and 0.9) and calc 2 with L = 5 km reach
+/// 0.85-0.95 in their first steps, when the wind's work has all gone into motion, and fall to
+/// 1e-3 and below once the drag balances the wind; unstable ones pass 10 within a few hundred
+/// steps (calc 1 at CFL 1.0 at step 44, at 0.95 at step 169).
 pub const DEFAULT_RATIO: f64 = 10.0;
 
 /// Power (W) the external forcing feeds the points with: the wind stress `t_a . v A`, the tilt
