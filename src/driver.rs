@@ -895,9 +895,9 @@ pub enum OutputError {
     Io(#[from] std::io::Error),
 }
 
-/// Writes `history.csv` and the figures `stress-strain.svg`, `jumps.svg`, `failure.svg` into `dir`.
+/// Writes `history.csv` and the figures `stress-strain`, `jumps`, `failure` (SVG and PNG) into `dir`.
 pub fn write_outputs(path: &PointPath, hist: &[Record], dir: &Path) -> Result<(), OutputError> {
-    use crate::plot::{Series, lines};
+    use crate::plot::{Chart, Series, lines};
     crate::output::ensure_dir(dir)?;
     let header = csv_header();
     let hdr: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
@@ -909,13 +909,13 @@ pub fn write_outputs(path: &PointPath, hist: &[Record], dir: &Path) -> Result<()
     let pts = |f: &dyn Fn(&Record) -> (f64, f64)| hist.iter().map(f).collect::<Vec<_>>();
     lines(
         &dir.join("stress-strain.svg"),
-        &format!("{}: stress vs strain (L = {} m)", path.name, path.length),
+        &format!("{}: stress against strain (L = {} m)", path.name, path.length),
         "strain (tensor component, -)",
         "stress (Pa)",
         &[
-            Series::line("sxx vs exx", pts(&|r| (r.strain.xx, r.state.stress.xx))),
-            Series::line("syy vs eyy", pts(&|r| (r.strain.yy, r.state.stress.yy))),
-            Series::line("sxy vs exy", pts(&|r| (r.strain.xy, r.state.stress.xy))),
+            Series::line("\u{3c3}_xx against e_xx", pts(&|r| (r.strain.xx, r.state.stress.xx))),
+            Series::line("\u{3c3}_yy against e_yy", pts(&|r| (r.strain.yy, r.state.stress.yy))),
+            Series::line("\u{3c3}_xy against e_xy", pts(&|r| (r.strain.xy, r.state.stress.xy))),
         ],
     )?;
     let mut jumps = Vec::new();
@@ -948,21 +948,19 @@ pub fn write_outputs(path: &PointPath, hist: &[Record], dir: &Path) -> Result<()
         "jump (m)",
         &jumps,
     )?;
-    lines(
-        &dir.join("failure.svg"),
-        &format!("{}: failure function and dissipation", path.name),
-        "time (s)",
-        "F (-), dissipation (Pa)",
-        &[
-            Series::line(
-                "F (largest at the point)",
-                pts(&|r| (r.time, if r.f.is_finite() { r.f } else { -1.0 })),
-            ),
-            Series::line(
-                "dissipated energy density (J/m3)",
-                pts(&|r| (r.time, r.state.dissipation())),
-            ),
-        ],
-    )?;
+    let f = Chart::new("", "", "F (-)").with(Series::line(
+        "F, the largest at the point",
+        pts(&|r| (r.time, if r.f.is_finite() { r.f } else { -1.0 })),
+    ));
+    let d = Chart::new("", "time (s)", "energy density (J/m\u{b3})").with(Series::line(
+        "dissipated by the cracks",
+        pts(&|r| (r.time, r.state.dissipation())),
+    ));
+    crate::plot::Stack {
+        title: format!("{}: failure function and dissipation", path.name),
+        panels: vec![f, d],
+        size: (900, 760),
+    }
+    .save(&dir.join("failure.svg"))?;
     Ok(())
 }

@@ -360,9 +360,10 @@ pub fn write_envelope(
         .collect();
     let mut base = Chart::new(
         "Failure surfaces in principal stress space",
-        "sigma_1 (Pa)",
-        "sigma_2 (Pa)",
+        "\u{3c3}\u{2081} (Pa)",
+        "\u{3c3}\u{2082} (Pa)",
     );
+    base.legend_below = true;
     base.series.append(&mut envelope_series);
     base.series.push(Series::dashed(
         "viscous-plastic ellipse (Hibler)",
@@ -379,16 +380,15 @@ pub fn write_envelope(
     let mut seed = base.clone();
     seed.x_range = Some((-1500.0, 0.0));
     seed.y_range = Some((-1500.0, 200.0));
-    seed.equal_aspect = false;
-    seed.size = (800, 800);
+    seed.size = (820, 1000);
     seed.title = "Failure surfaces, the seed's Figure 3 window".into();
     seed.save(&dir.join("envelope-seed-window.svg"))?;
-    base.size = (900, 800);
+    base.size = (900, 1000);
     base.save(&dir.join("envelope-full.svg"))?;
     let orient = Chart::new(
         "Lead orientation along the envelope",
-        "loading direction beta in the (sigma_1, sigma_2) plane (deg)",
-        "angle between crack normal and max principal direction (deg)",
+        "loading direction \u{3b2} in the (\u{3c3}\u{2081}, \u{3c3}\u{2082}) plane (deg)",
+        "crack normal to \u{3c3}\u{2081} direction (deg)",
     )
     .with(Series::line(
         name.to_string(),

@@ -322,8 +322,8 @@ pub fn calibrate_cmd(
     };
     let mut chart = Chart::new(
         "Calibrated decohesive surface",
-        "sigma_1 (Pa)",
-        "sigma_2 (Pa)",
+        "\u{3c3}\u{2081} (Pa)",
+        "\u{3c3}\u{2082} (Pa)",
     )
     .with(Series::line("fitted F = 0", trace(&fitres.params)))
     .with(Series::dashed("start F = 0", trace(&start)))
@@ -350,10 +350,29 @@ pub fn calibrate_cmd(
             "rms relative radial misfit {:.3e}",
             (fitres.total / rays.len() as f64).sqrt()
         ));
+    // framed on the targets and the fitted surface (the start may lie far outside)
+    let framed = chart.series[0]
+        .points
+        .iter()
+        .chain(&chart.series[2].points)
+        .copied()
+        .collect::<Vec<_>>();
+    let span = |f: fn(&(f64, f64)) -> f64| {
+        let lo = framed.iter().map(f).fold(f64::INFINITY, f64::min);
+        let hi = framed.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+        let m = 0.08 * (hi - lo).max(1e-3 * hi.abs().max(lo.abs())).max(1e-6);
+        (lo - m, hi + m)
+    };
+    if framed.iter().all(|p| p.0.is_finite() && p.1.is_finite()) && !framed.is_empty() {
+        chart.x_range = Some(span(|p| p.0));
+        chart.y_range = Some(span(|p| p.1));
+    }
     chart.equal_aspect = true;
+    chart.legend_below = true;
+    chart.size = (900, 900);
     chart.save(&dir.join("calibration.svg"))?;
     println!(
-        "wrote {}/{{fitted.toml, residuals.csv, calibration.svg}}",
+        "wrote {}/{{fitted.toml, residuals.csv, calibration.svg, calibration.png}}",
         dir.display()
     );
     if !(at_bounds.is_empty() && unreached.is_empty()) {

@@ -119,34 +119,34 @@ pub fn point_jumps(p: &Particles, i: usize) -> (f64, f64) {
     (un, ut)
 }
 
-/// Writes the lead figures of a snapshot: maps of `u_n/u_0` and `u_t/u_0` (the seed's Figure 5) and
-/// a lead map (each crack a segment along the lead through its point, coloured by `u_n/u_0`).
+/// Writes the lead figures of a snapshot: filled maps of `u_n/u_0` and `u_t/u_0` (the seed's
+/// Figure 5; `u_t` signed, on a diverging scale) and a lead map (each crack a segment along the lead
+/// through its point, coloured by `u_n/u_0`; below 5 % of the largest opening in light grey, so
+/// the leads stand out), over the ice with the shores of `frame`.
 pub fn write_lead_figures(
     dir: &std::path::Path,
     tag: &str,
     p: &Particles,
     u0: f64,
     time: f64,
-    view: (f64, f64, f64, f64),
+    frame: &crate::plot::MapFrame,
 ) -> std::io::Result<()> {
-    use crate::plot::MapPlot;
+    use crate::plot::{CellField, FieldMap, Scale};
     let days = time / 86400.0;
-    let mut un_map = MapPlot::new(format!(
-        "Normal jump u_n/u_0 at t = {days:.2} d (u_0 = {u0} m)"
-    ));
-    let mut ut_map = MapPlot::new(format!(
-        "Tangential jump u_t/u_0 at t = {days:.2} d (u_0 = {u0} m)"
-    ));
-    let mut leads = MapPlot::new(format!(
-        "Leads at t = {days:.2} d: segments along each lead, colour u_n/u_0"
+    let mut un = Vec::with_capacity(p.len());
+    let mut ut = Vec::with_capacity(p.len());
+    let mut ice = Vec::with_capacity(p.len());
+    let mut leads = FieldMap::new(format!(
+        "Leads at t = {days:.2} d: a segment along each crack, colour u_n/u_0"
     ));
     for i in 0..p.len() {
-        let (un, ut) = point_jumps(p, i);
-        un_map.markers.push((p.x[i], p.y[i], un / u0));
-        ut_map.markers.push((p.x[i], p.y[i], ut / u0));
+        let (n, t) = point_jumps(p, i);
+        un.push((p.x[i], p.y[i], n / u0, 1.0));
+        ut.push((p.x[i], p.y[i], t / u0, 1.0));
+        ice.push((p.x[i], p.y[i], 1.0, 1.0));
         let d = p.area[i].max(0.0).sqrt();
-        let n = p.n_cracks[i] as usize;
-        for c in &p.cracks[i][..n] {
+        let nc = p.n_cracks[i] as usize;
+        for c in &p.cracks[i][..nc] {
             let t = unit(c.angle + std::f64::consts::FRAC_PI_2);
             let h = 0.45 * d;
             leads.segments.push((
@@ -156,19 +156,34 @@ pub fn write_lead_figures(
             ));
         }
     }
-    let failed = (0..p.len()).filter(|&i| p.n_cracks[i] > 0).count();
-    for m in [&mut un_map, &mut ut_map, &mut leads] {
-        m.view = Some(view);
-        m.marker_px = 3;
-    }
+    let (o, dx) = (frame.origin, frame.spacing);
+    let mut un_map = FieldMap::new(format!(
+        "Normal jump u_n/u_0 at t = {days:.2} d (u_0 = {u0} m)"
+    ));
+    un_map.field = Some(CellField::from_points(&un, o, dx));
     un_map.value_label = "u_n / u_0".into();
+    let mut ut_map = FieldMap::new(format!(
+        "Tangential jump u_t/u_0 at t = {days:.2} d (u_0 = {u0} m)"
+    ));
+    ut_map.field = Some(CellField::from_points(&ut, o, dx));
     ut_map.value_label = "u_t / u_0".into();
+    ut_map.scale = Scale::Symmetric;
+    let failed = (0..p.len()).filter(|&i| p.n_cracks[i] > 0).count();
+    let largest = leads.segments.iter().map(|s| s.2).fold(0.0, f64::max);
+    leads.mask = Some(CellField::from_points(&ice, o, dx));
     leads.value_label = "u_n / u_0".into();
-    leads
-        .notes
-        .push(format!("{failed} of {} points cracked", p.len()));
+    leads.faint_below = Some(0.05 * largest);
+    leads.plot_height = 1100;
+    leads.notes.push(format!(
+        "{failed} of {} points cracked; grey: u_n below 5 % of the largest, {:.3} u_0",
+        p.len(),
+        largest
+    ));
     if leads.segments.is_empty() {
         leads.notes.push("no leads".into());
+    }
+    for m in [&mut un_map, &mut ut_map, &mut leads] {
+        m.shores = frame.shores.clone();
     }
     un_map.save(&dir.join(format!("un_{tag}.svg")))?;
     ut_map.save(&dir.join(format!("ut_{tag}.svg")))?;

@@ -172,14 +172,26 @@ fn write_snapshot(
     }
     if o.figures {
         let g = &scene.grid;
-        let view = (g.x0, g.x1(), g.y0, g.y1());
+        let frame = crate::plot::MapFrame::of(g, point_spacing(&scene.particles, g.dx));
         // arrows averaged over cells of at least 2.5 km (one per grid cell on coarse grids)
-        snapshot::write_figures(dir, &tg, p, time, view, g.dx.max(2500.0))?;
+        snapshot::write_figures(dir, &tg, p, time, &frame, g.dx.max(2500.0))?;
         if let Some(u0) = decohesive_u0(scene) {
-            super::leads::write_lead_figures(dir, &tg, p, u0, time, view)?;
+            super::leads::write_lead_figures(dir, &tg, p, u0, time, &frame)?;
         }
     }
     Ok(tg)
+}
+
+/// The points' spacing at the start (m): the median of `sqrt(A_0)` (the cells of the maps), the
+/// grid cell `dx` without points.
+fn point_spacing(p: &Particles, dx: f64) -> f64 {
+    let mut a: Vec<f64> = p.area.iter().copied().filter(|a| *a > 0.0).collect();
+    if a.is_empty() {
+        return dx;
+    }
+    let mid = a.len() / 2;
+    let (_, m, _) = a.select_nth_unstable_by(mid, f64::total_cmp);
+    m.sqrt()
 }
 
 /// `u_0` (m) of the scene's first decohesive material, if it has one (scales the lead figures).
@@ -197,9 +209,10 @@ const LEADS_EVERY: u64 = 50;
 /// current time is reached without a step (see the time loop).
 const LAND_WITHOUT_STEP: f64 = 1e-9;
 
-/// Writes `leads.csv` and `leads.svg` (the time series of the leads).
+/// Writes `leads.csv` and `leads.svg` (the time series of the leads: jumps, open water and failed
+/// points, each on its own axis).
 fn write_leads(dir: &Path, rows: &[super::leads::LeadStats], u0: f64) -> std::io::Result<()> {
-    use crate::plot::{Chart, Series};
+    use crate::plot::{Chart, Series, Stack};
     crate::output::write_csv(
         &dir.join("leads.csv"),
         &super::leads::LeadStats::HEADER,
@@ -207,30 +220,35 @@ fn write_leads(dir: &Path, rows: &[super::leads::LeadStats], u0: f64) -> std::io
     )?;
     let days = |r: &super::leads::LeadStats| r.time / 86400.0;
     let n = rows.last().map(|r| r.ice_area).unwrap_or(0.0);
-    let mut c = Chart::new("Leads over time", "time (days)", "value (see legend)")
+    let jumps = Chart::new("", "", "jump / u_0")
         .with(Series::line(
-            "max u_n / u_0",
+            "largest u_n / u_0",
             rows.iter().map(|r| (days(r), r.max_un / u0)).collect(),
         ))
         .with(Series::line(
-            "max |u_t| / u_0",
+            "largest |u_t| / u_0",
             rows.iter().map(|r| (days(r), r.max_abs_ut / u0)).collect(),
-        ))
-        .with(Series::line(
-            "open-water area of the leads (km2)",
-            rows.iter()
-                .map(|r| (days(r), r.open_water_area * 1e-6))
-                .collect(),
-        ))
-        .with(Series::dashed(
-            "failed points / 100",
-            rows.iter()
-                .map(|r| (days(r), r.failed_points as f64 / 100.0))
-                .collect(),
         ));
-    c.notes
-        .push(format!("u_0 = {u0} m; ice area {:.1} km2", n * 1e-6));
-    c.save(&dir.join("leads.svg"))
+    let water = Chart::new("", "", "area (km\u{b2})").with(Series::line(
+        "open water of the leads",
+        rows.iter()
+            .map(|r| (days(r), r.open_water_area * 1e-6))
+            .collect(),
+    ));
+    let failed = Chart::new("", "time (days)", "points")
+        .with(Series::line(
+            "failed points",
+            rows.iter()
+                .map(|r| (days(r), r.failed_points as f64))
+                .collect(),
+        ))
+        .note(format!("u_0 = {u0} m; ice area {:.1} km\u{b2}", n * 1e-6));
+    Stack {
+        title: "Leads over time".into(),
+        panels: vec![jumps, water, failed],
+        size: (900, 900),
+    }
+    .save(&dir.join("leads.svg"))
 }
 
 /// Timing and bookkeeping of a run loop for its [`Summary`].
@@ -354,16 +372,19 @@ pub fn wind_at(scene: &Scene, t: f64) -> [f64; 2] {
 pub const MAX_RUN_STEPS: f64 = 1e9;
 
 /// Whether `name` is one of the files a run writes: `summary.json`, `leads.csv`, `leads.svg`,
-/// `checkpoint.bin`, or a snapshot `PREFIX_t<digits>...` (`.csv`, `.vtk`, `.svg`) of the prefixes
+/// `leads.png`, `checkpoint.bin`, or a snapshot `PREFIX_t<digits>...` (`.csv`, `.vtk`, `.svg`,
+/// `.png`) of the prefixes
 /// `particles`, `particles_last_good`, `syy`, `velocity`, `un`, `ut`, `leads`.
 fn is_run_output(name: &str) -> bool {
     if matches!(
         name,
-        "summary.json" | "leads.csv" | "leads.svg" | checkpoint::FILE_NAME
+        "summary.json" | "leads.csv" | "leads.svg" | "leads.png" | checkpoint::FILE_NAME
     ) {
         return true;
     }
-    let snapshot_ext = [".csv", ".vtk", ".svg"].iter().any(|e| name.ends_with(e));
+    let snapshot_ext = [".csv", ".vtk", ".svg", ".png"]
+        .iter()
+        .any(|e| name.ends_with(e));
     snapshot_ext
         && [
             "particles_last_good_t",

@@ -5,7 +5,7 @@
 use super::particles::Particles;
 use crate::material::MAX_CRACKS;
 use crate::output::{fmt_f64, write_atomic, write_csv};
-use crate::plot::MapPlot;
+use crate::plot::{CellField, FieldMap, MapFrame};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -142,30 +142,36 @@ pub fn write_particles_vtk(path: &Path, p: &Particles, title: &str) -> std::io::
     write_atomic(path, s.as_bytes())
 }
 
-/// sigma_yy over the ice (seed Figure 2 style) and velocity arrows (Figure 4 style).
+/// sigma_yy over the ice as a filled field (seed Figure 2 style) and velocity arrows over the ice
+/// (Figure 4 style), each with the shores of `frame`; `cell` (m) is the averaging cell of the arrows.
 pub fn write_figures(
     dir: &Path,
     tag: &str,
     p: &Particles,
     time: f64,
-    view: (f64, f64, f64, f64),
+    frame: &MapFrame,
     cell: f64,
 ) -> std::io::Result<()> {
     let days = time / 86400.0;
-    let mut m = MapPlot::new(format!("sigma_yy at t = {days:.3} d"));
-    m.markers = (0..p.len())
-        .map(|k| (p.x[k], p.y[k], p.stress[k].yy))
-        .collect();
-    m.value_label = "sigma_yy (Pa)".into();
-    m.view = Some(view);
+    let field = |f: &dyn Fn(usize) -> f64| {
+        let pts: Vec<_> = (0..p.len())
+            .map(|k| (p.x[k], p.y[k], f(k), p.mass[k]))
+            .collect();
+        CellField::from_points(&pts, frame.origin, frame.spacing)
+    };
+    let mut m = FieldMap::new(format!("\u{3c3}_yy at t = {days:.3} d"));
+    m.field = Some(field(&|k| p.stress[k].yy));
+    m.value_label = "\u{3c3}_yy (Pa)".into();
+    m.shores = frame.shores.clone();
     m.save(&dir.join(format!("syy_{tag}.svg")))?;
-    let mut q = MapPlot::new(format!(
-        "ice velocity at t = {days:.3} d (mass-weighted mean per {:.3} km cell)",
-        cell * 1e-3
+    let mut q = FieldMap::new(format!(
+        "Ice velocity at t = {days:.3} d (mass-weighted mean per {} km cell)",
+        crate::plot::tick_label(cell * 1e-3, cell * 1e-3)
     ));
+    q.mask = Some(field(&|_| 1.0));
     q.arrows = cell_mean_velocities(p, cell);
     q.arrow_unit = "m/s".into();
-    q.view = Some(view);
+    q.shores = frame.shores.clone();
     q.save(&dir.join(format!("velocity_{tag}.svg")))
 }
 
