@@ -909,13 +909,25 @@ pub fn write_outputs(path: &PointPath, hist: &[Record], dir: &Path) -> Result<()
     let pts = |f: &dyn Fn(&Record) -> (f64, f64)| hist.iter().map(f).collect::<Vec<_>>();
     lines(
         &dir.join("stress-strain.svg"),
-        &format!("{}: stress against strain (L = {} m)", path.name, path.length),
+        &format!(
+            "{}: stress against strain (L = {} m)",
+            path.name, path.length
+        ),
         "strain (tensor component, -)",
         "stress (Pa)",
         &[
-            Series::line("\u{3c3}_xx against e_xx", pts(&|r| (r.strain.xx, r.state.stress.xx))),
-            Series::line("\u{3c3}_yy against e_yy", pts(&|r| (r.strain.yy, r.state.stress.yy))),
-            Series::line("\u{3c3}_xy against e_xy", pts(&|r| (r.strain.xy, r.state.stress.xy))),
+            Series::line(
+                "\u{3c3}_xx against e_xx",
+                pts(&|r| (r.strain.xx, r.state.stress.xx)),
+            ),
+            Series::line(
+                "\u{3c3}_yy against e_yy",
+                pts(&|r| (r.strain.yy, r.state.stress.yy)),
+            ),
+            Series::line(
+                "\u{3c3}_xy against e_xy",
+                pts(&|r| (r.strain.xy, r.state.stress.xy)),
+            ),
         ],
     )?;
     let mut jumps = Vec::new();

@@ -140,7 +140,10 @@ impl SpecError {
     pub fn message(&self) -> String {
         match self {
             SpecError::Value {
-                key, value, allowed, ..
+                key,
+                value,
+                allowed,
+                ..
             } => format!("key `{key}` = {value}: {allowed}"),
             SpecError::Invalid { message, .. } | SpecError::Parse { message, .. } => {
                 message.clone()

@@ -70,7 +70,7 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
-    /// Run an MPM scene (TOML); with no scene, the embedded seed calculation 2.
+    /// Run an MPM scene (TOML); with no scene, the embedded main job (seed calculation 2, L = 5 km).
     Run(cli::run::RunArgs),
     /// Trace the decohesive failure surface F = 0 (f_n = 1) and Hibler's ellipse in principal stress space.
     Envelope {
@@ -183,7 +183,7 @@ fn main() {
         // no command: the main job, the seed's calculation 2 (embedded scene)
         None => {
             println!(
-                "seaice: running the seed's calculation 2 (embedded mpm/schulkes-calc2.toml); `seaice help` lists the commands"
+                "seaice: running the seed's calculation 2 with L = 5 km, where its principal lead opens (embedded mpm/schulkes-calc2-L5km.toml; L = the point size: mpm/schulkes-calc2.toml); `seaice help` lists the commands"
             );
             cli::run::main(cli::run::RunArgs::default())
         }

@@ -156,7 +156,9 @@ fn get<'a>(v: &'a toml::Value, path: &[&str]) -> Option<&'a toml::Value> {
 
 fn speed(v: &toml::Value) -> Option<f64> {
     match v {
-        toml::Value::Array(a) if a.len() >= 2 => Some(num(&a[a.len() - 2])?.hypot(num(&a[a.len() - 1])?)),
+        toml::Value::Array(a) if a.len() >= 2 => {
+            Some(num(&a[a.len() - 2])?.hypot(num(&a[a.len() - 1])?))
+        }
         _ => None,
     }
 }
@@ -185,7 +187,13 @@ fn material_warnings(out: &mut Vec<String>, file: &Path, key: &str, v: &toml::Va
     }
     // a material file, or E derived from the bulk and shear moduli
     if let Ok(m) = resolve_material(v, file, key) {
-        check(out, &f, &format!("{key} (Young's modulus E)"), m.elastic().e, &MODULUS);
+        check(
+            out,
+            &f,
+            &format!("{key} (Young's modulus E)"),
+            m.elastic().e,
+            &MODULUS,
+        );
     }
 }
 

@@ -20,11 +20,17 @@ use std::path::{Path, PathBuf};
 pub const DEFAULT_SCENE: &str = include_str!("../mpm/schulkes-calc1.toml");
 /// Its name in messages.
 pub const DEFAULT_SCENE_NAME: &str = "<embedded mpm/schulkes-calc1.toml>";
-/// The seed's calculation 2 (leads), embedded: what `seaice run` and `cargo run --release` run
-/// with no scene.
+/// The seed's calculation 2 (leads) with the regularisation length of its points (625 m), embedded:
+/// the base of the hard cases and of the checkpoint tests.
 pub const CALC2_SCENE: &str = include_str!("../mpm/schulkes-calc2.toml");
 /// Its name in messages.
 pub const CALC2_SCENE_NAME: &str = "<embedded mpm/schulkes-calc2.toml>";
+/// The main job: calc 2 with L = 5 km, the variant in which the seed's principal lead opens and
+/// shears (validation/calc2.md), embedded: what `seaice run` and `cargo run --release` run with no
+/// scene.
+pub const MAIN_SCENE: &str = include_str!("../mpm/schulkes-calc2-L5km.toml");
+/// Its name in messages.
+pub const MAIN_SCENE_NAME: &str = "<embedded mpm/schulkes-calc2-L5km.toml>";
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -388,9 +394,8 @@ pub fn apply_override(
 /// An error that an override brings into a file that is fine without it is reported as an error of
 /// that `--set` argument ([`SpecError::Override`]).
 pub fn load_scene_text(text: &str, file: &Path, overrides: &[String]) -> Result<Scene, SpecError> {
-    load_scene_raw(text, file, overrides).map_err(|e| {
-        crate::error::blame_override(e, overrides, |o| load_scene_raw(text, file, o))
-    })
+    load_scene_raw(text, file, overrides)
+        .map_err(|e| crate::error::blame_override(e, overrides, |o| load_scene_raw(text, file, o)))
 }
 
 fn load_scene_raw(text: &str, file: &Path, overrides: &[String]) -> Result<Scene, SpecError> {
@@ -623,8 +628,7 @@ impl Scene {
         let energy_limit = non_negative(
             f,
             "solver.energy_limit",
-            sv.energy_limit
-                .unwrap_or(crate::mpm::energy::DEFAULT_RATIO),
+            sv.energy_limit.unwrap_or(crate::mpm::energy::DEFAULT_RATIO),
         )?;
         let mut solver = SolverConfig {
             shape,

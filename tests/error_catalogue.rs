@@ -498,7 +498,11 @@ fn cases() -> Vec<Case> {
                 "--out",
                 "{dir}/out",
             ]),
-            &["cannot reach", "fc ran to its upper bound", "best fit within bounds"],
+            &[
+                "cannot reach",
+                "fc ran to its upper bound",
+                "best fit within bounds",
+            ],
         ),
         c(
             "calibrate: a strength in the wrong unit",
@@ -514,16 +518,15 @@ fn cases() -> Vec<Case> {
                 "--out",
                 "{dir}/out",
             ]),
-            &["uniaxial_tension = 1e9 Pa", "outside the range", "check the unit"],
+            &[
+                "uniaxial_tension = 1e9 Pa",
+                "outside the range",
+                "check the unit",
+            ],
         ),
         c(
             "calibrate: negative tensile strength",
-            Input::Args(&[
-                "calibrate",
-                "strengths",
-                "--uniaxial-tension",
-                "-200",
-            ]),
+            Input::Args(&["calibrate", "strengths", "--uniaxial-tension", "-200"]),
             &["uniaxial_tension = -200 Pa", "positive"],
         ),
         c(

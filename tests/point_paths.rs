@@ -286,46 +286,52 @@ fn path_file_errors_name_file_key_and_value() {
     assert_eq!(p.name, "p");
 }
 
-/// Increment-size convergence of `closing.toml`: every leg in `n` increments, n = 10, 100, 1000,
-/// against n = 10000. The end state (closed lead in compression) is compared; the error must
-/// decrease. The numbers are recorded in validation/point-increments.md.
+/// Increments of `closing.toml`: every leg in `n` increments, n = 10, 100, 1000, against
+/// n = 10000. With sub-stepping (the default) the end state (closed lead in compression) is the
+/// same to 1e-4 of the stress for every n; without it (`substep_tolerance = 0`, one update per
+/// increment) the error is first order and decreases with n (validation/point-increments.md).
 #[test]
 fn closing_path_converges_with_increment_size() {
     let base = PointPath::load(&dir().join("closing.toml")).unwrap();
-    let with_steps = |n: usize| {
-        let mut p = base.clone();
-        for l in &mut p.legs {
-            l.steps = n;
-        }
-        p
-    };
-    let t0 = std::time::Instant::now();
-    let fine = *driver::run(&with_steps(10000)).unwrap().last().unwrap();
-    eprintln!("n = 10000 (reference): {:?}", t0.elapsed());
-    let scale = fine.state.stress.max_abs();
-    let mut errs = Vec::new();
-    eprintln!("fine crack 2 {:?}", fine.state.cracks[1]);
-    for n in [10usize, 100, 1000] {
+    for substep in [true, false] {
+        let with_steps = |n: usize| {
+            let mut p = base.clone();
+            if !substep {
+                p.substep = None;
+            }
+            for l in &mut p.legs {
+                l.steps = n;
+            }
+            p
+        };
         let t0 = std::time::Instant::now();
-        let h = driver::run(&with_steps(n)).unwrap();
-        let dt = t0.elapsed();
-        let end = *h.last().unwrap();
-        let es = (end.state.stress - fine.state.stress).max_abs() / scale;
-        let eu = (end.state.cracks[0].ut - fine.state.cracks[0].ut).abs()
-            / fine.state.cracks[0].ut.abs();
-        assert_eq!(
-            end.state.cracks[0].un, 0.0,
-            "n = {n}: the lead did not close"
-        );
+        let fine = *driver::run(&with_steps(10000)).unwrap().last().unwrap();
         eprintln!(
-            "n = {n}: stress error {es:.3e} (relative to max |sigma| = {scale:.1} Pa), u_t error {eu:.3e}, cracks {}, {:.2} ms; crack 2 {:?}",
-            end.state.n_cracks,
-            dt.as_secs_f64() * 1e3,
-            end.state.cracks[1]
+            "sub-stepping {substep}: n = 10000 (reference): {:?}",
+            t0.elapsed()
         );
-        errs.push(es);
+        let scale = fine.state.stress.max_abs();
+        let mut errs = Vec::new();
+        for n in [10usize, 100, 1000] {
+            let h = driver::run(&with_steps(n)).unwrap();
+            let end = *h.last().unwrap();
+            let es = (end.state.stress - fine.state.stress).max_abs() / scale;
+            assert_eq!(
+                end.state.cracks[0].un, 0.0,
+                "n = {n}: the lead did not close"
+            );
+            eprintln!(
+                "n = {n}: stress error {es:.3e} (relative to max |sigma| = {scale:.1} Pa), cracks {}",
+                end.state.n_cracks
+            );
+            errs.push(es);
+        }
+        if substep {
+            assert!(errs.iter().all(|&e| e < 1e-4), "{errs:?}");
+        } else {
+            assert!(errs[1] < errs[0] && errs[2] < errs[1], "{errs:?}");
+        }
     }
-    assert!(errs[1] < errs[0] && errs[2] < errs[1], "{errs:?}");
 }
 
 /// Every shipped Table 3 path also runs with `flow = "dissipative"` (the path file with

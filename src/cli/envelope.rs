@@ -36,9 +36,7 @@ pub fn parse_ellipse(arg: Option<&str>) -> Result<Ellipse> {
                 "h" => bail!(
                     "--ellipse: h = {v}: the thickness does not change the ellipse in stress space (its strength per unit thickness P/h = P* A exp(-K(1-A)) does not depend on h); omit it. Keys: p_star (N/m2), k, a, e, keep_a"
                 ),
-                _ => bail!(
-                    "--ellipse: unknown key {k:?}; allowed: p_star (N/m2), k, a, e, keep_a"
-                ),
+                _ => bail!("--ellipse: unknown key {k:?}; allowed: p_star (N/m2), k, a, e, keep_a"),
             }
         }
     }
@@ -189,7 +187,10 @@ pub fn calibrate_cmd(
     // what each ray is, in the user's terms: (name, the target's value, factor from the ray radius)
     let ray_name = |k: usize| -> (String, f64) {
         if target == "strengths" {
-            let i = (0..4).filter(|&i| strengths[i].is_some()).nth(k).unwrap_or(0);
+            let i = (0..4)
+                .filter(|&i| strengths[i].is_some())
+                .nth(k)
+                .unwrap_or(0);
             (Strengths::NAMES[i].to_string(), Strengths::RAYS[i].1)
         } else {
             let r = rays[k];
@@ -257,7 +258,11 @@ pub fn calibrate_cmd(
         println!(
             "  {} ended at its {} bound {v:.6e} (bounds [{lo:.4e}, {hi:.4e}])",
             p.name(),
-            if *side == calibrate::Side::Upper { "upper" } else { "lower" }
+            if *side == calibrate::Side::Upper {
+                "upper"
+            } else {
+                "lower"
+            }
         );
     }
     for u in &unreached {
@@ -266,7 +271,11 @@ pub fn calibrate_cmd(
             "  NOT reached: {name}: target {:.6e} Pa, best fit within bounds {}",
             u.target * f,
             u.model
-                .map(|m| format!("{:.6e} Pa ({:+.2} %)", m * f, 100.0 * (m - u.target) / u.target))
+                .map(|m| format!(
+                    "{:.6e} Pa ({:+.2} %)",
+                    m * f,
+                    100.0 * (m - u.target) / u.target
+                ))
                 .unwrap_or_else(|| "no failure along the ray".into())
         );
     }

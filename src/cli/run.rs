@@ -7,13 +7,14 @@
 use anyhow::Context;
 use seaice::mpm::checkpoint::{self, Checkpoint, SceneSource};
 use seaice::mpm::run::{RunControl, RunOptions, run_with};
-use seaice::scene::{CALC2_SCENE, CALC2_SCENE_NAME, load_scene_text};
+use seaice::scene::{MAIN_SCENE, MAIN_SCENE_NAME, load_scene_text};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(clap::Args, Debug, Default)]
 pub struct RunArgs {
-    /// Scene TOML file (default: the embedded seed calculation 2, mpm/schulkes-calc2.toml).
+    /// Scene TOML file (default: the embedded main job, the seed's calculation 2 with L = 5 km,
+    /// mpm/schulkes-calc2-L5km.toml).
     pub scene: Option<PathBuf>,
     /// Override a scene key: dotted path = TOML value, e.g. `--set grid.cell=1250 --set time.cfl=0.4`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -74,8 +75,8 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
             ),
             None => (
                 SceneSource {
-                    file: CALC2_SCENE_NAME.to_string(),
-                    text: CALC2_SCENE.to_string(),
+                    file: MAIN_SCENE_NAME.to_string(),
+                    text: MAIN_SCENE.to_string(),
                     overrides: a.set.clone(),
                 },
                 None,

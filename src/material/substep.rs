@@ -136,10 +136,7 @@ pub fn integrate<S: Clone, E>(
                 let mut last = e;
                 loop {
                     if a + hf >= 1.0 {
-                        return Err(SubstepError::Update {
-                            at: a,
-                            error: last,
-                        });
+                        return Err(SubstepError::Update { at: a, error: last });
                     }
                     hf = (4.0 * hf).min(1.0 - a);
                     let b = if a + hf >= 1.0 { 1.0 } else { a + hf };
@@ -361,7 +358,10 @@ mod tests {
             |_: &f64, _, _| Err::<f64, _>("never"),
             |_, p, q, _| (p - q).abs(),
         );
-        assert!(matches!(r, Err(SubstepError::Update { error: "never", .. })));
+        assert!(matches!(
+            r,
+            Err(SubstepError::Update { error: "never", .. })
+        ));
     }
 
     /// The sub-stepped update of Table 3 in one large increment of strain (uniaxial with shear,

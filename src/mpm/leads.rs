@@ -121,8 +121,8 @@ pub fn point_jumps(p: &Particles, i: usize) -> (f64, f64) {
 
 /// Writes the lead figures of a snapshot: filled maps of `u_n/u_0` and `u_t/u_0` (the seed's
 /// Figure 5; `u_t` signed, on a diverging scale) and a lead map (each crack a segment along the lead
-/// through its point, coloured by `u_n/u_0`; below 5 % of the largest opening in light grey, so
-/// the leads stand out), over the ice with the shores of `frame`.
+/// through its point, coloured from pale to dark by `u_n/u_0`; below 10 % of the largest opening
+/// in light grey, so the leads stand out), over the ice with the shores of `frame`.
 pub fn write_lead_figures(
     dir: &std::path::Path,
     tag: &str,
@@ -172,10 +172,12 @@ pub fn write_lead_figures(
     let largest = leads.segments.iter().map(|s| s.2).fold(0.0, f64::max);
     leads.mask = Some(CellField::from_points(&ice, o, dx));
     leads.value_label = "u_n / u_0".into();
-    leads.faint_below = Some(0.05 * largest);
+    leads.faint_below = Some(0.1 * largest);
+    leads.heat = true;
+    leads.range = Some((0.0, largest.max(1e-12)));
     leads.plot_height = 1100;
     leads.notes.push(format!(
-        "{failed} of {} points cracked; grey: u_n below 5 % of the largest, {:.3} u_0",
+        "{failed} of {} points cracked; grey: u_n below 10 % of the largest, {:.3} u_0",
         p.len(),
         largest
     ));

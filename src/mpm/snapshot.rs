@@ -153,14 +153,16 @@ pub fn write_figures(
     cell: f64,
 ) -> std::io::Result<()> {
     let days = time / 86400.0;
-    let field = |f: &dyn Fn(usize) -> f64| {
+    let field = |f: &dyn Fn(usize) -> f64, dx: f64| {
         let pts: Vec<_> = (0..p.len())
             .map(|k| (p.x[k], p.y[k], f(k), p.mass[k]))
             .collect();
-        CellField::from_points(&pts, frame.origin, frame.spacing)
+        CellField::from_points(&pts, frame.origin, dx)
     };
-    let mut m = FieldMap::new(format!("\u{3c3}_yy at t = {days:.3} d"));
-    m.field = Some(field(&|k| p.stress[k].yy));
+    let mut m = FieldMap::new(format!(
+        "\u{3c3}_yy at t = {days:.3} d (mean of the points of each grid cell)"
+    ));
+    m.field = Some(field(&|k| p.stress[k].yy, frame.cell));
     m.value_label = "\u{3c3}_yy (Pa)".into();
     m.shores = frame.shores.clone();
     m.save(&dir.join(format!("syy_{tag}.svg")))?;
@@ -168,7 +170,7 @@ pub fn write_figures(
         "Ice velocity at t = {days:.3} d (mass-weighted mean per {} km cell)",
         crate::plot::tick_label(cell * 1e-3, cell * 1e-3)
     ));
-    q.mask = Some(field(&|_| 1.0));
+    q.mask = Some(field(&|_| 1.0, frame.spacing));
     q.arrows = cell_mean_velocities(p, cell);
     q.arrow_unit = "m/s".into();
     q.shores = frame.shores.clone();

@@ -480,7 +480,10 @@ mod tests {
             .note("hello");
         let svg = c.render().unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("x (m)") && svg.contains("hello"));
-        assert!(!svg.contains(">0.0<") && !svg.contains(">-0<"), "tick labels");
+        assert!(
+            !svg.contains(">0.0<") && !svg.contains(">-0<"),
+            "tick labels"
+        );
         let png = super::super::render_png(&c).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     }

@@ -8,8 +8,8 @@
 //! directly from gridded values (`CellField::new` and `values`).
 
 use super::{
-    DESC_PX, Figure, TEXT_PX, TICK_PX, TITLE_PX, check_range, de, diverging, font, tick_label,
-    viridis,
+    DESC_PX, Figure, TEXT_PX, TICK_PX, TITLE_PX, check_range, de, diverging, font, heat,
+    tick_label, viridis,
 };
 use crate::mpm::grid::{Boundary, Grid};
 use plotters::coord::Shift;
@@ -49,6 +49,9 @@ pub fn shores_of(g: &Grid) -> Vec<Shore> {
 pub struct MapFrame {
     pub shores: Vec<Shore>,
     pub spacing: f64,
+    /// The grid's cell (m): the cells of fields that vary from point to point within a cell
+    /// (the stress of the points of one cell alternates, an MPM artefact the cell mean removes).
+    pub cell: f64,
     /// Origin the cells are aligned with (m): the grid's.
     pub origin: (f64, f64),
 }
@@ -59,6 +62,7 @@ impl MapFrame {
         MapFrame {
             shores: shores_of(g),
             spacing,
+            cell: g.dx,
             origin: (g.x0, g.y0),
         }
     }
@@ -226,6 +230,8 @@ pub struct FieldMap {
     pub notes: Vec<String>,
     /// Height of the plotting area (px).
     pub plot_height: u32,
+    /// Colour the linear and logarithmic scales with [`heat`] (light to dark) instead of viridis.
+    pub heat: bool,
 }
 
 const MARGIN: u32 = 12;
@@ -336,14 +342,15 @@ impl FieldMap {
     }
 
     fn colour(&self, v: f64, (lo, hi): (f64, f64)) -> RGBColor {
+        let map = if self.heat { heat } else { viridis };
         match self.scale {
-            Scale::Linear => viridis((v - lo) / (hi - lo)),
+            Scale::Linear => map((v - lo) / (hi - lo)),
             Scale::Symmetric => diverging((v - lo) / (hi - lo)),
             Scale::Log => {
                 if v > 0.0 {
-                    viridis((v.log10() - lo.log10()) / (hi.log10() - lo.log10()))
+                    map((v.log10() - lo.log10()) / (hi.log10() - lo.log10()))
                 } else {
-                    viridis(0.0)
+                    map(0.0)
                 }
             }
         }
@@ -383,7 +390,7 @@ impl Figure for FieldMap {
         let (pw, ph) = self.plot_px();
         let bar = if self.has_bar() { BAR_W } else { 0 };
         let w = pw + Y_LABEL_AREA + 2 * MARGIN + bar;
-        let w = w.max(super::text_width(&self.title, TITLE_PX) + 20);
+        let w = w.max(super::text_width(&self.title, TITLE_PX) + 48);
         let h = ph + X_LABEL_AREA + 2 * MARGIN + 52 + self.notes_lines() as u32 * LINE_PX + 8;
         (w, h)
     }
@@ -540,7 +547,7 @@ impl Figure for FieldMap {
             pts
         };
         for a in &self.arrows {
-            if !(a.2.is_finite() && a.3.is_finite()) {
+            if !(a.2.is_finite() && a.3.is_finite()) || scale == 0.0 {
                 continue;
             }
             chart
@@ -627,9 +634,9 @@ impl FieldMap {
             let t0 = k as f64 / n as f64;
             let t1 = (k + 1) as f64 / n as f64;
             let v = match self.scale {
-                Scale::Log => 10f64.powf(
-                    lo.log10() + (hi.log10() - lo.log10()) * (k as f64 + 0.5) / n as f64,
-                ),
+                Scale::Log => {
+                    10f64.powf(lo.log10() + (hi.log10() - lo.log10()) * (k as f64 + 0.5) / n as f64)
+                }
                 _ => lo + (hi - lo) * (k as f64 + 0.5) / n as f64,
             };
             let (ya, yb) = (
@@ -659,6 +666,7 @@ impl FieldMap {
                 (first..=last).map(|k| k as f64 * step).collect()
             }
         };
+        let mut label_w = 0;
         for t in ticks {
             let f = match self.scale {
                 Scale::Log => (t.log10() - lo.log10()) / (hi.log10() - lo.log10()),
@@ -671,26 +679,25 @@ impl FieldMap {
             label_area
                 .draw(&PathElement::new(vec![(22, y), (28, y)], BLACK))
                 .map_err(de)?;
+            let l = tick_label(t, hi - lo);
+            label_w = label_w.max(super::text_width(&l, TICK_PX) as i32);
             label_area
-                .draw(&Text::new(
-                    tick_label(t, hi - lo),
-                    (32, y - (TICK_PX as i32) / 2),
-                    font(TICK_PX),
-                ))
+                .draw(&Text::new(l, (32, y - (TICK_PX as i32) / 2), font(TICK_PX)))
                 .map_err(de)?;
         }
         // the label, rotated, beside the ticks
         let (aw, _) = label_area.dim_in_pixel();
+        let x = (32 + label_w + 8 + DESC_PX as i32).min(aw as i32 - 4);
         label_area
             .draw(&Text::new(
                 self.value_label.clone(),
-                (aw as i32 - 4, (ah / 2) as i32),
-                font(DESC_PX)
-                    .transform(FontTransform::Rotate270)
-                    .pos(plotters::style::text_anchor::Pos::new(
+                (x, (ah / 2) as i32),
+                font(DESC_PX).transform(FontTransform::Rotate270).pos(
+                    plotters::style::text_anchor::Pos::new(
                         plotters::style::text_anchor::HPos::Center,
                         plotters::style::text_anchor::VPos::Bottom,
-                    )),
+                    ),
+                ),
             ))
             .map_err(de)?;
         Ok(())
@@ -754,7 +761,10 @@ mod tests {
         m.arrow_unit = "m/s".into();
         let svg = m.render().unwrap();
         assert!(svg.contains("sigma (Pa)") && svg.contains("y (km)"));
-        assert!(svg.contains("0.005 m/s") || svg.contains("0.002 m/s"), "reference arrow");
+        assert!(
+            svg.contains("0.005 m/s") || svg.contains("0.002 m/s"),
+            "reference arrow"
+        );
         assert!(!svg.contains("-0<") && !svg.contains(".0<"));
         let png = super::super::render_png(&m).unwrap();
         assert_eq!(&png[..4], b"\x89PNG");

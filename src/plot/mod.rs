@@ -18,9 +18,9 @@
 //!
 //! Tick labels ([`tick_label`]) carry no trailing ".0", no "-0" and a true minus sign.
 
+mod bitmap;
 mod chart;
 mod field;
-mod bitmap;
 
 pub use chart::{Chart, Series, Stack, Style, lines};
 pub use field::{CellField, FieldMap, MapFrame, Scale, Segment, shores_of};
@@ -326,6 +326,22 @@ pub fn diverging(t: f64) -> RGBColor {
         (244, 165, 130),
         (214, 96, 77),
         (178, 24, 43),
+    ];
+    ramp(&V, t)
+}
+
+/// Sequential colour map from pale yellow to dark red (ColorBrewer YlOrRd) for `t` in [0, 1]:
+/// small values light, for marks on a light background (the lead map).
+pub fn heat(t: f64) -> RGBColor {
+    const V: [(u8, u8, u8); 8] = [
+        (254, 227, 145),
+        (254, 196, 79),
+        (254, 153, 41),
+        (236, 112, 20),
+        (204, 76, 2),
+        (178, 24, 43),
+        (140, 10, 40),
+        (90, 0, 30),
     ];
     ramp(&V, t)
 }
