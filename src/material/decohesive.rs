@@ -62,7 +62,8 @@
 //!   their jumps stay fixed and the point responds elastically (the cohesive zone transmits tension
 //!   and compression) until `F_n` with the current `f_n` reaches 0 again. The paper's closing model is
 //!   stated only for the fully open lead; applying it to partially open cracks (no normal traction
-//!   until the gap is shut) is a different model that validation/physics.md reports changes the calc-2 jumps.
+//!   until the gap is shut) is a different model that validation/physics.md reports changes the
+//!   calc-2 jumps.
 //! - **Fully open crack with the gap open (`u_n > 0`)** is a free surface: its normal and tangential
 //!   tractions are zero. Opening (tension across it) and closing (compression across it: `u_n`
 //!   decreases) are both given by `du_n = L tau_n / D`, `du_t = L tau_t / G` from the current
