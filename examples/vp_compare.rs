@@ -14,7 +14,7 @@
 use anyhow::{Context, Result, bail};
 use seaice::material::Material;
 use seaice::mpm::run::{RunOptions, run};
-use seaice::plot::{Chart, MapPlot, Series};
+use seaice::plot::{CellField, Chart, FieldMap, Series};
 use seaice::scene::{Scene, load_scene};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -373,19 +373,19 @@ fn main() -> Result<()> {
         for (scene, snaps, nm) in &all {
             let s = &snaps[t];
             let (npx, npy, _) = lattice(scene);
-            let mut m = MapPlot::new(format!(
+            let mut m = FieldMap::new(format!(
                 "{}: velocity at day {} (max {:.3} m/s)",
                 scene.name,
                 t + 1,
                 nm.max_speed[t]
             ));
             let n = s.x.len();
-            m.markers = (0..n)
-                .map(|k| (s.x[k], s.y[k], s.vx[k].hypot(s.vy[k])))
+            let pts: Vec<_> = (0..n)
+                .map(|k| (s.x[k], s.y[k], s.vx[k].hypot(s.vy[k]), 1.0))
                 .collect();
-            m.marker_px = 2;
+            m.field = Some(cells(scene, &pts));
             m.value_label = "speed (m/s)".into();
-            m.value_range = Some((0.0, vmax));
+            m.range = Some((0.0, vmax));
             m.arrows = (0..npy)
                 .step_by(4)
                 .flat_map(|j| (0..npx).step_by(4).map(move |i| j * npx + i))
@@ -400,33 +400,40 @@ fn main() -> Result<()> {
     for (scene, snaps, _) in &all {
         let s = &snaps[2];
         let gam = shear_strain(scene, s);
-        let mut m = MapPlot::new(format!(
+        let mut m = FieldMap::new(format!(
             "{}: accumulated max-shear strain, day 3",
             scene.name
         ));
-        m.markers = (0..s.x.len())
+        let pts: Vec<_> = (0..s.x.len())
             .filter(|&k| gam[k].is_finite())
-            .map(|k| (s.x[k], s.y[k], gam[k]))
+            .map(|k| (s.x[k], s.y[k], gam[k], 1.0))
             .collect();
-        m.marker_px = 2;
+        m.field = Some(cells(scene, &pts));
         m.value_label = "max-shear strain (-)".into();
-        m.value_range = Some((0.0, 0.25));
+        m.range = Some((0.0, 0.25));
         m.view = Some(view);
         panels.push(m.render()?);
     }
     for (scene, snaps, _) in &all {
         let s = &snaps[2];
         let p0 = &scene.particles;
-        let mut m = MapPlot::new(format!(
+        let mut m = FieldMap::new(format!(
             "{}: areal strain A/A0 - 1, day 3 (clipped at 0.25)",
             scene.name
         ));
-        m.markers = (0..s.x.len())
-            .map(|k| (s.x[k], s.y[k], (s.area[k] / p0.area[k] - 1.0).min(0.25)))
+        let pts: Vec<_> = (0..s.x.len())
+            .map(|k| {
+                (
+                    s.x[k],
+                    s.y[k],
+                    (s.area[k] / p0.area[k] - 1.0).min(0.25),
+                    1.0,
+                )
+            })
             .collect();
-        m.marker_px = 2;
+        m.field = Some(cells(scene, &pts));
         m.value_label = "areal strain (-)".into();
-        m.value_range = Some((-0.05, 0.25));
+        m.range = Some((-0.05, 0.25));
         m.view = Some(view);
         panels.push(m.render()?);
     }
@@ -481,4 +488,11 @@ fn main() -> Result<()> {
     println!("{js}");
     eprintln!("figure: {}", fig_path.display());
     Ok(())
+}
+
+/// A filled field of `(x, y, value, weight)` on the points' cells (half a grid cell: 4 points per
+/// cell).
+fn cells(scene: &seaice::scene::Scene, pts: &[(f64, f64, f64, f64)]) -> CellField {
+    let g = &scene.grid;
+    CellField::from_points(pts, (g.x0, g.y0), 0.5 * g.dx)
 }

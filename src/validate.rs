@@ -98,9 +98,13 @@ pub struct CflRow {
 #[derive(Clone, Debug)]
 pub struct PointRow {
     pub increments: usize,
+    /// Errors of one update per increment (`substep_tolerance = 0`): the return mapping's order.
     pub stress_err: f64,
     pub ut_err: f64,
     pub wall: f64,
+    /// Stress error and wall time with the driver's sub-stepping (the default).
+    pub stress_err_substep: f64,
+    pub wall_substep: f64,
 }
 
 /// One run of the calc-2 resolution study (or the VP run).
@@ -331,15 +335,20 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
 
     // 3. single point, closing path
     let base = PointPath::parse(CLOSING, Path::new("material-tests/closing.toml"))?;
-    let with = |n: usize| {
+    let with_sub = |n: usize, substep: bool| {
         let mut p = base.clone();
+        if !substep {
+            p.substep = None;
+        }
         for l in &mut p.legs {
             l.steps = n;
         }
         p
     };
+    let with = |n: usize| with_sub(n, false);
     let n_ref = if quick { 3000 } else { 10000 };
-    let fine = *driver::run(&with(n_ref))
+    // the reference: sub-stepped (to 1e-5), n_ref increments per leg
+    let fine = *driver::run(&with_sub(n_ref, true))
         .map_err(|e| ValidateError::Driver(e.to_string()))?
         .last()
         .expect("a history has its initial row");
@@ -354,12 +363,19 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
         let h = driver::run(&with(n)).map_err(|e| ValidateError::Driver(e.to_string()))?;
         let wall = t.elapsed().as_secs_f64();
         let end = h.last().expect("a history has its initial row");
+        let t = Instant::now();
+        let hs = driver::run(&with_sub(n, true))
+            .map_err(|e| ValidateError::Driver(e.to_string()))?;
+        let wall_substep = t.elapsed().as_secs_f64();
+        let ends = hs.last().expect("a history has its initial row");
         rep.point.push(PointRow {
             increments: n,
             stress_err: (end.state.stress - fine.state.stress).max_abs() / scale,
             ut_err: (end.state.cracks[0].ut - fine.state.cracks[0].ut).abs()
                 / fine.state.cracks[0].ut.abs().max(1e-300),
             wall,
+            stress_err_substep: (ends.state.stress - fine.state.stress).max_abs() / scale,
+            wall_substep,
         });
     }
 
@@ -455,7 +471,7 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
     let pe_txt: Vec<String> = pe.iter().map(|e| format!("{e:.2e}")).collect();
     rep.checks.push((
         format!(
-            "single point: the closing path's u_t error decreases with increments: {}",
+            "single point: the closing path's u_t error decreases with increments (one update per increment): {}",
             pe_txt.join(", ")
         ),
         pe.windows(2).all(|w| w[1] < w[0]),
@@ -619,6 +635,13 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
             .map(|r| (r.increments as f64, r.ut_err))
             .collect(),
     ));
+    pc.series.push(Series::line_points(
+        "stress, sub-stepped (the default)",
+        rep.point
+            .iter()
+            .map(|r| (r.increments as f64, r.stress_err_substep.max(1e-12)))
+            .collect(),
+    ));
     pc.save(&dir.join("point_increments.svg"))?;
 
     let mut md = String::new();
@@ -695,21 +718,23 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
     let _ = writeln!(md, "\nLargest stable CFL factor tried: {boundary}.\n");
     let _ = writeln!(
         md,
-        "## Single point: closing path\n\n`material-tests/closing.toml` (Table 3, L = 625 m) with n increments per leg against n = {} per leg. Figure: `point_increments.svg`.\n",
+        "## Single point: closing path\n\n`material-tests/closing.toml` (Table 3, L = 625 m) with n increments per leg against n = {} per leg sub-stepped, one update per increment (`substep_tolerance = 0`: the return mapping's first order), and with the driver's sub-stepping (the default, tolerance 1e-5: the end state no longer depends on n). Figure: `point_increments.svg`.\n",
         if opts.quick { 3000 } else { 10000 }
     );
     let _ = writeln!(
         md,
-        "| increments per leg | stress error | u_t error | wall (ms) |\n|---|---|---|---|"
+        "| increments per leg | stress error | u_t error | wall (ms) | stress error, sub-stepped | wall, sub-stepped (ms) |\n|---|---|---|---|---|---|"
     );
     for r in &rep.point {
         let _ = writeln!(
             md,
-            "| {} | {:.3e} | {:.3e} | {:.3} |",
+            "| {} | {:.3e} | {:.3e} | {:.3} | {:.3e} | {:.3} |",
             r.increments,
             r.stress_err,
             r.ut_err,
-            r.wall * 1e3
+            r.wall * 1e3,
+            r.stress_err_substep,
+            r.wall_substep * 1e3
         );
     }
     let _ = writeln!(

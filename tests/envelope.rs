@@ -390,7 +390,7 @@ fn calibrate_cli_refuses_bad_files_quickly_with_one_named_line() {
         ),
         (
             "weights.csv",
-            "sigma1,sigma2,weight\n100,0,1e308\n0,100,1e308\n-100,-100,1e308\n",
+            "sigma1,sigma2,weight\n1e-3,0,1e308\n0,1e-3,1e308\n-1e-3,-1e-3,1e308\n",
             "the fit failed: its misfit",
         ),
     ];
