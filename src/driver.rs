@@ -147,7 +147,7 @@ impl PathSpec {
         let thickness = crate::error::positive(&fname, "thickness", self.thickness.unwrap_or(1.0))?;
         let substep = match self.substep_tolerance {
             None => Some(Substepping::DRIVER),
-            Some(t) if t == 0.0 => None,
+            Some(0.0) => None,
             Some(t) if t.is_finite() && (1e-12..=0.1).contains(&t) => Some(Substepping {
                 tolerance: t,
                 ..Substepping::DRIVER
@@ -262,6 +262,15 @@ impl PointPath {
     pub fn parse(text: &str, file: &Path) -> Result<PointPath, SpecError> {
         let spec: PathSpec =
             toml::from_str(text).map_err(|e| SpecError::parse(&file.display().to_string(), e))?;
+        spec.validate(file)
+    }
+
+    /// A path given as a TOML tree (the keys of a path file; e.g. built from a Python dict),
+    /// validated as [`PointPath::parse`] does.
+    pub fn from_value(value: toml::Value, file: &Path) -> Result<PointPath, SpecError> {
+        let spec: PathSpec = value
+            .try_into()
+            .map_err(|e| SpecError::parse(&file.display().to_string(), e))?;
         spec.validate(file)
     }
 }

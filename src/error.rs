@@ -172,10 +172,10 @@ pub fn blame_override<T>(
     if overrides.is_empty() {
         return e;
     }
-    if let Err(base) = load(&[]) {
-        if base.to_string() == e.to_string() {
-            return e;
-        }
+    if let Err(base) = load(&[])
+        && base.to_string() == e.to_string()
+    {
+        return e;
     }
     for k in 0..overrides.len() {
         if load(&overrides[..=k]).is_err() {
@@ -237,4 +237,20 @@ pub fn finite(file: &str, key: &str, v: f64) -> Result<f64, SpecError> {
     } else {
         Err(SpecError::value(file, key, v, "must be finite"))
     }
+}
+
+/// The one-line message of an error and its causes, as `seaice` prints it after `error: `: each
+/// cause appended once (`: CAUSE`), unless the text so far already contains it (typed errors that
+/// embed their source).
+pub fn chain_message(err: &(dyn std::error::Error + 'static)) -> String {
+    let mut msg = err.to_string();
+    let mut cause = err.source();
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !msg.contains(&text) {
+            msg = format!("{msg}: {text}");
+        }
+        cause = c.source();
+    }
+    msg
 }

@@ -364,8 +364,8 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
         let wall = t.elapsed().as_secs_f64();
         let end = h.last().expect("a history has its initial row");
         let t = Instant::now();
-        let hs = driver::run(&with_sub(n, true))
-            .map_err(|e| ValidateError::Driver(e.to_string()))?;
+        let hs =
+            driver::run(&with_sub(n, true)).map_err(|e| ValidateError::Driver(e.to_string()))?;
         let wall_substep = t.elapsed().as_secs_f64();
         let ends = hs.last().expect("a history has its initial row");
         rep.point.push(PointRow {

@@ -400,8 +400,7 @@ pub fn calibrate_cmd(
             .collect();
         let why: Vec<String> = at_bounds
             .iter()
-            .map(|(p, side, v)| {
-                let why = match (p, side) {
+            .map(|(p, side, v)| match (p, side) {
                     (calibrate::Param::Sm, _) => format!(
                         "s_m at its {} bound {v:.4} (allowed [{}, {}])",
                         if *side == calibrate::Side::Upper { "upper" } else { "lower" },
@@ -422,8 +421,6 @@ pub fn calibrate_cmd(
                             "even that weak a term does not bring the surface down to the targets"
                         }
                     ),
-                };
-                why
             })
             .collect();
         let mut why = why;

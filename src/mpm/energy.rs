@@ -11,6 +11,7 @@
 
 use super::forcing::{Forcing, WaterDrag};
 use super::particles::Particles;
+use super::solver::Mpm;
 
 /// Speed of the floor of the bound (m/s).
 pub const FLOOR_SPEED: f64 = 1e-3;
@@ -28,21 +29,36 @@ pub const DEFAULT_RATIO: f64 = 10.0;
 /// Coriolis (no work) are left out, so the integral of this bounds the work of the forcing from
 /// above.
 pub fn forcing_power(f: &Forcing, p: &Particles) -> f64 {
+    (0..p.len()).map(|k| point_power(f, p, k)).sum()
+}
+
+/// [`forcing_power`] of a model: with forcing from files ([`super::node_data`]) each point takes
+/// the wind stress and current of its nearest node.
+pub fn model_power(m: &Mpm) -> f64 {
+    let nd = m.node_data();
+    if !nd.has_forcing() {
+        return forcing_power(&m.forcing, &m.particles);
+    }
+    let (g, p) = (m.grid(), &m.particles);
+    (0..p.len())
+        .map(|k| point_power(&nd.forcing_near(g, &m.forcing, p.x[k], p.y[k]), p, k))
+        .sum()
+}
+
+/// Point `k`'s share of [`forcing_power`] (W).
+fn point_power(f: &Forcing, p: &Particles, k: usize) -> f64 {
     let [tx, ty] = f.wind_stress;
     let [gx, gy] = f.tilt_accel;
     let [cx, cy] = f.current;
-    let mut w = 0.0;
-    for k in 0..p.len() {
-        let (vx, vy, a) = (p.vx[k], p.vy[k], p.area[k]);
-        w += (tx * vx + ty * vy) * a + p.mass[k] * (gx * vx + gy * vy);
-        match f.water {
-            None => {}
-            Some(WaterDrag::Linear { k: kw }) => w += kw * a * (cx * vx + cy * vy),
-            Some(WaterDrag::Quadratic { k: kw, turning }) => {
-                let d = kw * a * (cx - vx).hypot(cy - vy);
-                let (s, c) = turning.sin_cos();
-                w += d * ((c * cx - s * cy) * vx + (s * cx + c * cy) * vy);
-            }
+    let (vx, vy, a) = (p.vx[k], p.vy[k], p.area[k]);
+    let mut w = (tx * vx + ty * vy) * a + p.mass[k] * (gx * vx + gy * vy);
+    match f.water {
+        None => {}
+        Some(WaterDrag::Linear { k: kw }) => w += kw * a * (cx * vx + cy * vy),
+        Some(WaterDrag::Quadratic { k: kw, turning }) => {
+            let d = kw * a * (cx - vx).hypot(cy - vy);
+            let (s, c) = turning.sin_cos();
+            w += d * ((c * cx - s * cy) * vx + (s * cx + c * cy) * vy);
         }
     }
     w
@@ -78,16 +94,27 @@ pub struct Exceeded {
 }
 
 impl EnergyGuard {
-    /// A guard from the state `p` under forcing `f`, with its kinetic + elastic energy `energy` (J).
-    pub fn new(ratio: f64, energy: f64, f: &Forcing, p: &Particles) -> Self {
+    /// A guard from the points `p` with the forcing power `power` (W, [`forcing_power`],
+    /// [`model_power`]) and their kinetic + elastic energy `energy` (J).
+    pub fn new(ratio: f64, energy: f64, power: f64, p: &Particles) -> Self {
         let mass: f64 = p.mass.iter().sum();
         EnergyGuard {
             ratio,
             start: energy,
             work: 0.0,
             floor: 0.5 * mass * FLOOR_SPEED * FLOOR_SPEED,
-            power: forcing_power(f, p),
+            power,
         }
+    }
+
+    /// The guard of a model's current state.
+    pub fn of_model(ratio: f64, m: &Mpm) -> Self {
+        Self::new(
+            ratio,
+            m.kinetic_energy() + m.elastic_energy(),
+            model_power(m),
+            &m.particles,
+        )
     }
 
     /// The bound on the kinetic energy now (J).
@@ -95,13 +122,13 @@ impl EnergyGuard {
         self.ratio * (self.start + self.work) + self.floor
     }
 
-    /// After a step of `dt` (s) that ended with the points `p` under the forcing `f` of the step
-    /// (before any change of it): adds the step's work and checks the kinetic energy.
-    pub fn after_step(&mut self, dt: f64, f: &Forcing, p: &Particles) -> Result<(), Exceeded> {
+    /// After a step of `dt` (s) that ended with the points `p` and the forcing power `p1` (W) of
+    /// the step's forcing (before any change of it): adds the step's work and checks the kinetic
+    /// energy.
+    pub fn after_step(&mut self, dt: f64, p1: f64, p: &Particles) -> Result<(), Exceeded> {
         if self.ratio <= 0.0 {
             return Ok(());
         }
-        let p1 = forcing_power(f, p);
         self.work += 0.5 * (self.power + p1) * dt;
         self.power = p1;
         let kinetic: f64 = (0..p.len())
@@ -114,9 +141,18 @@ impl EnergyGuard {
         Ok(())
     }
 
-    /// The forcing changed (wind schedule, spin-up): the power at its start is taken anew.
-    pub fn forcing_changed(&mut self, f: &Forcing, p: &Particles) {
-        self.power = forcing_power(f, p);
+    /// [`EnergyGuard::after_step`] of a model's step.
+    pub fn after_model_step(&mut self, dt: f64, m: &Mpm) -> Result<(), Exceeded> {
+        if self.ratio <= 0.0 {
+            return Ok(());
+        }
+        self.after_step(dt, model_power(m), &m.particles)
+    }
+
+    /// The forcing changed (wind schedule, spin-up, forcing files): the power at its start is
+    /// taken anew (W).
+    pub fn forcing_changed(&mut self, power: f64) {
+        self.power = power;
     }
 }
 
@@ -171,17 +207,19 @@ mod tests {
             ..Forcing::NONE
         };
         let mut p = one_point([0.0, 0.0]);
-        let mut g = EnergyGuard::new(1.1, 0.0, &f, &p);
+        let mut g = EnergyGuard::new(1.1, 0.0, forcing_power(&f, &p), &p);
         let (m, a, dt) = (p.mass[0], p.area[0], 10.0);
         for _ in 0..100 {
             p.vy[0] += 0.1 * a / m * dt;
-            g.after_step(dt, &f, &p).unwrap();
+            g.after_step(dt, forcing_power(&f, &p), &p).unwrap();
         }
         assert!(g.work > 0.0);
         let mut q = one_point([0.0, 0.0]);
-        let mut g = EnergyGuard::new(10.0, 0.0, &Forcing::NONE, &q);
+        let mut g = EnergyGuard::new(10.0, 0.0, 0.0, &q);
         q.vx[0] = 1.0; // 900 J from nothing, the floor is 9e-4 J
-        let e = g.after_step(1.0, &Forcing::NONE, &q).unwrap_err();
+        let e = g
+            .after_step(1.0, forcing_power(&Forcing::NONE, &q), &q)
+            .unwrap_err();
         assert!(e.kinetic > e.bound && e.bound < 1e-3);
         assert_eq!(fastest(&q), Some((0, 1.0)));
     }

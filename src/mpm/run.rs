@@ -1,13 +1,16 @@
 //! Time loop of a scene: CFL steps landing exactly on the snapshot times, snapshots, in-memory
-//! checkpoints (written if a later step fails, so no output holds a NaN), progress bar, summary.
+//! checkpoints (written if a later step fails, so no output holds a NaN), the kinetic-energy guard
+//! ([`super::energy`]), progress bar or lines, summary ([`super::run_report`]).
 
 use super::checkpoint::{self, Checkpoint, LoopState, SceneSource};
+use super::fields::GriddedFields;
 use super::particles::Particles;
+use super::run_report::{LoopTally, ProgressLines, summary_of, write_leads, write_summary};
+pub use super::run_report::{PhaseSeconds, Summary};
 use super::snapshot;
-use super::solver::{Mpm, MpmError};
-use crate::output::{ensure_dir, write_atomic};
+use super::solver::{Mpm, MpmError, Stepper};
+use crate::output::ensure_dir;
 use crate::scene::Scene;
-use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -35,57 +38,6 @@ pub struct RunOptions {
     pub write: bool,
     /// Override of the scene's thread count.
     pub threads: Option<usize>,
-}
-
-/// What a run reports (`summary.json`).
-#[derive(Clone, Debug, Serialize)]
-pub struct Summary {
-    pub scene: String,
-    pub particles: usize,
-    pub grid_cells: [usize; 2],
-    /// Threads of the run's team (1: serial).
-    pub threads: usize,
-    /// Steps that ran on the team (with automatic threads, those long enough to gain from it).
-    pub parallel_steps: u64,
-    pub shape: String,
-    pub update: String,
-    pub cfl: f64,
-    /// Speed of the CFL condition (m/s, `Material::cfl_speed`: sqrt((D + G)/rho) for elastic ice).
-    pub cfl_speed: f64,
-    pub steps: u64,
-    pub dt_min: f64,
-    pub dt_mean: f64,
-    pub dt_max: f64,
-    /// Smallest CFL step of the run (s). `dt_min` also counts the short steps that land exactly
-    /// on the snapshot times; this one does not (a small value means a fast point).
-    pub dt_cfl_min: f64,
-    /// Simulated time (s).
-    pub simulated_time: f64,
-    /// Wall time of the whole run (s) and of the steps alone (s).
-    pub wall_seconds: f64,
-    pub step_seconds: f64,
-    /// Split of `step_seconds` over the phases of the MPM step.
-    pub phase_seconds: PhaseSeconds,
-    pub particle_steps_per_second: f64,
-    /// At the end (J, J, m/s, kg).
-    pub kinetic_energy: f64,
-    pub elastic_energy: f64,
-    pub max_speed: f64,
-    pub total_mass: f64,
-    pub removed_particles: usize,
-    pub snapshots: Vec<String>,
-    /// Why the run stopped before its end (the error's message); `null` for a completed run.
-    pub failure: Option<String>,
-}
-
-/// Wall time (s) of the phases of the steps ([`super::solver::Counters`]).
-#[derive(Clone, Debug, Serialize)]
-pub struct PhaseSeconds {
-    pub sort: f64,
-    pub p2g: f64,
-    pub grid: f64,
-    /// G2P fused with the constitutive update of every point (USL).
-    pub g2p_and_material: f64,
 }
 
 /// A failed run.
@@ -128,26 +80,61 @@ pub enum RunError {
     Io(#[from] std::io::Error),
 }
 
-/// Builds the model of a scene.
+/// Builds the model of a scene: with the coast conditions of its land mask, and its forcing
+/// fields (if any) at t = 0 (a caller that steps the model itself refreshes them with
+/// [`fill_field_forcing`] before each step).
 pub fn build(scene: &Scene, threads: Option<usize>) -> Result<Mpm, MpmError> {
     let mut cfg = scene.solver;
     if let Some(t) = threads {
         cfg.threads = t;
     }
-    Mpm::new(
+    let mut m = Mpm::new(
         scene.grid,
         scene.particles.clone(),
         scene.materials.clone(),
         &scene.densities,
         scene.forcing,
         cfg,
-    )
+    )?;
+    if let Some(mask) = &scene.files.mask {
+        m.node_data_mut()
+            .set_conditions(&scene.grid, mask.node_conditions(&scene.grid))
+            .map_err(MpmError::Setup)?;
+    }
+    fill_field_forcing(scene, m.node_data_mut(), 0.0)?;
+    Ok(m)
 }
 
+/// Sets the per-node wind stress and current of the scene's forcing files at time `t` (s) (the
+/// run takes each step's midpoint), with the wind spin-up (`forcing.wind.ramp`) as for a uniform
+/// wind; nothing without forcing files.
+pub fn fill_field_forcing(
+    scene: &Scene,
+    data: &mut super::node_data::NodeData,
+    t: f64,
+) -> Result<(), MpmError> {
+    let ff = &scene.files.forcing;
+    if ff.is_empty() {
+        return Ok(());
+    }
+    let scale = if t < scene.wind_ramp {
+        let r = (t / scene.wind_ramp).max(0.0);
+        r * r
+    } else {
+        1.0
+    };
+    ff.fill(&scene.grid, t, scale, data)
+        .map_err(|e| MpmError::Setup(e.to_string()))
+}
+
+/// Writes the files of one snapshot of the points `p` at `time` (s); `model`: the model they are
+/// the points of (its grid velocities enter the gridded fields; `None`: the points alone, a last
+/// good state). A regular snapshot (empty `prefix`) is also added to the netCDF files.
 fn write_snapshot(
     dir: &Path,
     scene: &Scene,
     p: &Particles,
+    model: Option<&Mpm>,
     time: f64,
     prefix: &str,
 ) -> std::io::Result<String> {
@@ -164,11 +151,35 @@ fn write_snapshot(
         snapshot::write_particles_csv(&dir.join(format!("particles_{tg}.csv")), p)?;
     }
     if o.vtk {
-        snapshot::write_particles_vtk(
-            &dir.join(format!("particles_{tg}.vtk")),
-            p,
-            &format!("{} t = {time} s", scene.name),
-        )?;
+        super::paraview::write_particles_vtp(&dir.join(format!("particles_{tg}.vtp")), p, time)?;
+    }
+    let regular = prefix.is_empty();
+    if o.fields || (o.netcdf && regular) {
+        let f = match model {
+            Some(m) => GriddedFields::of_model(m),
+            None => GriddedFields::of_points(&scene.grid, p),
+        };
+        if o.fields {
+            f.write_csv(&dir.join(format!("fields_{tg}.csv")))?;
+            if o.vtk {
+                f.write_vti(&dir.join(format!("fields_{tg}.vti")), time)?;
+            }
+            if o.figures {
+                let shores = crate::plot::shores_of(&scene.grid);
+                super::fields::write_field_figures(dir, &tg, &f, time, &shores)?;
+            }
+        }
+        if o.netcdf && regular {
+            let h = nc_header(scene);
+            super::nc_output::append_fields(&dir.join("fields.nc"), &h, time, &f)?;
+            super::nc_output::append_particles(
+                &dir.join("particles.nc"),
+                &h,
+                time,
+                p,
+                scene.particles.len(),
+            )?;
+        }
     }
     if o.figures {
         let g = &scene.grid;
@@ -194,6 +205,41 @@ fn point_spacing(p: &Particles, dx: f64) -> f64 {
     m.sqrt()
 }
 
+/// The global attributes of the run's netCDF files.
+fn nc_header(scene: &Scene) -> super::nc_output::NcHeader {
+    super::nc_output::NcHeader {
+        scene: scene.name.clone(),
+        scene_file: scene.file.clone(),
+        start: scene.start,
+    }
+}
+
+/// Writes a snapshot ([`write_snapshot`]), adds its tag to `snaps` and rewrites the ParaView
+/// series over all of them (`particles.pvd`, and `fields.pvd` with the gridded fields).
+fn record_snapshot(
+    dir: &Path,
+    scene: &Scene,
+    p: &Particles,
+    model: Option<&Mpm>,
+    time: f64,
+    snaps: &mut Vec<String>,
+) -> std::io::Result<()> {
+    snaps.push(write_snapshot(dir, scene, p, model, time, "")?);
+    if scene.output.vtk {
+        let series = |stem: &str, ext: &str| -> Vec<(f64, String)> {
+            snaps
+                .iter()
+                .filter_map(|t| Some((super::paraview::tag_time(t)?, format!("{stem}_{t}.{ext}"))))
+                .collect()
+        };
+        super::paraview::write_pvd(&dir.join("particles.pvd"), &series("particles", "vtp"))?;
+        if scene.output.fields {
+            super::paraview::write_pvd(&dir.join("fields.pvd"), &series("fields", "vti"))?;
+        }
+    }
+    Ok(())
+}
+
 /// `u_0` (m) of the scene's first decohesive material, if it has one (scales the lead figures).
 fn decohesive_u0(scene: &Scene) -> Option<f64> {
     scene.materials.iter().find_map(|m| match m {
@@ -209,140 +255,97 @@ const LEADS_EVERY: u64 = 50;
 /// current time is reached without a step (see the time loop).
 const LAND_WITHOUT_STEP: f64 = 1e-9;
 
-/// Writes `leads.csv` and `leads.svg` (the time series of the leads: jumps, open water and failed
-/// points, each on its own axis).
-fn write_leads(dir: &Path, rows: &[super::leads::LeadStats], u0: f64) -> std::io::Result<()> {
-    use crate::plot::{Chart, Series, Stack};
-    crate::output::write_csv(
-        &dir.join("leads.csv"),
-        &super::leads::LeadStats::HEADER,
-        rows.iter().map(|r| r.row()),
-    )?;
-    let days = |r: &super::leads::LeadStats| r.time / 86400.0;
-    let n = rows.last().map(|r| r.ice_area).unwrap_or(0.0);
-    let jumps = Chart::new("", "", "jump / u_0")
-        .with(Series::line(
-            "largest u_n / u_0",
-            rows.iter().map(|r| (days(r), r.max_un / u0)).collect(),
-        ))
-        .with(Series::line(
-            "largest |u_t| / u_0",
-            rows.iter().map(|r| (days(r), r.max_abs_ut / u0)).collect(),
-        ));
-    let water = Chart::new("", "", "area (km\u{b2})").with(Series::line(
-        "open water of the leads",
-        rows.iter()
-            .map(|r| (days(r), r.open_water_area * 1e-6))
-            .collect(),
-    ));
-    let failed = Chart::new("", "time (days)", "points")
-        .with(Series::line(
-            "failed points",
-            rows.iter()
-                .map(|r| (days(r), r.failed_points as f64))
-                .collect(),
-        ))
-        .note(format!("u_0 = {u0} m; ice area {:.1} km\u{b2}", n * 1e-6));
-    Stack {
-        title: "Leads over time".into(),
-        panels: vec![jumps, water, failed],
-        size: (900, 900),
-    }
-    .save(&dir.join("leads.svg"))
+/// One step of a scene's time loop ([`SceneClock::step`]).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct ClockStep {
+    /// The step taken (s): the CFL step, or shorter to land on the target; 0 if the target was
+    /// reached without a step.
+    pub dt: f64,
+    /// The CFL step at its start (s, [`Mpm::stable_dt`]).
+    pub dt_cfl: f64,
+    /// The step landed exactly on the target or on a change of the wind.
+    pub landed: bool,
+    /// Wall time of the step (s).
+    pub seconds: f64,
 }
 
-/// Timing and bookkeeping of a run loop for its [`Summary`].
-struct LoopTally<'a> {
-    t_start: Instant,
-    step_secs: f64,
-    dt_cfl_min: f64,
-    snaps: &'a [String],
+/// The time stepping of a scene's run, one step at a time, as [`run_with`] takes it: the CFL
+/// step, shortened to land exactly on a target time (the next output time, the end) and on the
+/// wind schedule's changes; the spin-up wind of the step's midpoint (`forcing.wind.ramp`) and the
+/// scheduled wind. A library user that steps a scene itself (the Python `Simulation`) takes the
+/// steps of `seaice run`, bit for bit.
+#[derive(Clone, Debug)]
+pub struct SceneClock {
+    ramping: bool,
 }
 
-fn summary_of(scene: &Scene, mpm: &Mpm, t: &LoopTally, failure: Option<String>) -> Summary {
-    let c = mpm.counters;
-    let step_secs = t.step_secs;
-    Summary {
-        scene: scene.name.clone(),
-        particles: mpm.particles.len(),
-        grid_cells: [scene.grid.nx, scene.grid.ny],
-        threads: mpm.threads(),
-        parallel_steps: mpm.parallel_steps(),
-        shape: scene.solver.shape.name().into(),
-        update: format!("{:?}", scene.solver.order).to_lowercase(),
-        cfl: scene.solver.cfl,
-        cfl_speed: mpm.cfl_speed,
-        steps: c.steps,
-        dt_min: c.dt_min,
-        dt_mean: if c.steps > 0 {
-            c.dt_sum / c.steps as f64
-        } else {
-            0.0
-        },
-        dt_max: c.dt_max,
-        dt_cfl_min: t.dt_cfl_min,
-        simulated_time: mpm.time,
-        wall_seconds: t.t_start.elapsed().as_secs_f64(),
-        step_seconds: step_secs,
-        phase_seconds: PhaseSeconds {
-            sort: c.sort_seconds,
-            p2g: c.p2g_seconds,
-            grid: c.grid_seconds,
-            g2p_and_material: c.g2p_seconds,
-        },
-        particle_steps_per_second: if step_secs > 0.0 {
-            c.particle_steps as f64 / step_secs
-        } else {
-            0.0
-        },
-        kinetic_energy: finite_or_zero(mpm.kinetic_energy()),
-        elastic_energy: finite_or_zero(mpm.elastic_energy()),
-        max_speed: finite_or_zero(mpm.max_speed()),
-        total_mass: mpm.total_mass(),
-        removed_particles: c.removed,
-        snapshots: t.snaps.to_vec(),
-        failure,
-    }
-}
-
-/// JSON has no NaN or inf: a failed run's energies are written as 0 when they are not finite
-/// (the failure says why).
-fn finite_or_zero(v: f64) -> f64 {
-    if v.is_finite() { v } else { 0.0 }
-}
-
-fn write_summary(dir: &Path, s: &Summary) -> std::io::Result<()> {
-    let js = serde_json::to_string_pretty(s).map_err(std::io::Error::other)?;
-    write_atomic(&dir.join("summary.json"), js.as_bytes())
-}
-
-/// Progress of a run whose stderr is not a terminal: one line per tenth of the simulated time.
-struct ProgressLines {
-    next_tenth: u32,
-    start: f64,
-}
-
-impl ProgressLines {
-    fn report(&mut self, time: f64, end: f64, steps: u64, dt: f64, wall: f64) {
-        let span = end - self.start;
-        if !(span > 0.0) {
-            return;
+impl SceneClock {
+    /// The clock of `scene`, for a model built from it ([`build`]) whose wind is that of its
+    /// current time ([`wind_at`]).
+    pub fn new(scene: &Scene) -> SceneClock {
+        SceneClock {
+            ramping: scene.wind_ramp > 0.0,
         }
-        let frac = ((time - self.start) / span).clamp(0.0, 1.0);
-        let tenth = (frac * 10.0 + 1e-9).floor() as u32;
-        if tenth < self.next_tenth {
-            return;
+    }
+
+    /// One step toward `target` (s, later than the model's time; `f64::INFINITY`: none): the
+    /// stable step, shortened to land on `target` or on the next change of the wind, where the
+    /// model's time is then set exactly.
+    pub fn step(
+        &mut self,
+        scene: &Scene,
+        st: &mut Stepper,
+        target: f64,
+    ) -> Result<ClockStep, MpmError> {
+        let mut target = target;
+        // land exactly on the next change of the wind
+        if let Some(&(ts, _)) = scene.wind_schedule.iter().find(|e| e.0 > st.time) {
+            target = target.min(ts);
         }
-        self.next_tenth = tenth + 1;
-        let eta = if frac > 0.0 {
-            wall * (1.0 - frac) / frac
-        } else {
-            0.0
-        };
-        eprintln!(
-            "progress: {:3}% t = {time:.0} of {end:.0} s, step {steps}, dt {dt:.3} s, {wall:.1} s elapsed, ETA {eta:.1} s",
-            tenth * 10
-        );
+        let rem = target - st.time;
+        let dt_cfl = st.stable_dt();
+        let mut dt = dt_cfl;
+        let lands = dt >= rem;
+        // a target closer than LAND_WITHOUT_STEP stable steps (an output time of 1e-300 s, say)
+        // is reached without a step: the state would change by less than that fraction of one
+        // step's change, and a step that short overflows the nodal `m / dt`
+        let skip = lands && rem <= LAND_WITHOUT_STEP * dt;
+        if lands {
+            dt = rem;
+        }
+        if self.ramping {
+            // spin-up: the wind of the step's midpoint; after it, the full (or scheduled) wind
+            self.ramping = st.time < scene.wind_ramp;
+            let t = if self.ramping {
+                st.time + 0.5 * dt
+            } else {
+                st.time
+            };
+            st.forcing_mut().wind_stress = wind_at(scene, t);
+        }
+        if !scene.files.forcing.is_empty() {
+            // forcing fields from files: the nodes' wind and current at the step's midpoint
+            let t = st.time + 0.5 * dt;
+            fill_field_forcing(scene, st.node_data_mut(), t)?;
+        }
+        let t0 = Instant::now();
+        if !skip {
+            st.step(dt)?;
+        }
+        let seconds = t0.elapsed().as_secs_f64();
+        if lands {
+            st.set_time(target);
+            if !scene.wind_schedule.is_empty() {
+                let w = wind_at(scene, st.time);
+                st.forcing_mut().wind_stress = w;
+            }
+        }
+        Ok(ClockStep {
+            dt: if skip { 0.0 } else { dt },
+            dt_cfl,
+            landed: lands,
+            seconds,
+        })
     }
 }
 
@@ -372,28 +375,42 @@ pub fn wind_at(scene: &Scene, t: f64) -> [f64; 2] {
 pub const MAX_RUN_STEPS: f64 = 1e9;
 
 /// Whether `name` is one of the files a run writes: `summary.json`, `leads.csv`, `leads.svg`,
-/// `leads.png`, `checkpoint.bin`, or a snapshot `PREFIX_t<digits>...` (`.csv`, `.vtk`, `.svg`,
-/// `.png`) of the prefixes
-/// `particles`, `particles_last_good`, `syy`, `velocity`, `un`, `ut`, `leads`.
+/// `leads.png`, `checkpoint.bin`, `fields.nc`, `particles.nc`, `particles.pvd`, `fields.pvd`, or a
+/// snapshot `PREFIX_t<digits>...` (`.csv`, `.vtp`, `.vti`, `.vtk`, `.svg`, `.png`) of the prefixes `particles`,
+/// `particles_last_good`, `fields`, `fields_last_good`, `syy`, `velocity`, `un`, `ut`, `leads`,
+/// `shear`, `thickness`, `concentration`.
 fn is_run_output(name: &str) -> bool {
     if matches!(
         name,
-        "summary.json" | "leads.csv" | "leads.svg" | "leads.png" | checkpoint::FILE_NAME
+        "summary.json"
+            | "leads.csv"
+            | "leads.svg"
+            | "leads.png"
+            | "fields.nc"
+            | "particles.nc"
+            | "particles.pvd"
+            | "fields.pvd"
+            | checkpoint::FILE_NAME
     ) {
         return true;
     }
-    let snapshot_ext = [".csv", ".vtk", ".svg", ".png"]
+    let snapshot_ext = [".csv", ".vtp", ".vti", ".vtk", ".svg", ".png"]
         .iter()
         .any(|e| name.ends_with(e));
     snapshot_ext
         && [
             "particles_last_good_t",
             "particles_t",
+            "fields_last_good_t",
+            "fields_t",
             "syy_t",
             "velocity_t",
             "un_t",
             "ut_t",
             "leads_t",
+            "shear_t",
+            "thickness_t",
+            "concentration_t",
         ]
         .iter()
         .any(|p| {
@@ -487,13 +504,14 @@ pub fn run_with(
     };
     while !resumed && next < times.len() && times[next] <= 0.0 {
         if opts.write {
-            snaps.push(write_snapshot(
+            record_snapshot(
                 &opts.out_dir,
                 scene,
                 &mpm.particles,
+                Some(&mpm),
                 0.0,
-                "",
-            )?);
+                &mut snaps,
+            )?;
         }
         next += 1;
     }
@@ -521,12 +539,7 @@ pub fn run_with(
         next_tenth: 1,
         start: mpm.time,
     });
-    let mut guard = super::energy::EnergyGuard::new(
-        scene.energy_limit,
-        mpm.kinetic_energy() + mpm.elastic_energy(),
-        &mpm.forcing,
-        &mpm.particles,
-    );
+    let mut guard = super::energy::EnergyGuard::of_model(scene.energy_limit, &mpm);
     let mut step_secs = 0.0;
     let mut dt_cfl_min = ctl
         .resume
@@ -538,83 +551,61 @@ pub fn run_with(
     if lead_u0.is_some() && !resumed {
         lead_rows.push(super::leads::lead_stats(&mpm.particles, mpm.time));
     }
-    let mut ramping = scene.wind_ramp > 0.0;
+    let mut clock = SceneClock::new(scene);
     // the steps run one after another with the points unchanged between them: fused where the
     // scene allows (`Stepper`), bit for bit the results of single steps
     let mut st = mpm.stepper();
     while st.time < end {
-        let mut target = if next < times.len() { times[next] } else { end };
-        // land exactly on the next change of the wind
-        if let Some(&(ts, _)) = scene.wind_schedule.iter().find(|e| e.0 > st.time) {
-            target = target.min(ts);
-        }
-        let rem = target - st.time;
-        let mut dt = st.stable_dt();
-        dt_cfl_min = dt_cfl_min.min(dt);
-        let lands = dt >= rem;
-        // a target closer than LAND_WITHOUT_STEP stable steps (an output time of 1e-300 s, say)
-        // is reached without a step: the state would change by less than that fraction of one
-        // step's change, and a step that short overflows the nodal `m / dt`
-        let skip = lands && rem <= LAND_WITHOUT_STEP * dt;
-        if lands {
-            dt = rem;
-        }
-        if ramping {
-            // spin-up: the wind of the step's midpoint; after it, the full (or scheduled) wind
-            ramping = st.time < scene.wind_ramp;
-            let t = if ramping { st.time + 0.5 * dt } else { st.time };
-            st.forcing_mut().wind_stress = wind_at(scene, t);
-        }
-        let t0 = Instant::now();
-        let res = if skip { Ok(()) } else { st.step(dt) };
-        step_secs += t0.elapsed().as_secs_f64();
-        if let Err(source) = res {
-            if let Some(b) = &bar {
-                b.abandon();
-            }
-            if opts.write
-                && let Some(u0) = lead_u0
-            {
-                write_leads(&opts.out_dir, &lead_rows, u0)?;
-            }
-            let last_good = if opts.write {
-                let tg = write_snapshot(&opts.out_dir, scene, &ckpt, ckpt_time, "last_good_")?;
-                Some(
-                    opts.out_dir
-                        .join(format!("particles_{tg}.csv"))
-                        .display()
-                        .to_string(),
-                )
-            } else {
-                None
-            };
-            let err = RunError::Mpm {
-                error: source,
-                last_good,
-            };
-            if opts.write {
-                let tally = LoopTally {
-                    t_start,
-                    step_secs,
-                    dt_cfl_min,
-                    snaps: &snaps,
+        let target = if next < times.len() { times[next] } else { end };
+        let done = match clock.step(scene, &mut st, target) {
+            Ok(done) => done,
+            Err(source) => {
+                if let Some(b) = &bar {
+                    b.abandon();
+                }
+                if opts.write
+                    && let Some(u0) = lead_u0
+                {
+                    write_leads(&opts.out_dir, &lead_rows, u0)?;
+                }
+                let last_good = if opts.write {
+                    let tg =
+                        write_snapshot(&opts.out_dir, scene, &ckpt, None, ckpt_time, "last_good_")?;
+                    Some(
+                        opts.out_dir
+                            .join(format!("particles_{tg}.csv"))
+                            .display()
+                            .to_string(),
+                    )
+                } else {
+                    None
                 };
-                write_summary(
-                    &opts.out_dir,
-                    &summary_of(scene, &st, &tally, Some(err.to_string())),
-                )?;
+                let err = RunError::Mpm {
+                    error: source,
+                    last_good,
+                };
+                if opts.write {
+                    let tally = LoopTally {
+                        t_start,
+                        step_secs,
+                        dt_cfl_min,
+                        snaps: &snaps,
+                    };
+                    write_summary(
+                        &opts.out_dir,
+                        &summary_of(scene, &st, &tally, Some(err.to_string())),
+                    )?;
+                }
+                return Err(err);
             }
-            return Err(err);
-        }
-        if lands {
-            st.set_time(target);
-            if !scene.wind_schedule.is_empty() {
-                let w = wind_at(scene, st.time);
-                st.forcing_mut().wind_stress = w;
-            }
-        }
+        };
+        dt_cfl_min = dt_cfl_min.min(done.dt_cfl);
+        step_secs += done.seconds;
+        let (lands, dt) = (done.landed, done.dt);
         let steps = st.counters.steps;
-        if !skip && let Err(x) = guard.after_step(dt, &st.forcing, &st.particles) {
+        if dt > 0.0
+            && let Err(x) = guard.after_model_step(dt, &st)
+        {
             if let Some(b) = &bar {
                 b.abandon();
             }
@@ -630,7 +621,7 @@ pub fn run_with(
                 if let Some(u0) = lead_u0 {
                     write_leads(&opts.out_dir, &lead_rows, u0)?;
                 }
-                write_snapshot(&opts.out_dir, scene, &ckpt, ckpt_time, "last_good_")?;
+                write_snapshot(&opts.out_dir, scene, &ckpt, None, ckpt_time, "last_good_")?;
                 Some(ckpt_path.display().to_string())
             } else {
                 None
@@ -662,8 +653,9 @@ pub fn run_with(
             }
             return Err(err);
         }
-        if lands && !scene.wind_schedule.is_empty() || ramping {
-            guard.forcing_changed(&st.forcing, &st.particles);
+        if lands && !scene.wind_schedule.is_empty() {
+            // the scheduled wind changed on landing: the power of the next step's start
+            guard.forcing_changed(super::energy::model_power(&st));
         }
         if let Some(l) = &mut lines {
             l.report(st.time, end, steps, dt, t_start.elapsed().as_secs_f64());
@@ -677,13 +669,14 @@ pub fn run_with(
         }
         if lands && next < times.len() && times[next] <= st.time {
             if opts.write {
-                snaps.push(write_snapshot(
+                record_snapshot(
                     &opts.out_dir,
                     scene,
                     &st.particles,
+                    Some(&st),
                     st.time,
-                    "",
-                )?);
+                    &mut snaps,
+                )?;
             }
             next += 1;
         }
@@ -735,7 +728,6 @@ pub fn run_with(
             return Err(err);
         }
     }
-    drop(st);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }

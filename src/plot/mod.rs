@@ -23,7 +23,7 @@ mod chart;
 mod field;
 
 pub use chart::{Chart, Series, Stack, Style, lines};
-pub use field::{CellField, FieldMap, MapFrame, Scale, Segment, shores_of};
+pub use field::{CellField, FieldMap, MapFrame, Scale, Segment, Shore, shores_of};
 
 use crate::output::write_atomic;
 use plotters::coord::Shift;
@@ -143,7 +143,7 @@ pub fn tick_label(v: f64, span: f64) -> String {
         return "0".into();
     }
     let a = v.abs();
-    let s = if a >= 1e6 || a < 1e-3 {
+    let s = if !(1e-3..1e6).contains(&a) {
         let s = format!("{:.3e}", a);
         let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
         let m = m.trim_end_matches('0').trim_end_matches('.');
