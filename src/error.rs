@@ -21,7 +21,7 @@ pub enum SpecError {
     #[error("{file}: {message}")]
     Parse { file: String, message: String },
     /// An error that a `--set KEY=VALUE` override brings into a file that is fine without it.
-    #[error("key `--set` = {set} (an override of {file}): {message}")]
+    #[error("{file}: key `--set` = {set} (an override): {message}")]
     Override {
         set: String,
         file: String,

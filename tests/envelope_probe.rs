@@ -9,9 +9,13 @@ use seaice::envelope::{default_r_max, point};
 use seaice::material::DecohesiveParams;
 use std::path::Path;
 
+/// Whether the proportional stress path to radius `r` (Pa) at angle `beta` fails. One update per
+/// increment (`substep_tolerance = 0`): the path is elastic up to the onset, which the driver
+/// locates itself, and past the peak the sub-stepper would retry every failing increment down to
+/// its smallest size before the path is refused.
 fn fails(material: &str, beta: f64, r: f64) -> bool {
     let text = format!(
-        "material = \"{material}\"\nlength = 625.0\n[[leg]]\nduration = 1.0\nsteps = 50\nstress = {{ xx = {:e}, yy = {:e}, xy = 0.0 }}\n",
+        "material = \"{material}\"\nlength = 625.0\nsubstep_tolerance = 0.0\n[[leg]]\nduration = 1.0\nsteps = 50\nstress = {{ xx = {:e}, yy = {:e}, xy = 0.0 }}\n",
         r * beta.cos(),
         r * beta.sin()
     );

@@ -79,7 +79,7 @@ fn other_bad_values_are_named() {
         ("ice.0.points_per_cell=3", "ice.0.points_per_cell"),
         ("ice.0.material=\"granite\"", "ice.0.material"),
         ("ice.0.thickness=0", "ice.0.thickness"),
-        ("output.times=[1e9]", "output.times[0]"),
+        ("output.times=[-1.0]", "output.times[0]"),
         ("solver.flip=2.0", "solver.flip"),
     ] {
         let e = err(&[set]);

@@ -342,8 +342,9 @@ fn the_documented_usage_works() {
     for sub in ["src", "tests", "material-tests", "mpm", "validation"] {
         for e in walk(&root.join(sub)) {
             let t = std::fs::read_to_string(&e).unwrap_or_default();
-            for missing in ["PHYSICS.md", "docs_material.md"] {
-                assert!(!t.contains(missing), "{} cites {missing}", e.display());
+            // the names built here, so that this file does not cite them itself
+            for missing in ["PHYSICS", "docs_material"].map(|n| format!("{n}.md")) {
+                assert!(!t.contains(&missing), "{} cites {missing}", e.display());
             }
         }
     }
@@ -427,6 +428,20 @@ fn figures_come_as_svg_and_png_and_progress_as_lines() {
     }
     // stress-strain, jumps, failure; syy, velocity, un, ut, leads at 2 times, leads.svg
     assert!(n >= 3 + 11, "{n} figures");
+    // the docs' "VTK with the CSV's fields": every column of the particle CSV, cracks included
+    let csv = std::fs::read_to_string(d.join("run/particles_t0000021600s.csv")).unwrap();
+    let vtp = std::fs::read_to_string(d.join("run/particles_t0000021600s.vtp")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.contains("crack1_un"));
+    for col in header
+        .split(',')
+        .filter(|c| !["x", "y", "vx", "vy"].contains(c))
+    {
+        assert!(
+            vtp.contains(&format!("Name=\"{col}\"")),
+            "{col} not in the VTP"
+        );
+    }
     let _ = std::fs::remove_dir_all(&d);
 }
 
