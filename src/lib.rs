@@ -15,6 +15,7 @@ pub mod lkf;
 pub mod material;
 pub mod mpm;
 pub mod output;
+pub mod plausible;
 pub mod plot;
 pub mod reference;
 pub mod scene;

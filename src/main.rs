@@ -72,14 +72,15 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
-    /// Run an MPM scene (TOML); with no scene, the embedded seed calculation 2.
+    /// Run an MPM scene (TOML); with no scene, the embedded main job (seed calculation 2, L = 5 km).
     Run(cli::run::RunArgs),
     /// Trace the decohesive failure surface F = 0 (f_n = 1) and Hibler's ellipse in principal stress space.
     Envelope {
-        /// Material: a preset (table2, table3) or a material TOML file.
+        /// Material: a preset (table2, table3), a material TOML file, or an inline table
+        /// '{ preset = "table3", tau_nf = 400.0 }'.
         #[arg(long, default_value = "table3")]
         material: String,
-        /// Ellipse parameters KEY=VALUE,... (p_star N/m2 [5e3], k [15], a [0.9], h m [2], e [2], keep_a [false]).
+        /// Ellipse parameters KEY=VALUE,... (p_star N/m2 [5e3], k [15], a [0.9], e [2], keep_a [false]).
         #[arg(long)]
         ellipse: Option<String>,
         /// Number of loading directions over the full circle.
@@ -96,29 +97,29 @@ enum Cmd {
         /// Parameters to fit, comma separated: tau_nf, tau_sf, fc, sm.
         #[arg(long, default_value = "tau_nf,tau_sf,fc")]
         fit: String,
-        /// Starting material (preset or file); parameters not fitted keep its values.
+        /// Starting material (preset, file or inline table); parameters not fitted keep its values.
         #[arg(long, default_value = "table3")]
         material: String,
         /// Ellipse parameters for the `ellipse` target (as for `envelope`).
         #[arg(long)]
         ellipse: Option<String>,
         /// Arc of loading directions FROM:TO (deg) for the `ellipse` target; default the compressive quadrant.
-        #[arg(long, default_value = "180:270")]
+        #[arg(long, default_value = "180:270", allow_hyphen_values = true)]
         arc: String,
         /// Number of sample directions on the arc.
         #[arg(long, default_value_t = 46)]
         samples: usize,
-        /// Target uniaxial tensile strength (Pa), for the `strengths` target.
-        #[arg(long)]
+        /// Target uniaxial tensile strength (Pa, > 0), for the `strengths` target.
+        #[arg(long, allow_negative_numbers = true)]
         uniaxial_tension: Option<f64>,
-        /// Target uniaxial compressive strength (Pa, positive).
-        #[arg(long)]
+        /// Target uniaxial compressive strength (Pa; its magnitude: -600 and 600 are the same).
+        #[arg(long, allow_negative_numbers = true)]
         uniaxial_compression: Option<f64>,
-        /// Target pure-shear strength (Pa).
-        #[arg(long)]
+        /// Target pure-shear strength (Pa; its magnitude).
+        #[arg(long, allow_negative_numbers = true)]
         pure_shear: Option<f64>,
-        /// Target equibiaxial tensile strength (Pa).
-        #[arg(long)]
+        /// Target equibiaxial tensile strength (Pa, > 0).
+        #[arg(long, allow_negative_numbers = true)]
         equibiaxial_tension: Option<f64>,
         /// Output directory (default out/calibrate).
         #[arg(long)]
@@ -184,7 +185,7 @@ fn main() {
         // no command: the main job, the seed's calculation 2 (embedded scene)
         None => {
             println!(
-                "seaice: running the seed's calculation 2 (embedded mpm/schulkes-calc2.toml); `seaice help` lists the commands"
+                "seaice: running the seed's calculation 2 with L = 5 km, where its principal lead opens (embedded mpm/schulkes-calc2-L5km.toml; L = the point size: mpm/schulkes-calc2.toml); `seaice help` lists the commands"
             );
             cli::run::main(cli::run::RunArgs::default())
         }

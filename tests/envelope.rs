@@ -349,11 +349,12 @@ fn out_of_range_target_stresses_are_refused_naming_file_line_column_value() {
 
 #[test]
 fn a_fit_with_infinite_misfit_is_an_error_not_converged() {
-    // weights so large that the weighted squared residuals overflow
+    // weights so large that the weighted squared residuals overflow: milli-pascal targets, which
+    // the strengths (bounded below by 1 Pa) miss by a factor of about 1000
     let rays = [
-        Ray::through(100.0, 0.0, 1e308),
-        Ray::through(0.0, 100.0, 1e308),
-        Ray::through(-100.0, -100.0, 1e308),
+        Ray::through(1e-3, 0.0, 1e308),
+        Ray::through(0.0, 1e-3, 1e308),
+        Ray::through(-1e-3, -1e-3, 1e308),
     ];
     let r = calibrate::calibrate(
         &DecohesiveParams::table3(),
@@ -389,7 +390,7 @@ fn calibrate_cli_refuses_bad_files_quickly_with_one_named_line() {
         ),
         (
             "weights.csv",
-            "sigma1,sigma2,weight\n100,0,1e308\n0,100,1e308\n-100,-100,1e308\n",
+            "sigma1,sigma2,weight\n1e-3,0,1e308\n0,1e-3,1e308\n-1e-3,-1e-3,1e308\n",
             "the fit failed: its misfit",
         ),
     ];

@@ -9,13 +9,14 @@ use seaice::material::{Material, MaterialSpec};
 use seaice::plot::{Chart, Series};
 use std::path::{Path, PathBuf};
 
-/// Parses `--ellipse p_star=5e3,k=15,a=0.9,h=2,e=2,keep_a=false`.
+/// Parses `--ellipse p_star=5e3,k=15,a=0.9,e=2,keep_a=false`. The thickness `h` is refused: the
+/// ellipse in stress space is `P/h`, in which it cancels.
 pub fn parse_ellipse(arg: Option<&str>) -> Result<Ellipse> {
     let mut el = Ellipse::default();
     if let Some(arg) = arg {
         for kv in arg.split(',').filter(|s| !s.trim().is_empty()) {
             let (k, v) = kv.split_once('=').ok_or_else(|| {
-                anyhow!("--ellipse: {kv:?} is not KEY=VALUE (keys: p_star, k, a, h, e, keep_a)")
+                anyhow!("--ellipse: {kv:?} is not KEY=VALUE (keys: p_star, k, a, e, keep_a)")
             })?;
             let (k, v) = (k.trim(), v.trim());
             if k == "keep_a" {
@@ -31,11 +32,11 @@ pub fn parse_ellipse(arg: Option<&str>) -> Result<Ellipse> {
                 "p_star" => el.p_star = x,
                 "k" => el.k = x,
                 "a" => el.a = x,
-                "h" => el.h = x,
                 "e" => el.e = x,
-                _ => bail!(
-                    "--ellipse: unknown key {k:?}; allowed: p_star (N/m2), k, a, h (m), e, keep_a"
+                "h" => bail!(
+                    "--ellipse: h = {v}: the thickness does not change the ellipse in stress space (its strength per unit thickness P/h = P* A exp(-K(1-A)) does not depend on h); omit it. Keys: p_star (N/m2), k, a, e, keep_a"
                 ),
+                _ => bail!("--ellipse: unknown key {k:?}; allowed: p_star (N/m2), k, a, e, keep_a"),
             }
         }
     }
@@ -66,10 +67,14 @@ pub fn envelope(
     }
     let params = decohesive(material)?;
     let el = parse_ellipse(ellipse)?;
-    let name = Path::new(material)
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| material.into());
+    let name = if material.trim_start().starts_with('{') {
+        "inline".to_string()
+    } else {
+        Path::new(material)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| material.into())
+    };
     let dir = out.unwrap_or_else(|| PathBuf::from("out/envelope").join(&name));
     let t0 = std::time::Instant::now();
     let rep = write_envelope(&dir, &name, &params, &el, n)?;
@@ -179,6 +184,27 @@ pub fn calibrate_cmd(
             )
         }
     };
+    // what each ray is, in the user's terms: (name, the target's value, factor from the ray radius)
+    let ray_name = |k: usize| -> (String, f64) {
+        if target == "strengths" {
+            let i = (0..4)
+                .filter(|&i| strengths[i].is_some())
+                .nth(k)
+                .unwrap_or(0);
+            (Strengths::NAMES[i].to_string(), Strengths::RAYS[i].1)
+        } else {
+            let r = rays[k];
+            (
+                format!(
+                    "point {} (sigma1, sigma2) = ({:.6e}, {:.6e}) Pa",
+                    k + 1,
+                    r.radius * r.beta.cos(),
+                    r.radius * r.beta.sin()
+                ),
+                1.0,
+            )
+        }
+    };
     let t0 = std::time::Instant::now();
     // errors of a file's targets name the file
     let fitres = calibrate::calibrate(&start, &fit, &rays).map_err(|e| match &csv_file {
@@ -225,14 +251,44 @@ pub fn calibrate_cmd(
         (ss / rays.len() as f64).sqrt()
     };
     println!("  the starting material ({material}) misfits the same target by rms {start_rms:.4e}");
+    let at_bounds = fitres.at_bounds();
+    let unreached = fitres.unreachable(&rays);
+    for (p, side, v) in &at_bounds {
+        let (lo, hi) = fitres.bounds[fitres.fitted.iter().position(|q| q == p).unwrap_or(0)];
+        println!(
+            "  {} ended at its {} bound {v:.6e} (bounds [{lo:.4e}, {hi:.4e}])",
+            p.name(),
+            if *side == calibrate::Side::Upper {
+                "upper"
+            } else {
+                "lower"
+            }
+        );
+    }
+    for u in &unreached {
+        let (name, f) = ray_name(u.ray);
+        println!(
+            "  NOT reached: {name}: target {:.6e} Pa, best fit within bounds {}",
+            u.target * f,
+            u.model
+                .map(|m| format!(
+                    "{:.6e} Pa ({:+.2} %)",
+                    m * f,
+                    100.0 * (m - u.target) / u.target
+                ))
+                .unwrap_or_else(|| "no failure along the ray".into())
+        );
+    }
     let fitted = Material::Decohesive {
         elastic,
         params: fitres.params,
     };
     let toml_text = format!(
-        "# fitted by `seaice calibrate {target}` to {label}\n# rms relative radial misfit {:.4e}; converged: {}\n{}",
+        "# fitted by `seaice calibrate {target}` to {label}\n# rms relative radial misfit {:.4e}; converged: {}; targets not reached: {}; parameters at a bound: {}\n{}",
         (fitres.total / rays.len() as f64).sqrt(),
         fitres.converged,
+        fitres.unreachable(&rays).len(),
+        fitres.at_bounds().len(),
         toml::to_string(&MaterialSpec::from_material(&fitted))
             .context("serialising the fitted material")?
     );
@@ -275,8 +331,8 @@ pub fn calibrate_cmd(
     };
     let mut chart = Chart::new(
         "Calibrated decohesive surface",
-        "sigma_1 (Pa)",
-        "sigma_2 (Pa)",
+        "\u{3c3}\u{2081} (Pa)",
+        "\u{3c3}\u{2082} (Pa)",
     )
     .with(Series::line("fitted F = 0", trace(&fitres.params)))
     .with(Series::dashed("start F = 0", trace(&start)))
@@ -303,12 +359,102 @@ pub fn calibrate_cmd(
             "rms relative radial misfit {:.3e}",
             (fitres.total / rays.len() as f64).sqrt()
         ));
+    // framed on the targets and the fitted surface (the start may lie far outside)
+    let framed = chart.series[0]
+        .points
+        .iter()
+        .chain(&chart.series[2].points)
+        .copied()
+        .collect::<Vec<_>>();
+    let span = |f: fn(&(f64, f64)) -> f64| {
+        let lo = framed.iter().map(f).fold(f64::INFINITY, f64::min);
+        let hi = framed.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+        let m = 0.08 * (hi - lo).max(1e-3 * hi.abs().max(lo.abs())).max(1e-6);
+        (lo - m, hi + m)
+    };
+    if framed.iter().all(|p| p.0.is_finite() && p.1.is_finite()) && !framed.is_empty() {
+        chart.x_range = Some(span(|p| p.0));
+        chart.y_range = Some(span(|p| p.1));
+    }
     chart.equal_aspect = true;
+    chart.legend_below = true;
+    chart.size = (900, 900);
     chart.save(&dir.join("calibration.svg"))?;
     println!(
-        "wrote {}/{{fitted.toml, residuals.csv, calibration.svg}}",
+        "wrote {}/{{fitted.toml, residuals.csv, calibration.svg, calibration.png}}",
         dir.display()
     );
+    if !(at_bounds.is_empty() && unreached.is_empty()) {
+        let which: Vec<String> = unreached
+            .iter()
+            .map(|u| {
+                let (name, f) = ray_name(u.ray);
+                format!(
+                    "{name} = {} Pa (best fit within bounds {})",
+                    fmt_pa(u.target * f),
+                    u.model
+                        .map(|m| format!("{} Pa", fmt_pa(m * f)))
+                        .unwrap_or_else(|| "no failure".into())
+                )
+            })
+            .collect();
+        let why: Vec<String> = at_bounds
+            .iter()
+            .map(|(p, side, v)| match (p, side) {
+                    (calibrate::Param::Sm, _) => format!(
+                        "s_m at its {} bound {v:.4} (allowed [{}, {}])",
+                        if *side == calibrate::Side::Upper { "upper" } else { "lower" },
+                        calibrate::SM_RANGE.0,
+                        calibrate::SM_RANGE.1
+                    ),
+                    (_, side) => format!(
+                        "{} ran to its {} bound {} Pa (strengths are bounded to [{}, {}] Pa and to within {} times the targets: {})",
+                        p.name(),
+                        if *side == calibrate::Side::Upper { "upper" } else { "lower" },
+                        fmt_pa(*v),
+                        fmt_pa(calibrate::STRENGTH_RANGE.0),
+                        fmt_pa(calibrate::STRENGTH_RANGE.1),
+                        calibrate::TARGET_FACTOR,
+                        if *side == calibrate::Side::Upper {
+                            "even without that term the surface does not reach the targets"
+                        } else {
+                            "even that weak a term does not bring the surface down to the targets"
+                        }
+                    ),
+            })
+            .collect();
+        let mut why = why;
+        for u in &unreached {
+            let (name, f) = ray_name(u.ray);
+            let v = u.target * f;
+            let (lo, hi) = calibrate::STRENGTH_RANGE;
+            if !(lo..=hi).contains(&v) {
+                why.insert(
+                    0,
+                    format!(
+                        "{name} = {} Pa lies outside the range the strengths are fitted in, [{}, {}] Pa (sea-ice strengths are 1e2 to 1e6 Pa: check the unit)",
+                        fmt_pa(v),
+                        fmt_pa(lo),
+                        fmt_pa(hi)
+                    ),
+                );
+            }
+        }
+        let why = if why.is_empty() {
+            "the elastic-decohesive surface cannot pass through all of these targets at once (its strengths are coupled through F_n)".to_string()
+        } else {
+            why.join("; ")
+        };
+        bail!(
+            "calibration to {label}: {}; why: {why}; the best fit within bounds is in {}",
+            if which.is_empty() {
+                "the fit ends at a bound of the physical range".to_string()
+            } else {
+                format!("cannot reach {}", which.join(", "))
+            },
+            dir.join("fitted.toml").display()
+        );
+    }
     if !fitres.converged {
         bail!(
             "the optimiser did not converge ({}); the best parameters found were written",
@@ -316,4 +462,17 @@ pub fn calibrate_cmd(
         );
     }
     Ok(())
+}
+
+/// A stress in Pa for a message: shortest of plain and exponent form, no trailing ".0".
+fn fmt_pa(v: f64) -> String {
+    if v != 0.0 && (v.abs() >= 1e6 || v.abs() < 1e-2) {
+        let s = format!("{v:.4e}");
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = m.trim_end_matches('0').trim_end_matches('.');
+        format!("{m}e{e}")
+    } else {
+        let s = format!("{v:.2}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
 }

@@ -7,13 +7,14 @@
 use anyhow::Context;
 use seaice::mpm::checkpoint::{self, Checkpoint, SceneSource};
 use seaice::mpm::run::{RunControl, RunOptions, run_with};
-use seaice::scene::{CALC2_SCENE, CALC2_SCENE_NAME, load_scene_text};
+use seaice::scene::{MAIN_SCENE, MAIN_SCENE_NAME, load_scene_text};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(clap::Args, Debug, Default)]
 pub struct RunArgs {
-    /// Scene TOML file (default: the embedded seed calculation 2, mpm/schulkes-calc2.toml).
+    /// Scene TOML file (default: the embedded main job, the seed's calculation 2 with L = 5 km,
+    /// mpm/schulkes-calc2-L5km.toml).
     pub scene: Option<PathBuf>,
     /// Override a scene key: dotted path = TOML value, e.g. `--set grid.cell=1250 --set time.cfl=0.4`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -33,6 +34,9 @@ pub struct RunArgs {
     /// Continue the run whose checkpoint.bin is in DIR (scene and overrides come from the checkpoint).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "set"])]
     pub resume: Option<PathBuf>,
+    /// Run a CFL factor above the measured stability limit (time.cfl > 0.9) all the same.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Set by SIGINT / SIGTERM.
@@ -71,8 +75,8 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
             ),
             None => (
                 SceneSource {
-                    file: CALC2_SCENE_NAME.to_string(),
-                    text: CALC2_SCENE.to_string(),
+                    file: MAIN_SCENE_NAME.to_string(),
+                    text: MAIN_SCENE.to_string(),
                     overrides: a.set.clone(),
                 },
                 None,
@@ -80,6 +84,26 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
         },
     };
     let scene = load_scene_text(&source.text, Path::new(&source.file), &source.overrides)?;
+    if resume.is_none() {
+        let cfl = scene.solver.cfl;
+        if cfl > seaice::plausible::CFL_STABLE_MAX && !a.force {
+            anyhow::bail!(
+                "{}: key `time.cfl` = {cfl}: above the measured stability limit {} of the scheme (validation/report: calc 1 stable up to 0.9, unstable at 1.0); give --force to run it anyway",
+                source.file,
+                seaice::plausible::CFL_STABLE_MAX
+            );
+        }
+        for w in seaice::plausible::scene_warnings(
+            &source.text,
+            Path::new(&source.file),
+            &source.overrides,
+        ) {
+            eprintln!("warning: {w}");
+        }
+        for n in &scene.notes {
+            eprintln!("note: {n}");
+        }
+    }
     let out_dir = a
         .out
         .clone()

@@ -6,8 +6,11 @@
 //! [`PointState`] (the single-point driver, tests). The kernels take an intact point whose
 //! update is elastic through [`IntactStep`] over [`Lanes`], branch-free, and every other point
 //! through [`point_update`] (bit for bit the same stress, since both take the same operations in
-//! the same order). A sub-stepped update (issue 24) goes inside [`point_update`]; the lanes path
-//! then proves a point elastic over the whole step or sends it there.
+//! the same order). The update of a point that is not elastic over the step is sub-stepped
+//! where the step's elastic stress increment is large ([`crate::material::substep::update`] with
+//! [`crate::material::substep::Substepping::MPM`]); the lanes path takes only points elastic over
+//! the whole step (their trial stress inside a convex elastic domain), for which one update is
+//! exact. The reference step ([`advance_state`]) goes through the same [`point_update`].
 
 use super::simd::Lanes;
 use crate::material::{Crack, DecohesiveParams, MAX_CRACKS, Material, MaterialError, PointState};
@@ -182,7 +185,17 @@ fn update_out_of_line(
     dt: f64,
     len: f64,
 ) -> Result<(), MaterialError> {
-    mat.update(st, de, dt, len)
+    // sub-stepped where the step's elastic stress increment is large (src/material/substep.rs:
+    // more than 10 % of the smallest strength); one update otherwise
+    crate::material::substep::update(
+        mat,
+        st,
+        de,
+        dt,
+        len,
+        &crate::material::substep::Substepping::MPM,
+    )
+    .map(|_| ())
 }
 
 /// One constitutive step of a state, as the MPM applies it (for tests and the single-point driver).

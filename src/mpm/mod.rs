@@ -28,7 +28,8 @@
 //! its area change and leads).
 //!
 //! Around the step: [`run`] (time loop, snapshots, checkpoints, summary), [`snapshot`], [`fields`]
-//! (gridded fields: cell means, divergence and shear), [`nc_output`] (CF netCDF), [`paraview`]
+//! (gridded fields: cell means, divergence and shear), [`energy`] (the kinetic-energy guard: the
+//! work of the forcing), [`nc_output`] (CF netCDF), [`paraview`]
 //! (VTK XML points and `.pvd` series), [`checkpoint`] (bitwise resume), [`leads`] (lead
 //! statistics).
 
@@ -36,6 +37,7 @@ mod bands;
 pub mod checkpoint;
 pub mod config;
 mod constitutive;
+pub mod energy;
 pub mod fields;
 pub mod forcing;
 pub mod forcing_fields;
@@ -54,6 +56,7 @@ pub mod particles;
 mod points;
 mod reference;
 pub mod run;
+pub mod run_report;
 mod schemes;
 pub mod shape;
 mod simd;

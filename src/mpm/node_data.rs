@@ -101,6 +101,22 @@ impl NodeData {
         &mut self.current
     }
 
+    /// Whether any node has its own wind stress or current (forcing from files).
+    pub fn has_forcing(&self) -> bool {
+        !self.wind_stress.is_empty() || !self.current.is_empty()
+    }
+
+    /// The forcing at `(x, y)` (m): that of the nearest node of `grid` (`forcing` where no node
+    /// has its own); for bounds such as the energy guard's, not for the step.
+    pub fn forcing_near(&self, grid: &Grid, forcing: &Forcing, x: f64, y: f64) -> Forcing {
+        if !self.has_forcing() || !grid.contains(x, y) {
+            return *forcing;
+        }
+        let i = ((x - grid.x0) / grid.dx).round() as i32;
+        let j = ((y - grid.y0) / grid.dx).round() as i32;
+        self.forcing_at(forcing, grid.index(i, j))
+    }
+
     /// The forcing of stored node `k`: `forcing` with the node's wind stress and current.
     #[inline]
     fn forcing_at(&self, forcing: &Forcing, k: usize) -> Forcing {

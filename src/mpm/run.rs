@@ -1,14 +1,16 @@
 //! Time loop of a scene: CFL steps landing exactly on the snapshot times, snapshots, in-memory
-//! checkpoints (written if a later step fails, so no output holds a NaN), progress bar, summary.
+//! checkpoints (written if a later step fails, so no output holds a NaN), the kinetic-energy guard
+//! ([`super::energy`]), progress bar or lines, summary ([`super::run_report`]).
 
 use super::checkpoint::{self, Checkpoint, LoopState, SceneSource};
 use super::fields::GriddedFields;
 use super::particles::Particles;
+use super::run_report::{LoopTally, ProgressLines, summary_of, write_leads, write_summary};
+pub use super::run_report::{PhaseSeconds, Summary};
 use super::snapshot;
 use super::solver::{Mpm, MpmError, Stepper};
-use crate::output::{ensure_dir, write_atomic};
+use crate::output::ensure_dir;
 use crate::scene::Scene;
-use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -38,55 +40,6 @@ pub struct RunOptions {
     pub threads: Option<usize>,
 }
 
-/// What a run reports (`summary.json`).
-#[derive(Clone, Debug, Serialize)]
-pub struct Summary {
-    pub scene: String,
-    pub particles: usize,
-    pub grid_cells: [usize; 2],
-    /// Threads of the run's team (1: serial).
-    pub threads: usize,
-    /// Steps that ran on the team (with automatic threads, those long enough to gain from it).
-    pub parallel_steps: u64,
-    pub shape: String,
-    pub update: String,
-    pub cfl: f64,
-    /// Speed of the CFL condition (m/s, `Material::cfl_speed`: sqrt((D + G)/rho) for elastic ice).
-    pub cfl_speed: f64,
-    pub steps: u64,
-    pub dt_min: f64,
-    pub dt_mean: f64,
-    pub dt_max: f64,
-    /// Smallest CFL step of the run (s). `dt_min` also counts the short steps that land exactly
-    /// on the snapshot times; this one does not (a small value means a fast point).
-    pub dt_cfl_min: f64,
-    /// Simulated time (s).
-    pub simulated_time: f64,
-    /// Wall time of the whole run (s) and of the steps alone (s).
-    pub wall_seconds: f64,
-    pub step_seconds: f64,
-    /// Split of `step_seconds` over the phases of the MPM step.
-    pub phase_seconds: PhaseSeconds,
-    pub particle_steps_per_second: f64,
-    /// At the end (J, J, m/s, kg).
-    pub kinetic_energy: f64,
-    pub elastic_energy: f64,
-    pub max_speed: f64,
-    pub total_mass: f64,
-    pub removed_particles: usize,
-    pub snapshots: Vec<String>,
-}
-
-/// Wall time (s) of the phases of the steps ([`super::solver::Counters`]).
-#[derive(Clone, Debug, Serialize)]
-pub struct PhaseSeconds {
-    pub sort: f64,
-    pub p2g: f64,
-    pub grid: f64,
-    /// G2P fused with the constitutive update of every point (USL).
-    pub g2p_and_material: f64,
-}
-
 /// A failed run.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
@@ -102,6 +55,23 @@ pub enum RunError {
     Interrupted {
         step: u64,
         time: f64,
+        checkpoint: Option<String>,
+    },
+    #[error(
+        "the kinetic energy {kinetic:.4e} J at step {step} (t = {time:e} s) exceeds {ratio} times the energy given to the ice ({given:.4e} J: initial energy plus the work of the forcing), bound {bound:.4e} J (solver.energy_limit): the run is unstable; fastest point id {id} at ({x:.1}, {y:.1}) m, |v| = {speed:.4e} m/s{}",
+        match .checkpoint { Some(p) => format!("; checkpoint of this step written to {p}"), None => String::new() }
+    )]
+    Energy {
+        step: u64,
+        time: f64,
+        kinetic: f64,
+        bound: f64,
+        given: f64,
+        ratio: f64,
+        id: u32,
+        x: f64,
+        y: f64,
+        speed: f64,
         checkpoint: Option<String>,
     },
     #[error(transparent)]
@@ -195,7 +165,8 @@ fn write_snapshot(
                 f.write_vti(&dir.join(format!("fields_{tg}.vti")), time)?;
             }
             if o.figures {
-                super::fields::write_field_figures(dir, &tg, &f, time)?;
+                let shores = crate::plot::shores_of(&scene.grid);
+                super::fields::write_field_figures(dir, &tg, &f, time, &shores)?;
             }
         }
         if o.netcdf && regular {
@@ -212,14 +183,26 @@ fn write_snapshot(
     }
     if o.figures {
         let g = &scene.grid;
-        let view = (g.x0, g.x1(), g.y0, g.y1());
+        let frame = crate::plot::MapFrame::of(g, point_spacing(&scene.particles, g.dx));
         // arrows averaged over cells of at least 2.5 km (one per grid cell on coarse grids)
-        snapshot::write_figures(dir, &tg, p, time, view, g.dx.max(2500.0))?;
+        snapshot::write_figures(dir, &tg, p, time, &frame, g.dx.max(2500.0))?;
         if let Some(u0) = decohesive_u0(scene) {
-            super::leads::write_lead_figures(dir, &tg, p, u0, time, view)?;
+            super::leads::write_lead_figures(dir, &tg, p, u0, time, &frame)?;
         }
     }
     Ok(tg)
+}
+
+/// The points' spacing at the start (m): the median of `sqrt(A_0)` (the cells of the maps), the
+/// grid cell `dx` without points.
+fn point_spacing(p: &Particles, dx: f64) -> f64 {
+    let mut a: Vec<f64> = p.area.iter().copied().filter(|a| *a > 0.0).collect();
+    if a.is_empty() {
+        return dx;
+    }
+    let mid = a.len() / 2;
+    let (_, m, _) = a.select_nth_unstable_by(mid, f64::total_cmp);
+    m.sqrt()
 }
 
 /// The global attributes of the run's netCDF files.
@@ -271,42 +254,6 @@ const LEADS_EVERY: u64 = 50;
 /// A snapshot time, wind change or end time closer than this fraction of the stable step to the
 /// current time is reached without a step (see the time loop).
 const LAND_WITHOUT_STEP: f64 = 1e-9;
-
-/// Writes `leads.csv` and `leads.svg` (the time series of the leads).
-fn write_leads(dir: &Path, rows: &[super::leads::LeadStats], u0: f64) -> std::io::Result<()> {
-    use crate::plot::{Chart, Series};
-    crate::output::write_csv(
-        &dir.join("leads.csv"),
-        &super::leads::LeadStats::HEADER,
-        rows.iter().map(|r| r.row()),
-    )?;
-    let days = |r: &super::leads::LeadStats| r.time / 86400.0;
-    let n = rows.last().map(|r| r.ice_area).unwrap_or(0.0);
-    let mut c = Chart::new("Leads over time", "time (days)", "value (see legend)")
-        .with(Series::line(
-            "max u_n / u_0",
-            rows.iter().map(|r| (days(r), r.max_un / u0)).collect(),
-        ))
-        .with(Series::line(
-            "max |u_t| / u_0",
-            rows.iter().map(|r| (days(r), r.max_abs_ut / u0)).collect(),
-        ))
-        .with(Series::line(
-            "open-water area of the leads (km2)",
-            rows.iter()
-                .map(|r| (days(r), r.open_water_area * 1e-6))
-                .collect(),
-        ))
-        .with(Series::dashed(
-            "failed points / 100",
-            rows.iter()
-                .map(|r| (days(r), r.failed_points as f64 / 100.0))
-                .collect(),
-        ));
-    c.notes
-        .push(format!("u_0 = {u0} m; ice area {:.1} km2", n * 1e-6));
-    c.save(&dir.join("leads.svg"))
-}
 
 /// One step of a scene's time loop ([`SceneClock::step`]).
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -428,8 +375,8 @@ pub fn wind_at(scene: &Scene, t: f64) -> [f64; 2] {
 pub const MAX_RUN_STEPS: f64 = 1e9;
 
 /// Whether `name` is one of the files a run writes: `summary.json`, `leads.csv`, `leads.svg`,
-/// `checkpoint.bin`, `fields.nc`, `particles.nc`, `particles.pvd`, `fields.pvd`, or a snapshot
-/// `PREFIX_t<digits>...` (`.csv`, `.vtp`, `.vti`, `.vtk`, `.svg`) of the prefixes `particles`,
+/// `leads.png`, `checkpoint.bin`, `fields.nc`, `particles.nc`, `particles.pvd`, `fields.pvd`, or a
+/// snapshot `PREFIX_t<digits>...` (`.csv`, `.vtp`, `.vti`, `.vtk`, `.svg`, `.png`) of the prefixes `particles`,
 /// `particles_last_good`, `fields`, `fields_last_good`, `syy`, `velocity`, `un`, `ut`, `leads`,
 /// `shear`, `thickness`, `concentration`.
 fn is_run_output(name: &str) -> bool {
@@ -438,6 +385,7 @@ fn is_run_output(name: &str) -> bool {
         "summary.json"
             | "leads.csv"
             | "leads.svg"
+            | "leads.png"
             | "fields.nc"
             | "particles.nc"
             | "particles.pvd"
@@ -446,7 +394,7 @@ fn is_run_output(name: &str) -> bool {
     ) {
         return true;
     }
-    let snapshot_ext = [".csv", ".vtp", ".vti", ".vtk", ".svg"]
+    let snapshot_ext = [".csv", ".vtp", ".vti", ".vtk", ".svg", ".png"]
         .iter()
         .any(|e| name.ends_with(e));
     snapshot_ext
@@ -570,8 +518,13 @@ pub fn run_with(
     let mut ckpt = Particles::default();
     ckpt.copy_from(&mpm.particles);
     let mut ckpt_time = 0.0;
-    let bar = if opts.progress && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        let b = indicatif::ProgressBar::new(scene.end.ceil() as u64);
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let bar = if opts.progress && terminal {
+        // hidden until the first step has set its position and message (no empty first frame)
+        let b = indicatif::ProgressBar::with_draw_target(
+            Some(scene.end.ceil() as u64),
+            indicatif::ProgressDrawTarget::hidden(),
+        );
         b.set_style(
             indicatif::ProgressStyle::with_template(
                 "{bar:40} {pos}/{len} s simulated, {msg}, ETA {eta}",
@@ -582,6 +535,11 @@ pub fn run_with(
     } else {
         None
     };
+    let mut lines = (opts.progress && !terminal).then_some(ProgressLines {
+        next_tenth: 1,
+        start: mpm.time,
+    });
+    let mut guard = super::energy::EnergyGuard::of_model(scene.energy_limit, &mpm);
     let mut step_secs = 0.0;
     let mut dt_cfl_min = ctl
         .resume
@@ -622,16 +580,86 @@ pub fn run_with(
                 } else {
                     None
                 };
-                return Err(RunError::Mpm {
+                let err = RunError::Mpm {
                     error: source,
                     last_good,
-                });
+                };
+                if opts.write {
+                    let tally = LoopTally {
+                        t_start,
+                        step_secs,
+                        dt_cfl_min,
+                        snaps: &snaps,
+                    };
+                    write_summary(
+                        &opts.out_dir,
+                        &summary_of(scene, &st, &tally, Some(err.to_string())),
+                    )?;
+                }
+                return Err(err);
             }
         };
         dt_cfl_min = dt_cfl_min.min(done.dt_cfl);
         step_secs += done.seconds;
         let (lands, dt) = (done.landed, done.dt);
         let steps = st.counters.steps;
+        if dt > 0.0
+            && let Err(x) = guard.after_model_step(dt, &st)
+        {
+            if let Some(b) = &bar {
+                b.abandon();
+            }
+            let (k, speed) = super::energy::fastest(&st.particles).unwrap_or((0, 0.0));
+            let p = &st.particles;
+            let (id, x0, y0) = if p.is_empty() {
+                (0, 0.0, 0.0)
+            } else {
+                (p.id[k], p.x[k], p.y[k])
+            };
+            let checkpoint = if opts.write {
+                write_ckpt(&st, next, &snaps, &lead_rows, dt_cfl_min)?;
+                if let Some(u0) = lead_u0 {
+                    write_leads(&opts.out_dir, &lead_rows, u0)?;
+                }
+                write_snapshot(&opts.out_dir, scene, &ckpt, None, ckpt_time, "last_good_")?;
+                Some(ckpt_path.display().to_string())
+            } else {
+                None
+            };
+            let err = RunError::Energy {
+                step: steps,
+                time: st.time,
+                kinetic: x.kinetic,
+                bound: x.bound,
+                given: guard.start + guard.work,
+                ratio: guard.ratio,
+                id,
+                x: x0,
+                y: y0,
+                speed,
+                checkpoint,
+            };
+            if opts.write {
+                let tally = LoopTally {
+                    t_start,
+                    step_secs,
+                    dt_cfl_min,
+                    snaps: &snaps,
+                };
+                write_summary(
+                    &opts.out_dir,
+                    &summary_of(scene, &st, &tally, Some(err.to_string())),
+                )?;
+            }
+            return Err(err);
+        }
+        if lands && !scene.wind_schedule.is_empty() {
+            // the scheduled wind changed on landing: the power of the next step's start
+            guard.forcing_changed(super::energy::model_power(&st));
+        }
+        if let Some(l) = &mut lines {
+            l.report(st.time, end, steps, dt, t_start.elapsed().as_secs_f64());
+        }
         if lead_u0.is_some() && (steps % LEADS_EVERY == 0 || lands) {
             lead_rows.push(super::leads::lead_stats(&st.particles, st.time));
         }
@@ -653,10 +681,13 @@ pub fn run_with(
             next += 1;
         }
         if let Some(b) = &bar
-            && (steps % 64 == 0 || st.time >= end)
+            && (steps % 64 == 0 || steps == 1 || st.time >= end)
         {
             b.set_position(st.time.min(end) as u64);
             b.set_message(format!("step {steps}, dt {dt:.2} s"));
+            if b.is_hidden() {
+                b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            }
         }
         if opts.write
             && let Some(every) = ctl.checkpoint_every
@@ -677,65 +708,47 @@ pub fn run_with(
             } else {
                 None
             };
-            return Err(RunError::Interrupted {
+            let err = RunError::Interrupted {
                 step: steps,
                 time: st.time,
                 checkpoint,
-            });
+            };
+            if opts.write {
+                let tally = LoopTally {
+                    t_start,
+                    step_secs,
+                    dt_cfl_min,
+                    snaps: &snaps,
+                };
+                write_summary(
+                    &opts.out_dir,
+                    &summary_of(scene, &st, &tally, Some(err.to_string())),
+                )?;
+            }
+            return Err(err);
         }
     }
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let c = mpm.counters;
-    let summary = Summary {
-        scene: scene.name.clone(),
-        particles: mpm.particles.len(),
-        grid_cells: [scene.grid.nx, scene.grid.ny],
-        threads: mpm.threads(),
-        parallel_steps: mpm.parallel_steps(),
-        shape: scene.solver.shape.name().into(),
-        update: format!("{:?}", scene.solver.order).to_lowercase(),
-        cfl: scene.solver.cfl,
-        cfl_speed: mpm.cfl_speed,
-        steps: c.steps,
-        dt_min: c.dt_min,
-        dt_mean: if c.steps > 0 {
-            c.dt_sum / c.steps as f64
-        } else {
-            0.0
+    let summary = summary_of(
+        scene,
+        &mpm,
+        &LoopTally {
+            t_start,
+            step_secs,
+            dt_cfl_min,
+            snaps: &snaps,
         },
-        dt_max: c.dt_max,
-        dt_cfl_min,
-        simulated_time: mpm.time,
-        wall_seconds: t_start.elapsed().as_secs_f64(),
-        step_seconds: step_secs,
-        phase_seconds: PhaseSeconds {
-            sort: c.sort_seconds,
-            p2g: c.p2g_seconds,
-            grid: c.grid_seconds,
-            g2p_and_material: c.g2p_seconds,
-        },
-        particle_steps_per_second: if step_secs > 0.0 {
-            c.particle_steps as f64 / step_secs
-        } else {
-            0.0
-        },
-        kinetic_energy: mpm.kinetic_energy(),
-        elastic_energy: mpm.elastic_energy(),
-        max_speed: mpm.max_speed(),
-        total_mass: mpm.total_mass(),
-        removed_particles: c.removed,
-        snapshots: snaps,
-    };
+        None,
+    );
     if opts.write
         && let Some(u0) = lead_u0
     {
         write_leads(&opts.out_dir, &lead_rows, u0)?;
     }
     if opts.write {
-        let js = serde_json::to_string_pretty(&summary).map_err(std::io::Error::other)?;
-        write_atomic(&opts.out_dir.join("summary.json"), js.as_bytes())?;
+        write_summary(&opts.out_dir, &summary)?;
         // the run is complete: a checkpoint of it would only redo its tail
         if ckpt_path.exists() {
             std::fs::remove_file(&ckpt_path)?;

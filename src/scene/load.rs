@@ -90,7 +90,15 @@ pub fn apply_override(
 
 /// Parses scene text (with overrides `KEY=VALUE` applied) and validates it. `file` names the source
 /// in errors and anchors relative material paths.
+///
+/// An error that an override brings into a file that is fine without it is reported as an error of
+/// that `--set` argument ([`SpecError::Override`]).
 pub fn load_scene_text(text: &str, file: &Path, overrides: &[String]) -> Result<Scene, SpecError> {
+    load_scene_raw(text, file, overrides)
+        .map_err(|e| crate::error::blame_override(e, overrides, |o| load_scene_raw(text, file, o)))
+}
+
+fn load_scene_raw(text: &str, file: &Path, overrides: &[String]) -> Result<Scene, SpecError> {
     let fname = file.display().to_string();
     let mut root: toml::Value = toml::from_str::<toml::Table>(text)
         .map(toml::Value::Table)

@@ -28,11 +28,17 @@ use std::path::{Path, PathBuf};
 pub const DEFAULT_SCENE: &str = include_str!("../../mpm/schulkes-calc1.toml");
 /// Its name in messages.
 pub const DEFAULT_SCENE_NAME: &str = "<embedded mpm/schulkes-calc1.toml>";
-/// The seed's calculation 2 (leads), embedded: what `seaice run` and `cargo run --release` run
-/// with no scene.
+/// The seed's calculation 2 (leads) with the regularisation length of its points (625 m), embedded:
+/// the base of the hard cases and of the checkpoint tests.
 pub const CALC2_SCENE: &str = include_str!("../../mpm/schulkes-calc2.toml");
 /// Its name in messages.
 pub const CALC2_SCENE_NAME: &str = "<embedded mpm/schulkes-calc2.toml>";
+/// The main job: calc 2 with L = 5 km, the variant in which the seed's principal lead opens and
+/// shears (validation/calc2.md), embedded: what `seaice run` and `cargo run --release` run with no
+/// scene.
+pub const MAIN_SCENE: &str = include_str!("../../mpm/schulkes-calc2-L5km.toml");
+/// Its name in messages.
+pub const MAIN_SCENE_NAME: &str = "<embedded mpm/schulkes-calc2-L5km.toml>";
 
 /// A validated scene.
 #[derive(Clone, Debug)]
@@ -60,6 +66,11 @@ pub struct Scene {
     pub start: crate::io::cf_time::Epoch,
     /// Inputs read from data files: land mask, forcing fields.
     pub files: crate::scene_files::SceneFiles,
+    /// The kinetic energy may reach this multiple of the energy given to the ice (initial energy
+    /// plus the work of the forcing; `solver.energy_limit`, [`crate::mpm::energy`]); 0 = no guard.
+    pub energy_limit: f64,
+    /// Notes on how the input was read (`output.times` past `time.end` dropped), one line each.
+    pub notes: Vec<String>,
 }
 
 fn choose<T: Copy>(
@@ -244,6 +255,11 @@ impl Scene {
                 "0 (automatic) or a thread count 1..=1024",
             ));
         }
+        let energy_limit = non_negative(
+            f,
+            "solver.energy_limit",
+            sv.energy_limit.unwrap_or(crate::mpm::energy::DEFAULT_RATIO),
+        )?;
         let mut solver = SolverConfig {
             shape,
             order,
@@ -729,6 +745,8 @@ impl Scene {
         // output
         let o = &s.output;
         let mut times = o.times.clone().unwrap_or_else(|| vec![end]);
+        let mut notes = Vec::new();
+        notes.extend(output::clip_times(f, &mut times, end));
         for (i, t) in times.iter().enumerate() {
             if !(t.is_finite() && *t >= 0.0 && *t <= end) {
                 return Err(SpecError::value(
@@ -790,6 +808,8 @@ impl Scene {
             wind_ramp,
             start,
             files,
+            energy_limit,
+            notes,
         })
     }
 

@@ -75,3 +75,24 @@ pub(crate) fn snapshot_tag_decimals(f: &str, times: &[f64]) -> Result<usize, Spe
     }
     Ok(decimals)
 }
+
+/// Drops the snapshot times past the end `end` (s) (a shorter `--set time.end` against the file's
+/// times) and puts `end` in their place; returns the note saying so (`file` names the scene).
+pub fn clip_times(file: &str, times: &mut Vec<f64>, end: f64) -> Option<String> {
+    let past: Vec<String> = times
+        .iter()
+        .filter(|t| t.is_finite() && **t > end)
+        .map(|t| t.to_string())
+        .collect();
+    if past.is_empty() {
+        return None;
+    }
+    times.retain(|t| !(t.is_finite() && *t > end));
+    if !times.contains(&end) {
+        times.push(end);
+    }
+    Some(format!(
+        "{file}: `output.times` {} after `time.end` = {end} s: dropped, a snapshot at time.end written instead",
+        past.join(", ")
+    ))
+}

@@ -100,6 +100,9 @@ pub struct SolverSpec {
     pub objective_rate: Option<bool>,
     pub threads: Option<i64>,
     pub on_exit: Option<String>,
+    /// Kinetic-energy guard of `seaice run` (src/mpm/energy.rs): a multiple of the energy given to
+    /// the ice, 0 = off.
+    pub energy_limit: Option<f64>,
 }
 
 #[derive(Clone, Debug, Default, Deserialize)]
@@ -169,7 +172,7 @@ pub struct IceSpec {
     pub y0: f64,
     pub y1: f64,
     pub material: toml::Value,
-    /// Ice thickness h (m): a number, or a field of space ([`ScalarField`]: `{ mean, sines }` or
+    /// Ice thickness h (m): a number, or a field of space ([`ScalarField`](crate::field::ScalarField): `{ mean, sines }` or
     /// `{ preset = "mehlmann2021-thickness" }`) evaluated at each point's centre; required unless
     /// `fields` names a thickness variable.
     pub thickness: Option<toml::Value>,
