@@ -603,7 +603,7 @@ impl Scene {
                 "0 (automatic) or a thread count 1..=1024",
             ));
         }
-        let mut solver = SolverConfig {
+        let solver = SolverConfig {
             shape,
             order,
             flip,
@@ -613,9 +613,9 @@ impl Scene {
             objective: sv.objective_rate.unwrap_or(true),
             threads: threads as usize,
             on_exit,
-            gimp_side: 2,
         };
-        let mut gimp_side: Option<(usize, i64)> = None;
+        // regions of one point per cell: (region, point mass) for the mass-guard check below
+        let mut one_ppc: Vec<(usize, f64)> = Vec::new();
 
         // forcing
         let mut forcing = Forcing::NONE;
@@ -813,36 +813,6 @@ impl Scene {
                     "a square number of points per cell: 1, 4, 9, ..., 100",
                 ));
             }
-            if solver.shape == ShapeKind::Gimp {
-                // uGIMP's particle half-width is cell / (2 sqrt(ppc)), one value per scene
-                // (src/mpm/shape.rs): every region needs the same point count
-                if !crate::mpm::shape::GIMP_SIDES.contains(&(side as usize)) {
-                    return Err(SpecError::value(
-                        f,
-                        &k("points_per_cell"),
-                        ppc,
-                        "1, 4, 9 or 16 with solver.shape = \"gimp\" (its particle half-width is cell / (2 sqrt(points_per_cell)))",
-                    ));
-                }
-                match gimp_side {
-                    Some((q, first)) if first != side => {
-                        return Err(SpecError::value(
-                            f,
-                            &k("points_per_cell"),
-                            ppc,
-                            format!(
-                                "{} as in ice.{q} (with solver.shape = \"gimp\" every region needs the same points per cell: one particle half-width per scene)",
-                                first * first
-                            ),
-                        ));
-                    }
-                    None => {
-                        gimp_side = Some((r, side));
-                        solver.gimp_side = side as usize;
-                    }
-                    _ => {}
-                }
-            }
             let mat = resolve_material(&ice.material, file, &k("material"))?;
             let mi = match materials
                 .iter()
@@ -905,6 +875,9 @@ impl Scene {
                     ),
                 ));
             }
+            if ppc == 1 {
+                one_ppc.push((r, mass));
+            }
             let (cx, cy) = (0.5 * (rx0 + rx1), 0.5 * (ry0 + ry1));
             particles.reserve(npx * npy);
             // seeded cell row by cell row so the points start nearly sorted
@@ -922,6 +895,8 @@ impl Scene {
                         mat: mi as u16,
                     });
                     let p = particles.len() - 1;
+                    // the point's domain: its share of the seeding lattice (uGIMP)
+                    particles.half_width[p] = [0.5 * hx, 0.5 * hy];
                     if let Some(l) = len_override {
                         particles.len[p] = l;
                     }
@@ -930,6 +905,35 @@ impl Scene {
                 }
             }
             regions.push([rx0, rx1, ry0, ry1]);
+        }
+
+        // One point per cell with the linear or GIMP shape functions: the nodes along the free
+        // edges of such ice hold half a point's mass and its corners a quarter (weights 1/2 x 1/2
+        // from the cell-centred points), and a node at or below the mass guard `mass_guard x
+        // min_p m_p` gets no internal force (SolverConfig::mass_guard): the edge of the ice would
+        // be loose (calc 1: 2,959 % error for linear, 4,758 % for GIMP at the default guard 0.5).
+        // A guard below a quarter of the region's point mass keeps the corners (calc 1 then within
+        // 0.1 %); the quadratic B-spline runs without a guard.
+        if solver.shape != ShapeKind::Bspline2 {
+            let mmin = particles.mass.iter().cloned().fold(f64::INFINITY, f64::min);
+            if let Some(&(r, m)) = one_ppc
+                .iter()
+                .find(|(_, m)| solver.mass_guard * mmin >= 0.25 * m)
+            {
+                return Err(SpecError::value(
+                    f,
+                    &format!("ice.{r}.points_per_cell"),
+                    1,
+                    format!(
+                        "4 or more with solver.shape = \"{}\" and solver.mass_guard = {} (with one point per cell the corner nodes of the ice hold a quarter of a point's mass, {:e} kg, not above the guard {:e} kg: the free edges would get no internal force); or set solver.mass_guard below {:.4} (0.2 keeps linear cell crossings stable), or use solver.shape = \"bspline2\"",
+                        solver.shape.name(),
+                        solver.mass_guard,
+                        0.25 * m,
+                        solver.mass_guard * mmin,
+                        0.25 * m / mmin
+                    ),
+                ));
+            }
         }
 
         // pre-existing leads

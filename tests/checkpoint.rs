@@ -395,5 +395,5 @@ fn other_checkpoint_version_is_refused_by_version() {
     let e = Checkpoint::from_bytes(&bytes, "mem")
         .unwrap_err()
         .to_string();
-    assert!(e.contains("format version 3, this build reads 4"), "{e}");
+    assert!(e.contains("format version 3, this build reads 5"), "{e}");
 }

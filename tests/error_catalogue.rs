@@ -195,9 +195,9 @@ fn cases() -> Vec<Case> {
             &["elastic", "flow"],
         ),
         c(
-            "GIMP with 25 points per cell",
-            set(&["solver.shape=\"gimp\"", "ice.0.points_per_cell=25"]),
-            &["points_per_cell", "25", "1, 4, 9 or 16"],
+            "linear shapes at one point per cell with the default mass guard",
+            set(&["ice.0.points_per_cell=1"]),
+            &["points_per_cell", "mass_guard", "4 or more"],
         ),
         // CFL
         c(

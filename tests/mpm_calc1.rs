@@ -28,14 +28,14 @@ fn syy_error(text: &str, sets: &[&str], reference: impl Fn(f64, f64) -> f64) -> 
 
 /// nu = 0: the 1D solution sigma_yy = (|t_a|/h)(y - 50 km) is exact. At 5 km cells (200 points)
 /// linear and GIMP are within 5% (measured 4.3%; 2.5 km: 2.2%, see validation/calc1.md), the
-/// B-spline with mirrored ghost nodes within 12% (measured 9.5%; 2.5 km: 6.7%), all static to 1e-6 m/s.
+/// boundary-modified B-spline within 1.2% (measured 0.85%; 2.5 km: 0.31%), all static to 1e-6 m/s.
 #[test]
 fn coarse_calc1_nu0_matches_the_exact_solution() {
     let by = -0.0012 * 1.2 * 5.98 * 5.98 / 2.0;
     for (shape, tol) in [
         ("\"linear\"", 0.05),
         ("\"gimp\"", 0.05),
-        ("\"bspline2\"", 0.12),
+        ("\"bspline2\"", 0.012),
     ] {
         let sh = format!("solver.shape={shape}");
         let (e, v) = syy_error(NU0, &["grid.cell=5000", &sh], |_, y| {
@@ -43,6 +43,26 @@ fn coarse_calc1_nu0_matches_the_exact_solution() {
         });
         assert!(e < tol, "{shape}: rel L2 {e}");
         assert!(v < 1e-6, "{shape}: max |v| {v} m/s: not static");
+    }
+}
+
+/// The quadratic B-spline at 1, 4 and 9 points per cell on the nu = 0 calc 1, 5 km cells: within
+/// 0.1%, 1.2% and 1.2% of the exact solution (measured 0.06%, 0.85%, 0.81%). With the uniform
+/// spline at the shores (ghost nodes mirrored, their P2G sums dropped) the errors were 0.04%, 9.5%
+/// and 7.7%: the first interior node's equation lacked the ghost's share of the internal force, a
+/// spurious force of about sigma(0) N_-1 at the shore (see `Bspline2::fold_edge`).
+#[test]
+fn bspline_matches_the_exact_solution_at_any_points_per_cell() {
+    let by = -0.0012 * 1.2 * 5.98 * 5.98 / 2.0;
+    for (ppc, tol) in [(1, 0.001), (4, 0.012), (9, 0.012)] {
+        let p = format!("ice.0.points_per_cell={ppc}");
+        let (e, v) = syy_error(
+            NU0,
+            &["grid.cell=5000", "solver.shape=\"bspline2\"", &p],
+            |_, y| sigma_yy_1d(y, 50e3, by),
+        );
+        assert!(e < tol, "bspline2 {ppc} ppc: rel L2 {e}");
+        assert!(v < 1e-6, "bspline2 {ppc} ppc: max |v| {v} m/s: not static");
     }
 }
 
@@ -173,41 +193,70 @@ fn blow_up_is_caught_and_named() {
     }
 }
 
-/// GIMP's particle half-width follows the points per cell (`dx / (2 sqrt(ppc))`): at 4, 9 and 16
-/// points per cell the nu = 0 calc 1 at 5 km cells matches the exact solution (a fixed half-width of
-/// dx/4 gave errors of several hundred percent at 9). With 1 point per cell GIMP, like the linear
-/// shapes, has one quadrature point per cell and does not resist the hourglass mode: not tested
-/// here (validation/report shows it).
+/// GIMP with each point's half-width (half its initial size, uGIMP): at 4, 9, 16 and 25 points per
+/// cell, and at 1 with a mass guard below a quarter point (the default 0.5 is refused there), the
+/// nu = 0 calc 1 at 5 km cells matches the exact solution; and so does ice seeded in two regions
+/// of different points per cell (4 below 25 km, 9 above), which a single half-width per scene
+/// could not run.
 #[test]
-fn gimp_at_any_square_point_count_matches_the_exact_solution() {
+fn gimp_at_any_points_per_cell_and_mixed_regions_matches_the_exact_solution() {
     let by = -0.0012 * 1.2 * 5.98 * 5.98 / 2.0;
-    for ppc in [4, 9, 16] {
+    let exact = |_: f64, y: f64| sigma_yy_1d(y, 50e3, by);
+    for (ppc, guard) in [(1, "0.2"), (4, "0.5"), (9, "0.5"), (16, "0.5"), (25, "0.5")] {
         let p = format!("ice.0.points_per_cell={ppc}");
+        let g = format!("solver.mass_guard={guard}");
         let (e, v) = syy_error(
             NU0,
-            &["grid.cell=5000", "solver.shape=\"gimp\"", &p],
-            |_, y| sigma_yy_1d(y, 50e3, by),
+            &["grid.cell=5000", "solver.shape=\"gimp\"", &p, &g],
+            exact,
         );
         eprintln!("gimp {ppc} ppc: rel L2 {e:.4}, max |v| {v:.2e}");
         assert!(e < 0.06, "gimp {ppc} ppc: rel L2 {e}");
         assert!(v < 1e-6, "gimp {ppc} ppc: max |v| {v} m/s: not static");
     }
-    // mixing point counts is an error with GIMP (one half-width per scene)
-    let text = NU0.replace(
+    let two = NU0.replace("y1 = 50000.0", "y1 = 25000.0").replace(
         "[output]",
-        "[[ice]]\nx0 = 30000.0\nx1 = 35000.0\ny0 = 60000.0\ny1 = 65000.0\nmaterial = \"elastic-nu0\"\nthickness = 2.0\ndensity = 917.0\npoints_per_cell = 9\n\n[output]",
+        "[[ice]]\nx0 = 0.0\nx1 = 25000.0\ny0 = 25000.0\ny1 = 50000.0\nmaterial = \"elastic-nu0\"\nthickness = 2.0\ndensity = 917.0\npoints_per_cell = 9\n\n[output]",
     );
-    let e = seaice::scene::load_scene_text(
-        &text,
-        std::path::Path::new("mixed.toml"),
-        &["solver.shape=\"gimp\"".to_string()],
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(
-        e.contains("ice.1.points_per_cell") && e.contains("ice.0"),
-        "{e}"
-    );
+    let (e, v) = syy_error(&two, &["grid.cell=5000", "solver.shape=\"gimp\""], exact);
+    eprintln!("gimp 4 + 9 ppc: rel L2 {e:.4}, max |v| {v:.2e}");
+    assert!(e < 0.06, "gimp 4 + 9 ppc: rel L2 {e}");
+    assert!(v < 1e-6, "gimp 4 + 9 ppc: max |v| {v} m/s: not static");
+}
+
+/// Shape functions at one point per cell with a mass guard that would cut the ice's edge nodes
+/// (the default 0.5 for linear and GIMP) are refused at load with one line naming the key, the
+/// guard and the way out; the B-spline runs them.
+#[test]
+fn one_point_per_cell_with_an_edge_cutting_mass_guard_is_refused() {
+    for shape in ["linear", "gimp"] {
+        let e = seaice::scene::load_scene_text(
+            NU0,
+            std::path::Path::new("nu0.toml"),
+            &[
+                format!("solver.shape=\"{shape}\""),
+                "ice.0.points_per_cell=1".to_string(),
+            ],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("ice.0.points_per_cell")
+                && e.contains("mass_guard")
+                && e.contains(shape)
+                && !e.contains('\n'),
+            "{e}"
+        );
+    }
+    for sets in [
+        ["solver.shape=\"bspline2\"", "ice.0.points_per_cell=1"],
+        ["solver.mass_guard=0.2", "ice.0.points_per_cell=1"],
+    ] {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        assert!(
+            seaice::scene::load_scene_text(NU0, std::path::Path::new("nu0.toml"), &sets).is_ok()
+        );
+    }
 }
 
 /// A checkpoint taken on the step that removed points restores, and the resumed model goes on

@@ -26,8 +26,8 @@ use std::path::Path;
 /// File name of the checkpoint in a run's output directory.
 pub const FILE_NAME: &str = "checkpoint.bin";
 const MAGIC: &[u8; 11] = b"SEAICE-CKPT";
-/// Format version: 4 appended the checksum.
-const VERSION: u32 = 4;
+/// Format version: 4 appended the checksum; 5 the points' half-widths (GIMP).
+const VERSION: u32 = 5;
 /// Bytes of the trailing checksum.
 const CHECKSUM_LEN: usize = 8;
 
@@ -234,6 +234,10 @@ impl Checkpoint {
         ] {
             w.f64s(a);
         }
+        for axis in 0..2 {
+            let h: Vec<f64> = p.half_width.iter().map(|h| h[axis]).collect();
+            w.f64s(&h);
+        }
         w.u64(p.len() as u64);
         for k in 0..p.len() {
             let st = p.stress[k];
@@ -353,6 +357,11 @@ impl Checkpoint {
             len: r.f64s()?,
             ..Default::default()
         };
+        let (hx, hy) = (r.f64s()?, r.f64s()?);
+        if hx.len() != p.x.len() || hy.len() != p.x.len() {
+            return Err("particle arrays of different lengths".into());
+        }
+        p.half_width = hx.into_iter().zip(hy).map(|(a, b)| [a, b]).collect();
         let n = r.len(31 + MAX_CRACKS * 33)?;
         for a in [
             &p.y, &p.vx, &p.vy, &p.mass, &p.area, &p.thick, &p.conc, &p.len,

@@ -5,8 +5,9 @@
 //! variation), compactness `c` (-, in (0, 1], constant here; the viscous-plastic strength depends on
 //! it), the constitutive state (stress (Pa) and cracks, split so that an uncracked point
 //! moves only its stress through memory; together they are a [`PointState`]), the material's
-//! regularisation length `L` (m, the point's initial size `sqrt(A_0)`), the index of its material
-//! and a stable id (its index at seeding), which names it in errors and outputs.
+//! regularisation length `L` (m, the point's initial size `sqrt(A_0)`), its half-width per axis
+//! (m, half its initial size: the domain GIMP spreads it over), the index of its material and a
+//! stable id (its index at seeding), which names it in errors and outputs.
 
 use crate::material::{Crack, MAX_CRACKS, PointState};
 use crate::tensor::Sym2;
@@ -24,6 +25,10 @@ pub struct Particles {
     /// Ice compactness (-), in (0, 1].
     pub conc: Vec<f64>,
     pub len: Vec<f64>,
+    /// Half-width `[l_x, l_y]` (m) of the point's domain: half its initial size along each axis
+    /// (a point seeded on a spacing `h_x x h_y` has `[h_x/2, h_y/2]`), kept over the run (uGIMP,
+    /// [`super::shape::Gimp`]); read by GIMP only.
+    pub half_width: Vec<[f64; 2]>,
     pub stress: Vec<Sym2>,
     pub n_cracks: Vec<u8>,
     pub cracks: Vec<[Crack; MAX_CRACKS]>,
@@ -51,7 +56,7 @@ macro_rules! each_array {
     ($s:ident, $f:ident $(, $a:expr)*) => {{
         $s.x.$f($($a),*); $s.y.$f($($a),*); $s.vx.$f($($a),*); $s.vy.$f($($a),*);
         $s.mass.$f($($a),*); $s.area.$f($($a),*); $s.thick.$f($($a),*); $s.conc.$f($($a),*);
-        $s.len.$f($($a),*);
+        $s.len.$f($($a),*); $s.half_width.$f($($a),*);
         $s.stress.$f($($a),*); $s.n_cracks.$f($($a),*); $s.cracks.$f($($a),*); $s.mat.$f($($a),*);
         $s.id.$f($($a),*);
     }};
@@ -65,7 +70,8 @@ impl Particles {
         self.x.is_empty()
     }
 
-    /// Appends a point at rest and unstressed: `m = rho h A`, `L = sqrt(A)`.
+    /// Appends a point at rest and unstressed: `m = rho h A`, `L = sqrt(A)`, half-width
+    /// `sqrt(A)/2` on both axes (a square point; a scene seeding on a rectangular spacing sets it).
     pub fn push(&mut self, p: NewPoint) {
         let id = self.id.len() as u32;
         self.x.push(p.x);
@@ -77,6 +83,7 @@ impl Particles {
         self.thick.push(p.thick);
         self.conc.push(p.compactness);
         self.len.push(p.area.sqrt());
+        self.half_width.push([0.5 * p.area.sqrt(); 2]);
         self.stress.push(Sym2::ZERO);
         self.n_cracks.push(0);
         self.cracks.push([Crack::default(); MAX_CRACKS]);
@@ -107,7 +114,8 @@ impl Particles {
             ($($f:ident),*) => { $( self.$f.clear(); self.$f.extend_from_slice(&src.$f); )* };
         }
         cp!(
-            x, y, vx, vy, mass, area, thick, conc, len, stress, n_cracks, cracks, mat, id
+            x, y, vx, vy, mass, area, thick, conc, len, half_width, stress, n_cracks, cracks, mat,
+            id
         );
     }
 
@@ -121,7 +129,8 @@ impl Particles {
             )* };
         }
         pm!(
-            x, y, vx, vy, mass, area, thick, conc, len, stress, n_cracks, cracks, mat, id
+            x, y, vx, vy, mass, area, thick, conc, len, half_width, stress, n_cracks, cracks, mat,
+            id
         );
     }
 
@@ -131,7 +140,8 @@ impl Particles {
             ($($f:ident),*) => { $( { let mut k = 0; self.$f.retain(|_| { let r = keep[k]; k += 1; r }); } )* };
         }
         rt!(
-            x, y, vx, vy, mass, area, thick, conc, len, stress, n_cracks, cracks, mat, id
+            x, y, vx, vy, mass, area, thick, conc, len, half_width, stress, n_cracks, cracks, mat,
+            id
         );
     }
 

@@ -55,7 +55,7 @@
 use super::forcing::Forcing;
 use super::grid::{Grid, Node};
 use super::particles::Particles;
-use super::shape::{Bspline2, GimpN, Linear, Shape, ShapeKind};
+use super::shape::{Bspline2, Gimp, Linear, Shape, ShapeKind};
 use super::team::{Ptr, Team, chunks_mut, map_reduce};
 use crate::material::{Crack, MAX_CRACKS, Material, MaterialError, PointState};
 use crate::tensor::Sym2;
@@ -117,9 +117,6 @@ pub struct SolverConfig {
     /// 1 = serial, n = n threads.
     pub threads: usize,
     pub on_exit: ExitPolicy,
-    /// GIMP only: points per cell per axis `Q` (particle half-width `dx / (2Q)`), one of
-    /// [`super::shape::GIMP_SIDES`]; the scene sets it from its regions' `points_per_cell`.
-    pub gimp_side: usize,
 }
 
 impl Default for SolverConfig {
@@ -134,7 +131,6 @@ impl Default for SolverConfig {
             objective: true,
             threads: 0,
             on_exit: ExitPolicy::Error,
-            gimp_side: 2,
         }
     }
 }
@@ -225,6 +221,21 @@ impl BandOut {
     }
 }
 
+/// The half-width of point `p` in cell units `[l_x, l_y]` for a shape that reads it
+/// ([`Shape::HALF_WIDTH`], GIMP), else zeros (not loaded).
+///
+/// # Safety
+/// Point `p` exists and nothing writes its half-width meanwhile.
+#[inline(always)]
+unsafe fn half_width<S: Shape>(pv: &PView, p: usize, inv_dx: f64) -> [f64; 2] {
+    if S::HALF_WIDTH {
+        let h = unsafe { *pv.hw.get().add(p) };
+        [h[0] * inv_dx, h[1] * inv_dx]
+    } else {
+        [0.0; 2]
+    }
+}
+
 /// Raw views of the particle arrays, so that disjoint bands can be updated from several threads.
 #[derive(Copy, Clone)]
 struct PView {
@@ -237,6 +248,8 @@ struct PView {
     thick: Ptr<f64>,
     conc: Ptr<f64>,
     len: Ptr<f64>,
+    /// Half-widths `[l_x, l_y]` (m, GIMP only: [`Shape::HALF_WIDTH`]).
+    hw: Ptr<[f64; 2]>,
     stress: Ptr<Sym2>,
     ncr: Ptr<u8>,
     cracks: Ptr<[Crack; MAX_CRACKS]>,
@@ -335,6 +348,7 @@ impl PView {
             thick: Ptr(p.thick.as_mut_ptr()),
             conc: Ptr(p.conc.as_mut_ptr()),
             len: Ptr(p.len.as_mut_ptr()),
+            hw: Ptr(p.half_width.as_mut_ptr()),
             stress: Ptr(p.stress.as_mut_ptr()),
             ncr: Ptr(p.n_cracks.as_mut_ptr()),
             cracks: Ptr(p.cracks.as_mut_ptr()),
@@ -800,14 +814,7 @@ impl Mpm {
         forcing: Forcing,
         cfg: SolverConfig,
     ) -> Result<Self, MpmError> {
-        check_points(&grid, &materials, &particles)?;
-        if cfg.shape == ShapeKind::Gimp && !super::shape::GIMP_SIDES.contains(&cfg.gimp_side) {
-            return Err(MpmError::Setup(format!(
-                "GIMP with {} points per cell per axis: built for {:?}",
-                cfg.gimp_side,
-                super::shape::GIMP_SIDES
-            )));
-        }
+        check_points(&grid, &materials, &particles, cfg.shape)?;
         if grid.len() >= u32::MAX as usize {
             return Err(MpmError::Setup("grid too large".into()));
         }
@@ -1013,7 +1020,7 @@ impl Mpm {
             .sum()
     }
 
-    fn stencil_key(&self, x: f64, y: f64) -> u32 {
+    fn stencil_key(&self, x: f64, y: f64, hw: [f64; 2]) -> u32 {
         let inv = 1.0 / self.grid.dx;
         let (bx, by) = ((x - self.grid.x0) * inv, (y - self.grid.y0) * inv);
         debug_assert!(self.grid.contains(x, y));
@@ -1021,12 +1028,10 @@ impl Mpm {
         let (bi, bj) = unsafe {
             match self.cfg.shape {
                 ShapeKind::Linear => (Linear::eval(bx).0, Linear::eval(by).0),
-                ShapeKind::Gimp => match self.cfg.gimp_side {
-                    1 => (GimpN::<1>::eval(bx).0, GimpN::<1>::eval(by).0),
-                    3 => (GimpN::<3>::eval(bx).0, GimpN::<3>::eval(by).0),
-                    4 => (GimpN::<4>::eval(bx).0, GimpN::<4>::eval(by).0),
-                    _ => (GimpN::<2>::eval(bx).0, GimpN::<2>::eval(by).0),
-                },
+                ShapeKind::Gimp => (
+                    Gimp::eval_l(bx, hw[0] * inv).0,
+                    Gimp::eval_l(by, hw[1] * inv).0,
+                ),
                 ShapeKind::Bspline2 => (Bspline2::eval(bx).0, Bspline2::eval(by).0),
             }
         };
@@ -1064,7 +1069,8 @@ impl Mpm {
         let nb = self.bands.len() - 1;
         self.keys.clear();
         for p in 0..n {
-            let k = self.stencil_key(self.particles.x[p], self.particles.y[p]);
+            let pt = &self.particles;
+            let k = self.stencil_key(pt.x[p], pt.y[p], pt.half_width[p]);
             self.keys.push(k);
         }
         // Correctness (race-free P2G) needs each band's points contiguous; the order inside a band
@@ -1222,19 +1228,14 @@ impl Mpm {
         if self.touched {
             // the points were handed out mutably: the kernels need them whole and in the grid
             // (the sort this sets up also sizes MUSL's point streams)
-            check_points(&self.grid, &self.materials, &self.particles)?;
+            check_points(&self.grid, &self.materials, &self.particles, self.cfg.shape)?;
             self.vmax = self.speed_now();
             self.touched = false;
             self.needs_sort = true;
         }
         let r = match self.cfg.shape {
             ShapeKind::Linear => self.step_s::<Linear>(dt, fuse, pre),
-            ShapeKind::Gimp => match self.cfg.gimp_side {
-                1 => self.step_s::<GimpN<1>>(dt, fuse, pre),
-                3 => self.step_s::<GimpN<3>>(dt, fuse, pre),
-                4 => self.step_s::<GimpN<4>>(dt, fuse, pre),
-                _ => self.step_s::<GimpN<2>>(dt, fuse, pre),
-            },
+            ShapeKind::Gimp => self.step_s::<Gimp>(dt, fuse, pre),
             ShapeKind::Bspline2 => self.step_s::<Bspline2>(dt, fuse, pre),
         };
         if r.is_err() {
@@ -1319,7 +1320,7 @@ impl Mpm {
         // Clear the grid: only the nodes the last step wrote (the others are zero). This step's
         // points touch the rows from their first band's to their last band's stencil, and the
         // columns of the window (`cols`); the momentum solve runs over these only (a node without
-        // mass is left as it is, zero). The B-spline's ghost mirror writes along whole walls, so
+        // mass is left as it is, zero). The B-spline's boundary fold writes along whole sides, so
         // it keeps the whole grid.
         let rl = grid.row_len();
         let rows = grid.rows();
@@ -1370,34 +1371,24 @@ impl Mpm {
             return Err(self.fault(p2g_out));
         }
 
-        let ghosts = cfg.shape == ShapeKind::Bspline2;
-        let mirror_nodes = |nodes: &mut [Node]| {
-            if ghosts {
-                let ptr = nodes.as_mut_ptr();
-                // SAFETY: serial; indices from grid.index are in storage
-                mirror_ghosts(
-                    &grid,
-                    |k| unsafe { [(*ptr.add(k)).px, (*ptr.add(k)).py] },
-                    |k, w| unsafe {
-                        let nd = &mut *ptr.add(k);
-                        // keep v^n = px - fx, so the FLIP increment stays v^{n+1} - v^n
-                        let vn = [nd.px - nd.fx, nd.py - nd.fy];
-                        nd.px = w[0];
-                        nd.py = w[1];
-                        nd.fx = w[0] - vn[0];
-                        nd.fy = w[1] - vn[1];
-                    },
-                );
+        // the B-spline's boundary-modified basis: the P2G's ghost sums folded in before the
+        // solve, the ghost coefficients extrapolated after it (`fold_edges`)
+        let edges = cfg.shape == ShapeKind::Bspline2;
+        if edges {
+            if force_in_p2g {
+                fold_edges::<true, true>(&grid, nodes);
+            } else {
+                fold_edges::<true, false>(&grid, nodes);
+            }
+        }
+        let extrapolate_nodes = |nodes: &mut [Node]| {
+            if edges {
+                extrapolate_edges(&grid, nodes);
             }
         };
-        let mirror_g2 = |g2: &mut [[f64; 2]]| {
-            if ghosts {
-                let ptr = g2.as_mut_ptr();
-                mirror_ghosts(
-                    &grid,
-                    |k| unsafe { *ptr.add(k) },
-                    |k, w| unsafe { *ptr.add(k) = w },
-                );
+        let extrapolate_g2 = |g2: &mut [[f64; 2]]| {
+            if edges {
+                edges_g2(&grid, g2, false);
             }
         };
         let solve = |nodes: &mut [Node]| {
@@ -1407,7 +1398,7 @@ impl Mpm {
         let mut out = match cfg.order {
             UpdateOrder::Usl => {
                 solve(nodes);
-                mirror_nodes(nodes);
+                extrapolate_nodes(nodes);
                 t_grid = std::time::Instant::now();
                 let np = Ptr(nodes.as_mut_ptr());
                 let fast = S::LINEAR && mats.len() == 1;
@@ -1468,7 +1459,7 @@ impl Mpm {
             }
             UpdateOrder::Usf => {
                 grid_velocity(nodes, grid2, &grid, false, team);
-                mirror_g2(grid2);
+                extrapolate_g2(grid2);
                 let gp = Ptr(grid2.as_mut_ptr());
                 let o1 = Self::over_pieces(team, pieces, |b, lo, hi| unsafe {
                     stress_pass::<S, false>(
@@ -1486,8 +1477,11 @@ impl Mpm {
                 if p2g_out.err.is_some() {
                     return Err(self.fault(p2g_out));
                 }
+                if edges {
+                    fold_edges::<false, true>(&grid, nodes);
+                }
                 solve(nodes);
-                mirror_nodes(nodes);
+                extrapolate_nodes(nodes);
                 let np = Ptr(nodes.as_mut_ptr());
                 Self::over_pieces(team, pieces, |b, lo, hi| unsafe {
                     g2p_move::<S>(
@@ -1507,7 +1501,7 @@ impl Mpm {
             }
             UpdateOrder::Musl => {
                 solve(nodes);
-                mirror_nodes(nodes);
+                extrapolate_nodes(nodes);
                 chunks_mut(team, grid2, 4096, |_, c| c.fill([0.0; 2]));
                 let np = Ptr(nodes.as_mut_ptr());
                 let gp = Ptr(grid2.as_mut_ptr());
@@ -1518,8 +1512,11 @@ impl Mpm {
                     };
                     BandOut::ID
                 });
+                if edges {
+                    edges_g2(&grid, grid2, true);
+                }
                 grid_velocity(nodes, grid2, &grid, true, team);
-                mirror_g2(grid2);
+                extrapolate_g2(grid2);
                 let gp = Ptr(grid2.as_mut_ptr());
                 Self::over_pieces(team, pieces, |b, lo, hi| unsafe {
                     stress_pass::<S, true>(
@@ -1646,7 +1643,7 @@ impl Mpm {
                 "checkpoint bands are inconsistent with its points".into(),
             ));
         }
-        check_points(&self.grid, &self.materials, &particles)
+        check_points(&self.grid, &self.materials, &particles, self.cfg.shape)
             .map_err(|e| MpmError::Setup(format!("checkpoint: {e}")))?;
         if self.cfg.order == UpdateOrder::Musl {
             particles.gvx.resize(n, 0.0);
@@ -1967,48 +1964,71 @@ fn grid_velocity(
     chunks_mut(team, grid2, rl, |j, r| row((j, r)));
 }
 
-/// Ghost-node condition at walls for the quadratic B-spline (whose stencil reaches the ghost layer):
-/// the ghost velocity mirrors the first interior node's, antisymmetric in the normal component (and,
-/// at a no-slip wall, in the tangential one), so that the spline field itself, not only its nodal
-/// values, vanishes on the wall: `N_{-1}(0) = N_1(0)` makes `v(0) = (v_{-1} + v_1)/8 + 3 v_0/4 = 0`.
-/// `get`/`set` read and write a node's velocity by storage index.
-fn mirror_ghosts(
-    grid: &Grid,
-    mut get: impl FnMut(usize) -> [f64; 2],
-    mut set: impl FnMut(usize, [f64; 2]),
-) {
-    use super::grid::Boundary;
-    let (nx, ny) = (grid.nx as i32, grid.ny as i32);
-    // (side, ghost index, mirror index, normal component) along each wall
-    let sides = [
-        (grid.sides.left, true, -1, 1),
-        (grid.sides.right, true, nx + 1, nx - 1),
-        (grid.sides.bottom, false, -1, 1),
-        (grid.sides.top, false, ny + 1, ny - 1),
-    ];
-    for (b, vertical, ghost, mirror) in sides {
-        let (sn, st) = match b {
-            Boundary::Slip => (-1.0, 1.0),
-            Boundary::NoSlip => (-1.0, -1.0),
-            // a unilateral shore has no fixed mirror condition: its ghosts are left as mapped
-            Boundary::Contact | Boundary::Open => continue,
-        };
-        let len = if vertical { ny + 1 } else { nx + 1 };
-        for k in -1..=len {
-            let (g, m) = if vertical {
-                (grid.index(ghost, k), grid.index(mirror, k))
-            } else {
-                (grid.index(k, ghost), grid.index(k, mirror))
-            };
-            let v = get(m);
-            let w = if vertical {
-                [sn * v[0], st * v[1]]
-            } else {
-                [st * v[0], sn * v[1]]
-            };
-            set(g, w);
+/// The quadratic B-spline's boundary-modified basis at the grid sides ([`Bspline2::fold_edge`]):
+/// the ghost nodes' P2G sums folded into the side and next nodes, mass, area and momentum
+/// (`MOM`) and internal force (`FORCE`); the ghosts are left empty. A node whose folded mass is
+/// not positive (round-off of a sum that is `>= 0`) is emptied, so that the solve skips it.
+fn fold_edges<const MOM: bool, const FORCE: bool>(grid: &Grid, nodes: &mut [Node]) {
+    Bspline2::for_each_edge(grid, |g, e, i| {
+        let q = nodes[g];
+        let fold =
+            |q: f64, ne: &mut f64, ni: &mut f64| (*ne, *ni) = Bspline2::fold_edge(q, *ne, *ni);
+        let (ne, ni) = (nodes[e], nodes[i]);
+        let (mut ne, mut ni) = (ne, ni);
+        if MOM {
+            fold(q.m, &mut ne.m, &mut ni.m);
+            fold(q.a, &mut ne.a, &mut ni.a);
+            fold(q.px, &mut ne.px, &mut ni.px);
+            fold(q.py, &mut ne.py, &mut ni.py);
         }
-    }
+        if FORCE {
+            fold(q.fx, &mut ne.fx, &mut ni.fx);
+            fold(q.fy, &mut ne.fy, &mut ni.fy);
+        }
+        for nd in [&mut ne, &mut ni] {
+            if !(nd.m > 0.0) {
+                *nd = Node::default();
+            }
+        }
+        nodes[e] = ne;
+        nodes[i] = ni;
+        let gh = &mut nodes[g];
+        if MOM {
+            (gh.m, gh.a, gh.px, gh.py) = (0.0, 0.0, 0.0, 0.0);
+        }
+        if FORCE {
+            (gh.fx, gh.fy) = (0.0, 0.0);
+        }
+    });
+}
+
+/// After the solve, the ghosts' coefficients that make the uniform stencil of the G2P read the
+/// boundary-modified field ([`Bspline2::ghost_coefficient`]): of `v^{n+1}` (`px, py`) and of its
+/// increment (`fx, fy`).
+fn extrapolate_edges(grid: &Grid, nodes: &mut [Node]) {
+    Bspline2::for_each_edge(grid, |g, e, i| {
+        let (ne, ni) = (nodes[e], nodes[i]);
+        let gh = &mut nodes[g];
+        gh.px = Bspline2::ghost_coefficient(ne.px, ni.px);
+        gh.py = Bspline2::ghost_coefficient(ne.py, ni.py);
+        gh.fx = Bspline2::ghost_coefficient(ne.fx, ni.fx);
+        gh.fy = Bspline2::ghost_coefficient(ne.fy, ni.fy);
+    });
+}
+
+/// [`fold_edges`] and [`extrapolate_edges`] of a second nodal field (USF, MUSL): `fold` the
+/// re-mapped momentum, or extrapolate the velocity.
+fn edges_g2(grid: &Grid, g2: &mut [[f64; 2]], fold: bool) {
+    Bspline2::for_each_edge(grid, |g, e, i| {
+        for c in 0..2 {
+            if fold {
+                (g2[e][c], g2[i][c]) = Bspline2::fold_edge(g2[g][c], g2[e][c], g2[i][c]);
+                g2[g][c] = 0.0;
+            } else {
+                g2[g][c] = Bspline2::ghost_coefficient(g2[e][c], g2[i][c]);
+            }
+        }
+    });
 }
 
 /// P2G of the points `lo..hi`: mass, momentum, area (`MOM`) and internal force (`FORCE`).
@@ -2041,8 +2061,9 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
         st,
     } = unsafe { pv.p2g_in(lo, n) };
     for p in 0..n {
-        let (bi, wx, dwx) = unsafe { S::eval((xs[p] - g.x0) * inv_dx) };
-        let (bj, wy, dwy) = unsafe { S::eval((ys[p] - g.y0) * inv_dx) };
+        let l = unsafe { half_width::<S>(&pv, lo + p, inv_dx) };
+        let (bi, wx, dwx) = unsafe { S::eval_l((xs[p] - g.x0) * inv_dx, l[0]) };
+        let (bj, wy, dwy) = unsafe { S::eval_l((ys[p] - g.y0) * inv_dx, l[1]) };
         let m = ms[p];
         let (mvx, mvy) = (m * vxs[p], m * vys[p]);
         let area = areas[p];
@@ -2092,7 +2113,12 @@ unsafe fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(
 /// The checks the step's kernels need of the points: at least one, every stream as long as `x`,
 /// and each point in the (closed) grid, of a known material and with at most [`MAX_CRACKS`]
 /// cracks; the first point that fails is named by its id.
-fn check_points(grid: &Grid, materials: &[Material], p: &Particles) -> Result<(), MpmError> {
+fn check_points(
+    grid: &Grid,
+    materials: &[Material],
+    p: &Particles,
+    shape: ShapeKind,
+) -> Result<(), MpmError> {
     let n = p.len();
     if n == 0 {
         return Err(MpmError::Setup("no material points".into()));
@@ -2106,6 +2132,7 @@ fn check_points(grid: &Grid, materials: &[Material], p: &Particles) -> Result<()
         ("thick", p.thick.len()),
         ("conc", p.conc.len()),
         ("len", p.len.len()),
+        ("half_width", p.half_width.len()),
         ("stress", p.stress.len()),
         ("n_cracks", p.n_cracks.len()),
         ("cracks", p.cracks.len()),
@@ -2128,6 +2155,16 @@ fn check_points(grid: &Grid, materials: &[Material], p: &Particles) -> Result<()
                 grid.x1(),
                 grid.y0,
                 grid.y1()
+            )));
+        }
+        // GIMP's stencil spans 3 nodes per axis for half-widths up to half a cell
+        let hw = p.half_width[k];
+        if shape == ShapeKind::Gimp && !hw.iter().all(|&h| h > 0.0 && h <= 0.5 * grid.dx) {
+            return Err(MpmError::Setup(format!(
+                "material point {} has the half-width {:?} m: GIMP needs each in (0, {}] m (half a cell: at least one point per cell)",
+                p.id[k],
+                hw,
+                0.5 * grid.dx
             )));
         }
         if p.mat[k] as usize >= materials.len() {
@@ -4042,6 +4079,7 @@ fn check_moved<S: Shape>(
     p: usize,
     x: f64,
     y: f64,
+    ly: f64,
     vx: f64,
     vy: f64,
     band: usize,
@@ -4069,7 +4107,7 @@ fn check_moved<S: Shape>(
         return;
     }
     // SAFETY: (x, y) is in the domain
-    let row = (unsafe { S::eval((y - g.y0) * inv_dx).0 } + 1) as usize;
+    let row = (unsafe { S::eval_l((y - g.y0) * inv_dx, ly).0 } + 1) as usize;
     // in band `band` iff band * band_rows <= row < (band + 1) * band_rows (no integer division)
     let lo = band * band_rows;
     if row < lo || row >= lo + band_rows {
@@ -4127,8 +4165,9 @@ unsafe fn g2p_usl<S: Shape>(
         )
     };
     for p in 0..n {
-        let (bi, wx, dwx) = unsafe { S::eval((xs[p] - g.x0) * inv_dx) };
-        let (bj, wy, dwy) = unsafe { S::eval((ys[p] - g.y0) * inv_dx) };
+        let hl = unsafe { half_width::<S>(&pv, lo + p, inv_dx) };
+        let (bi, wx, dwx) = unsafe { S::eval_l((xs[p] - g.x0) * inv_dx, hl[0]) };
+        let (bj, wy, dwy) = unsafe { S::eval_l((ys[p] - g.y0) * inv_dx, hl[1]) };
         let base = g.index(bi, bj);
         let (mut ux, mut uy, mut dux, mut duy) = (0.0, 0.0, 0.0, 0.0);
         let mut l = [0.0; 4];
@@ -4219,6 +4258,7 @@ unsafe fn g2p_usl<S: Shape>(
             lo + p,
             x,
             y,
+            hl[1],
             vx,
             vy,
             band,
@@ -4257,8 +4297,9 @@ unsafe fn g2p_move<S: Shape>(
         unsafe {
             let px = &mut *pv.x.get().add(p);
             let py = &mut *pv.y.get().add(p);
-            let (bi, wx, _) = S::eval((*px - g.x0) * inv_dx);
-            let (bj, wy, _) = S::eval((*py - g.y0) * inv_dx);
+            let hl = half_width::<S>(&pv, p, inv_dx);
+            let (bi, wx, _) = S::eval_l((*px - g.x0) * inv_dx, hl[0]);
+            let (bj, wy, _) = S::eval_l((*py - g.y0) * inv_dx, hl[1]);
             let base = g.index(bi, bj);
             let (mut ux, mut uy, mut dux, mut duy) = (0.0, 0.0, 0.0, 0.0);
             for jb in 0..S::N {
@@ -4279,7 +4320,7 @@ unsafe fn g2p_move<S: Shape>(
             *px += dt * ux;
             *py += dt * uy;
             check_moved::<S>(
-                g, &mut out, p, *px, *py, *vx, *vy, band, band_rows, inv_dx, remove, false,
+                g, &mut out, p, *px, *py, hl[1], *vx, *vy, band, band_rows, inv_dx, remove, false,
             );
         }
     }
@@ -4308,8 +4349,9 @@ unsafe fn musl_remap<S: Shape>(
     let g2 = g2.get();
     for p in lo..hi {
         unsafe {
-            let (bi, wx, _) = S::eval((*pv.x.get().add(p) - g.x0) * inv_dx);
-            let (bj, wy, _) = S::eval((*pv.y.get().add(p) - g.y0) * inv_dx);
+            let hl = half_width::<S>(&pv, p, inv_dx);
+            let (bi, wx, _) = S::eval_l((*pv.x.get().add(p) - g.x0) * inv_dx, hl[0]);
+            let (bj, wy, _) = S::eval_l((*pv.y.get().add(p) - g.y0) * inv_dx, hl[1]);
             let base = g.index(bi, bj);
             let (mut ux, mut uy, mut dux, mut duy) = (0.0, 0.0, 0.0, 0.0);
             for jb in 0..S::N {
@@ -4372,8 +4414,9 @@ unsafe fn stress_pass<S: Shape, const MOVE: bool>(
         unsafe {
             let px = &mut *pv.x.get().add(p);
             let py = &mut *pv.y.get().add(p);
-            let (bi, wx, dwx) = S::eval((*px - g.x0) * inv_dx);
-            let (bj, wy, dwy) = S::eval((*py - g.y0) * inv_dx);
+            let hl = half_width::<S>(&pv, p, inv_dx);
+            let (bi, wx, dwx) = S::eval_l((*px - g.x0) * inv_dx, hl[0]);
+            let (bj, wy, dwy) = S::eval_l((*py - g.y0) * inv_dx, hl[1]);
             let base = g.index(bi, bj);
             let mut l = [0.0; 4];
             for jb in 0..S::N {
@@ -4418,6 +4461,7 @@ unsafe fn stress_pass<S: Shape, const MOVE: bool>(
                     p,
                     *px,
                     *py,
+                    hl[1],
                     *pv.vx.get().add(p),
                     *pv.vy.get().add(p),
                     band,
@@ -4817,7 +4861,11 @@ mod tests {
             let per_band = (m.band_rows * m.grid.row_len()) as u32;
             (0..m.bands.len() - 1).all(|b| {
                 (m.bands[b]..m.bands[b + 1]).all(|p| {
-                    let k = m.stencil_key(m.particles.x[p], m.particles.y[p]);
+                    let k = m.stencil_key(
+                        m.particles.x[p],
+                        m.particles.y[p],
+                        m.particles.half_width[p],
+                    );
                     (k / per_band) as usize == b
                 })
             })
