@@ -47,7 +47,7 @@ fn main() -> anyhow::Result<()> {
     // distance of the FE reference from the 1D solution at the calc-1 points
     let sc = load_scene(Path::new("mpm/schulkes-calc1.toml"), &[])?;
     let fe_pts: Vec<f64> = (0..sc.particles.len())
-        .map(|k| fe.stress_at(sc.particles.x[k], sc.particles.y[k]).yy)
+        .map(|k| fe.stress_recovered(sc.particles.x[k], sc.particles.y[k]).yy)
         .collect();
     let d1: Vec<f64> = (0..sc.particles.len())
         .map(|k| sigma_yy_1d(sc.particles.y[k], 50e3, by))
@@ -69,6 +69,7 @@ fn main() -> anyhow::Result<()> {
         ("gimp", "usl", 0.5),
         ("gimp", "musl", 0.5),
         ("bspline2", "usl", 0.5),
+        ("bspline2", "usf", 0.5),
         ("bspline2", "musl", 0.5),
         ("linear", "usl", 0.25),
         ("gimp", "usl", 0.25),
@@ -95,7 +96,7 @@ fn main() -> anyhow::Result<()> {
         let refs: Vec<f64> = (0..p.len())
             .map(|k| {
                 let i = p.id[k] as usize;
-                fe.stress_at(s1.particles.x[i], s1.particles.y[i]).yy
+                fe.stress_recovered(s1.particles.x[i], s1.particles.y[i]).yy
             })
             .collect();
         let r1d: Vec<f64> = (0..p.len())
@@ -108,7 +109,7 @@ fn main() -> anyhow::Result<()> {
             "| {shape} | {order} | {cfl} | {} | {:.2} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.2e} | {:.3} |",
             sum1.steps, sum1.dt_mean, e0, c0, e1, c1, e1d, sum1.max_speed, sum1.wall_seconds
         );
-        if order == "usl" && cfl == 0.5 && shape != "bspline2" {
+        if order == "usl" && cfl == 0.5 {
             // sigma_yy(y) of the column of points nearest x = 12.5 km
             let mut pts: Vec<(f64, f64)> = (0..p.len())
                 .filter(|&k| (s1.particles.x[p.id[k] as usize] - 11875.0).abs() < 1.0)
@@ -130,7 +131,7 @@ fn main() -> anyhow::Result<()> {
     c.series.push(Series::line(
         "static FE reference (x = 11.9 km)",
         ys.iter()
-            .map(|&y| (y / 1e3, fe.stress_at(11875.0, y).yy))
+            .map(|&y| (y / 1e3, fe.stress_recovered(11875.0, y).yy))
             .collect(),
     ));
     c.series.push(Series::dashed(

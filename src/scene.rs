@@ -575,11 +575,11 @@ impl Scene {
                 "must lie in [0, 1]",
             ));
         }
-        // default: 0.5 for linear and GIMP, 0 for the B-spline (see SolverConfig::mass_guard)
-        let default_guard = if shape == ShapeKind::Bspline2 {
-            0.0
-        } else {
+        // default: 0.5 for linear, 0 for GIMP and the B-spline (see SolverConfig::mass_guard)
+        let default_guard = if shape == ShapeKind::Linear {
             d.mass_guard
+        } else {
+            0.0
         };
         let mass_guard = non_negative(
             f,
@@ -907,33 +907,36 @@ impl Scene {
             regions.push([rx0, rx1, ry0, ry1]);
         }
 
-        // One point per cell with the linear or GIMP shape functions: the nodes along the free
-        // edges of such ice hold half a point's mass and its corners a quarter (weights 1/2 x 1/2
-        // from the cell-centred points), and a node at or below the mass guard `mass_guard x
-        // min_p m_p` gets no internal force (SolverConfig::mass_guard): the edge of the ice would
-        // be loose (calc 1: 2,959 % error for linear, 4,758 % for GIMP at the default guard 0.5).
-        // A guard below a quarter of the region's point mass keeps the corners (calc 1 then within
-        // 0.1 %); the quadratic B-spline runs without a guard.
-        if solver.shape != ShapeKind::Bspline2 {
-            let mmin = particles.mass.iter().cloned().fold(f64::INFINITY, f64::min);
-            if let Some(&(r, m)) = one_ppc
-                .iter()
-                .find(|(_, m)| solver.mass_guard * mmin >= 0.25 * m)
-            {
-                return Err(SpecError::value(
-                    f,
-                    &format!("ice.{r}.points_per_cell"),
-                    1,
-                    format!(
-                        "4 or more with solver.shape = \"{}\" and solver.mass_guard = {} (with one point per cell the corner nodes of the ice hold a quarter of a point's mass, {:e} kg, not above the guard {:e} kg: the free edges would get no internal force); or set solver.mass_guard below {:.4} (0.2 keeps linear cell crossings stable), or use solver.shape = \"bspline2\"",
-                        solver.shape.name(),
-                        solver.mass_guard,
-                        0.25 * m,
-                        solver.mass_guard * mmin,
-                        0.25 * m / mmin
-                    ),
-                ));
-            }
+        // One point per cell: the nodes along the free edges of such ice hold half a point's mass
+        // and its corners a quarter (weights 1/2 x 1/2 per axis from the cell-centred points, for
+        // every shape), and a node at or below the mass guard `mass_guard x min_p m_p` gets no
+        // internal force (SolverConfig::mass_guard): the edge of the ice would be loose (calc 1:
+        // 2,959 % error for linear and 4,758 % for GIMP at the guard 0.5). A guard below a quarter
+        // of the region's point mass keeps the corners (calc 1 then within 0.1 %); GIMP and the
+        // B-spline run without a guard by default.
+        let mmin = particles.mass.iter().cloned().fold(f64::INFINITY, f64::min);
+        if let Some(&(r, m)) = one_ppc
+            .iter()
+            .find(|(_, m)| solver.mass_guard * mmin >= 0.25 * m)
+        {
+            return Err(SpecError::value(
+                f,
+                &format!("ice.{r}.points_per_cell"),
+                1,
+                format!(
+                    "needs 4 or more with solver.shape = \"{}\" at solver.mass_guard = {} (with one point per cell the corner nodes of the ice hold a quarter of a point's mass, {:e} kg, not above the guard {:e} kg: its free edges would get no internal force), or a mass guard below {:.3}{}",
+                    solver.shape.name(),
+                    solver.mass_guard,
+                    0.25 * m,
+                    solver.mass_guard * mmin,
+                    0.25 * m / mmin,
+                    if solver.shape == ShapeKind::Linear {
+                        " (0.2 keeps linear cell crossings stable)"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
         }
 
         // pre-existing leads

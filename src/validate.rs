@@ -3,11 +3,14 @@
 //!
 //! Studies:
 //! 1. **Calc 1 convergence**: cell size x points per cell x shape function; relative L2 error of
-//!    `sigma_yy` over all points (reference at each point's initial position) against (a) the exact
-//!    1D solution of the nu = 0 variant, `sigma_yy = (|t_a|/h)(y - 50 km)`, and (b) the static 2D
-//!    plane-stress finite-element reference of the seed's parameters ([`StaticFe`]); wall time; a
-//!    Pareto figure (error against time) and the observed order of convergence
-//!    `p = d ln(e) / d ln(dx)` (least squares over the cell sizes).
+//!    `sigma_yy` over all points (reference at each point's initial position) against (a) the 1D
+//!    solution of the nu = 0 variant, `sigma_yy = (|t_a|/h)(y - 50 km)` (small strain), (a') the
+//!    same column at finite strain ([`sigma_yy_1d_finite`], exact for the model the MPM
+//!    integrates), and (b) the static 2D plane-stress finite-element reference of the seed's
+//!    parameters ([`StaticFe::stress_recovered`]), over all points and (b') outside the two
+//!    corner regions of the free right edge ([`CORNER_RADIUS`]); wall time; a Pareto figure (error
+//!    against time) and the observed order of convergence `p = d ln(e) / d ln(dx)` (least squares
+//!    over the cell sizes).
 //! 2. **Time step**: CFL factor 0.1..1.0 on the nu = 0 variant; error and the stability boundary
 //!    (the largest factor whose run stays bounded and static).
 //! 3. **Single point**: the closing path (`material-tests/closing.toml`) against increments per leg,
@@ -22,11 +25,12 @@
 
 use crate::driver::{self, PointPath};
 use crate::material::Elastic;
+use crate::mpm::recovery::recovered_stress;
 use crate::mpm::run::build;
 use crate::output::{ensure_dir, write_atomic, write_csv};
 use crate::plot::{Chart, Series, Style};
 use crate::reference::static_fe::StaticFe;
-use crate::reference::{rel_l2, sigma_yy_1d};
+use crate::reference::{rel_l2, sigma_yy_1d, sigma_yy_1d_finite};
 use crate::scene::{Scene, load_scene_text};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -37,6 +41,17 @@ const CALC1_NU0: &str = include_str!("../mpm/schulkes-calc1-nu0.toml");
 const CLOSING: &str = include_str!("../material-tests/closing.toml");
 const CALC2: &str = include_str!("../mpm/schulkes-calc2.toml");
 const VP: &str = include_str!("../mpm/schulkes-vp.toml");
+
+/// Radius (m) of the two corner regions of calc 1 left out of the error (b'): the ends of the free
+/// right edge, `(25 km, 0)` on the bottom shore and the free corner `(25 km, 50 km)`, where the
+/// static 2D solution has singular derivatives (its stress is bounded, but the FE reference
+/// converges there at less than second order: validation/calc1.md). One coarsest cell.
+pub const CORNER_RADIUS: f64 = 5000.0;
+
+/// Whether a calc-1 point (initial position, m) lies outside both corner regions.
+fn outside_corners(x: f64, y: f64) -> bool {
+    (25e3 - x).hypot(y) > CORNER_RADIUS && (25e3 - x).hypot(50e3 - y) > CORNER_RADIUS
+}
 
 /// The seed's wind stress over the ice thickness: the body force (Pa/m) of the static problem.
 fn body_force_y() -> f64 {
@@ -75,10 +90,22 @@ pub struct Calc1Row {
     pub shape: String,
     pub particles: usize,
     pub steps: u64,
-    /// nu = 0 against the exact 1D solution.
+    /// The run's mass guard (`solver.mass_guard`): the scene's default, except 0.2 at one point
+    /// per cell with the linear shapes (their default 0.5 is refused there).
+    pub guard: f64,
+    /// nu = 0 against the small-strain 1D solution.
     pub err_nu0: f64,
-    /// Seed parameters against the static FE reference.
+    /// nu = 0 against the finite-strain 1D solution.
+    pub err_nu0_fs: f64,
+    /// Seed parameters against the static FE reference, all points.
     pub err_fe: f64,
+    /// The same outside the two corner regions ([`CORNER_RADIUS`]).
+    pub err_fe_out: f64,
+    /// `err_nu0` and `err_fe_out` of the recovered stress ([`recovered_stress`]).
+    pub err_nu0_rec: f64,
+    pub err_fe_out_rec: f64,
+    /// Wall time of one stress recovery over a step's (nu = 0 run, s).
+    pub recovery_per_step: f64,
     /// Wall time of the two runs (s).
     pub wall: f64,
 }
@@ -127,8 +154,9 @@ pub struct Calc2Row {
 #[derive(Clone, Debug, Default)]
 pub struct Report {
     pub calc1: Vec<Calc1Row>,
-    /// Observed order per (shape, ppc): `(shape, ppc, order vs exact nu = 0, order vs FE)`.
-    pub orders: Vec<(String, usize, f64, f64)>,
+    /// Observed order per (shape, ppc): `(shape, ppc, [order of err_nu0, err_nu0_fs, err_fe,
+    /// err_fe_out])`.
+    pub orders: Vec<(String, usize, [f64; 4])>,
     pub cfl: Vec<CflRow>,
     pub point: Vec<PointRow>,
     pub calc2: Vec<Calc2Row>,
@@ -151,27 +179,57 @@ fn scene_with(text: &str, name: &str, sets: &[String]) -> Result<Scene, Validate
 /// sigma_yy (Pa) of a point with its initial position (x, y) (m).
 type Syy = (f64, f64, f64);
 
-/// Runs a scene to its end; returns sigma_yy per point with the point's initial position, the step
-/// count and the final max speed.
-fn run_syy(scene: &Scene) -> Result<(Vec<Syy>, u64, f64), ValidateError> {
+/// A run to the scene's end: sigma_yy per point with the point's initial position, the same of
+/// the recovered stress ([`recovered_stress`]), the step count, the final max speed, and the wall
+/// time of one recovery and of an average step (s).
+struct Run1 {
+    syy: Vec<Syy>,
+    recovered: Vec<Syy>,
+    steps: u64,
+    max_speed: f64,
+    recovery_s: f64,
+    step_s: f64,
+}
+
+fn run_syy(scene: &Scene) -> Result<Run1, ValidateError> {
     // automatic threads (each step serial or on all cores by its measured cost); results are
     // identical on any thread count
+    let t = Instant::now();
     let mut m = build(scene, None)?;
     m.stepper().run_to(scene.end)?;
+    let step_s = t.elapsed().as_secs_f64() / m.counters.steps.max(1) as f64;
+    let t = Instant::now();
+    let rec = recovered_stress(&m);
+    let recovery_s = t.elapsed().as_secs_f64();
     let p = &m.particles;
-    let v = (0..p.len())
-        .map(|k| {
-            let i = p.id[k] as usize;
-            (scene.particles.x[i], scene.particles.y[i], p.stress[k].yy)
-        })
-        .collect();
-    Ok((v, m.counters.steps, m.max_speed()))
+    let at = |k: usize, v: f64| {
+        let i = p.id[k] as usize;
+        (scene.particles.x[i], scene.particles.y[i], v)
+    };
+    Ok(Run1 {
+        syy: (0..p.len()).map(|k| at(k, p.stress[k].yy)).collect(),
+        recovered: (0..p.len()).map(|k| at(k, rec[k].yy)).collect(),
+        steps: m.counters.steps,
+        max_speed: m.max_speed(),
+        recovery_s,
+        step_s,
+    })
 }
 
 fn err_vs(values: &[(f64, f64, f64)], reference: impl Fn(f64, f64) -> f64) -> f64 {
     let num: Vec<f64> = values.iter().map(|v| v.2).collect();
     let r: Vec<f64> = values.iter().map(|v| reference(v.0, v.1)).collect();
     rel_l2(&num, &r)
+}
+
+/// [`err_vs`] over the points outside the corner regions.
+fn err_vs_outside(values: &[(f64, f64, f64)], reference: impl Fn(f64, f64) -> f64) -> f64 {
+    let kept: Vec<Syy> = values
+        .iter()
+        .filter(|v| outside_corners(v.0, v.1))
+        .copied()
+        .collect();
+    err_vs(&kept, reference)
 }
 
 /// Least-squares slope of `ln e` against `ln h`.
@@ -232,44 +290,53 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
     };
     let ppcs: &[usize] = if quick { &[1, 4] } else { &[1, 4, 9] };
     let shapes: &[&str] = if quick {
-        &["linear"]
+        &["linear", "bspline2"]
     } else {
         &["linear", "gimp", "bspline2"]
     };
     let by = body_force_y();
+    let young = Elastic::seed().e;
     for &shape in shapes {
         for &ppc in ppcs {
             for &cell in cells {
-                if cell < 1000.0 && ppc > 4 && shape != "linear" {
-                    // 0.625 km x 9 points per cell is 28,800 points x 33,547 steps, twice (about 2e9
-                    // particle-steps): run for the bilinear shape functions (their fast path, about
-                    // a minute), left out for time for GIMP and the B-spline (general kernels)
-                    continue;
-                }
-                let sets = vec![
+                // one point per cell with the linear shapes: their default mass guard 0.5 is
+                // refused (the ice's edge nodes would get no internal force); 0.2 keeps them
+                let guard = (ppc == 1 && shape == "linear").then_some(0.2);
+                let mut sets = vec![
                     format!("grid.cell={cell}"),
                     format!("ice.0.points_per_cell={ppc}"),
                     format!("solver.shape=\"{shape}\""),
                     end_set.clone(),
                 ];
+                if let Some(g) = guard {
+                    sets.push(format!("solver.mass_guard={g}"));
+                }
                 let t = Instant::now();
                 let s0 = scene_with(CALC1_NU0, "mpm/schulkes-calc1-nu0.toml", &sets)?;
-                let (v0, steps, _) = run_syy(&s0)?;
+                let r0 = run_syy(&s0)?;
                 let s1 = scene_with(CALC1, "mpm/schulkes-calc1.toml", &sets)?;
-                let (v1, _, _) = run_syy(&s1)?;
+                let r1 = run_syy(&s1)?;
+                let (v0, v1, steps) = (&r0.syy, &r1.syy, r0.steps);
+                let fe_at = |x: f64, y: f64| fe.stress_recovered(x, y).yy;
                 let row = Calc1Row {
                     cell,
                     ppc,
                     shape: shape.into(),
                     particles: v0.len(),
                     steps,
-                    err_nu0: err_vs(&v0, |_, y| sigma_yy_1d(y, 50e3, by)),
-                    err_fe: err_vs(&v1, |x, y| fe.stress_at(x, y).yy),
+                    guard: s0.solver.mass_guard,
+                    err_nu0: err_vs(v0, |_, y| sigma_yy_1d(y, 50e3, by)),
+                    err_nu0_fs: err_vs(v0, |_, y| sigma_yy_1d_finite(y, 50e3, by, young)),
+                    err_fe: err_vs(v1, fe_at),
+                    err_fe_out: err_vs_outside(v1, fe_at),
+                    err_nu0_rec: err_vs(&r0.recovered, |_, y| sigma_yy_1d(y, 50e3, by)),
+                    err_fe_out_rec: err_vs_outside(&r1.recovered, fe_at),
+                    recovery_per_step: r0.recovery_s / r0.step_s,
                     wall: t.elapsed().as_secs_f64(),
                 };
                 say(format!(
-                    "calc 1 {shape} ppc {ppc} cell {cell} m: err nu0 {:.4}, err FE {:.4}, {:.2} s",
-                    row.err_nu0, row.err_fe, row.wall
+                    "calc 1 {shape} ppc {ppc} cell {cell} m: err nu0 {:.4} (finite strain {:.4}), err FE {:.4} (outside the corners {:.4}), {:.2} s",
+                    row.err_nu0, row.err_nu0_fs, row.err_fe, row.err_fe_out, row.wall
                 ));
                 rep.calc1.push(row);
             }
@@ -279,9 +346,19 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
                 .filter(|r| r.shape == shape && r.ppc == ppc)
                 .collect();
             let h: Vec<f64> = rows.iter().map(|r| r.cell).collect();
-            let o0 = observed_order(&h, &rows.iter().map(|r| r.err_nu0).collect::<Vec<_>>());
-            let o1 = observed_order(&h, &rows.iter().map(|r| r.err_fe).collect::<Vec<_>>());
-            rep.orders.push((shape.into(), ppc, o0, o1));
+            let order = |f: fn(&Calc1Row) -> f64| {
+                observed_order(&h, &rows.iter().map(|r| f(r)).collect::<Vec<_>>())
+            };
+            rep.orders.push((
+                shape.into(),
+                ppc,
+                [
+                    order(|r| r.err_nu0),
+                    order(|r| r.err_nu0_fs),
+                    order(|r| r.err_fe),
+                    order(|r| r.err_fe_out),
+                ],
+            ));
         }
     }
 
@@ -301,7 +378,12 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
         let row = match scene_with(CALC1_NU0, "mpm/schulkes-calc1-nu0.toml", &sets)
             .and_then(|s| run_syy(&s))
         {
-            Ok((v, steps, vmax)) => {
+            Ok(Run1 {
+                syy: v,
+                steps,
+                max_speed: vmax,
+                ..
+            }) => {
                 let e = err_vs(&v, |_, y| sigma_yy_1d(y, 50e3, by));
                 let stable = e.is_finite() && e < 0.5 && vmax < 1e-3;
                 CflRow {
@@ -414,7 +496,7 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
     // checks (asserted by the test suite on the quick version)
     // 1 point per cell is not a convergent discretisation with linear shape functions (one point
     // cannot see the cell's hourglass mode), so the order is checked at 4 points per cell
-    let lin: Vec<&(String, usize, f64, f64)> = rep
+    let lin: Vec<&(String, usize, [f64; 4])> = rep
         .orders
         .iter()
         .filter(|o| o.0 == "linear" && o.1 == 4)
@@ -423,10 +505,36 @@ pub fn validate(opts: &ValidateOptions) -> Result<Report, ValidateError> {
         rep.checks.push((
             format!(
                 "observed order of calc 1 (linear, {} ppc) vs exact nu = 0 is positive: {:.2}",
-                o.1, o.2
+                o.1, o.2[0]
             ),
-            o.2 > 0.0,
+            o.2[0] > 0.0,
         ));
+    }
+    // the quadratic B-spline at 2.5 km cells within 0.5% of the exact nu = 0 solution, at every
+    // point count run; its order against the finite-strain column (the model's exact solution)
+    for r in rep
+        .calc1
+        .iter()
+        .filter(|r| r.shape == "bspline2" && r.cell == 2500.0)
+    {
+        rep.checks.push((
+            format!(
+                "B-spline, {} ppc, 2.5 km cells: error vs exact nu = 0 below 0.005: {:.4}",
+                r.ppc, r.err_nu0
+            ),
+            r.err_nu0 < 0.005,
+        ));
+    }
+    if !quick {
+        for o in rep.orders.iter().filter(|o| o.0 == "bspline2" && o.1 > 1) {
+            rep.checks.push((
+                format!(
+                    "B-spline, {} ppc: order vs the finite-strain nu = 0 column at least 1.5: {:.2}",
+                    o.1, o.2[1]
+                ),
+                o.2[1] >= 1.5,
+            ));
+        }
     }
     let finest = rep
         .calc1
@@ -521,8 +629,13 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
             "shape",
             "particles",
             "steps",
+            "mass_guard",
             "err_nu0_exact",
+            "err_nu0_finite_strain",
             "err_seed_fe",
+            "err_seed_fe_outside_corners",
+            "err_nu0_exact_recovered",
+            "err_seed_fe_outside_corners_recovered",
             "wall_s",
         ],
         rep.calc1.iter().map(|r| {
@@ -537,8 +650,13 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
                 shape,
                 r.particles as f64,
                 r.steps as f64,
+                r.guard,
                 r.err_nu0,
+                r.err_nu0_fs,
                 r.err_fe,
+                r.err_fe_out,
+                r.err_nu0_rec,
+                r.err_fe_out_rec,
                 r.wall,
             ]
         }),
@@ -558,7 +676,7 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
     pareto.log_y = true;
     conv.log_x = true;
     conv.log_y = true;
-    for (shape, ppc, o0, o1) in &rep.orders {
+    for (shape, ppc, [o0, _, o1, _]) in &rep.orders {
         let rows: Vec<&Calc1Row> = rep
             .calc1
             .iter()
@@ -640,26 +758,61 @@ fn write_report(rep: &Report, opts: &ValidateOptions) -> Result<(), ValidateErro
     let _ = writeln!(md, "\n## Calc 1 convergence\n");
     let _ = writeln!(
         md,
-        "Relative L2 error of sigma_yy over all points at {} day(s), reference at the points' initial positions: (a) the nu = 0 variant against the exact 1D solution, (b) the seed's parameters against the static plane-stress FE reference. Figures: `calc1_convergence.svg`, `calc1_pareto.svg`; table: `calc1_convergence.csv` (shape 0 = linear, 1 = gimp, 2 = bspline2). The full study leaves out 0.625 km x 9 points per cell for GIMP and the B-spline (2 x 9.7e8 particle-steps on their general kernels) for time; the linear shape functions run it. GIMP's particle half-width is cell / (2 sqrt(ppc)). With 1 point per cell the linear shape functions do not converge (one point per cell cannot see the cell's hourglass mode); the quadratic B-spline does.\n",
-        if opts.quick { 1 } else { 3 }
+        "Relative L2 error of sigma_yy over the points at {} day(s), the references at the points' initial positions: (a) the nu = 0 variant against the 1D solution `(|t_a|/h)(y - 50 km)` (small strain), (a') the same against the 1D column at finite strain, `-E ln(1 + |t_a|(50 km - y)/(h E))` (the exact solution of the model the MPM integrates: Cauchy stress, hypoelastic update, wind on the current area; it differs from (a) by 0.050%, a floor of (a)), (b) the seed's parameters (nu = 0.36) against the static plane-stress FE reference (`src/reference/static_fe.rs`, {}x{} Q4, recovered stress: element-centre values interpolated, second order; small strain, so the same 0.05% floor applies) over all points and (b') outside the two corner regions of the free right edge, the points within {} km of (25 km, 0) and (25 km, 50 km), where the 2D solution's derivatives are singular. Figures: `calc1_convergence.svg`, `calc1_pareto.svg`; table: `calc1_convergence.csv` (shape 0 = linear, 1 = gimp, 2 = bspline2). GIMP spreads each point over its own half-width, half its initial spacing (uGIMP), and like the B-spline runs without a mass guard by default. One point per cell with the linear shapes runs at mass guard 0.2: at their default 0.5 the scene is refused (the corner and edge nodes of such ice hold a quarter and a half of a point's mass and would get no internal force, which made calc 1 wrong by 2,959%; GIMP at the former guard 0.5: 4,758%). The quadratic B-spline uses the boundary-modified basis at the shores (Steffen, Kirby & Berzins 2008; `Bspline2::fold_edge`).\n",
+        if opts.quick { 1 } else { 3 },
+        if opts.quick { 40 } else { 160 },
+        if opts.quick { 80 } else { 320 },
+        CORNER_RADIUS / 1e3
     );
     let _ = writeln!(
         md,
-        "| shape | ppc | cell (m) | points | steps | (a) err nu=0 | (b) err vs FE | wall (s) |\n|---|---|---|---|---|---|---|---|"
+        "| shape | ppc | cell (m) | points | steps | mass guard | (a) vs 1D | (a') vs 1D finite strain | (b) vs FE | (b') vs FE outside corners | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in &rep.calc1 {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {:.4} | {:.4} | {:.3} |",
-            r.shape, r.ppc, r.cell, r.particles, r.steps, r.err_nu0, r.err_fe, r.wall
+            "| {} | {} | {} | {} | {} | {} | {:.5} | {:.5} | {:.5} | {:.5} | {:.3} |",
+            r.shape,
+            r.ppc,
+            r.cell,
+            r.particles,
+            r.steps,
+            r.guard,
+            r.err_nu0,
+            r.err_nu0_fs,
+            r.err_fe,
+            r.err_fe_out,
+            r.wall
         );
     }
     let _ = writeln!(
         md,
-        "\nObserved order of convergence (least-squares slope of ln e against ln dx):\n\n| shape | ppc | order (a) | order (b) |\n|---|---|---|---|"
+        "\nObserved order of convergence (least-squares slope of ln e against ln dx over the cell sizes):\n\n| shape | ppc | order (a) | order (a') | order (b) | order (b') |\n|---|---|---|---|---|---|"
     );
-    for (s, p, a, b) in &rep.orders {
-        let _ = writeln!(md, "| {s} | {p} | {a:.2} | {b:.2} |");
+    for (s, p, o) in &rep.orders {
+        let _ = writeln!(
+            md,
+            "| {s} | {p} | {:.2} | {:.2} | {:.2} | {:.2} |",
+            o[0], o[1], o[2], o[3]
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nStress recovery (`src/mpm/recovery.rs`, for output and comparison: the points' stresses mass-weighted to the nodes with the run's shape functions and interpolated back; the run itself is unchanged). Errors (a) and (b') of the recovered stress beside the points' own, and the wall time of one recovery in steps of the same run:\n\n| shape | ppc | cell (m) | (a) points | (a) recovered | (b') points | (b') recovered | one recovery (steps) |\n|---|---|---|---|---|---|---|---|"
+    );
+    for r in &rep.calc1 {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {:.5} | {:.5} | {:.5} | {:.5} | {:.1} |",
+            r.shape,
+            r.ppc,
+            r.cell,
+            r.err_nu0,
+            r.err_nu0_rec,
+            r.err_fe_out,
+            r.err_fe_out_rec,
+            r.recovery_per_step
+        );
     }
     let _ = writeln!(
         md,

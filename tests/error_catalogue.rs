@@ -197,7 +197,7 @@ fn cases() -> Vec<Case> {
         c(
             "linear shapes at one point per cell with the default mass guard",
             set(&["ice.0.points_per_cell=1"]),
-            &["points_per_cell", "mass_guard", "4 or more"],
+            &["points_per_cell", "mass_guard", "4 or more", "below 0.250"],
         ),
         // CFL
         c(

@@ -193,23 +193,17 @@ fn blow_up_is_caught_and_named() {
     }
 }
 
-/// GIMP with each point's half-width (half its initial size, uGIMP): at 4, 9, 16 and 25 points per
-/// cell, and at 1 with a mass guard below a quarter point (the default 0.5 is refused there), the
-/// nu = 0 calc 1 at 5 km cells matches the exact solution; and so does ice seeded in two regions
-/// of different points per cell (4 below 25 km, 9 above), which a single half-width per scene
-/// could not run.
+/// GIMP with each point's half-width (half its initial size, uGIMP): at 1, 4, 9, 16 and 25 points
+/// per cell the nu = 0 calc 1 at 5 km cells matches the exact solution; and so does ice seeded in
+/// two regions of different points per cell (4 below 25 km, 9 above), which a single half-width per
+/// scene could not run.
 #[test]
 fn gimp_at_any_points_per_cell_and_mixed_regions_matches_the_exact_solution() {
     let by = -0.0012 * 1.2 * 5.98 * 5.98 / 2.0;
     let exact = |_: f64, y: f64| sigma_yy_1d(y, 50e3, by);
-    for (ppc, guard) in [(1, "0.2"), (4, "0.5"), (9, "0.5"), (16, "0.5"), (25, "0.5")] {
+    for ppc in [1, 4, 9, 16, 25] {
         let p = format!("ice.0.points_per_cell={ppc}");
-        let g = format!("solver.mass_guard={guard}");
-        let (e, v) = syy_error(
-            NU0,
-            &["grid.cell=5000", "solver.shape=\"gimp\"", &p, &g],
-            exact,
-        );
+        let (e, v) = syy_error(NU0, &["grid.cell=5000", "solver.shape=\"gimp\"", &p], exact);
         eprintln!("gimp {ppc} ppc: rel L2 {e:.4}, max |v| {v:.2e}");
         assert!(e < 0.06, "gimp {ppc} ppc: rel L2 {e}");
         assert!(v < 1e-6, "gimp {ppc} ppc: max |v| {v} m/s: not static");
@@ -224,38 +218,52 @@ fn gimp_at_any_points_per_cell_and_mixed_regions_matches_the_exact_solution() {
     assert!(v < 1e-6, "gimp 4 + 9 ppc: max |v| {v} m/s: not static");
 }
 
-/// Shape functions at one point per cell with a mass guard that would cut the ice's edge nodes
-/// (the default 0.5 for linear and GIMP) are refused at load with one line naming the key, the
-/// guard and the way out; the B-spline runs them.
+/// One point per cell with a mass guard that would cut the ice's corner nodes (the linear shapes'
+/// default 0.5, or 0.5 asked for with GIMP or the B-spline) is refused at load with one line
+/// naming the key, the guard and the way out; GIMP and the B-spline run it at their default guard 0,
+/// and the linear shapes below a quarter.
 #[test]
 fn one_point_per_cell_with_an_edge_cutting_mass_guard_is_refused() {
-    for shape in ["linear", "gimp"] {
-        let e = seaice::scene::load_scene_text(
-            NU0,
-            std::path::Path::new("nu0.toml"),
-            &[
-                format!("solver.shape=\"{shape}\""),
-                "ice.0.points_per_cell=1".to_string(),
-            ],
-        )
-        .unwrap_err()
-        .to_string();
+    let load = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        seaice::scene::load_scene_text(NU0, std::path::Path::new("nu0.toml"), &sets)
+    };
+    for sets in [
+        [
+            "solver.shape=\"linear\"",
+            "ice.0.points_per_cell=1",
+            "solver.mass_guard=0.5",
+        ],
+        [
+            "solver.shape=\"gimp\"",
+            "ice.0.points_per_cell=1",
+            "solver.mass_guard=0.5",
+        ],
+        [
+            "solver.shape=\"bspline2\"",
+            "ice.0.points_per_cell=1",
+            "solver.mass_guard=0.3",
+        ],
+    ] {
+        let e = load(&sets).unwrap_err().to_string();
         assert!(
             e.contains("ice.0.points_per_cell")
                 && e.contains("mass_guard")
-                && e.contains(shape)
+                && e.contains("below 0.250")
                 && !e.contains('\n'),
             "{e}"
         );
     }
+    assert!(
+        load(&["ice.0.points_per_cell=1"]).is_err(),
+        "linear at its default"
+    );
     for sets in [
+        ["solver.shape=\"gimp\"", "ice.0.points_per_cell=1"],
         ["solver.shape=\"bspline2\"", "ice.0.points_per_cell=1"],
         ["solver.mass_guard=0.2", "ice.0.points_per_cell=1"],
     ] {
-        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-        assert!(
-            seaice::scene::load_scene_text(NU0, std::path::Path::new("nu0.toml"), &sets).is_ok()
-        );
+        assert!(load(&sets).is_ok(), "{sets:?}");
     }
 }
 

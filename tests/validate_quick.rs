@@ -21,7 +21,7 @@ fn quick_validation_passes_its_checks() {
         .iter()
         .find(|o| o.0 == "linear" && o.1 == 4)
         .unwrap();
-    assert!(o.2 > 0.5, "order {o:?}");
+    assert!(o.2[0] > 0.5, "order {o:?}");
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(
         md.contains("Calc 1 convergence")

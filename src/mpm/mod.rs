@@ -1,10 +1,12 @@
 //! 2D material-point method (Sulsky et al. 1995, 2005; the seed's "The material-point method").
 //!
 //! - [`grid`]: regular square background grid, nodal accumulators, boundary conditions;
-//! - [`shape`]: linear (the seed's) and quadratic B-spline shape functions;
+//! - [`shape`]: linear (the seed's), GIMP (each point's half-width) and quadratic B-spline
+//!   (boundary-modified at the grid sides) shape functions;
 //! - [`particles`]: material points, struct-of-arrays;
 //! - [`forcing`]: wind, water drag, Coriolis, tilt, ocean current; implicit nodal integration;
 //! - [`solver`]: the step (USL / USF / MUSL), CFL step, parallel deterministic P2G;
+//! - [`recovery`]: the points' stresses smoothed through the grid, for output and comparison;
 //! - [`checkpoint`]: checkpoint files (bitwise resume);
 //! - [`run`]: time loop, snapshots, checkpoints, summary.
 
@@ -13,6 +15,7 @@ pub mod forcing;
 pub mod grid;
 pub mod leads;
 pub mod particles;
+pub mod recovery;
 pub mod run;
 pub mod shape;
 pub mod snapshot;

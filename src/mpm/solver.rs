@@ -107,9 +107,10 @@ pub struct SolverConfig {
     pub cfl: f64,
     /// Upper bound of dt (s), if any.
     pub dt_max: Option<f64>,
-    /// Nodes with `m_i < mass_guard * min_p m_p` get no internal force. Scene default: 0.5 for the
-    /// linear and GIMP shapes (whose gradient does not vanish with the weight), 0 for the B-spline
-    /// (whose does; a guard there only removes the restoring force of the edge nodes).
+    /// Nodes with `m_i <= mass_guard * min_p m_p` get no internal force. Scene default: 0.5 for the
+    /// linear shapes (whose gradient does not vanish with the weight), 0 for GIMP and the B-spline
+    /// (C1: theirs does; a guard there only leaves the nodes beyond a free edge without their
+    /// restoring force, driven by the wind alone).
     pub mass_guard: f64,
     /// Rotate the state by the spin increment before the constitutive update.
     pub objective: bool,

@@ -255,6 +255,43 @@ impl StaticFe {
         self.elastic.stress(Sym2::new(e[0], e[1], 0.5 * e[2]))
     }
 
+    /// Stress (Pa) of element `(ex, ey)` at its centre, where the Q4 strain is superconvergent
+    /// (second order on a uniform mesh, against first order elsewhere in the element).
+    fn centre_stress(&self, ex: usize, ey: usize) -> Sym2 {
+        let (a, b) = (self.width / self.nex as f64, self.height / self.ney as f64);
+        let bm = bmat(0.0, 0.0, a, b);
+        let ue = self.element_u(ex, ey);
+        let mut e = [0.0; 3];
+        for p in 0..3 {
+            for c in 0..8 {
+                e[p] += bm[p][c] * ue[c];
+            }
+        }
+        self.elastic.stress(Sym2::new(e[0], e[1], 0.5 * e[2]))
+    }
+
+    /// Recovered stress (Pa) at `(x, y)` (m, clamped into the rectangle): the element-centre
+    /// stresses interpolated bilinearly between the centres, extrapolated linearly from the two
+    /// nearest centre rows or columns in the half-elements along the edges. Second order in the
+    /// mesh size where the solution is smooth (the raw [`StaticFe::stress_at`] is first order:
+    /// its strain is constant across an element in the direction of differentiation), and exact
+    /// for a linear stress field (the nu = 0 solution). Needs at least 2 x 2 elements.
+    pub fn stress_recovered(&self, x: f64, y: f64) -> Sym2 {
+        let (a, b) = (self.width / self.nex as f64, self.height / self.ney as f64);
+        let (x, y) = (x.clamp(0.0, self.width), y.clamp(0.0, self.height));
+        // centre-grid coordinates: centre (i, j) at ((i + 1/2) a, (j + 1/2) b)
+        let (gx, gy) = (x / a - 0.5, y / b - 0.5);
+        let i = (gx.floor().max(0.0) as usize).min(self.nex.saturating_sub(2));
+        let j = (gy.floor().max(0.0) as usize).min(self.ney.saturating_sub(2));
+        let (tx, ty) = (gx - i as f64, gy - j as f64);
+        let c = |di: usize, dj: usize| self.centre_stress(i + di, j + dj);
+        let (s00, s10, s01, s11) = (c(0, 0), c(1, 0), c(0, 1), c(1, 1));
+        let lerp = |p: f64, q: f64, t: f64| p + (q - p) * t;
+        let mix =
+            |f: fn(&Sym2) -> f64| lerp(lerp(f(&s00), f(&s10), tx), lerp(f(&s01), f(&s11), tx), ty);
+        Sym2::new(mix(|s| s.xx), mix(|s| s.yy), mix(|s| s.xy))
+    }
+
     /// Displacement (m) at `(x, y)`.
     pub fn displacement_at(&self, x: f64, y: f64) -> [f64; 2] {
         let (ex, ey, xi, eta) = self.locate(x, y);
@@ -294,5 +331,40 @@ mod tests {
             (s.yy - by * 22.5e3).abs() < 1e-6 && s.xx.abs() < 1e-9 && s.xy.abs() < 1e-9,
             "{s:?}"
         );
+        // the recovered stress is exact for this linear field everywhere, the edges included
+        for (x, y) in [
+            (0.0, 0.0),
+            (1.0e3, 2.0e3),
+            (12.5e3, 31.0e3),
+            (25e3, 50e3),
+            (24e3, 49.9e3),
+        ] {
+            let s = fe.stress_recovered(x, y);
+            assert!((s.yy - by * (50e3 - y)).abs() < 1e-6, "({x}, {y}): {s:?}");
+        }
+    }
+
+    /// With nu = 0.36 the recovered stress converges at second order at points inside the
+    /// rectangle and at its edges (against first order for the raw element stress): the change from
+    /// mesh h to h/2 falls by about 4 from one halving to the next.
+    #[test]
+    fn recovered_stress_converges_at_second_order() {
+        let by = -0.0515 / 2.0;
+        let fe: Vec<StaticFe> = [(10, 20), (20, 40), (40, 80)]
+            .iter()
+            .map(|&(nx, ny)| {
+                StaticFe::solve(25e3, 50e3, nx, ny, Elastic::seed(), [0.0, by]).unwrap()
+            })
+            .collect();
+        for (x, y) in [
+            (7.3e3, 13.1e3),
+            (0.0, 20.0e3),
+            (25e3, 31.7e3),
+            (11.1e3, 50e3),
+        ] {
+            let s: Vec<f64> = fe.iter().map(|f| f.stress_recovered(x, y).yy).collect();
+            let ratio = (s[1] - s[0]).abs() / (s[2] - s[1]).abs();
+            assert!(ratio > 3.0, "({x}, {y}): {s:?}, ratio {ratio}");
+        }
     }
 }
