@@ -234,10 +234,8 @@ impl Checkpoint {
         ] {
             w.f64s(a);
         }
-        for axis in 0..2 {
-            let h: Vec<f64> = p.half_width.iter().map(|h| h[axis]).collect();
-            w.f64s(&h);
-        }
+        w.f64s(&p.half_width_x);
+        w.f64s(&p.half_width_y);
         w.u64(p.len() as u64);
         for k in 0..p.len() {
             let st = p.stress[k];
@@ -361,7 +359,7 @@ impl Checkpoint {
         if hx.len() != p.x.len() || hy.len() != p.x.len() {
             return Err("particle arrays of different lengths".into());
         }
-        p.half_width = hx.into_iter().zip(hy).map(|(a, b)| [a, b]).collect();
+        (p.half_width_x, p.half_width_y) = (hx, hy);
         let n = r.len(31 + MAX_CRACKS * 33)?;
         for a in [
             &p.y, &p.vx, &p.vy, &p.mass, &p.area, &p.thick, &p.conc, &p.len,

@@ -25,10 +25,12 @@ pub struct Particles {
     /// Ice compactness (-), in (0, 1].
     pub conc: Vec<f64>,
     pub len: Vec<f64>,
-    /// Half-width `[l_x, l_y]` (m) of the point's domain: half its initial size along each axis
-    /// (a point seeded on a spacing `h_x x h_y` has `[h_x/2, h_y/2]`), kept over the run (uGIMP,
-    /// [`super::shape::Gimp`]); read by GIMP only.
-    pub half_width: Vec<[f64; 2]>,
+    /// Half-widths `l_x`, `l_y` (m) of the point's domain: half its initial size along each axis
+    /// (a point seeded on a spacing `h_x x h_y` has `h_x/2`, `h_y/2`), kept over the run (uGIMP,
+    /// [`super::shape::Gimp`]); read by GIMP only. Two streams, so that the kernels load them
+    /// as lanes.
+    pub half_width_x: Vec<f64>,
+    pub half_width_y: Vec<f64>,
     pub stress: Vec<Sym2>,
     pub n_cracks: Vec<u8>,
     pub cracks: Vec<[Crack; MAX_CRACKS]>,
@@ -56,7 +58,7 @@ macro_rules! each_array {
     ($s:ident, $f:ident $(, $a:expr)*) => {{
         $s.x.$f($($a),*); $s.y.$f($($a),*); $s.vx.$f($($a),*); $s.vy.$f($($a),*);
         $s.mass.$f($($a),*); $s.area.$f($($a),*); $s.thick.$f($($a),*); $s.conc.$f($($a),*);
-        $s.len.$f($($a),*); $s.half_width.$f($($a),*);
+        $s.len.$f($($a),*); $s.half_width_x.$f($($a),*); $s.half_width_y.$f($($a),*);
         $s.stress.$f($($a),*); $s.n_cracks.$f($($a),*); $s.cracks.$f($($a),*); $s.mat.$f($($a),*);
         $s.id.$f($($a),*);
     }};
@@ -83,7 +85,8 @@ impl Particles {
         self.thick.push(p.thick);
         self.conc.push(p.compactness);
         self.len.push(p.area.sqrt());
-        self.half_width.push([0.5 * p.area.sqrt(); 2]);
+        self.half_width_x.push(0.5 * p.area.sqrt());
+        self.half_width_y.push(0.5 * p.area.sqrt());
         self.stress.push(Sym2::ZERO);
         self.n_cracks.push(0);
         self.cracks.push([Crack::default(); MAX_CRACKS]);
@@ -114,7 +117,21 @@ impl Particles {
             ($($f:ident),*) => { $( self.$f.clear(); self.$f.extend_from_slice(&src.$f); )* };
         }
         cp!(
-            x, y, vx, vy, mass, area, thick, conc, len, half_width, stress, n_cracks, cracks, mat,
+            x,
+            y,
+            vx,
+            vy,
+            mass,
+            area,
+            thick,
+            conc,
+            len,
+            half_width_x,
+            half_width_y,
+            stress,
+            n_cracks,
+            cracks,
+            mat,
             id
         );
     }
@@ -129,7 +146,21 @@ impl Particles {
             )* };
         }
         pm!(
-            x, y, vx, vy, mass, area, thick, conc, len, half_width, stress, n_cracks, cracks, mat,
+            x,
+            y,
+            vx,
+            vy,
+            mass,
+            area,
+            thick,
+            conc,
+            len,
+            half_width_x,
+            half_width_y,
+            stress,
+            n_cracks,
+            cracks,
+            mat,
             id
         );
     }
@@ -140,7 +171,21 @@ impl Particles {
             ($($f:ident),*) => { $( { let mut k = 0; self.$f.retain(|_| { let r = keep[k]; k += 1; r }); } )* };
         }
         rt!(
-            x, y, vx, vy, mass, area, thick, conc, len, half_width, stress, n_cracks, cracks, mat,
+            x,
+            y,
+            vx,
+            vy,
+            mass,
+            area,
+            thick,
+            conc,
+            len,
+            half_width_x,
+            half_width_y,
+            stress,
+            n_cracks,
+            cracks,
+            mat,
             id
         );
     }

@@ -31,11 +31,11 @@ pub fn recovered_stress(m: &Mpm) -> Vec<Sym2> {
 /// The weights of point `k`: base node and 1D weights along x and y.
 fn weights<S: Shape>(g: &Grid, p: &Particles, k: usize) -> (usize, [f64; 3], [f64; 3]) {
     let inv = 1.0 / g.dx;
-    let h = p.half_width[k];
+    let (lx, ly) = (p.half_width_x[k] / g.dx, p.half_width_y[k] / g.dx);
     // SAFETY: the model's points lie in the grid domain (checked at every step) and, for GIMP,
     // have half-widths in (0, dx/2] (checked likewise)
-    let (bi, wx, _) = unsafe { S::eval_l((p.x[k] - g.x0) * inv, h[0] * inv) };
-    let (bj, wy, _) = unsafe { S::eval_l((p.y[k] - g.y0) * inv, h[1] * inv) };
+    let (bi, wx, _) = unsafe { S::eval((p.x[k] - g.x0) * inv, lx) };
+    let (bj, wy, _) = unsafe { S::eval((p.y[k] - g.y0) * inv, ly) };
     (g.index(bi, bj), wx, wy)
 }
 

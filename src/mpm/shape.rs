@@ -8,30 +8,110 @@
 //! (`sum_a (base + a) w[a] = X`, `sum_a (base + a) dw[a] = 1`).
 
 use super::grid::Grid;
+use super::simd::Lanes;
 
-/// A 1D shape-function family (the 2D shape is `N_i(x) N_j(y)`).
+/// A 1D shape-function family (the 2D shape is `N_i(x) N_j(y)`), in two forms: [`Shape::eval`]
+/// for one point (the reference step, the sort) and [`Shape::coord`] with [`Shape::weights`] for
+/// `L::N` points at once (the kernels, `mpm::simd`); the two give the same bits
+/// (`lanes_match_the_scalar_form_bitwise`).
+///
+/// `hw` is the point's half-width along the axis in cell units that GIMP reads ([`HalfWidth`]
+/// over lanes, from the points' [`crate::mpm::Particles::half_width_x`] and `_y` by
+/// [`Shape::half_width`]; the others ignore it).
 pub trait Shape: Copy + Send + Sync + 'static {
     /// Nodes per dimension in the stencil.
     const N: usize;
     /// Linear hats: `dw = [-1, 1]`, so gradients are differences of nodal values.
     const LINEAR: bool = false;
-    /// The weights depend on the point's half-width (GIMP): the kernels read the points'
-    /// `half_width` stream and pass it to [`Shape::eval_l`]; the other shapes ignore it.
+    /// The weights depend on the point's half-width (GIMP): the kernels load the points'
+    /// half-width streams ([`Shape::half_width`]); the other shapes read nothing.
     const HALF_WIDTH: bool = false;
-    /// `(base, w, dw)` at `X` (cell units) of a point of half-width `l` (cell units, in
+    /// The stencil reaches the ghost layer beyond the grid sides, where the basis is boundary
+    /// modified ([`Bspline2::fold_edge`]: `mpm::grid_update::fold_edges` before the solve,
+    /// `extrapolate_edges` after it); the grid update then writes along whole sides.
+    const BOUNDARY_MODIFIED: bool = false;
+    /// `(base, w, dw)` at `X` (cell units) of a point of half-width `hw` (cell units, in
     /// `(0, 1/2]`; read by GIMP only); entries `>= N` are zero.
     ///
     /// # Safety
     /// `x` must be finite and in `[-0.5, 2^30]`: the stencil base is found by an unchecked float to
     /// integer truncation. Every material point lies in the grid domain, `0 <= X <= nx`.
-    unsafe fn eval_l(x: f64, l: f64) -> (i32, [f64; 3], [f64; 3]);
-    /// [`Shape::eval_l`] of a shape without a half-width ([`Linear`], [`Bspline2`]).
-    ///
-    /// # Safety
-    /// As [`Shape::eval_l`].
+    unsafe fn eval(x: f64, hw: f64) -> (i32, [f64; 3], [f64; 3]);
+    /// The coordinate whose truncation is `base + 1` (the storage column or row of the stencil's
+    /// first node), at `X` (cell units, in the domain).
+    fn coord<L: Lanes>(x: L, hw: &HalfWidth<L>) -> L;
+    /// `(w, dw)` at `X` (cell units) with the stencil's first node `base` (as `f64`: `trunc(coord) -
+    /// 1`), as [`Shape::eval`] computes them.
+    fn weights<L: Lanes>(x: L, base: L, hw: &HalfWidth<L>) -> ([L; 3], [L; 3]);
+    /// The half-widths of points whose half-widths along the axis are `h` (m) on a grid of
+    /// spacing `dx` (m): `l = h / dx` (a division, so that a width of `dx / 4` is `1/4` exactly, as
+    /// [`Shape::eval`] takes it from the reference step). Only called when [`Shape::HALF_WIDTH`].
     #[inline(always)]
-    unsafe fn eval(x: f64) -> (i32, [f64; 3], [f64; 3]) {
-        unsafe { Self::eval_l(x, 0.0) }
+    fn half_width<L: Lanes>(h: L, dx: L) -> HalfWidth<L> {
+        HalfWidth::lanes(h.div(dx))
+    }
+}
+
+/// GIMP's particle half-width `l` (cell units) over lanes, with the values its weights take from
+/// it: a width per point ([`HalfWidth::lanes`], [`HalfWidth::exact`], read from the points'
+/// half-width streams) or one for every lane ([`HalfWidth::uniform`]).
+#[derive(Copy, Clone)]
+pub struct HalfWidth<L> {
+    pub l: L,
+    l2: L,
+    /// `[l, 2l, 4l]`, the divisors of the weights, and their reciprocals (exact for a power of two
+    /// `l`: then dividing is multiplying by them, with the same bits: [`GimpExact`]).
+    div: [L; 3],
+    inv: [L; 3],
+    one_minus: L,
+    one_plus: L,
+}
+
+/// Whether `l` is a power of two (GIMP's divisions by `l`, `2l`, `4l` are then exact products).
+pub fn power_of_two(l: f64) -> bool {
+    l.is_normal() && l > 0.0 && l.to_bits() & ((1 << 52) - 1) == 0
+}
+
+impl<L: Lanes> HalfWidth<L> {
+    /// The width `l` (cell units) for every lane.
+    #[inline(always)]
+    pub fn uniform(l: f64) -> Self {
+        HalfWidth {
+            inv: [L::splat(1.0 / l), L::splat(0.5 / l), L::splat(0.25 / l)],
+            ..Self::lanes(L::splat(l))
+        }
+    }
+
+    /// No width (a shape that reads none).
+    #[inline(always)]
+    pub fn none() -> Self {
+        Self::lanes(L::splat(0.0))
+    }
+
+    /// A width per lane (the reciprocals left at 1: for [`Gimp`], which divides).
+    #[inline(always)]
+    pub fn lanes(l: L) -> Self {
+        let one = L::splat(1.0);
+        HalfWidth {
+            l,
+            l2: l.mul(l),
+            div: [l, L::splat(2.0).mul(l), L::splat(4.0).mul(l)],
+            inv: [one; 3],
+            one_minus: one.sub(l),
+            one_plus: one.add(l),
+        }
+    }
+
+    /// A width per lane with its reciprocals, for [`GimpExact`]: one division per lane for the
+    /// three reciprocals (`1/l`, then `1/(2l)` and `1/(4l)` by exact halvings), where [`Gimp`]
+    /// divides twelve times per axis and point. Exact when every lane's `l` is a power of two.
+    #[inline(always)]
+    pub fn exact(l: L) -> Self {
+        let r = L::splat(1.0).div(l);
+        HalfWidth {
+            inv: [r, L::splat(0.5).mul(r), L::splat(0.25).mul(r)],
+            ..Self::lanes(l)
+        }
     }
 }
 
@@ -44,25 +124,37 @@ impl Shape for Linear {
     const N: usize = 2;
     const LINEAR: bool = true;
     #[inline(always)]
-    unsafe fn eval_l(x: f64, _l: f64) -> (i32, [f64; 3], [f64; 3]) {
+    unsafe fn eval(x: f64, _hw: f64) -> (i32, [f64; 3], [f64; 3]) {
         // truncation of x + 1 is floor for x >= -1 (every point lies in the domain, x >= 0) and
         // avoids a libm call
         let i = unsafe { (x + 1.0).to_int_unchecked::<i32>() } - 1;
         let f = x - i as f64;
         (i, [1.0 - f, f, 0.0], [-1.0, 1.0, 0.0])
     }
+    #[inline(always)]
+    fn coord<L: Lanes>(x: L, _hw: &HalfWidth<L>) -> L {
+        x.add(L::splat(1.0))
+    }
+    #[inline(always)]
+    fn weights<L: Lanes>(x: L, base: L, _hw: &HalfWidth<L>) -> ([L; 3], [L; 3]) {
+        let (one, zero) = (L::splat(1.0), L::splat(0.0));
+        let f = x.sub(base);
+        ([one.sub(f), f, zero], [one.neg(), one, zero])
+    }
 }
 
 /// Quadratic B-spline (C1; Steffen, Kirby & Berzins 2008): with `f = X - base` in [0.5, 1.5),
 /// `w = [(1.5 - f)^2 / 2, 3/4 - (f - 1)^2, (f - 0.5)^2 / 2]`. The gradient is continuous, which
-/// removes the cell-crossing error of [`Linear`].
+/// removes the cell-crossing error of [`Linear`]. At the grid sides the basis is boundary
+/// modified ([`Bspline2::fold_edge`]).
 #[derive(Copy, Clone, Debug)]
 pub struct Bspline2;
 
 impl Shape for Bspline2 {
     const N: usize = 3;
+    const BOUNDARY_MODIFIED: bool = true;
     #[inline(always)]
-    unsafe fn eval_l(x: f64, _l: f64) -> (i32, [f64; 3], [f64; 3]) {
+    unsafe fn eval(x: f64, _hw: f64) -> (i32, [f64; 3], [f64; 3]) {
         // floor(x - 0.5) by truncation, valid for x >= -0.5
         let b = unsafe { (x + 0.5).to_int_unchecked::<i32>() } - 1;
         let f = x - b as f64;
@@ -71,6 +163,24 @@ impl Shape for Bspline2 {
             b,
             [0.5 * a0 * a0, 0.75 - a1 * a1, 0.5 * a2 * a2],
             [-a0, -2.0 * a1, a2],
+        )
+    }
+    #[inline(always)]
+    fn coord<L: Lanes>(x: L, _hw: &HalfWidth<L>) -> L {
+        x.add(L::splat(0.5))
+    }
+    #[inline(always)]
+    fn weights<L: Lanes>(x: L, base: L, _hw: &HalfWidth<L>) -> ([L; 3], [L; 3]) {
+        let f = x.sub(base);
+        let half = L::splat(0.5);
+        let (a0, a1, a2) = (L::splat(1.5).sub(f), f.sub(L::splat(1.0)), f.sub(half));
+        (
+            [
+                half.mul(a0).mul(a0),
+                L::splat(0.75).sub(a1.mul(a1)),
+                half.mul(a2).mul(a2),
+            ],
+            [a0.neg(), L::splat(-2.0).mul(a1), a2],
         )
     }
 }
@@ -129,19 +239,40 @@ impl Bspline2 {
 }
 
 /// GIMP (Bardenhagen & Kober 2004) with each point's own half-width: the linear hat convolved
-/// with the point's characteristic function of half-width `l_p` per axis, the half of the point's
-/// initial size (uGIMP: the domain keeps its initial size, [`crate::mpm::Particles::half_width`]).
-/// With `xi = X - i` and `l = l_p/dx` (cell units):
+/// with the point's characteristic function of half-width `l_p` per axis, half the point's
+/// initial size (uGIMP: the domain keeps its initial size,
+/// [`crate::mpm::Particles::half_width_x`]). With `xi = X - i` and `l = l_p/dx` (cell units, `hw`):
 /// `S = 1 - (xi^2 + l^2)/(2l)` for `|xi| < l`, `1 - |xi|` for `l <= |xi| <= 1 - l`,
 /// `(1 + l - |xi|)^2/(4l)` for `1 - l < |xi| < 1 + l`. C1 in the point position: the gradient
 /// changes continuously when a point crosses a cell edge. `l <= 1/2` (a point of at most a
 /// cell: at least one point per cell), so the support spans at most 3 nodes per axis; at
 /// `l = 1/2` (one point per cell) `S` is the uniform quadratic B-spline. Any number of points per
 /// cell, and regions with different numbers, since the width is the point's.
+///
+/// `EXACT`: the kernels multiply by the reciprocals of `l`, `2l`, `4l` ([`HalfWidth::exact`],
+/// one division per lane) instead of dividing by them (twelve per axis), which gives the same bits
+/// when every point's `l` is a power of two ([`power_of_two`]: the widths of 1, 4 and 16 points
+/// per cell; the model checks its points, [`GimpExact`]); the scalar [`Shape::eval`] always
+/// divides.
 #[derive(Copy, Clone, Debug)]
-pub struct Gimp;
+pub struct GimpShape<const EXACT: bool>;
 
-impl Gimp {
+/// GIMP, dividing by the half-width (any width).
+pub type Gimp = GimpShape<false>;
+/// GIMP for a power-of-two half-width, multiplying by its exact reciprocals (the same bits).
+pub type GimpExact = GimpShape<true>;
+
+impl<const EXACT: bool> GimpShape<EXACT> {
+    /// `x / hw.div[k]`.
+    #[inline(always)]
+    fn div<L: Lanes>(x: L, hw: &HalfWidth<L>, k: usize) -> L {
+        if EXACT {
+            x.mul(hw.inv[k])
+        } else {
+            x.div(hw.div[k])
+        }
+    }
+
     #[inline(always)]
     fn s(xi: f64, l: f64) -> (f64, f64) {
         let a = xi.abs();
@@ -157,13 +288,34 @@ impl Gimp {
             (0.0, 0.0)
         }
     }
+
+    /// [`Gimp::s`] over lanes: every branch, then the one that holds (the same tests in the same
+    /// order, so the same bits).
+    #[inline(always)]
+    fn s_lanes<L: Lanes>(xi: L, hw: &HalfWidth<L>) -> (L, L) {
+        let (one, zero) = (L::splat(1.0), L::splat(0.0));
+        let a = xi.abs();
+        let below = xi.lt(zero);
+        let msg = L::select(below, one, one.neg()); // -sg
+        let w1 = one.sub(Self::div(xi.mul(xi).add(hw.l2), hw, 1));
+        let d1 = Self::div(xi.neg(), hw, 0);
+        let w2 = one.sub(a);
+        let r = hw.one_plus.sub(a);
+        let w3 = Self::div(r.mul(r), hw, 2);
+        let d3 = Self::div(msg.mul(r), hw, 1);
+        let (c1, c2, c3) = (a.lt(hw.l), a.le(hw.one_minus), a.lt(hw.one_plus));
+        (
+            L::select(c1, w1, L::select(c2, w2, L::select(c3, w3, zero))),
+            L::select(c1, d1, L::select(c2, msg, L::select(c3, d3, zero))),
+        )
+    }
 }
 
-impl Shape for Gimp {
+impl<const EXACT: bool> Shape for GimpShape<EXACT> {
     const N: usize = 3;
     const HALF_WIDTH: bool = true;
     #[inline(always)]
-    unsafe fn eval_l(x: f64, l: f64) -> (i32, [f64; 3], [f64; 3]) {
+    unsafe fn eval(x: f64, l: f64) -> (i32, [f64; 3], [f64; 3]) {
         debug_assert!(l > 0.0 && l <= 0.5, "GIMP half-width {l} cells");
         // floor(x - l) by truncation, valid for x >= l - 1
         let b = unsafe { (x - l + 1.0).to_int_unchecked::<i32>() } - 1;
@@ -172,6 +324,27 @@ impl Shape for Gimp {
         let (w1, d1) = Self::s(xi - 1.0, l);
         let (w2, d2) = Self::s(xi - 2.0, l);
         (b, [w0, w1, w2], [d0, d1, d2])
+    }
+    #[inline(always)]
+    fn coord<L: Lanes>(x: L, hw: &HalfWidth<L>) -> L {
+        x.sub(hw.l).add(L::splat(1.0))
+    }
+    #[inline(always)]
+    fn weights<L: Lanes>(x: L, base: L, hw: &HalfWidth<L>) -> ([L; 3], [L; 3]) {
+        let xi = x.sub(base);
+        let (w0, d0) = Self::s_lanes(xi, hw);
+        let (w1, d1) = Self::s_lanes(xi.sub(L::splat(1.0)), hw);
+        let (w2, d2) = Self::s_lanes(xi.sub(L::splat(2.0)), hw);
+        ([w0, w1, w2], [d0, d1, d2])
+    }
+    #[inline(always)]
+    fn half_width<L: Lanes>(h: L, dx: L) -> HalfWidth<L> {
+        let l = h.div(dx);
+        if EXACT {
+            HalfWidth::exact(l)
+        } else {
+            HalfWidth::lanes(l)
+        }
     }
 }
 
@@ -213,12 +386,13 @@ impl ShapeKind {
 
 #[cfg(test)]
 mod tests {
+    use super::super::simd::{Kernel, Simd, dispatch, simd_level};
     use super::*;
 
-    fn check<S: Shape>(l: f64) {
+    fn check<S: Shape>(hw: f64) {
         for k in 0..1000 {
             let x = 3.0 + k as f64 * 0.001_7;
-            let (b, w, dw) = unsafe { S::eval_l(x, l) };
+            let (b, w, dw) = unsafe { S::eval(x, hw) };
             let (mut sw, mut sdw, mut sx, mut sdx) = (0.0, 0.0, 0.0, 0.0);
             for a in 0..S::N {
                 assert!(w[a] >= 0.0);
@@ -240,8 +414,8 @@ mod tests {
             );
             // derivative is the derivative of the weights (central difference)
             let h = 1e-6;
-            let (bp, wp, _) = unsafe { S::eval_l(x + h, l) };
-            let (bm, wm, _) = unsafe { S::eval_l(x - h, l) };
+            let (bp, wp, _) = unsafe { S::eval(x + h, hw) };
+            let (bm, wm, _) = unsafe { S::eval(x - h, hw) };
             if bp == b && bm == b {
                 for a in 0..S::N {
                     assert!(((wp[a] - wm[a]) / (2.0 * h) - dw[a]).abs() < 1e-6);
@@ -257,6 +431,94 @@ mod tests {
         for l in [0.5, 0.25, 1.0 / 6.0, 0.125, 0.1, 0.3, 0.45] {
             check::<Gimp>(l);
         }
+        check::<GimpExact>(0.25);
+    }
+
+    /// `(base, w, dw)` of `xs` through the lanes at one level, as bits.
+    struct Eval<S>(Vec<f64>, f64, S);
+
+    impl<S: Shape> Kernel for Eval<S> {
+        type Output = Vec<[u64; 7]>;
+        #[inline(always)]
+        fn run<L: Lanes>(self) -> Self::Output {
+            // the kernels' form: the width per lane from a point stream (m) over dx (here 1 m)
+            let hw = if S::HALF_WIDTH {
+                S::half_width(L::splat(self.1), L::splat(1.0))
+            } else {
+                HalfWidth::<L>::none()
+            };
+            let xs = &self.0;
+            let mut out = Vec::new();
+            for c in xs.chunks_exact(L::N) {
+                // SAFETY: N values
+                let x = unsafe { L::load(c.as_ptr()) };
+                let base = S::coord(x, &hw).trunc().sub(L::splat(1.0));
+                let (w, dw) = S::weights(x, base, &hw);
+                let mut v = [[0.0f64; 8]; 7];
+                for (k, q) in [base, w[0], w[1], w[2], dw[0], dw[1], dw[2]]
+                    .into_iter()
+                    .enumerate()
+                {
+                    // SAFETY: N <= 8
+                    unsafe { q.store(v[k].as_mut_ptr()) };
+                }
+                for l in 0..L::N {
+                    out.push(v.map(|r| r[l].to_bits()));
+                }
+            }
+            out
+        }
+    }
+
+    fn lanes_match<S: Shape>(s: S, hw: f64) {
+        // points on and next to cell edges and centres, and on both sides of GIMP's branch ends
+        let mut xs = vec![0.0, 1.0, 7.0, 0.5, 2.5];
+        for c in [0.0, 1.0, 3.0, 40.0] {
+            for d in [0.0, hw, 0.5, 1.0 - hw, 1.0, 0.25, 0.75] {
+                let x: f64 = c + d;
+                xs.extend([x, x.next_up(), x.next_down().max(0.0)]);
+            }
+        }
+        let mut u = 0x2545_f491_4f6c_dd1du64;
+        while xs.len() % 8 != 0 || xs.len() < 200 {
+            u ^= u << 13;
+            u ^= u >> 7;
+            u ^= u << 17;
+            xs.push(50.0 * (u >> 11) as f64 / (1u64 << 53) as f64);
+        }
+        let want: Vec<[u64; 7]> = xs
+            .iter()
+            .map(|&x| {
+                let (b, w, dw) = unsafe { S::eval(x, hw) };
+                let mut r = [(b as f64).to_bits(), 0, 0, 0, 0, 0, 0];
+                for a in 0..3 {
+                    r[1 + a] = w[a].to_bits();
+                    r[4 + a] = dw[a].to_bits();
+                }
+                r
+            })
+            .collect();
+        for level in [Simd::Off, Simd::Avx2, Simd::Avx512] {
+            if level <= simd_level() {
+                let got = dispatch(level, Eval(xs.clone(), hw, s));
+                for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+                    assert_eq!(g, w, "{level:?} at x = {:e} (hw {hw})", xs[k]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_match_the_scalar_form_bitwise() {
+        lanes_match(Linear, 0.0);
+        lanes_match(Bspline2, 0.0);
+        for l in [0.5, 0.25, 1.0 / 6.0, 0.125, 0.1, 0.45] {
+            lanes_match(GimpShape::<false>, l);
+        }
+        for q in [1, 2, 4] {
+            lanes_match(GimpShape::<true>, 0.5 / q as f64);
+        }
+        lanes_match(GimpShape::<false>, 0.3);
     }
 
     /// The boundary-modified basis ([`Bspline2::fold_edge`]) evaluated directly from the uniform
@@ -266,7 +528,7 @@ mod tests {
     fn the_boundary_modified_bspline_is_a_partition_of_unity_on_the_domain() {
         for k in 0..=400 {
             let x = k as f64 * 0.01; // 0 ..= 4 cells from the side
-            let (b, w, dw) = unsafe { Bspline2::eval(x) };
+            let (b, w, dw) = unsafe { Bspline2::eval(x, 0.0) };
             let mut n = [[0.0; 2]; 7]; // slots -1 ..= 5
             for a in 0..3 {
                 n[(b + 1) as usize + a] = [w[a], dw[a]];
@@ -328,7 +590,7 @@ mod tests {
             let mut k = vec![vec![0.0; n]; n];
             let mut f = vec![0.0; n];
             let basis = |x: f64| {
-                let (b, w, dw) = unsafe { Bspline2::eval(x) };
+                let (b, w, dw) = unsafe { Bspline2::eval(x, 0.0) };
                 let mut s = vec![(0.0, 0.0); ncell + 4]; // slots -1 ..= ncell + 2
                 for a in 0..3 {
                     s[(b + 1) as usize + a] = (w[a], dw[a]);
