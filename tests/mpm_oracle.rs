@@ -152,10 +152,19 @@ fn cloud(c: &Case) -> Particles {
     p
 }
 
-/// The model of case `c`. `per_point`: GIMP half-widths that differ per point and per axis (in
-/// `(0.1, 0.5]` cells, the divisions of `Gimp`), else a quarter cell for every point (4 points per
-/// cell: the exact reciprocals of `GimpExact`).
-fn model(c: &Case, shape: ShapeKind, per_point: bool, order: UpdateOrder, threads: usize) -> Mpm {
+/// GIMP's half-widths in a test model.
+#[derive(Copy, Clone, Debug, PartialEq)]
+enum Widths {
+    /// A quarter cell for every point (4 points per cell: the exact reciprocals of `GimpExact`).
+    Quarter,
+    /// 0.3 and 0.2 cells for every point (one width per axis, divided by: `GimpUniform`).
+    Uniform,
+    /// Widths that differ per point and per axis, in `(0.1, 0.5]` cells (`Gimp`).
+    PerPoint,
+}
+
+/// The model of case `c` with GIMP half-widths `widths`.
+fn model(c: &Case, shape: ShapeKind, widths: Widths, order: UpdateOrder, threads: usize) -> Mpm {
     let mats: Vec<Material> = c
         .materials
         .iter()
@@ -174,10 +183,10 @@ fn model(c: &Case, shape: ShapeKind, per_point: bool, order: UpdateOrder, thread
     let (g, mut p) = (grid(c.sides), cloud(c));
     for k in 0..p.len() {
         let f = |a: usize| 0.1 + 0.4 * ((a * k) % 17) as f64 / 16.0;
-        (p.half_width_x[k], p.half_width_y[k]) = if per_point {
-            (f(5) * g.dx, f(11) * g.dx)
-        } else {
-            (0.25 * g.dx, 0.25 * g.dx)
+        (p.half_width_x[k], p.half_width_y[k]) = match widths {
+            Widths::Quarter => (0.25 * g.dx, 0.25 * g.dx),
+            Widths::Uniform => (0.3 * g.dx, 0.2 * g.dx),
+            Widths::PerPoint => (f(5) * g.dx, f(11) * g.dx),
         };
     }
     Mpm::new(g, p, mats, &rho, c.forcing, cfg).unwrap()
@@ -253,10 +262,11 @@ fn levels() -> Vec<Simd> {
 #[test]
 fn every_shape_scheme_level_and_thread_count_matches_the_reference_bitwise() {
     let shapes = [
-        (ShapeKind::Linear, false),
-        (ShapeKind::Gimp, false),
-        (ShapeKind::Gimp, true),
-        (ShapeKind::Bspline2, false),
+        (ShapeKind::Linear, Widths::Quarter),
+        (ShapeKind::Gimp, Widths::Quarter),
+        (ShapeKind::Gimp, Widths::Uniform),
+        (ShapeKind::Gimp, Widths::PerPoint),
+        (ShapeKind::Bspline2, Widths::Quarter),
     ];
     let mut cracked_or_left = 0;
     for (ci, c) in cases().iter().enumerate() {
@@ -267,7 +277,7 @@ fn every_shape_scheme_level_and_thread_count_matches_the_reference_bitwise() {
                         let mut m = model(c, shape, q, order, threads);
                         m.set_simd(level);
                         let what = format!(
-                            "case {ci}, {shape:?} (per-point widths {q}), {order:?}, {threads} threads, {level:?}"
+                            "case {ci}, {shape:?} (widths {q:?}), {order:?}, {threads} threads, {level:?}"
                         );
                         let (_, ev) = against_reference(&mut m, 4, &what);
                         cracked_or_left += usize::from(ev);
@@ -294,7 +304,7 @@ fn a_fault_is_named_alike_at_every_level() {
             ("thick", 45),
             ("left", 0),
         ] {
-            let mut m = model(c, ShapeKind::Linear, false, UpdateOrder::Usl, 1);
+            let mut m = model(c, ShapeKind::Linear, Widths::Quarter, UpdateOrder::Usl, 1);
             m.set_simd(level);
             let p = m.particles_mut();
             let dt = match what {

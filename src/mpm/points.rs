@@ -76,6 +76,11 @@ pub(crate) struct PView {
     /// Half-widths (m) along x and y (read by GIMP only: [`Shape::HALF_WIDTH`]).
     pub hwx: Ptr<f64>,
     pub hwy: Ptr<f64>,
+    /// The first point's half-widths `[x, y]` in cell units and their reciprocals
+    /// ([`super::shape::reciprocals`]): every point's, for a shape that takes one width
+    /// ([`Shape::PER_POINT`] false; the model checks, [`gimp_widths`]).
+    pub ul: [f64; 2],
+    pub uinv: [[f64; 3]; 2],
     pub stress: Ptr<Sym2>,
     pub ncr: Ptr<u8>,
     pub cracks: Ptr<[Crack; MAX_CRACKS]>,
@@ -85,8 +90,16 @@ pub(crate) struct PView {
 }
 
 impl PView {
-    pub fn new(p: &mut Particles) -> Self {
+    /// The views of the points `p` on `grid`.
+    pub fn new(p: &mut Particles, grid: &Grid) -> Self {
+        let ul = if p.is_empty() {
+            [0.25; 2]
+        } else {
+            [p.half_width_x[0] / grid.dx, p.half_width_y[0] / grid.dx]
+        };
         PView {
+            ul,
+            uinv: ul.map(super::shape::reciprocals),
             x: Ptr(p.x.as_mut_ptr()),
             y: Ptr(p.y.as_mut_ptr()),
             vx: Ptr(p.vx.as_mut_ptr()),
@@ -117,14 +130,21 @@ impl PView {
     }
 
     /// The half-widths `[x, y]` of the points `p..p + L::N` in the cell units of a grid of
-    /// spacing `dx` (m), as shape `S` reads them ([`Shape::half_width`]); nothing is loaded for a
-    /// shape that reads none.
+    /// spacing `dx` (m), as shape `S` reads them: loaded from the points' streams
+    /// ([`Shape::half_width`]) for a shape that reads each point's, broadcast from the one width of
+    /// a shape that takes one (the model's points share it), nothing for a shape that reads none.
     ///
     /// # Safety
     /// The points `p..p + L::N` exist.
     #[inline(always)]
     pub unsafe fn half_widths<S: Shape, L: Lanes>(&self, p: usize, dx: f64) -> [HalfWidth<L>; 2] {
-        if S::HALF_WIDTH {
+        if S::HALF_WIDTH && !S::PER_POINT {
+            let [ux, uy] = self.uinv;
+            [
+                HalfWidth::splat(self.ul[0], ux),
+                HalfWidth::splat(self.ul[1], uy),
+            ]
+        } else if S::HALF_WIDTH {
             let dx = L::splat(dx);
             // SAFETY: (caller)
             let (hx, hy) = unsafe {
@@ -325,11 +345,30 @@ pub(crate) fn finite_f64(x: f64) -> bool {
     x.abs() <= f64::MAX
 }
 
-/// Whether every point's half-widths are powers of two in the cell units of `grid` (GIMP's
-/// divisions are then exact products: [`super::shape::GimpExact`]), as the kernels compute them
-/// (`h / dx`).
-pub(crate) fn exact_half_widths(grid: &Grid, p: &Particles) -> bool {
+/// How GIMP takes the points' half-widths ([`super::shape::GimpShape`]): each point's, or one
+/// width per axis that every point has (bit for bit), a power of two in cell units or not.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub(crate) enum Widths {
+    PerPoint,
+    Uniform,
+    /// Uniform, and a power of two in cell units (`h / dx`, as the kernels compute it): GIMP's
+    /// divisions are then exact products ([`super::shape::GimpExact`]).
+    Exact,
+}
+
+/// The [`Widths`] of the points `p` on `grid`.
+pub(crate) fn gimp_widths(grid: &Grid, p: &Particles) -> Widths {
     use super::shape::power_of_two;
-    let ok = |h: &[f64]| h.iter().all(|&h| power_of_two(h / grid.dx));
-    ok(&p.half_width_x) && ok(&p.half_width_y)
+    let (hx, hy) = (&p.half_width_x, &p.half_width_y);
+    if hx.is_empty() {
+        return Widths::PerPoint;
+    }
+    let one = |h: &[f64]| h.iter().all(|&v| v.to_bits() == h[0].to_bits());
+    if !(one(hx) && one(hy)) {
+        Widths::PerPoint
+    } else if power_of_two(hx[0] / grid.dx) && power_of_two(hy[0] / grid.dx) {
+        Widths::Exact
+    } else {
+        Widths::Uniform
+    }
 }

@@ -23,9 +23,12 @@ pub trait Shape: Copy + Send + Sync + 'static {
     const N: usize;
     /// Linear hats: `dw = [-1, 1]`, so gradients are differences of nodal values.
     const LINEAR: bool = false;
-    /// The weights depend on the point's half-width (GIMP): the kernels load the points'
-    /// half-width streams ([`Shape::half_width`]); the other shapes read nothing.
+    /// The weights depend on the point's half-width (GIMP); the other shapes read none.
     const HALF_WIDTH: bool = false;
+    /// With [`Shape::HALF_WIDTH`]: the kernels load each point's widths from the points' streams
+    /// ([`Shape::half_width`]); otherwise every point has the same widths, which the kernels take
+    /// as constants (`mpm::points::PView::half_widths`).
+    const PER_POINT: bool = false;
     /// The stencil reaches the ghost layer beyond the grid sides, where the basis is boundary
     /// modified ([`Bspline2::fold_edge`]: `mpm::grid_update::fold_edges` before the solve,
     /// `extrapolate_edges` after it); the grid update then writes along whole sides.
@@ -45,7 +48,7 @@ pub trait Shape: Copy + Send + Sync + 'static {
     fn weights<L: Lanes>(x: L, base: L, hw: &HalfWidth<L>) -> ([L; 3], [L; 3]);
     /// The half-widths of points whose half-widths along the axis are `h` (m) on a grid of
     /// spacing `dx` (m): `l = h / dx` (a division, so that a width of `dx / 4` is `1/4` exactly, as
-    /// [`Shape::eval`] takes it from the reference step). Only called when [`Shape::HALF_WIDTH`].
+    /// [`Shape::eval`] takes it from the reference step). Only called when [`Shape::PER_POINT`].
     #[inline(always)]
     fn half_width<L: Lanes>(h: L, dx: L) -> HalfWidth<L> {
         HalfWidth::lanes(h.div(dx))
@@ -53,8 +56,8 @@ pub trait Shape: Copy + Send + Sync + 'static {
 }
 
 /// GIMP's particle half-width `l` (cell units) over lanes, with the values its weights take from
-/// it: a width per point ([`HalfWidth::lanes`], [`HalfWidth::exact`], read from the points'
-/// half-width streams) or one for every lane ([`HalfWidth::uniform`]).
+/// it: a width per point ([`HalfWidth::lanes`], read from the points' half-width streams) or one
+/// for every lane ([`HalfWidth::uniform`], [`HalfWidth::splat`]).
 #[derive(Copy, Clone)]
 pub struct HalfWidth<L> {
     pub l: L,
@@ -76,8 +79,15 @@ impl<L: Lanes> HalfWidth<L> {
     /// The width `l` (cell units) for every lane.
     #[inline(always)]
     pub fn uniform(l: f64) -> Self {
+        Self::splat(l, reciprocals(l))
+    }
+
+    /// The width `l` for every lane with its [`reciprocals`], taken once per model, so that a
+    /// kernel only broadcasts them.
+    #[inline(always)]
+    pub fn splat(l: f64, inv: [f64; 3]) -> Self {
         HalfWidth {
-            inv: [L::splat(1.0 / l), L::splat(0.5 / l), L::splat(0.25 / l)],
+            inv: inv.map(L::splat),
             ..Self::lanes(L::splat(l))
         }
     }
@@ -101,18 +111,11 @@ impl<L: Lanes> HalfWidth<L> {
             one_plus: one.add(l),
         }
     }
+}
 
-    /// A width per lane with its reciprocals, for [`GimpExact`]: one division per lane for the
-    /// three reciprocals (`1/l`, then `1/(2l)` and `1/(4l)` by exact halvings), where [`Gimp`]
-    /// divides twelve times per axis and point. Exact when every lane's `l` is a power of two.
-    #[inline(always)]
-    pub fn exact(l: L) -> Self {
-        let r = L::splat(1.0).div(l);
-        HalfWidth {
-            inv: [r, L::splat(0.5).mul(r), L::splat(0.25).mul(r)],
-            ..Self::lanes(l)
-        }
-    }
+/// `[1/l, 1/(2l), 1/(4l)]`, the reciprocals of GIMP's divisors (exact for a power of two `l`).
+pub fn reciprocals(l: f64) -> [f64; 3] {
+    [1.0 / l, 0.5 / l, 0.25 / l]
 }
 
 /// Linear hat functions (the seed's bilinear elements; Sulsky et al. 1995): `N(X) = 1 - |X - i|`
@@ -249,20 +252,25 @@ impl Bspline2 {
 /// `l = 1/2` (one point per cell) `S` is the uniform quadratic B-spline. Any number of points per
 /// cell, and regions with different numbers, since the width is the point's.
 ///
-/// `EXACT`: the kernels multiply by the reciprocals of `l`, `2l`, `4l` ([`HalfWidth::exact`],
-/// one division per lane) instead of dividing by them (twelve per axis), which gives the same bits
-/// when every point's `l` is a power of two ([`power_of_two`]: the widths of 1, 4 and 16 points
-/// per cell; the model checks its points, [`GimpExact`]); the scalar [`Shape::eval`] always
-/// divides.
+/// Three forms of one shape, the same bits: `PER_POINT` reads each point's widths from the
+/// points' streams ([`Gimp`], any widths: regions of different points per cell); otherwise every
+/// point has the same width per axis, which the kernels take as constants ([`GimpUniform`]; the
+/// model checks its points, `Mpm::gimp_widths`). `EXACT` (with one width): the kernels multiply by
+/// the reciprocals of `l`, `2l`, `4l` instead of dividing by them (twelve divisions per axis and
+/// point), which gives the same bits when `l` is a power of two ([`power_of_two`]: 1, 4 and 16
+/// points per cell; [`GimpExact`]); the scalar [`Shape::eval`] always divides.
 #[derive(Copy, Clone, Debug)]
-pub struct GimpShape<const EXACT: bool>;
+pub struct GimpShape<const EXACT: bool, const PER_POINT: bool>;
 
-/// GIMP, dividing by the half-width (any width).
-pub type Gimp = GimpShape<false>;
-/// GIMP for a power-of-two half-width, multiplying by its exact reciprocals (the same bits).
-pub type GimpExact = GimpShape<true>;
+/// GIMP with each point's half-widths, dividing by them (any widths).
+pub type Gimp = GimpShape<false, true>;
+/// GIMP with one half-width per axis for every point, dividing by it.
+pub type GimpUniform = GimpShape<false, false>;
+/// GIMP with one power-of-two half-width per axis, multiplying by its exact reciprocals (the same
+/// bits).
+pub type GimpExact = GimpShape<true, false>;
 
-impl<const EXACT: bool> GimpShape<EXACT> {
+impl<const EXACT: bool, const PER_POINT: bool> GimpShape<EXACT, PER_POINT> {
     /// `x / hw.div[k]`.
     #[inline(always)]
     fn div<L: Lanes>(x: L, hw: &HalfWidth<L>, k: usize) -> L {
@@ -311,9 +319,10 @@ impl<const EXACT: bool> GimpShape<EXACT> {
     }
 }
 
-impl<const EXACT: bool> Shape for GimpShape<EXACT> {
+impl<const EXACT: bool, const PER_POINT: bool> Shape for GimpShape<EXACT, PER_POINT> {
     const N: usize = 3;
     const HALF_WIDTH: bool = true;
+    const PER_POINT: bool = PER_POINT;
     #[inline(always)]
     unsafe fn eval(x: f64, l: f64) -> (i32, [f64; 3], [f64; 3]) {
         debug_assert!(l > 0.0 && l <= 0.5, "GIMP half-width {l} cells");
@@ -336,15 +345,6 @@ impl<const EXACT: bool> Shape for GimpShape<EXACT> {
         let (w1, d1) = Self::s_lanes(xi.sub(L::splat(1.0)), hw);
         let (w2, d2) = Self::s_lanes(xi.sub(L::splat(2.0)), hw);
         ([w0, w1, w2], [d0, d1, d2])
-    }
-    #[inline(always)]
-    fn half_width<L: Lanes>(h: L, dx: L) -> HalfWidth<L> {
-        let l = h.div(dx);
-        if EXACT {
-            HalfWidth::exact(l)
-        } else {
-            HalfWidth::lanes(l)
-        }
     }
 }
 
@@ -432,6 +432,7 @@ mod tests {
             check::<Gimp>(l);
         }
         check::<GimpExact>(0.25);
+        check::<GimpUniform>(0.3);
     }
 
     /// `(base, w, dw)` of `xs` through the lanes at one level, as bits.
@@ -442,8 +443,10 @@ mod tests {
         #[inline(always)]
         fn run<L: Lanes>(self) -> Self::Output {
             // the kernels' form: the width per lane from a point stream (m) over dx (here 1 m)
-            let hw = if S::HALF_WIDTH {
+            let hw = if S::PER_POINT {
                 S::half_width(L::splat(self.1), L::splat(1.0))
+            } else if S::HALF_WIDTH {
+                HalfWidth::<L>::splat(self.1, reciprocals(self.1))
             } else {
                 HalfWidth::<L>::none()
             };
@@ -512,13 +515,13 @@ mod tests {
     fn lanes_match_the_scalar_form_bitwise() {
         lanes_match(Linear, 0.0);
         lanes_match(Bspline2, 0.0);
-        for l in [0.5, 0.25, 1.0 / 6.0, 0.125, 0.1, 0.45] {
-            lanes_match(GimpShape::<false>, l);
+        for l in [0.5, 0.25, 1.0 / 6.0, 0.125, 0.1, 0.45, 0.3] {
+            lanes_match(GimpShape::<false, true>, l);
+            lanes_match(GimpShape::<false, false>, l);
         }
         for q in [1, 2, 4] {
-            lanes_match(GimpShape::<true>, 0.5 / q as f64);
+            lanes_match(GimpShape::<true, false>, 0.5 / q as f64);
         }
-        lanes_match(GimpShape::<false>, 0.3);
     }
 
     /// The boundary-modified basis ([`Bspline2::fold_edge`]) evaluated directly from the uniform

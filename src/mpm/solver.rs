@@ -22,9 +22,9 @@ use super::grid::{Grid, Node};
 use super::grid_update::zeroed_nodes;
 use super::node_data::NodeData;
 use super::particles::Particles;
-use super::points::{BandOut, Fault, PView, check_points, exact_half_widths};
+use super::points::{BandOut, Fault, PView, Widths, check_points, gimp_widths};
 use super::schemes::{self, Phases};
-use super::shape::{Bspline2, Gimp, GimpExact, Linear, Shape, ShapeKind};
+use super::shape::{Bspline2, Gimp, GimpExact, GimpUniform, Linear, Shape, ShapeKind};
 use super::team::Team;
 use crate::material::Material;
 use serde::Serialize;
@@ -190,20 +190,23 @@ pub struct Mpm {
     keep: Vec<bool>,
     /// The nodes that may hold non-zero values; every other node is zero.
     pub(crate) dirty: NodeRect,
-    /// Every point's half-widths are powers of two in cell units (set with the checks of the
-    /// points: [`exact_half_widths`]); GIMP then runs as [`GimpExact`].
-    pub(crate) gimp_exact: bool,
+    /// How GIMP takes the points' half-widths (set with the checks of the points:
+    /// [`gimp_widths`]): each point's ([`Gimp`]), or one per axis as constants ([`GimpUniform`],
+    /// [`GimpExact`]).
+    pub(crate) gimp_widths: Widths,
 }
 
-/// Calls `$f::<S>` with the shape `S` of `$kind`; `$exact`: every point's GIMP half-widths are
-/// powers of two in cell units ([`Mpm::gimp_exact`]: GIMP then multiplies by exact reciprocals,
-/// [`GimpExact`], with the bits of the divisions of [`Gimp`]).
+/// Calls `$f::<S>` with the shape `S` of `$kind`; GIMP in the form of the points' half-widths
+/// `$widths` ([`Mpm::gimp_widths`]: the three forms give the same bits).
 macro_rules! with_shape {
-    ($kind:expr, $exact:expr, $f:ident ( $($a:expr),* )) => {
+    ($kind:expr, $widths:expr, $f:ident ( $($a:expr),* )) => {
         match $kind {
             ShapeKind::Linear => $f::<Linear>($($a),*),
-            ShapeKind::Gimp if $exact => $f::<GimpExact>($($a),*),
-            ShapeKind::Gimp => $f::<Gimp>($($a),*),
+            ShapeKind::Gimp => match $widths {
+                Widths::PerPoint => $f::<Gimp>($($a),*),
+                Widths::Uniform => $f::<GimpUniform>($($a),*),
+                Widths::Exact => $f::<GimpExact>($($a),*),
+            },
             ShapeKind::Bspline2 => $f::<Bspline2>($($a),*),
         }
     };
@@ -261,7 +264,7 @@ impl Mpm {
             Simd::Off
         };
         Ok(Mpm {
-            gimp_exact: exact_half_widths(&grid, &particles),
+            gimp_widths: gimp_widths(&grid, &particles),
             nodes: zeroed_nodes(grid.len()),
             grid2: if needs_grid2 {
                 vec![[0.0; 2]; grid.len()]
@@ -443,7 +446,7 @@ impl Mpm {
     pub fn reference_step(&mut self, dt: f64) -> Result<(Particles, Vec<Node>), MpmError> {
         self.prepare()?;
         if self.needs_sort {
-            with_shape!(self.cfg.shape, self.gimp_exact, sort_s(self));
+            with_shape!(self.cfg.shape, self.gimp_widths, sort_s(self));
         }
         let mut p = self.particles.clone();
         let nodes = super::reference::step(self, &mut p, &self.p2g_order(), dt)?;
@@ -474,7 +477,7 @@ impl Mpm {
             )));
         }
         self.prepare()?;
-        let r = with_shape!(self.cfg.shape, self.gimp_exact, step_s(self, dt));
+        let r = with_shape!(self.cfg.shape, self.gimp_widths, step_s(self, dt));
         if r.is_err() {
             // a step that failed may have moved its points (out of their bands, the window or the
             // grid) without the bookkeeping of a finished step: a step after it checks and sorts
@@ -489,7 +492,7 @@ impl Mpm {
     fn prepare(&mut self) -> Result<(), MpmError> {
         if self.touched {
             check_points(&self.grid, &self.materials, &self.particles, self.cfg.shape)?;
-            self.gimp_exact = exact_half_widths(&self.grid, &self.particles);
+            self.gimp_widths = gimp_widths(&self.grid, &self.particles);
             self.vmax = self.speed_now();
             self.touched = false;
             self.needs_sort = true;
@@ -530,7 +533,7 @@ impl Mpm {
             grid: &self.grid,
             nodes: &mut self.nodes,
             grid2: &mut self.grid2,
-            pv: PView::new(&mut self.particles),
+            pv: PView::new(&mut self.particles, &self.grid),
             mats: &self.materials,
             stiff: &self.stiff,
             model: model_code(&self.materials),
@@ -669,11 +672,11 @@ impl Mpm {
         // the bands are the checkpoint's, but the next step sorts by the points themselves (which
         // reorders nothing when they are in their bands: a resumed run is bit for bit the same)
         self.needs_sort = true;
-        self.gimp_exact = exact_half_widths(&self.grid, &self.particles);
+        self.gimp_widths = gimp_widths(&self.grid, &self.particles);
         let (b, g, p) = (&mut self.bands, &self.grid, &self.particles);
         with_shape!(
             self.cfg.shape,
-            self.gimp_exact,
+            self.gimp_widths,
             restore_bands(b, st.bands, g, p)
         );
         Ok(())

@@ -9,8 +9,8 @@ use super::g2p::G2pUsl;
 use super::grid::{Boundary, Grid, Node, Sides};
 use super::p2g::P2g;
 use super::particles::{NewPoint, Particles};
-use super::points::{BandOut, PView, Reach};
-use super::shape::{Bspline2, Gimp, GimpExact, Linear, Shape, ShapeKind};
+use super::points::{BandOut, PView, Reach, Widths};
+use super::shape::{Bspline2, Gimp, GimpExact, GimpUniform, Linear, Shape, ShapeKind};
 use super::simd::{Simd, dispatch, simd_level};
 use super::solver::*;
 use super::team::{Ptr, Team};
@@ -521,7 +521,7 @@ fn run_g2p<S: Shape>(m: &mut Mpm, lo: usize, dt: f64, rows: usize, level: Simd) 
     let stiff: Vec<Stiff> = m.materials.iter().map(Stiff::of).collect();
     let (grid, cfg) = (m.grid, m.cfg);
     let nodes = Ptr(m.nodes.as_mut_ptr());
-    let (n, pv) = (m.particles.len(), PView::new(&mut m.particles));
+    let (n, pv) = (m.particles.len(), PView::new(&mut m.particles, &grid));
     let reach = Reach {
         band: 0,
         band_rows: rows,
@@ -668,6 +668,7 @@ fn the_g2p_kernel_on_random_nodes_matches_the_reference_at_every_level() {
     g2p_on_random_nodes::<Linear>(ShapeKind::Linear, false);
     g2p_on_random_nodes::<Gimp>(ShapeKind::Gimp, false);
     g2p_on_random_nodes::<GimpExact>(ShapeKind::Gimp, true);
+    g2p_on_random_nodes::<GimpUniform>(ShapeKind::Gimp, true);
     g2p_on_random_nodes::<Bspline2>(ShapeKind::Bspline2, false);
 }
 
@@ -686,12 +687,17 @@ fn p2g_matches<S: Shape>(shape: ShapeKind, exact: bool) {
     };
     let mat = Material::preset("elastic").unwrap();
     let mut m = Mpm::new(grid, p.clone(), vec![mat], &[900.0], Forcing::NONE, cfg).unwrap();
-    // the model runs GIMP as GimpExact exactly when every width is a power of two in cells
-    assert_eq!(m.gimp_exact, exact);
+    // the model takes each point's widths, or (exact) one power of two in cells for all
+    let widths = if exact {
+        Widths::Exact
+    } else {
+        Widths::PerPoint
+    };
+    assert!(shape != ShapeKind::Gimp || m.gimp_widths == widths);
     let bits = |v: &[Node]| v.iter().flat_map(node_bits).collect::<Vec<_>>();
     let run = |p: &mut Particles, lo: usize, hi: usize, level: Simd, form: u8| {
         let mut nodes = vec![Node::default(); grid.len()];
-        let (np, pv) = (Ptr(nodes.as_mut_ptr()), PView::new(p));
+        let (np, pv) = (Ptr(nodes.as_mut_ptr()), PView::new(p, &grid));
         macro_rules! k {
             ($mom:expr, $force:expr) => {
                 dispatch(
@@ -762,11 +768,12 @@ fn the_p2g_kernel_matches_the_reference_at_every_level() {
     p2g_matches::<Linear>(ShapeKind::Linear, false);
     p2g_matches::<Gimp>(ShapeKind::Gimp, false);
     p2g_matches::<GimpExact>(ShapeKind::Gimp, true);
+    p2g_matches::<GimpUniform>(ShapeKind::Gimp, true);
     p2g_matches::<Bspline2>(ShapeKind::Bspline2, false);
 }
 
-/// Power-of-two half-widths in cell units (a quarter cell along x, an eighth along y), for which
-/// GIMP runs as [`GimpExact`].
+/// One power-of-two half-width per axis in cell units (a quarter cell along x, an eighth along
+/// y) for every point, for which GIMP runs as [`GimpExact`] (and may run as [`GimpUniform`]).
 fn exact_widths(p: &mut Particles, dx: f64) {
     p.half_width_x.iter_mut().for_each(|h| *h = 0.25 * dx);
     p.half_width_y.iter_mut().for_each(|h| *h = 0.125 * dx);
