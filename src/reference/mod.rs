@@ -25,7 +25,8 @@ pub fn sigma_yy_1d(y: f64, top: f64, body_y: f64) -> f64 {
 /// the factor `ln(1 + s)/s`, `s = |sigma_1d| / E`: 0.064% at the calc-1 shore (E = 1 MPa,
 /// -1287.6 Pa), 0.050% in the relative L2 norm over the calc-1 points.
 pub fn sigma_yy_1d_finite(y: f64, top: f64, body_y: f64, e: f64) -> f64 {
-    -e * (1.0 - body_y * (top - y) / e).ln()
+    // ln(1 - x) as ln_1p(-x): exact to round-off for a stiff material (x -> 0)
+    -e * (-(body_y * (top - y) / e)).ln_1p()
 }
 
 /// Relative L2 difference `sqrt(sum (a - b)^2 / sum b^2)` of two equally long samples.
