@@ -37,15 +37,14 @@ fn state(m: &Mpm, k: usize) -> PointState {
 
 /// Velocity gradient `[dvx/dx, dvx/dy, dvy/dx, dvy/dy]` (1/s) at `(x, y)` from the nodal
 /// velocities `v^{n+1}` the USL step left in the nodes, summed in the solver's order.
-fn grad_at(m: &Mpm, x: f64, y: f64) -> [f64; 4] {
+fn grad_at(m: &Mpm, x: f64, y: f64, hw: [f64; 2]) -> [f64; 4] {
     let g = &m.grid();
     let inv_dx = 1.0 / g.dx;
-    let hw = m.cfg().gimp_half_width();
     // SAFETY: the point lies in the grid domain (the run checks it every step)
     let ((bi, wx, dwx), (bj, wy, dwy)) = unsafe {
         (
-            Gimp::eval((x - g.x0) * inv_dx, hw),
-            Gimp::eval((y - g.y0) * inv_dx, hw),
+            Gimp::eval((x - g.x0) * inv_dx, hw[0] / g.dx),
+            Gimp::eval((y - g.y0) * inv_dx, hw[1] / g.dx),
         )
     };
     let base = g.index(bi, bj);
@@ -86,7 +85,13 @@ fn cracked_points_follow_the_single_point_update_bitwise() {
         steps += 1;
         for k in 0..n {
             let id = m.particles().id[k] as usize;
-            let l = grad_at(&m, pos[id].0, pos[id].1);
+            let p = m.particles();
+            let l = grad_at(
+                &m,
+                pos[id].0,
+                pos[id].1,
+                [p.half_width_x[k], p.half_width_y[k]],
+            );
             let mat = &m.materials()[m.particles().mat[k] as usize];
             let mut st = replay[id];
             advance_state(mat, &mut st, l, dt, m.particles().len[k], m.cfg().objective).unwrap();

@@ -89,19 +89,21 @@ impl Bands {
         self.starts.len() - 1
     }
 
-    /// Storage index of the first node of the stencil of a point at `(x, y)` (in the domain).
-    pub fn stencil_key<S: Shape>(grid: &Grid, x: f64, y: f64, hw: f64) -> u32 {
+    /// Storage index of the first node of the stencil of point `k` of `p` (in the domain).
+    pub fn stencil_key<S: Shape>(grid: &Grid, p: &Particles, k: usize) -> u32 {
         let inv = 1.0 / grid.dx;
+        let (x, y) = (p.x[k], p.y[k]);
         let (bx, by) = ((x - grid.x0) * inv, (y - grid.y0) * inv);
+        let (lx, ly) = half_widths::<S>(grid, p, k);
         debug_assert!(grid.contains(x, y));
         // SAFETY: every point lies in the domain (checked at setup and after every move)
-        let (bi, bj) = unsafe { (S::eval(bx, hw).0, S::eval(by, hw).0) };
+        let (bi, bj) = unsafe { (S::eval(bx, lx).0, S::eval(by, ly).0) };
         grid.index(bi, bj) as u32
     }
 
     /// Sorts the points by stencil base node (stable), recomputes the band offsets, the pieces
-    /// and the column window (the whole width for a shape whose walls set the ghosts, which
-    /// writes along whole walls). `first`: before the first step;
+    /// and the column window (the whole width for a boundary-modified shape, whose fold writes
+    /// along whole sides). `first`: before the first step;
     /// `sorts`: the run's count of reorderings (incremented here if the points move).
     ///
     /// Correctness (race-free P2G) needs each band's points contiguous; the order inside a band
@@ -110,21 +112,13 @@ impl Bands {
     /// before the first step, so that the points of a cell are consecutive from the start (a
     /// scene seeds row by row of points: at 4 points per cell, two of a cell in one row and two in
     /// the next) and P2G meets each stencil in one run of points.
-    pub fn sort<S: Shape>(
-        &mut self,
-        grid: &Grid,
-        p: &mut Particles,
-        hw: f64,
-        first: bool,
-        sorts: &mut u64,
-    ) {
+    pub fn sort<S: Shape>(&mut self, grid: &Grid, p: &mut Particles, first: bool, sorts: &mut u64) {
         let n = p.len();
         let per_band = (self.band_rows * grid.row_len()) as u32;
         let nb = self.count();
         self.keys.clear();
         for k in 0..n {
-            self.keys
-                .push(Self::stencil_key::<S>(grid, p.x[k], p.y[k], hw));
+            self.keys.push(Self::stencil_key::<S>(grid, p, k));
         }
         let first = first && !self.keys.windows(2).all(|w| w[0] <= w[1]);
         let band_sorted = self
@@ -171,29 +165,40 @@ impl Bands {
         }
         self.starts[nb] = n;
         self.cut_pieces();
-        self.cols = Self::window::<S>(grid, &p.x, hw);
+        self.cols = Self::window::<S>(grid, p);
     }
 
-    /// The column window of points at `x` (m): the storage columns of their stencils' nodes and
-    /// [`WINDOW_MARGIN`] more on either side (the whole width for a shape whose walls set the
-    /// ghosts).
-    pub fn window<S: Shape>(grid: &Grid, x: &[f64], hw: f64) -> (usize, usize) {
+    /// The column window of the points `p`: the storage columns of their stencils' nodes and
+    /// [`WINDOW_MARGIN`] more on either side (the whole width for a boundary-modified shape).
+    pub fn window<S: Shape>(grid: &Grid, p: &Particles) -> (usize, usize) {
         let rl = grid.row_len();
-        if x.is_empty() || S::MIRRORS_GHOSTS {
+        let x = &p.x;
+        if x.is_empty() || S::BOUNDARY_MODIFIED {
             return (0, rl);
-        }
-        let (mut lo, mut hi) = (x[0], x[0]);
-        for &v in x {
-            lo = if v < lo { v } else { lo };
-            hi = if v > hi { v } else { hi };
         }
         // the first node's storage column, as the stencil takes it
         let inv_dx = 1.0 / grid.dx;
-        let hw = HalfWidth::uniform(hw);
-        let col = |v: f64| S::coord((v - grid.x0) * inv_dx, &hw) as usize;
+        let col = |k: usize| {
+            let hw = HalfWidth::lanes(half_widths::<S>(grid, p, k).0);
+            S::coord((x[k] - grid.x0) * inv_dx, &hw)
+        };
+        let (lo, hi) = if S::HALF_WIDTH {
+            // each point's own width: the extreme columns need not be the extreme points'
+            (0..x.len()).fold((f64::MAX, 0.0f64), |(lo, hi), k| {
+                let c = col(k);
+                (lo.min(c), hi.max(c))
+            })
+        } else {
+            let (mut lo, mut hi) = (0, 0);
+            for (k, &v) in x.iter().enumerate() {
+                lo = if v < x[lo] { k } else { lo };
+                hi = if v > x[hi] { k } else { hi };
+            }
+            (col(lo), col(hi))
+        };
         (
-            col(lo).saturating_sub(WINDOW_MARGIN),
-            (col(hi) + S::N + WINDOW_MARGIN).min(rl),
+            (lo as usize).saturating_sub(WINDOW_MARGIN),
+            (hi as usize + S::N + WINDOW_MARGIN).min(rl),
         )
     }
 
@@ -224,11 +229,11 @@ impl Bands {
         self.cut_pieces();
     }
 
-    /// Sets the band offsets (a checkpoint's) and the column window of points at `x`.
-    pub fn restore<S: Shape>(&mut self, starts: Vec<usize>, grid: &Grid, x: &[f64], hw: f64) {
+    /// Sets the band offsets (a checkpoint's) and the column window of the points `p`.
+    pub fn restore<S: Shape>(&mut self, starts: Vec<usize>, grid: &Grid, p: &Particles) {
         self.starts = starts;
         self.cut_pieces();
-        self.cols = Self::window::<S>(grid, x, hw);
+        self.cols = Self::window::<S>(grid, p);
     }
 
     /// The bands cut into `[band, lo, hi]` pieces of at most [`PIECE`] points, empty bands left
@@ -306,6 +311,17 @@ where
         f(b as usize, lo as usize, hi as usize)
     };
     map_reduce(team, pieces.len(), BandOut::ID, g, BandOut::merge)
+}
+
+/// The half-widths `(l_x, l_y)` of point `k` of `p` in cell units (`h / dx`, as the kernels take
+/// them) for a shape that reads them ([`Shape::HALF_WIDTH`]), else zeros.
+#[inline(always)]
+pub(crate) fn half_widths<S: Shape>(grid: &Grid, p: &Particles, k: usize) -> (f64, f64) {
+    if S::HALF_WIDTH {
+        (p.half_width_x[k] / grid.dx, p.half_width_y[k] / grid.dx)
+    } else {
+        (0.0, 0.0)
+    }
 }
 
 #[cfg(test)]

@@ -49,9 +49,10 @@ pub struct SolverConfig {
     pub cfl: f64,
     /// Upper bound of dt (s), if any.
     pub dt_max: Option<f64>,
-    /// Nodes with `m_i < mass_guard * min_p m_p` get no internal force. Scene default: 0.5 for the
-    /// linear and GIMP shapes (whose gradient does not vanish with the weight), 0 for the B-spline
-    /// (whose does; a guard there only removes the restoring force of the edge nodes).
+    /// Nodes with `m_i <= mass_guard * min_p m_p` get no internal force. Scene default: 0.5 for the
+    /// linear shapes (whose gradient does not vanish with the weight), 0 for GIMP and the B-spline
+    /// (C1: theirs does; a guard there only leaves the nodes beyond a free edge without their
+    /// restoring force, driven by the wind alone).
     pub mass_guard: f64,
     /// Rotate the state by the spin increment before the constitutive update.
     pub objective: bool,
@@ -59,17 +60,6 @@ pub struct SolverConfig {
     /// 1 = serial, n = n threads.
     pub threads: usize,
     pub on_exit: ExitPolicy,
-    /// GIMP only: points per cell per axis `Q` (particle half-width `dx / (2Q)`), one of
-    /// [`super::shape::GIMP_SIDES`]; the scene sets it from its regions' `points_per_cell`.
-    pub gimp_side: usize,
-}
-
-impl SolverConfig {
-    /// GIMP's particle half-width in cell units, `1 / (2 Q)` (`Q` = [`SolverConfig::gimp_side`]);
-    /// the other shapes read no half-width.
-    pub fn gimp_half_width(&self) -> f64 {
-        0.5 / self.gimp_side as f64
-    }
 }
 
 impl Default for SolverConfig {
@@ -84,7 +74,6 @@ impl Default for SolverConfig {
             objective: true,
             threads: 0,
             on_exit: ExitPolicy::Error,
-            gimp_side: 2,
         }
     }
 }

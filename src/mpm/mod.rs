@@ -19,7 +19,8 @@
 //! `cargo doc --document-private-items` renders their documentation.
 //!
 //! The state: [`grid`] (regular square background grid, nodes, boundary conditions), [`shape`]
-//! (linear, GIMP and quadratic B-spline shape functions), [`particles`] (material points,
+//! (linear, GIMP with each point's half-width, and the quadratic B-spline, boundary-modified at
+//! the grid sides), [`particles`] (material points,
 //! struct-of-arrays), [`forcing`] (wind, water drag, Coriolis, tilt, ocean current; implicit nodal
 //! integration), [`node_data`] (per-node boundary conditions and forcing: coasts, forcing files),
 //! [`mask`] (coastlines from a land mask), [`forcing_fields`] (wind and currents from files),
@@ -31,7 +32,8 @@
 //! (gridded fields: cell means, divergence and shear), [`energy`] (the kinetic-energy guard: the
 //! work of the forcing), [`nc_output`] (CF netCDF), [`paraview`]
 //! (VTK XML points and `.pvd` series), [`checkpoint`] (bitwise resume), [`leads`] (lead
-//! statistics).
+//! statistics), [`recovery`] (the points' stresses smoothed through the grid, for output and
+//! comparison).
 
 mod bands;
 pub mod checkpoint;
@@ -54,6 +56,7 @@ mod p2g;
 pub mod paraview;
 pub mod particles;
 mod points;
+pub mod recovery;
 mod reference;
 pub mod run;
 pub mod run_report;

@@ -6,7 +6,8 @@
 use super::config::MpmError;
 use super::grid::Grid;
 use super::particles::Particles;
-use super::shape::{HalfWidth, Shape};
+use super::shape::{HalfWidth, Shape, ShapeKind};
+use super::simd::Lanes;
 use super::team::Ptr;
 use crate::material::{Crack, MAX_CRACKS, Material, MaterialError};
 use crate::tensor::Sym2;
@@ -72,6 +73,14 @@ pub(crate) struct PView {
     pub thick: Ptr<f64>,
     pub conc: Ptr<f64>,
     pub len: Ptr<f64>,
+    /// Half-widths (m) along x and y (read by GIMP only: [`Shape::HALF_WIDTH`]).
+    pub hwx: Ptr<f64>,
+    pub hwy: Ptr<f64>,
+    /// The first point's half-widths `[x, y]` in cell units and their reciprocals
+    /// ([`super::shape::reciprocals`]): every point's, for a shape that takes one width
+    /// ([`Shape::PER_POINT`] false; the model checks, [`gimp_widths`]).
+    pub ul: [f64; 2],
+    pub uinv: [[f64; 3]; 2],
     pub stress: Ptr<Sym2>,
     pub ncr: Ptr<u8>,
     pub cracks: Ptr<[Crack; MAX_CRACKS]>,
@@ -81,8 +90,16 @@ pub(crate) struct PView {
 }
 
 impl PView {
-    pub fn new(p: &mut Particles) -> Self {
+    /// The views of the points `p` on `grid`.
+    pub fn new(p: &mut Particles, grid: &Grid) -> Self {
+        let ul = if p.is_empty() {
+            [0.25; 2]
+        } else {
+            [p.half_width_x[0] / grid.dx, p.half_width_y[0] / grid.dx]
+        };
         PView {
+            ul,
+            uinv: ul.map(super::shape::reciprocals),
             x: Ptr(p.x.as_mut_ptr()),
             y: Ptr(p.y.as_mut_ptr()),
             vx: Ptr(p.vx.as_mut_ptr()),
@@ -92,6 +109,8 @@ impl PView {
             thick: Ptr(p.thick.as_mut_ptr()),
             conc: Ptr(p.conc.as_mut_ptr()),
             len: Ptr(p.len.as_mut_ptr()),
+            hwx: Ptr(p.half_width_x.as_mut_ptr()),
+            hwy: Ptr(p.half_width_y.as_mut_ptr()),
             stress: Ptr(p.stress.as_mut_ptr()),
             ncr: Ptr(p.n_cracks.as_mut_ptr()),
             cracks: Ptr(p.cracks.as_mut_ptr()),
@@ -109,15 +128,47 @@ impl PView {
     pub unsafe fn at(s: Ptr<f64>, p: usize) -> *mut f64 {
         unsafe { s.get().add(p) }
     }
+
+    /// The half-widths `[x, y]` of the points `p..p + L::N` in the cell units of a grid of
+    /// spacing `dx` (m), as shape `S` reads them: loaded from the points' streams
+    /// ([`Shape::half_width`]) for a shape that reads each point's, broadcast from the one width of
+    /// a shape that takes one (the model's points share it), nothing for a shape that reads none.
+    ///
+    /// # Safety
+    /// The points `p..p + L::N` exist.
+    #[inline(always)]
+    pub unsafe fn half_widths<S: Shape, L: Lanes>(&self, p: usize, dx: f64) -> [HalfWidth<L>; 2] {
+        if S::HALF_WIDTH && !S::PER_POINT {
+            let [ux, uy] = self.uinv;
+            [
+                HalfWidth::splat(self.ul[0], ux),
+                HalfWidth::splat(self.ul[1], uy),
+            ]
+        } else if S::HALF_WIDTH {
+            let dx = L::splat(dx);
+            // SAFETY: (caller)
+            let (hx, hy) = unsafe {
+                (
+                    L::load(Self::at(self.hwx, p)),
+                    L::load(Self::at(self.hwy, p)),
+                )
+            };
+            [S::half_width(hx, dx), S::half_width(hy, dx)]
+        } else {
+            [HalfWidth::none(), HalfWidth::none()]
+        }
+    }
 }
 
 /// The checks the step's kernels need of the points: at least one, every stream as long as `x`,
-/// and each point in the (closed) grid, of a known material and with at most [`MAX_CRACKS`]
-/// cracks; the first point that fails is named by its id.
+/// and each point in the (closed) grid, of a known material, with at most [`MAX_CRACKS`] cracks
+/// and, for GIMP (`shape`), half-widths in `(0, dx/2]`; the first point that fails is named by
+/// its id.
 pub(crate) fn check_points(
     grid: &Grid,
     materials: &[Material],
     p: &Particles,
+    shape: ShapeKind,
 ) -> Result<(), MpmError> {
     let n = p.len();
     if n == 0 {
@@ -132,6 +183,8 @@ pub(crate) fn check_points(
         ("thick", p.thick.len()),
         ("conc", p.conc.len()),
         ("len", p.len.len()),
+        ("half_width_x", p.half_width_x.len()),
+        ("half_width_y", p.half_width_y.len()),
         ("stress", p.stress.len()),
         ("n_cracks", p.n_cracks.len()),
         ("cracks", p.cracks.len()),
@@ -154,6 +207,16 @@ pub(crate) fn check_points(
                 grid.x1(),
                 grid.y0,
                 grid.y1()
+            )));
+        }
+        // GIMP's stencil spans 3 nodes per axis for half-widths up to half a cell
+        let hw = [p.half_width_x[k], p.half_width_y[k]];
+        if shape == ShapeKind::Gimp && !hw.iter().all(|&h| h > 0.0 && h <= 0.5 * grid.dx) {
+            return Err(MpmError::Setup(format!(
+                "material point {} has the half-widths {:?} m: GIMP needs each in (0, {}] m (half a cell: at least one point per cell)",
+                p.id[k],
+                hw,
+                0.5 * grid.dx
             )));
         }
         if p.mat[k] as usize >= materials.len() {
@@ -232,7 +295,8 @@ impl PointLimits {
 /// and stress `s`, in the order of the faults: a non-finite stress, then velocity (one test of
 /// their sum on the common path: a finite sum proves every term finite); the speed into
 /// `out.vmax`; a non-finite position or one outside the grid (an error, or counted for removal);
-/// then band and window (`out.moved`). `hw`: the half-width [`Shape::coord`] reads.
+/// then band and window (`out.moved`). `hw`: the point's half-widths `[x, y]` [`Shape::coord`]
+/// reads.
 #[inline(always)]
 pub(crate) fn check_point<S: Shape>(
     out: &mut BandOut,
@@ -240,7 +304,7 @@ pub(crate) fn check_point<S: Shape>(
     p: usize,
     [x, y, vx, vy]: [f64; 4],
     s: Sym2,
-    hw: &HalfWidth<f64>,
+    hw: &[HalfWidth<f64>; 2],
 ) {
     let sp = vx * vx + vy * vy;
     let finite = finite_f64(sp + (s.xx + s.yy + s.xy));
@@ -267,8 +331,8 @@ pub(crate) fn check_point<S: Shape>(
         }
         return;
     }
-    let z = S::coord((y - lim.y0) * lim.inv_dx, hw);
-    let zc = S::coord((x - lim.x0) * lim.inv_dx, hw);
+    let z = S::coord((y - lim.y0) * lim.inv_dx, &hw[1]);
+    let zc = S::coord((x - lim.x0) * lim.inv_dx, &hw[0]);
     if !(z >= lim.zlo && z < lim.zhi && zc >= lim.clo && zc < lim.chi) {
         out.moved = true;
     }
@@ -279,4 +343,32 @@ pub(crate) fn check_point<S: Shape>(
 #[inline(always)]
 pub(crate) fn finite_f64(x: f64) -> bool {
     x.abs() <= f64::MAX
+}
+
+/// How GIMP takes the points' half-widths ([`super::shape::GimpShape`]): each point's, or one
+/// width per axis that every point has (bit for bit), a power of two in cell units or not.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub(crate) enum Widths {
+    PerPoint,
+    Uniform,
+    /// Uniform, and a power of two in cell units (`h / dx`, as the kernels compute it): GIMP's
+    /// divisions are then exact products ([`super::shape::GimpExact`]).
+    Exact,
+}
+
+/// The [`Widths`] of the points `p` on `grid`.
+pub(crate) fn gimp_widths(grid: &Grid, p: &Particles) -> Widths {
+    use super::shape::power_of_two;
+    let (hx, hy) = (&p.half_width_x, &p.half_width_y);
+    if hx.is_empty() {
+        return Widths::PerPoint;
+    }
+    let one = |h: &[f64]| h.iter().all(|&v| v.to_bits() == h[0].to_bits());
+    if !(one(hx) && one(hy)) {
+        Widths::PerPoint
+    } else if power_of_two(hx[0] / grid.dx) && power_of_two(hy[0] / grid.dx) {
+        Widths::Exact
+    } else {
+        Widths::Uniform
+    }
 }

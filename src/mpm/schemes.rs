@@ -19,7 +19,7 @@ use super::constitutive::{MODEL_DECOHESIVE, MODEL_ELASTIC, Stiff};
 use super::forcing::Forcing;
 use super::g2p::G2pUsl;
 use super::grid::{Grid, Node};
-use super::grid_update::{clear_rect, grid_solve, mirror_ghosts, mirror_solved};
+use super::grid_update::{clear_rect, edges_g2, extrapolate_edges, fold_edges, grid_solve};
 use super::node_data::NodeData;
 use super::p2g::P2g;
 use super::points::{BandOut, PView, Reach};
@@ -91,8 +91,6 @@ pub(crate) struct Phases<'a> {
     pub cfg: &'a SolverConfig,
     pub mtol: f64,
     pub dt: f64,
-    /// The particle half-width (cell units) the shape reads.
-    pub hw: f64,
     pub team: Option<&'a Team>,
     pub simd: Simd,
     pub bands: &'a Bands,
@@ -114,12 +112,12 @@ impl<'a> Phases<'a> {
 
     /// Clears the grid where the last step wrote it, and sets the nodes this step's points reach:
     /// the rows from their first band's to their last band's stencil and the column window (the
-    /// whole grid for a shape whose walls set the ghosts, which writes along whole walls).
+    /// whole grid for a boundary-modified shape, whose fold writes along whole sides).
     fn clear_grid<S: Shape>(&mut self) {
         let rl = self.grid.row_len();
         clear_rect(self.team, self.nodes, *self.dirty, rl);
         let rows = self.grid.rows();
-        let rows = if S::MIRRORS_GHOSTS {
+        let rows = if S::BOUNDARY_MODIFIED {
             (0, rows)
         } else {
             self.bands.rows_reached(S::N, rows)
@@ -130,12 +128,13 @@ impl<'a> Phases<'a> {
         };
     }
 
-    /// P2G, coloured: the even bands, then the odd ones ([`over_bands_ordered`]).
+    /// P2G, coloured: the even bands, then the odd ones ([`over_bands_ordered`]); then (a
+    /// boundary-modified shape) the ghosts' sums folded into the sides ([`fold_edges`]).
     fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(&mut self) -> Result<BandOut, Faulted> {
-        let (grid, pv, hw, simd) = (self.grid, self.pv, self.hw, self.simd);
+        let (grid, pv, simd) = (self.grid, self.pv, self.simd);
         let starts = &self.bands.starts;
         let nodes = Ptr(self.nodes.as_mut_ptr());
-        ok(over_bands_ordered(self.team, &self.bands.done, |b| {
+        let out = ok(over_bands_ordered(self.team, &self.bands.done, |b| {
             // SAFETY (the kernel's contract): the bands that run at once touch disjoint node rows
             // (band_rows >= stencil width - 1), every point lies in the domain, so its stencil is
             // in storage, and the points are only read
@@ -145,15 +144,18 @@ impl<'a> Phases<'a> {
                 pv,
                 lo: starts[b],
                 hi: starts[b + 1],
-                hw,
                 shape: PhantomData,
             };
             dispatch(simd, k)
-        }))
+        }));
+        if S::BOUNDARY_MODIFIED && out.is_ok() {
+            fold_edges::<MOM, FORCE>(self.grid, self.nodes);
+        }
+        out
     }
 
-    /// The grid update on the nodes the points reach, then (a shape reaching the ghost layer) the
-    /// walls' ghost velocities.
+    /// The grid update on the nodes the points reach, then (a boundary-modified shape) the ghosts'
+    /// coefficients ([`extrapolate_edges`]).
     fn grid_update<S: Shape>(&mut self) {
         grid_solve(
             self.nodes,
@@ -166,8 +168,8 @@ impl<'a> Phases<'a> {
             self.team,
             self.simd,
         );
-        if S::MIRRORS_GHOSTS {
-            mirror_solved(self.grid, self.nodes);
+        if S::BOUNDARY_MODIFIED {
+            extrapolate_edges(self.grid, self.nodes);
         }
     }
 
@@ -186,7 +188,7 @@ impl<'a> Phases<'a> {
         let nodes = Ptr(self.nodes.as_mut_ptr());
         let (reach, simd, model) = (self.reach(), self.simd, self.model);
         let (grid, pv, dt, cfg) = (self.grid, self.pv, self.dt, self.cfg);
-        let (mats, stiff, hw) = (self.mats, self.stiff, self.hw);
+        let (mats, stiff) = (self.mats, self.stiff);
         over_pieces(self.team, &self.bands.pieces, |b, lo, hi| {
             macro_rules! run {
                 ($m:expr) => {
@@ -205,7 +207,6 @@ impl<'a> Phases<'a> {
                             cfg,
                             mats,
                             stiff,
-                            hw,
                             shape: PhantomData,
                         },
                     )
@@ -225,13 +226,16 @@ impl<'a> Phases<'a> {
             pv: self.pv,
             dt: self.dt,
             cfg: self.cfg,
-            hw: self.hw,
         }
     }
 
     /// The second velocity field: of the mapped momentum (`remapped` false, USF) or of the
-    /// re-mapped one (MUSL), then (a shape reaching the ghost layer) the walls' ghosts.
+    /// re-mapped one (MUSL, whose ghost sums a boundary-modified shape folds first), then (a
+    /// boundary-modified shape) the ghosts' coefficients.
     fn velocity_field<S: Shape>(&mut self, remapped: bool) {
+        if S::BOUNDARY_MODIFIED && remapped {
+            edges_g2(self.grid, self.grid2, true);
+        }
         grid_velocity(
             self.nodes,
             self.grid2,
@@ -240,14 +244,8 @@ impl<'a> Phases<'a> {
             remapped,
             self.team,
         );
-        if S::MIRRORS_GHOSTS {
-            let ptr = self.grid2.as_mut_ptr();
-            // SAFETY: serial; indices from grid.index are in storage
-            mirror_ghosts(
-                self.grid,
-                |k| unsafe { *ptr.add(k) },
-                |k, w| unsafe { *ptr.add(k) = w },
-            );
+        if S::BOUNDARY_MODIFIED {
+            edges_g2(self.grid, self.grid2, false);
         }
     }
 
