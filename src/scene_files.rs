@@ -145,6 +145,10 @@ pub fn load_velocity_file(
 /// The uniform wind (m/s) of `[forcing.wind]`: its `velocity`, or zero when a `file` gives the
 /// wind (one of them is required, not both).
 pub fn wind_velocity(f: &str, w: &WindSpec) -> Result<[f64; 2], SpecError> {
+    if w.field.is_some() {
+        // `forcing.wind.field` (src/scene/mod.rs checks its exclusions)
+        return Ok([0.0, 0.0]);
+    }
     match (w.velocity, &w.file) {
         (Some(v), None) => Ok([
             finite(f, "forcing.wind.velocity[0]", v[0])?,
@@ -159,7 +163,7 @@ pub fn wind_velocity(f: &str, w: &WindSpec) -> Result<[f64; 2], SpecError> {
         )),
         (None, None) => Err(SpecError::invalid(
             f,
-            "[forcing.wind] needs `velocity` (m/s) or `file` (a wind field)",
+            "[forcing.wind] needs `velocity` (m/s), `field` (an analytic wind field) or `file` (a wind file)",
         )),
     }
 }
@@ -199,7 +203,7 @@ pub fn wind_file_of(
     let (u, v) = (w.u.as_deref(), w.v.as_deref());
     let field = load_velocity_file(f, scene, "forcing.wind", wf, u, v, grid, end, Epoch(start))?;
     Ok(Some(WindFile {
-        field,
+        field: field.into(),
         c_a,
         rho_a,
         alpha,

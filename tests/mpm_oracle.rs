@@ -3,12 +3,16 @@
 //! at 4 and 9 points per cell, quadratic B-spline) and update scheme (USL, USF, MUSL), on random
 //! point clouds with points on cell edges, band edges (every second node row) and the grid's
 //! edges and corners, with each kind of wall and forcing, cracked and intact points, several
-//! materials, and points that leave the grid (removed, or an error named alike by both).
+//! materials, and points that leave the grid (removed, or an error named alike by both); and the
+//! box test's additions: wind and current fields per node (Coriolis relative to the current), the
+//! concentration-weighted stress area and the evolving thickness and concentration.
 
+use seaice::field::{VectorField, Vortex, VortexProfile};
 use seaice::material::Material;
+use seaice::mpm::forcing_fields::{FieldForcing, VelocitySource, WindFile};
 use seaice::mpm::{
-    Boundary, ExitPolicy, Forcing, Grid, Mpm, NewPoint, Particles, ShapeKind, Sides, Simd,
-    SolverConfig, UpdateOrder, WaterDrag, simd_level,
+    Boundary, ExitPolicy, Forcing, Grid, IceStateMode, Mpm, NewPoint, Particles, ShapeKind, Sides,
+    Simd, SolverConfig, StressWeight, UpdateOrder, WaterDrag, simd_level,
 };
 use seaice::tensor::Sym2;
 
@@ -153,6 +157,17 @@ fn cloud(c: &Case) -> Particles {
 }
 
 fn model(c: &Case, shape: ShapeKind, gimp_side: usize, order: UpdateOrder, threads: usize) -> Mpm {
+    model_with(c, shape, gimp_side, order, threads, |cfg| cfg)
+}
+
+fn model_with(
+    c: &Case,
+    shape: ShapeKind,
+    gimp_side: usize,
+    order: UpdateOrder,
+    threads: usize,
+    more: impl Fn(SolverConfig) -> SolverConfig,
+) -> Mpm {
     let mats: Vec<Material> = c
         .materials
         .iter()
@@ -169,7 +184,7 @@ fn model(c: &Case, shape: ShapeKind, gimp_side: usize, order: UpdateOrder, threa
         gimp_side,
         ..Default::default()
     };
-    Mpm::new(grid(c.sides), cloud(c), mats, &rho, c.forcing, cfg).unwrap()
+    Mpm::new(grid(c.sides), cloud(c), mats, &rho, c.forcing, more(cfg)).unwrap()
 }
 
 /// The points' streams as bits, the cracks (`Debug` prints each `f64` exactly).
@@ -179,7 +194,8 @@ fn bits(p: &Particles) -> (Vec<u64>, String) {
         let s = p.stress[k];
         v.extend(
             [
-                p.x[k], p.y[k], p.vx[k], p.vy[k], p.area[k], s.xx, s.yy, s.xy,
+                p.x[k], p.y[k], p.vx[k], p.vy[k], p.area[k], s.xx, s.yy, s.xy, p.thick[k],
+                p.conc[k],
             ]
             .map(f64::to_bits),
         );
@@ -203,9 +219,23 @@ fn node_bits(m: &Mpm) -> Vec<u64> {
 /// `steps` steps of `m` against the reference, each from the model's state; returns how many
 /// steps ran and whether some point cracked or left.
 fn against_reference(m: &mut Mpm, steps: usize, what: &str) -> (usize, bool) {
+    against_reference_with(m, steps, what, None)
+}
+
+/// As [`against_reference`], the nodes' forcing filled from `ff` at each step's midpoint.
+fn against_reference_with(
+    m: &mut Mpm,
+    steps: usize,
+    what: &str,
+    ff: Option<&FieldForcing>,
+) -> (usize, bool) {
     let mut events = false;
     for k in 0..steps {
         let dt = m.stable_dt().min(2e-3);
+        if let Some(ff) = ff {
+            let (g, t) = (*m.grid(), m.time + 0.5 * dt);
+            ff.fill(&g, t, 1.0, m.node_data_mut()).unwrap();
+        }
         let want = m.reference_step(dt);
         let got = m.step(dt);
         match (want, got) {
@@ -335,4 +365,75 @@ fn the_benchmark_block_matches_the_reference_over_pieces_and_threads() {
         assert_eq!(m.particles().len(), 51_200);
         against_reference(&mut m, 3, &format!("block, {shape}, {threads} threads"));
     }
+}
+
+/// The box test's additions against the reference: a moving vortex wind and a gyre current per
+/// node with Coriolis relative to the current, the stress area weighted by the concentration, and
+/// `ice_state = "evolve"` (Hibler's law at the viscous-plastic points, the leads law at the
+/// others), over every shape, scheme, thread count and level.
+#[test]
+fn field_forcing_and_evolving_ice_match_the_reference_bitwise() {
+    let c = &cases()[2];
+    let g = grid(c.sides);
+    let centre = [
+        g.x0 + 0.4 * NX as f64 * g.dx,
+        g.y0 + 0.55 * NY as f64 * g.dx,
+    ];
+    let ff = FieldForcing {
+        wind: Some(WindFile {
+            field: VelocitySource::Field(VectorField::Vortex(Vortex {
+                centre,
+                centre_velocity: [30.0, 20.0],
+                profile: VortexProfile::PeakedExp {
+                    max_speed: 18.0,
+                    radius: 1.5,
+                },
+                angle: 108f64.to_radians(),
+            })),
+            c_a: 1.2e-3,
+            rho_a: 1.3,
+            alpha: 0.1,
+        }),
+        current: Some(VelocitySource::Field(VectorField::Vortex(Vortex {
+            centre,
+            centre_velocity: [0.0; 2],
+            profile: VortexProfile::SolidBody { rate: 0.1 },
+            angle: -std::f64::consts::FRAC_PI_2,
+        }))),
+        relative_to_current: true,
+    };
+    let evolve = |cfg: SolverConfig| SolverConfig {
+        ice_state: IceStateMode::Evolve,
+        stress_weight: StressWeight::Concentration,
+        ..cfg
+    };
+    let shapes = [
+        (ShapeKind::Linear, 2),
+        (ShapeKind::Gimp, 2),
+        (ShapeKind::Bspline2, 2),
+    ];
+    let mut changed = 0;
+    for (shape, q) in shapes {
+        for order in [UpdateOrder::Usl, UpdateOrder::Usf, UpdateOrder::Musl] {
+            for threads in [1, 2] {
+                for &level in &levels() {
+                    let mut m = model_with(c, shape, q, order, threads, evolve);
+                    m.set_simd(level);
+                    let before = m.particles().clone();
+                    let what =
+                        format!("fields, {shape:?}, {order:?}, {threads} threads, {level:?}");
+                    against_reference_with(&mut m, 4, &what, Some(&ff));
+                    let p = m.particles();
+                    // h and A moved with the points (by id: the points are sorted)
+                    let moved = (0..p.len()).any(|k| {
+                        let i = p.id[k] as usize;
+                        p.thick[k] != before.thick[i] || p.conc[k] != before.conc[i]
+                    });
+                    changed += usize::from(moved);
+                    assert!(!m.node_data().wind_stress().is_empty(), "{what}");
+                }
+            }
+        }
+    }
+    assert!(changed > 0, "h and A never changed");
 }

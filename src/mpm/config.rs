@@ -38,6 +38,52 @@ pub enum ExitPolicy {
     Remove,
 }
 
+/// How the points' thickness `h` and concentration `A` change (`solver.ice_state`).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IceStateMode {
+    /// `h` and `A` fixed at their initial values.
+    #[default]
+    Constant,
+    /// After each step, per point ([`super::ice_state`]): Hibler's continuity for viscous-plastic
+    /// points, the open-leads law for decohesive and elastic ones; the ice volume `h A a_p` kept.
+    Evolve,
+}
+
+impl IceStateMode {
+    pub const NAMES: &'static [&'static str] = &["constant", "evolve"];
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "constant" => Some(IceStateMode::Constant),
+            "evolve" => Some(IceStateMode::Evolve),
+            _ => None,
+        }
+    }
+}
+
+/// The area the air and water stresses act on (`forcing.stress_weight`): the node area
+/// `a_i = sum_p N_ip a_p` or the ice-covered `sum_p N_ip A_p a_p`.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StressWeight {
+    /// The points' areas `a_p`.
+    #[default]
+    None,
+    /// The ice-covered areas `A_p a_p` (neXtSIM-DG, ClimaSeaIce).
+    Concentration,
+}
+
+impl StressWeight {
+    pub const NAMES: &'static [&'static str] = &["none", "concentration"];
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "none" => Some(StressWeight::None),
+            "concentration" => Some(StressWeight::Concentration),
+            _ => None,
+        }
+    }
+}
+
 /// Solver settings (validated).
 #[derive(Copy, Clone, Debug, PartialEq, Serialize)]
 pub struct SolverConfig {
@@ -62,6 +108,10 @@ pub struct SolverConfig {
     /// GIMP only: points per cell per axis `Q` (particle half-width `dx / (2Q)`), one of
     /// [`super::shape::GIMP_SIDES`]; the scene sets it from its regions' `points_per_cell`.
     pub gimp_side: usize,
+    /// Whether `h` and `A` follow the motion.
+    pub ice_state: IceStateMode,
+    /// The area of the surface stresses (P2G's node area `a_i`).
+    pub stress_weight: StressWeight,
 }
 
 impl SolverConfig {
@@ -85,6 +135,8 @@ impl Default for SolverConfig {
             threads: 0,
             on_exit: ExitPolicy::Error,
             gimp_side: 2,
+            ice_state: IceStateMode::Constant,
+            stress_weight: StressWeight::None,
         }
     }
 }

@@ -1,35 +1,69 @@
-//! Wind and ocean currents from files (`[forcing.wind] file = ...`, `[forcing.water] file = ...`):
-//! velocity fields of space and time ([`GridFile`]: bilinear in space, linear in time), turned
-//! into the per-node forcing of the momentum solve ([`NodeData`]).
+//! Wind and ocean currents as fields of space and time, from files (`[forcing.wind] file = ...`,
+//! `[forcing.water] file = ...`: [`GridFile`], bilinear in space, linear in time) or analytic
+//! (`[forcing.wind] field = ...`, `[forcing.water] current = { type = ... }`: [`VectorField`],
+//! e.g. the Mehlmann et al. 2021 box test's moving cyclone and ocean gyre), turned into the
+//! per-node forcing of the momentum solve ([`NodeData`]).
 //!
 //! The wind stress of node `i` at time `t` is seed eqs 2-3 at the node's position,
-//! `t_a = c_a rho_a |v_a| R_a v_a` with `v_a = v_a(x_i, y_i, t)` from the file; the ocean current
-//! `v_w(x_i, y_i, t)` replaces the uniform one in the drag. The run evaluates both at each step's
-//! midpoint `t^n + dt/2`; ghost nodes, one cell outside the domain, take the value at the nearest
-//! point of the domain (which the file must cover).
+//! `t_a = c_a rho_a |v_a| R_a v_a` with `v_a = v_a(x_i, y_i, t)` from the field; the ocean current
+//! `v_w(x_i, y_i, t)` replaces the uniform one in the drag, and with `relative_to_current` the
+//! Coriolis term of the node becomes `-m f k x (v - v_w)` (the sea-surface tilt of a geostrophic
+//! current, neXtSIM-DG's form). The run evaluates both at each step's midpoint `t^n + dt/2`;
+//! ghost nodes, one cell outside the domain, take the value at the nearest point of the domain
+//! (which a file must cover).
 
 use super::forcing::Forcing;
 use super::grid::Grid;
 use super::node_data::NodeData;
+use crate::field::VectorField;
 use crate::io::grid_file::{FileError, GridFile};
 
-/// A wind file and the stress law's parameters.
+/// A velocity field (m/s) of space and time: from a file or analytic.
+#[derive(Clone, Debug)]
+pub enum VelocitySource {
+    /// Variables `[u, v]` (m/s) of a file.
+    File(GridFile),
+    /// An analytic field.
+    Field(VectorField),
+}
+
+impl VelocitySource {
+    /// The velocity (m/s) at `(x, y)` (m) and time `t` (s).
+    #[inline]
+    pub fn sample(&self, x: f64, y: f64, t: f64) -> Result<[f64; 2], FileError> {
+        match self {
+            VelocitySource::File(g) => Ok([g.sample(0, x, y, t)?, g.sample(1, x, y, t)?]),
+            VelocitySource::Field(f) => Ok(f.at(x, y, t)),
+        }
+    }
+}
+
+impl From<GridFile> for VelocitySource {
+    fn from(g: GridFile) -> Self {
+        VelocitySource::File(g)
+    }
+}
+
+/// A wind field and the stress law's parameters.
 #[derive(Clone, Debug)]
 pub struct WindFile {
-    /// Variables `[u, v]` (m/s).
-    pub field: GridFile,
+    /// The wind `[u, v]` (m/s).
+    pub field: VelocitySource,
     /// Drag coefficient `c_a` (-), air density `rho_a` (kg/m3), turning angle `alpha` (rad).
     pub c_a: f64,
     pub rho_a: f64,
     pub alpha: f64,
 }
 
-/// Forcing fields from files.
+/// Forcing fields (files or analytic).
 #[derive(Clone, Debug, Default)]
 pub struct FieldForcing {
     pub wind: Option<WindFile>,
-    /// Ocean current, variables `[u, v]` (m/s).
-    pub current: Option<GridFile>,
+    /// Ocean current `[u, v]` (m/s).
+    pub current: Option<VelocitySource>,
+    /// Coriolis relative to the node's current, `-m f k x (v - v_w)` (the current's geostrophic
+    /// tilt); false: `-m f k x v`.
+    pub relative_to_current: bool,
 }
 
 /// The position (m) of stored node `(i, j)` (node indices, ghosts included), ghosts moved onto the
@@ -50,10 +84,7 @@ impl FieldForcing {
     pub fn wind_at(&self, x: f64, y: f64, t: f64) -> Result<Option<[f64; 2]>, FileError> {
         match &self.wind {
             None => Ok(None),
-            Some(w) => Ok(Some([
-                w.field.sample(0, x, y, t)?,
-                w.field.sample(1, x, y, t)?,
-            ])),
+            Some(w) => Ok(Some(w.field.sample(x, y, t)?)),
         }
     }
 
@@ -61,12 +92,13 @@ impl FieldForcing {
     pub fn current_at(&self, x: f64, y: f64, t: f64) -> Result<Option<[f64; 2]>, FileError> {
         match &self.current {
             None => Ok(None),
-            Some(c) => Ok(Some([c.sample(0, x, y, t)?, c.sample(1, x, y, t)?])),
+            Some(c) => Ok(Some(c.sample(x, y, t)?)),
         }
     }
 
     /// Sets the per-node wind stress (N/m2, scaled by `wind_scale`: the spin-up's `(t/ramp)^2`)
-    /// and current (m/s) of every stored node of `grid` at time `t` (s).
+    /// and current (m/s) of every stored node of `grid` at time `t` (s) (a steady analytic
+    /// current only at the first call).
     pub fn fill(
         &self,
         grid: &Grid,
@@ -79,7 +111,7 @@ impl FieldForcing {
             let ws = data.wind_stress_mut(grid);
             for (k, s) in ws.iter_mut().enumerate() {
                 let (x, y) = node_position(grid, (k % rl) as i32 - 1, (k / rl) as i32 - 1);
-                let v = [w.field.sample(0, x, y, t)?, w.field.sample(1, x, y, t)?];
+                let v = w.field.sample(x, y, t)?;
                 let st = Forcing::wind_stress(w.c_a, w.rho_a, v, w.alpha);
                 *s = if wind_scale == 1.0 {
                     st
@@ -89,11 +121,16 @@ impl FieldForcing {
             }
         }
         if let Some(c) = &self.current {
+            let steady = matches!(c, VelocitySource::Field(f) if f.is_steady());
+            if steady && data.has_current() {
+                return Ok(());
+            }
             let cs = data.current_mut(grid);
             for (k, s) in cs.iter_mut().enumerate() {
                 let (x, y) = node_position(grid, (k % rl) as i32 - 1, (k / rl) as i32 - 1);
-                *s = [c.sample(0, x, y, t)?, c.sample(1, x, y, t)?];
+                *s = c.sample(x, y, t)?;
             }
+            data.set_relative_to_current(self.relative_to_current);
         }
         Ok(())
     }
@@ -138,12 +175,13 @@ mod tests {
         let field = GridFile::open(&p, &["uas", "vas"], layout).unwrap();
         let ff = FieldForcing {
             wind: Some(WindFile {
-                field,
+                field: field.into(),
                 c_a: 1.2e-3,
                 rho_a: 1.3,
                 alpha: 0.0,
             }),
             current: None,
+            relative_to_current: false,
         };
         let open = Boundary::Open;
         let g = Grid {

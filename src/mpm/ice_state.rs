@@ -1,6 +1,6 @@
 //! How a material point's ice thickness `h` (m) and concentration `A` (-) follow the motion: the
-//! point-local part of the continuity equations (no thermodynamics). Design and the choice per
-//! rheology: /work/notes/box-test-design.md (to become a section of mpm/README.md at integration).
+//! point-local part of the continuity equations (no thermodynamics). The choice per rheology
+//! (`solver.ice_state = "evolve"`, [`after_step`]): mpm/README.md, "Thickness and concentration".
 //!
 //! A point carries its area `a` (m2, updated each step as `a' = a (1 + tr(de))`, `de = dt sym(L)`),
 //! its ice volume `V = h A a` (m3, constant: the mass `rho V` is conserved), `h` (the thickness of
@@ -40,6 +40,9 @@
 //! are those of the ice between the leads and do not depend on `A`: the open water is in the cracks
 //! (a fully open crack carries no traction), and scaling the strength by `A` again would count it
 //! twice; the thickness-integrated strength is `h tau` with the point's `h`.
+
+use super::particles::Particles;
+use crate::material::Material;
 
 /// Which continuity law a point follows.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -117,6 +120,55 @@ pub fn step(
                 a,
             }
         }
+    }
+}
+
+/// The law of a material's points: Hibler's for viscous-plastic ice, the open-leads law for the
+/// others.
+pub fn law_of(m: &Material) -> IceStateLaw {
+    match m {
+        Material::ViscousPlastic { .. } => IceStateLaw::Hibler,
+        _ => IceStateLaw::Leads,
+    }
+}
+
+/// The lead strain `W` of point `k` of `p` (its live cracks' normal jumps over its length `L`).
+#[inline]
+pub fn point_lead_strain(p: &Particles, k: usize) -> f64 {
+    let n = p.n_cracks[k] as usize;
+    if n == 0 {
+        return 0.0;
+    }
+    lead_strain(p.cracks[k][..n].iter().map(|c| c.un), p.len[k])
+}
+
+/// What the update after a step needs of the points before it (`solver.ice_state = "evolve"`):
+/// their areas `a_p` (m2) and lead strains `W` (-), into `area` and `w`.
+pub fn before_step(p: &Particles, area: &mut Vec<f64>, w: &mut Vec<f64>) {
+    area.clear();
+    area.extend_from_slice(&p.area);
+    w.clear();
+    w.extend((0..p.len()).map(|k| point_lead_strain(p, k)));
+}
+
+/// The points' `h` and `A` after a step ([`step`] with the law of each point's material), from
+/// their areas and lead strains before it ([`before_step`]); the ice volume `h A a_p` of each
+/// point is kept (its mass does not change).
+pub fn after_step(p: &mut Particles, mats: &[Material], area: &[f64], w: &[f64]) {
+    for k in 0..p.len() {
+        let law = law_of(&mats[p.mat[k] as usize]);
+        let s = IceState {
+            h: p.thick[k],
+            a: p.conc[k],
+        };
+        let w_new = match law {
+            IceStateLaw::Hibler => 0.0,
+            IceStateLaw::Leads => point_lead_strain(p, k),
+        };
+        let volume = s.h * s.a * area[k];
+        let n = step(law, s, volume, (area[k], p.area[k]), (w[k], w_new));
+        p.thick[k] = n.h;
+        p.conc[k] = n.a;
     }
 }
 

@@ -69,4 +69,7 @@ pub use forcing::{Forcing, WaterDrag};
 pub use grid::{Boundary, Grid, Node, Sides};
 pub use particles::{NewPoint, Particles};
 pub use shape::ShapeKind;
-pub use solver::{ExitPolicy, Mpm, MpmError, Simd, SolverConfig, Stepper, UpdateOrder, simd_level};
+pub use solver::{
+    ExitPolicy, IceStateMode, Mpm, MpmError, Simd, SolverConfig, Stepper, StressWeight,
+    UpdateOrder, simd_level,
+};

@@ -63,6 +63,9 @@ pub struct NodeData {
     conditions: Vec<NodeBc>,
     wind_stress: Vec<[f64; 2]>,
     current: Vec<[f64; 2]>,
+    /// Coriolis relative to the node's current: the node's tilt acceleration gains
+    /// `f k x v_w = f (-v_w,y, v_w,x)` (m/s2).
+    relative_to_current: bool,
 }
 
 impl NodeData {
@@ -101,15 +104,42 @@ impl NodeData {
         &mut self.current
     }
 
-    /// The forcing of stored node `k`: `forcing` with the node's wind stress and current.
+    /// The per-node wind stress (N/m2; empty: the uniform forcing's).
+    pub fn wind_stress(&self) -> &[[f64; 2]] {
+        &self.wind_stress
+    }
+
+    /// The per-node ocean current (m/s; empty: the uniform forcing's).
+    pub fn current(&self) -> &[[f64; 2]] {
+        &self.current
+    }
+
+    /// Whether a per-node current is set.
+    pub fn has_current(&self) -> bool {
+        !self.current.is_empty()
+    }
+
+    /// Coriolis relative to the per-node current (`-m f k x (v - v_w)`) or not (`-m f k x v`).
+    pub fn set_relative_to_current(&mut self, on: bool) {
+        self.relative_to_current = on;
+    }
+
+    /// The forcing of stored node `k`: `forcing` with the node's wind stress and current (and,
+    /// relative to the current, the tilt `f k x v_w` added to the tilt acceleration).
     #[inline]
-    fn forcing_at(&self, forcing: &Forcing, k: usize) -> Forcing {
+    pub fn forcing_at(&self, forcing: &Forcing, k: usize) -> Forcing {
         let mut f = *forcing;
         if let Some(w) = self.wind_stress.get(k) {
             f.wind_stress = *w;
         }
         if let Some(c) = self.current.get(k) {
             f.current = *c;
+            if self.relative_to_current {
+                f.tilt_accel = [
+                    f.tilt_accel[0] - f.coriolis * c[1],
+                    f.tilt_accel[1] + f.coriolis * c[0],
+                ];
+            }
         }
         f
     }

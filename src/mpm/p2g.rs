@@ -1,6 +1,8 @@
 //! Particle to grid (seed "The material-point method", step 1): per node
-//! `m_i = sum_p N_ip m_p`, `(m v)_i = sum_p N_ip m_p v_p`, `a_i = sum_p N_ip A_p` and the internal
-//! force `f_i = -sum_p sigma_p . gradN_ip A_p h_p` (N; the discrete `div(sigma h)` of seed eq 1).
+//! `m_i = sum_p N_ip m_p`, `(m v)_i = sum_p N_ip m_p v_p`, `a_i = sum_p N_ip A_p` (the area the
+//! surface stresses act on; `sum_p N_ip (A_p c_p)` with the points' concentrations `c_p` under
+//! `forcing.stress_weight = "concentration"`) and the internal force
+//! `f_i = -sum_p sigma_p . gradN_ip A_p h_p` (N; the discrete `div(sigma h)` of seed eq 1).
 //!
 //! One kernel for every shape and vector level ([`P2g`]): the per-point terms (weights, momenta,
 //! the stress terms and each stencil node's force increment) are formed `L::N` points at a time,
@@ -30,6 +32,8 @@ pub(crate) struct P2g<'a, S, const MOM: bool, const FORCE: bool> {
     pub lo: usize,
     pub hi: usize,
     pub hw: f64,
+    /// The node area weighted by the points' concentrations (`a_p c_p`).
+    pub wet: bool,
     pub shape: PhantomData<S>,
 }
 
@@ -177,7 +181,12 @@ impl<S: Shape, const MOM: bool, const FORCE: bool> P2g<'_, S, MOM, FORCE> {
         }
         if MOM {
             // SAFETY: 4N values
-            unsafe { L::store_quads([m, area, mvx, mvy], mam.as_mut_ptr()) };
+            let sa = if self.wet {
+                area.mul(ld(pv.conc))
+            } else {
+                area
+            };
+            unsafe { L::store_quads([m, sa, mvx, mvy], mam.as_mut_ptr()) };
         }
         // the scatter, point by point in order; a run of points with one stencil is summed in
         // registers

@@ -10,7 +10,7 @@
 //! which the parallel P2G sums them (even bands, then odd ones: [`Mpm::p2g_order`]); any other
 //! order gives the same sums to round-off.
 
-use super::config::{ExitPolicy, MpmError, UpdateOrder};
+use super::config::{ExitPolicy, IceStateMode, MpmError, StressWeight, UpdateOrder};
 use super::constitutive::{advance_state, strain_and_spin};
 use super::grid::{Grid, Node};
 use super::particles::Particles;
@@ -125,6 +125,11 @@ impl<S: Shape> Ref<'_, S> {
     fn step(&self, p: &mut Particles, order: &[usize]) -> Result<Vec<Node>, MpmError> {
         let mut nodes = vec![Node::default(); self.g.len()];
         let scheme = self.m.cfg().order;
+        let evolve = self.m.cfg().ice_state == IceStateMode::Evolve;
+        let (mut area, mut w) = (Vec::new(), Vec::new());
+        if evolve {
+            super::ice_state::before_step(p, &mut area, &mut w);
+        }
         self.p2g(&mut nodes, p, order, true, scheme != UpdateOrder::Usf)?;
         match scheme {
             UpdateOrder::Usl => {
@@ -144,6 +149,9 @@ impl<S: Shape> Ref<'_, S> {
                 let v2 = self.velocity_field(&nodes, Some(&q));
                 self.stress(&v2, p, true)?;
             }
+        }
+        if evolve {
+            super::ice_state::after_step(p, self.m.materials(), &area, &w);
         }
         if self.m.cfg().on_exit == ExitPolicy::Remove {
             let keep: Vec<bool> = (0..p.len())
@@ -184,9 +192,16 @@ impl<S: Shape> Ref<'_, S> {
                 ));
             }
         }
+        let wet = self.m.cfg().stress_weight == StressWeight::Concentration;
         for &k in order {
             let (base, wx, dwx, wy, dwy) = self.stencil(p.x[k], p.y[k]);
             let m = p.mass[k];
+            // the area of the surface stresses: the point's, or its ice-covered part
+            let sa = if wet {
+                p.area[k] * p.conc[k]
+            } else {
+                p.area[k]
+            };
             let v = p.area[k] * p.thick[k] * inv;
             let (a, b, c) = (p.stress[k].xx * v, p.stress[k].yy * v, p.stress[k].xy * v);
             for (i, ia, jb) in self.nodes_of(base) {
@@ -194,7 +209,7 @@ impl<S: Shape> Ref<'_, S> {
                 if mom {
                     let w = wx[ia] * wy[jb];
                     nd.m += w * m;
-                    nd.a += w * p.area[k];
+                    nd.a += w * sa;
                     nd.px += w * (m * p.vx[k]);
                     nd.py += w * (m * p.vy[k]);
                 }

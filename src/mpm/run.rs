@@ -611,7 +611,8 @@ pub fn run_with(
                     write_leads(&opts.out_dir, &lead_rows, u0)?;
                 }
                 let last_good = if opts.write {
-                    let tg = write_snapshot(&opts.out_dir, scene, &ckpt, None, ckpt_time, "last_good_")?;
+                    let tg =
+                        write_snapshot(&opts.out_dir, scene, &ckpt, None, ckpt_time, "last_good_")?;
                     Some(
                         opts.out_dir
                             .join(format!("particles_{tg}.csv"))

@@ -14,7 +14,7 @@
 //! forcing filled before the grid update.
 
 use super::bands::{Bands, NodeRect, over_bands_ordered, over_pieces};
-use super::config::SolverConfig;
+use super::config::{SolverConfig, StressWeight};
 use super::constitutive::{MODEL_DECOHESIVE, MODEL_ELASTIC, Stiff};
 use super::forcing::Forcing;
 use super::g2p::G2pUsl;
@@ -133,6 +133,7 @@ impl<'a> Phases<'a> {
     /// P2G, coloured: the even bands, then the odd ones ([`over_bands_ordered`]).
     fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(&mut self) -> Result<BandOut, Faulted> {
         let (grid, pv, hw, simd) = (self.grid, self.pv, self.hw, self.simd);
+        let wet = self.cfg.stress_weight == StressWeight::Concentration;
         let starts = &self.bands.starts;
         let nodes = Ptr(self.nodes.as_mut_ptr());
         ok(over_bands_ordered(self.team, &self.bands.done, |b| {
@@ -146,6 +147,7 @@ impl<'a> Phases<'a> {
                 lo: starts[b],
                 hi: starts[b + 1],
                 hw,
+                wet,
                 shape: PhantomData,
             };
             dispatch(simd, k)

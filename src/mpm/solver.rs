@@ -11,7 +11,9 @@
 //! ([`Team`]) with the same results, bit for bit, as the plain reference step
 //! (`mpm::reference`).
 
-pub use super::config::{ExitPolicy, MpmError, SolverConfig, UpdateOrder};
+pub use super::config::{
+    ExitPolicy, IceStateMode, MpmError, SolverConfig, StressWeight, UpdateOrder,
+};
 pub use super::constitutive::{advance_state, strain_and_spin};
 pub use super::simd::{Simd, simd_level};
 
@@ -188,6 +190,8 @@ pub struct Mpm {
     slow_steps: u32,
     parallel_steps: u64,
     keep: Vec<bool>,
+    /// `solver.ice_state = "evolve"`: the points' areas and lead strains before the step.
+    ice_before: (Vec<f64>, Vec<f64>),
     /// The nodes that may hold non-zero values; every other node is zero.
     pub(crate) dirty: NodeRect,
 }
@@ -296,6 +300,7 @@ impl Mpm {
             slow_steps: 0,
             parallel_steps: 0,
             keep: Vec::new(),
+            ice_before: (Vec::new(), Vec::new()),
             dirty: NodeRect::EMPTY,
         })
     }
@@ -533,6 +538,11 @@ impl Mpm {
         }
         let t1 = std::time::Instant::now();
         let hw = self.half_width();
+        let evolve = self.cfg.ice_state == IceStateMode::Evolve;
+        if evolve {
+            let (a, w) = &mut self.ice_before;
+            super::ice_state::before_step(&self.particles, a, w);
+        }
         let team = if self.parallel {
             self.team.as_ref()
         } else {
@@ -566,6 +576,11 @@ impl Mpm {
         };
         let (t_p2g, t_grid) = (ph.t_p2g, ph.t_grid);
         let mut out = r.map_err(|f| self.fault(f))?;
+        if evolve {
+            // h and A follow the step's area change and cracks (src/mpm/ice_state.rs)
+            let (a, w) = &self.ice_before;
+            super::ice_state::after_step(&mut self.particles, &self.materials, a, w);
+        }
         let t3 = std::time::Instant::now();
         let t_p2g = t_p2g.unwrap_or(t1);
         let t_grid = t_grid.unwrap_or(t_p2g);

@@ -696,6 +696,7 @@ fn p2g_matches<S: Shape>(shape: ShapeKind) {
                         lo,
                         hi,
                         hw,
+                        wet: false,
                         shape: PhantomData,
                     },
                 )

@@ -15,13 +15,14 @@ pub use output::{MAX_TAG_DECIMALS, OutputConfig, snapshot_tag};
 pub use spec::*;
 
 use crate::error::{SpecError, at_most, finite, non_negative, positive};
-use crate::field::ScalarField;
+use crate::field::{ScalarField, VectorField};
 use crate::material::{Material, resolve_material};
 use crate::mpm::forcing::{Forcing, WaterDrag};
+use crate::mpm::forcing_fields::{VelocitySource, WindFile};
 use crate::mpm::grid::{Boundary, Grid, Sides};
 use crate::mpm::particles::{NewPoint, Particles};
 use crate::mpm::shape::ShapeKind;
-use crate::mpm::solver::{ExitPolicy, SolverConfig, UpdateOrder};
+use crate::mpm::solver::{ExitPolicy, IceStateMode, SolverConfig, StressWeight, UpdateOrder};
 use std::path::{Path, PathBuf};
 
 /// The embedded default scene (`seaice run` with no scene): the seed's calculation 1.
@@ -207,6 +208,22 @@ impl Scene {
             },
             &["error", "remove"],
         )?;
+        let ice_state = choose(
+            f,
+            "solver.ice_state",
+            &sv.ice_state,
+            d.ice_state,
+            IceStateMode::parse,
+            IceStateMode::NAMES,
+        )?;
+        let stress_weight = choose(
+            f,
+            "forcing.stress_weight",
+            &s.forcing.stress_weight,
+            d.stress_weight,
+            StressWeight::parse,
+            StressWeight::NAMES,
+        )?;
         let flip = sv.flip.unwrap_or(d.flip);
         if !(flip.is_finite() && (0.0..=1.0).contains(&flip)) {
             return Err(SpecError::value(
@@ -255,6 +272,8 @@ impl Scene {
             threads: threads as usize,
             on_exit,
             gimp_side: 2,
+            ice_state,
+            stress_weight,
         };
         let mut gimp_side: Option<(usize, i64)> = None;
 
@@ -263,7 +282,32 @@ impl Scene {
         let mut wind_schedule: Vec<(f64, [f64; 2])> = Vec::new();
         let mut wind_ramp = 0.0;
         if let Some(w) = &s.forcing.wind {
-            let v = crate::scene_files::wind_velocity(f, w)?;
+            let field = match &w.field {
+                None => None,
+                Some(x) => {
+                    let other = [
+                        ("velocity", w.velocity.is_some()),
+                        ("file", w.file.is_some()),
+                        ("schedule", w.schedule.is_some()),
+                        ("reverse_at", w.reverse_at.is_some()),
+                    ];
+                    if let Some((k, _)) = other.iter().find(|o| o.1) {
+                        return Err(SpecError::value(
+                            f,
+                            "forcing.wind.field",
+                            x.to_string(),
+                            format!(
+                                "a wind field gives the wind in space and time: not together with forcing.wind.{k}"
+                            ),
+                        ));
+                    }
+                    Some(VectorField::from_toml(f, "forcing.wind.field", x)?)
+                }
+            };
+            let v = match field {
+                Some(VectorField::Uniform(v)) => v,
+                _ => crate::scene_files::wind_velocity(f, w)?,
+            };
             let rho_a = non_negative(f, "forcing.wind.air_density", w.air_density.unwrap_or(1.2))?;
             let c_a = non_negative(
                 f,
@@ -285,6 +329,14 @@ impl Scene {
                 [end, start.0],
                 [c_a, rho_a, alpha],
             )?;
+            if let Some(vf) = field.filter(|v| !v.is_uniform()) {
+                files.forcing.wind = Some(WindFile {
+                    field: VelocitySource::Field(vf),
+                    c_a,
+                    rho_a,
+                    alpha,
+                });
+            }
             if w.reverse_at.is_some() && w.schedule.is_some() {
                 return Err(SpecError::value(
                     f,
@@ -354,14 +406,23 @@ impl Scene {
                     ));
                 }
             });
-            if let Some(c) = w.current {
-                forcing.current = [
-                    finite(f, "forcing.water.current[0]", c[0])?,
-                    finite(f, "forcing.water.current[1]", c[1])?,
-                ];
-            }
+            let current = match &w.current {
+                Some(c) => Some(VectorField::from_toml(f, "forcing.water.current", c)?),
+                None => None,
+            };
             files.forcing.current =
-                crate::scene_files::current_file_of(f, file, w, &grid, [end, start.0])?;
+                crate::scene_files::current_file_of(f, file, w, &grid, [end, start.0])?
+                    .map(VelocitySource::File);
+            match current {
+                Some(VectorField::Uniform(c)) => {
+                    forcing.current = [
+                        finite(f, "forcing.water.current[0]", c[0])?,
+                        finite(f, "forcing.water.current[1]", c[1])?,
+                    ];
+                }
+                Some(vf) => files.forcing.current = Some(VelocitySource::Field(vf)),
+                None => {}
+            }
         }
         if let Some(c) = &s.forcing.coriolis {
             forcing.coriolis = finite(f, "forcing.coriolis.parameter", c.parameter)?;
@@ -371,6 +432,18 @@ impl Scene {
             let gx = finite(f, "forcing.tilt.gradient[0]", t.gradient[0])?;
             let gy = finite(f, "forcing.tilt.gradient[1]", t.gradient[1])?;
             forcing.tilt_accel = [-gr * gx, -gr * gy];
+        }
+        if let Some(c) = &s.forcing.coriolis
+            && c.relative_to_current == Some(true)
+        {
+            // `-m f k x (v - v_w)`: the uniform current's part `m f k x v_w` is a uniform tilt;
+            // a current field's, per node (src/mpm/node_data.rs)
+            let (fc, cw) = (forcing.coriolis, forcing.current);
+            forcing.tilt_accel = [
+                forcing.tilt_accel[0] - fc * cw[1],
+                forcing.tilt_accel[1] + fc * cw[0],
+            ];
+            files.forcing.relative_to_current = true;
         }
 
         // ice

@@ -100,6 +100,10 @@ pub struct SolverSpec {
     pub objective_rate: Option<bool>,
     pub threads: Option<i64>,
     pub on_exit: Option<String>,
+    /// `"constant"` (default: each point's h and A fixed) or `"evolve"` (h and A follow the
+    /// motion: Hibler's continuity for viscous-plastic points, the open-leads law otherwise;
+    /// `src/mpm/ice_state.rs`).
+    pub ice_state: Option<String>,
 }
 
 #[derive(Clone, Debug, Default, Deserialize)]
@@ -109,13 +113,20 @@ pub struct ForcingSpec {
     pub water: Option<WaterSpec>,
     pub coriolis: Option<CoriolisSpec>,
     pub tilt: Option<TiltSpec>,
+    /// `"none"` (default: air and water stresses on the point's area) or `"concentration"` (on
+    /// the ice-covered area `A a_p`, as neXtSIM-DG and ClimaSeaIce weight them).
+    pub stress_weight: Option<String>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WindSpec {
-    /// Uniform wind (m/s); required unless `file` gives the wind.
+    /// Uniform wind (m/s); required unless `field` or `file` gives the wind.
     pub velocity: Option<[f64; 2]>,
+    /// An analytic wind field of space and time ([`crate::field::VectorField`]: `[vx, vy]`,
+    /// `{ type = "uniform" | "vortex" | "mehlmann2021-wind", ... }`), evaluated at the nodes at
+    /// each step's midpoint time.
+    pub field: Option<toml::Value>,
     /// Wind from a netCDF file (`src/scene_files.rs`): variables `u`, `v` (names, default "u",
     /// "v") on `(time, y, x)` or `(y, x)`.
     pub file: Option<String>,
@@ -141,7 +152,9 @@ pub struct WaterSpec {
     pub density: Option<f64>,
     pub drag_coefficient: Option<f64>,
     pub turning_angle_deg: Option<f64>,
-    pub current: Option<[f64; 2]>,
+    /// Ocean current (m/s): `[vx, vy]` (uniform) or an analytic field
+    /// ([`crate::field::VectorField`], e.g. `{ type = "mehlmann2021-ocean" }`).
+    pub current: Option<toml::Value>,
     /// Ocean current from a netCDF file (in place of `current`): variables `u`, `v`.
     pub file: Option<String>,
     pub u: Option<String>,
@@ -152,6 +165,9 @@ pub struct WaterSpec {
 #[serde(deny_unknown_fields)]
 pub struct CoriolisSpec {
     pub parameter: f64,
+    /// `-m f k x (v - v_w)` (true: the geostrophic tilt of the current) instead of `-m f k x v`
+    /// (false, default).
+    pub relative_to_current: Option<bool>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
