@@ -1,16 +1,18 @@
 //! The Mehlmann et al. (2021) box test (issue 22): runs `mpm/box-test.toml` (decohesive ice) and
 //! `mpm/box-test-vp.toml` (Hibler's viscous-plastic ice) for 2 days at each cell size asked for,
-//! reads the last gridded fields (`fields_t0000172800s.csv`) with `seaice::lkf` and prints their
-//! measures: the top-10 % shear share, the connected features of total deformation above
-//! 0.1/day and their lengths, mean and largest speed, mean thickness and concentration. One JSON
-//! line per run on stdout; the table as `measures.csv` in the output directory, and each run's
+//! reads every snapshot's gridded fields (`fields_t...s.csv`; day 2: `fields_t0000172800s.csv`)
+//! with `seaice::lkf` and prints their measures: the top-10 % shear share, the connected
+//! features of total deformation above 0.1/day and their lengths, mean and largest speed, mean
+//! thickness and concentration. One JSON
+//! line per snapshot on stdout; the table as `measures.csv` in the output directory, and each run's
 //! files in `<out>/<scene>-<cell>m/`. The point cracks and leads of the decohesive runs are in
 //! their `leads.csv`.
 //!
 //! `cargo run --release --example box_test -- [--cells 8000,4000] [--scenes box-test,box-test-vp]
 //! [--end SECONDS] [--set KEY=VALUE ...] [--out out/box-test]`
 //! (cells in m; `--end` shortens the runs, e.g. for a smoke test; `--set` overrides a key of every
-//! scene, as `seaice run --set`; the measures are of the last snapshot).
+//! scene, as `seaice run --set`; e.g. `--set 'output.times=[0.0, 10800.0, ...]'`). A run that stops
+//! early (a point's update failing) is reported with its error and its snapshots are measured.
 use anyhow::{Context, bail};
 use seaice::lkf::{DEFORMATION_THRESHOLD, measures, read_fields_csv};
 use seaice::mpm::run::{RunOptions, run};
@@ -69,7 +71,7 @@ fn main() -> anyhow::Result<()> {
     let mut csv = std::fs::File::create(&table).with_context(|| format!("{}", table.display()))?;
     writeln!(
         csv,
-        "scene,cell_m,points,steps,time_s,ice_cells,top10_shear_share,features,mean_feature_length_m,max_feature_length_m,total_feature_length_m,deforming_share,mean_speed_m_s,max_speed_m_s,mean_thickness_m,mean_concentration,mean_volume_per_area_m"
+        "scene,cell_m,points,time_s,ice_cells,top10_shear_share,features,mean_feature_length_m,max_feature_length_m,total_feature_length_m,deforming_share,mean_speed_m_s,max_speed_m_s,mean_thickness_m,mean_concentration,mean_volume_per_area_m,status"
     )?;
     for name in &scenes {
         let path = Path::new("mpm").join(format!("{name}.toml"));
@@ -88,41 +90,55 @@ fn main() -> anyhow::Result<()> {
                 write: true,
                 threads: None,
             };
-            let (_, summary) = run(&scene, &opts).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-            // the last snapshot's fields (zero-padded times: the last name)
-            let last = std::fs::read_dir(&dir)?
+            // a run that stops (a point's constitutive update failing) keeps its snapshots:
+            // they are measured, and the row says where it stopped
+            let (points, status) = match run(&scene, &opts) {
+                Ok((_, summary)) => (
+                    summary.particles,
+                    format!("completed {} steps", summary.steps),
+                ),
+                Err(e) => {
+                    eprintln!("{name}, {cell} m: {e}");
+                    (scene.particles.len(), format!("stopped: {e}"))
+                }
+            };
+            // every snapshot's fields, in time order (zero-padded times)
+            let mut snaps: Vec<String> = std::fs::read_dir(&dir)?
                 .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
                 .filter(|n| n.starts_with("fields_t") && n.ends_with("s.csv"))
-                .max()
-                .with_context(|| format!("{}: no fields_t...s.csv", dir.display()))?;
-            let g = read_fields_csv(&dir.join(&last))?;
-            let m = measures(&g, DEFORMATION_THRESHOLD);
-            println!(
-                "{{\"scene\": {name:?}, \"cell_m\": {cell}, \"points\": {}, \"steps\": {}, \"time_s\": {}, \"measures\": {}}}",
-                summary.particles,
-                summary.steps,
-                summary.simulated_time,
-                serde_json::to_string(&m)?
-            );
-            writeln!(
-                csv,
-                "{name},{cell},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                summary.particles,
-                summary.steps,
-                summary.simulated_time,
-                m.ice_cells,
-                m.top10_shear_share.map_or("".into(), |x| x.to_string()),
-                m.features,
-                m.mean_feature_length,
-                m.max_feature_length,
-                m.total_feature_length,
-                m.deforming_share,
-                m.mean_speed,
-                m.max_speed,
-                m.mean_thickness,
-                m.mean_concentration,
-                m.mean_volume_per_area
-            )?;
+                .collect();
+            snaps.sort();
+            if snaps.is_empty() {
+                bail!("{}: no fields_t...s.csv", dir.display());
+            }
+            for snap in &snaps {
+                let t: f64 = snap["fields_t".len()..snap.len() - "s.csv".len()]
+                    .parse()
+                    .with_context(|| format!("{snap}: the time in the name"))?;
+                let g = read_fields_csv(&dir.join(snap))?;
+                let m = measures(&g, DEFORMATION_THRESHOLD);
+                println!(
+                    "{{\"scene\": {name:?}, \"cell_m\": {cell}, \"points\": {points}, \"time_s\": {t}, \"status\": {status:?}, \"measures\": {}}}",
+                    serde_json::to_string(&m)?
+                );
+                writeln!(
+                    csv,
+                    "{name},{cell},{points},{t},{},{},{},{},{},{},{},{},{},{},{},{},{:?}",
+                    m.ice_cells,
+                    m.top10_shear_share.map_or("".into(), |x| x.to_string()),
+                    m.features,
+                    m.mean_feature_length,
+                    m.max_feature_length,
+                    m.total_feature_length,
+                    m.deforming_share,
+                    m.mean_speed,
+                    m.max_speed,
+                    m.mean_thickness,
+                    m.mean_concentration,
+                    m.mean_volume_per_area,
+                    status
+                )?;
+            }
         }
     }
     eprintln!("measures: {}", table.display());

@@ -428,9 +428,11 @@ pub fn parse_fields_csv(text: &str, file: &str) -> Result<FieldGrid, LkfError> {
             ));
         }
         let mut v = [None; 8];
+        // a cell without points (the gridded fields write every value empty): no ice
+        let empty = (2..8).all(|k| f[col[k]].is_empty());
         for (k, c) in COLS.iter().enumerate() {
             let s = f[col[k]];
-            if s.is_empty() && (*c == "h" || *c == "A") {
+            if s.is_empty() && (*c == "h" || *c == "A" || (empty && k >= 2)) {
                 continue;
             }
             let x: f64 = s
@@ -464,6 +466,17 @@ pub fn parse_fields_csv(text: &str, file: &str) -> Result<FieldGrid, LkfError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_cell_without_points_is_no_ice() {
+        let t = "x,y,u,v,h,A,div,shear\n2000,2000,0.1,0,0.3,1,0,1e-6\n6000,2000,,,,,,\n";
+        let g = parse_fields_csv(t, "f.csv").unwrap();
+        assert_eq!((g.rows.len(), g.ice().count()), (2, 1));
+        // a row with some values missing is still an error
+        let t = "x,y,u,v,h,A,div,shear\n2000,2000,,0,0.3,1,0,1e-6\n";
+        let e = parse_fields_csv(t, "f.csv").unwrap_err().to_string();
+        assert!(e.contains("column u"), "{e}");
+    }
 
     /// An n x n grid of 4 km cells, `f(i, j)` giving (div, shear), all ice.
     fn grid(n: usize, f: impl Fn(usize, usize) -> (f64, f64)) -> FieldGrid {

@@ -99,7 +99,8 @@ fn rotate_by(s: Sym2, s2: f64, cm: f64) -> Sym2 {
 /// The constitutive step of one point: rotate by the spin increment (if `objective`), then
 /// [`Material::update`] with the strain increment over `dt`. Only the live cracks are read and
 /// written; compactness `conc` and thickness `thick` are passed in (read by the viscous-plastic
-/// model) and not written back (nothing evolves them yet).
+/// model) and not written back (`solver.ice_state = "evolve"` updates them after the step:
+/// [`super::ice_state::after_step`]).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn point_update(
