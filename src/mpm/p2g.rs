@@ -180,12 +180,13 @@ impl<S: Shape, const MOM: bool, const FORCE: bool> P2g<'_, S, MOM, FORCE> {
             }
         }
         if MOM {
-            // SAFETY: 4N values
+            // the area of the surface stresses: the point's, or its ice-covered part
             let sa = if self.wet {
                 area.mul(ld(pv.conc))
             } else {
                 area
             };
+            // SAFETY: 4N values
             unsafe { L::store_quads([m, sa, mvx, mvy], mam.as_mut_ptr()) };
         }
         // the scatter, point by point in order; a run of points with one stencil is summed in
