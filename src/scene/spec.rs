@@ -185,7 +185,7 @@ pub struct IceSpec {
     pub y0: f64,
     pub y1: f64,
     pub material: toml::Value,
-    /// Ice thickness h (m): a number, or a field of space ([`ScalarField`]: `{ mean, sines }` or
+    /// Ice thickness h (m): a number, or a field of space ([`ScalarField`](crate::field::ScalarField): `{ mean, sines }` or
     /// `{ preset = "mehlmann2021-thickness" }`) evaluated at each point's centre; required unless
     /// `fields` names a thickness variable.
     pub thickness: Option<toml::Value>,
