@@ -14,7 +14,7 @@
 //! forcing filled before the grid update.
 
 use super::bands::{Bands, NodeRect, over_bands_ordered, over_pieces};
-use super::config::SolverConfig;
+use super::config::{SolverConfig, StressWeight};
 use super::constitutive::{MODEL_DECOHESIVE, MODEL_ELASTIC, Stiff};
 use super::forcing::Forcing;
 use super::g2p::G2pUsl;
@@ -132,6 +132,7 @@ impl<'a> Phases<'a> {
     /// boundary-modified shape) the ghosts' sums folded into the sides ([`fold_edges`]).
     fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(&mut self) -> Result<BandOut, Faulted> {
         let (grid, pv, simd) = (self.grid, self.pv, self.simd);
+        let wet = self.cfg.stress_weight == StressWeight::Concentration;
         let starts = &self.bands.starts;
         let nodes = Ptr(self.nodes.as_mut_ptr());
         let out = ok(over_bands_ordered(self.team, &self.bands.done, |b| {
@@ -144,6 +145,7 @@ impl<'a> Phases<'a> {
                 pv,
                 lo: starts[b],
                 hi: starts[b + 1],
+                wet,
                 shape: PhantomData,
             };
             dispatch(simd, k)

@@ -708,6 +708,7 @@ fn p2g_matches<S: Shape>(shape: ShapeKind, exact: bool) {
                         pv,
                         lo,
                         hi,
+                        wet: false,
                         shape: PhantomData,
                     },
                 )
