@@ -415,3 +415,71 @@ proptest! {
         }
     }
 }
+
+/// A cracked point of the 8 km box test (`mpm/box-test.toml`, point 16184 at t = 36,650 s) whose
+/// update once ended in a NaN (`|F| = NaN` after 5000 iterations): two cracks, the first fully
+/// open with large jumps, the second cohesive near full opening, L = 4 km, the box test's fitted
+/// strengths. The update must succeed with every crack admissible and a finite state.
+#[test]
+fn box_test_state_with_a_wide_open_lead_returns_finitely() {
+    let elastic = Elastic {
+        e: 1000009.1199878147,
+        nu: 0.3600015231712425,
+    };
+    let params = DecohesiveParams {
+        tau_nf: 13164.71,
+        tau_sf: 5729.73,
+        u0: 100.0,
+        s_m: 4.0,
+        kappa: 0.06453852113757118,
+        fc: 17675.83,
+        flow: Flow::Printed,
+    };
+    let mut st = PointState {
+        stress: Sym2 {
+            xx: -6620.773856239633,
+            yy: -209.96122479462852,
+            xy: 1179.027475483393,
+        },
+        n_cracks: 2,
+        compactness: 0.8557023294765522,
+        thickness: 0.3080636523655744,
+        ..PointState::default()
+    };
+    st.cracks[0] = decohesive::Crack {
+        angle: 1.39456374363525,
+        un: 537.8440155398198,
+        ut: -1432.152417478672,
+        broken: true,
+        dissipation: 266.0980966318893,
+        uc: 0.0,
+    };
+    st.cracks[1] = decohesive::Crack {
+        angle: -1.1259641291235845,
+        un: 85.48682148674904,
+        ut: -342.14100792855993,
+        broken: false,
+        dissipation: 353.13666654848686,
+        uc: 0.0,
+    };
+    let de = Sym2 {
+        xx: -0.0001728597910486971,
+        yy: 0.0003204617075372075,
+        xy: 0.0005143635117395582,
+    };
+    let m = Material::Decohesive { elastic, params };
+    m.update(&mut st, de, 96.90269678665337, 4e3)
+        .expect("the return mapping converges");
+    let s = st.stress;
+    assert!(
+        s.xx.is_finite() && s.yy.is_finite() && s.xy.is_finite(),
+        "{st:?}"
+    );
+    assert!(
+        st.live_cracks()
+            .iter()
+            .all(|c| c.un.is_finite() && c.ut.is_finite()),
+        "{st:?}"
+    );
+    check_admissible(&params, &st).unwrap();
+}

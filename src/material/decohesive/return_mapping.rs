@@ -305,13 +305,21 @@ fn relax_more(
     if n > 1 {
         hist.push(w);
     }
-    for _ in 1..MAX_SWEEPS {
+    for it in 1..MAX_SWEEPS {
         let (changed, all_done, converged) = sweep(p, fr, w, axes, n, &mut sw)?;
         if !changed || (n == 1 && all_done) {
             return Ok(());
         }
         if n > 1 {
-            if extrapolate(w, &hist) {
+            // past SLOW_SWEEPS the sweeps contract so slowly that only a bolder extrapolation
+            // ends them (a fully open lead beside a loaded cohesive crack a little over 30 deg
+            // away: each sweep undoes all but a few 1e-4 of the other's correction)
+            let rho_max = if it < SLOW_SWEEPS {
+                RHO_MAX
+            } else {
+                RHO_MAX_SLOW
+            };
+            if extrapolate(w, &hist, rho_max) {
                 hist.s = [None, None];
                 sw = Sweeps {
                     fresh: usize::MAX,
@@ -327,10 +335,34 @@ fn relax_more(
     }
     Err(MaterialError::NoConvergence {
         iterations: MAX_SWEEPS,
-        residual: f64::NAN,
+        residual: residual(p, w),
         tol: TOL_F,
     })
 }
+
+/// The largest violation of the cracks' admissibility at `w` (dimensionless, against [`TOL_F`]):
+/// `F_n` of a cohesive crack, the tractions of an open fully open lead over `tau_nf`.
+fn residual(p: &DecohesiveParams, w: &Work) -> f64 {
+    w.cracks[..w.n.min(MAX_CRACKS)]
+        .iter()
+        .map(|c| {
+            if c.is_broken(p) && c.un > 0.0 {
+                let t = failure::traction(w.stress, c.angle);
+                t.tn.abs().max(t.tt.abs()) / p.tau_nf
+            } else {
+                c.f_value(p, w.stress)
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The largest contraction factor of the sweeps [`extrapolate`] extrapolates by, and the larger one
+/// it allows once [`SLOW_SWEEPS`] sweeps have not converged.
+const RHO_MAX: f64 = 0.999;
+const RHO_MAX_SLOW: f64 = 1.0 - 1e-9;
+/// Sweeps after which the extrapolation may use [`RHO_MAX_SLOW`] (the updates that converge in
+/// fewer sweeps are those of [`RHO_MAX`] alone, bit for bit).
+const SLOW_SWEEPS: usize = 1000;
 
 /// What the sweeps know between checks: the crack whose `done` correction changed the state last
 /// (`fresh`, `usize::MAX` if none) and how many checks of other cracks found no correction since
@@ -385,7 +417,7 @@ fn sweep(
 /// `X* = X_k + rho/(1-rho) (X_k - X_{k-1})`, keeps them consistent; the next sweep then corrects what
 /// is left. Done only when the last two stress changes are nearly parallel (`cos > 0.999`),
 /// `0 < rho < 0.999`, no crack changed its fully-open flag, and no normal jump would become negative.
-fn extrapolate(w: &mut Work, hist: &History) -> bool {
+fn extrapolate(w: &mut Work, hist: &History, rho_max: f64) -> bool {
     let (Some(h0), Some(h1)) = (&hist.s[0], &hist.s[1]) else {
         return false;
     };
@@ -399,7 +431,7 @@ fn extrapolate(w: &mut Work, hist: &History) -> bool {
         return false;
     }
     let rho = a / b;
-    if !(rho > 0.0 && rho < 0.999) {
+    if !(rho > 0.0 && rho < rho_max) {
         return false;
     }
     let wt = rho / (1.0 - rho);
@@ -633,7 +665,7 @@ mod tests {
                 return Ok(());
             }
             if n > 1 {
-                if extrapolate(w, &hist) {
+                if extrapolate(w, &hist, RHO_MAX) {
                     hist.s = [None, None];
                     continue;
                 }
