@@ -45,7 +45,7 @@ try:
 except OSError:
     rev = "?"
 simd = sorted({r[6] for r in s})
-print(f"Measured {datetime.datetime.utcnow():%Y-%m-%d %H:%M} UTC on this 2-core machine by `validation/performance.sh`")
+print(f"Measured {datetime.datetime.utcnow():%Y-%m-%d} on a 2-core machine by `bash validation/performance.sh`")
 print(f"(build {rev}, vector level {', '.join(simd)}: `SEAICE_SIMD=off|avx2` caps it).")
 print("(C loop built with `gcc -O3 -march=native`, run in the same session, just before the seaice rows of the same size).")
 print("Scene: the C loop's elastic block of 2b x b cells, 4 points per cell, in a box of 2.5b cells; bilinear")
