@@ -67,8 +67,32 @@ def test_run_writes_what_the_cli_writes(cli, tmp_path):
     assert res.summary["steps"] > 0 and len(res.snapshots) == 2
     assert same(res.points(-1, as_frame=False)["syy"],
                 read_csv(out / "particles_t0000043200s.csv")["syy"])
-    with pytest.raises(NotImplementedError, match="netCDF"):
+    with pytest.raises(FileNotFoundError, match="output.netcdf"):
         res.to_xarray()
+
+
+def test_to_xarray_holds_the_csv_snapshots(tmp_path):
+    xr = pytest.importorskip("xarray")
+    res = seaice.run(overrides={**COARSE, "output.netcdf": True}, out=tmp_path, progress=False)
+    ds = res.to_xarray()
+    assert isinstance(ds, xr.Dataset)
+    assert ds["u"].dims == ("time", "y", "x") and ds.sizes["time"] == 2
+    # the last snapshot's gridded fields equal the CSV's, cell by cell
+    csv = {k: np.array(v) for k, v in read_csv(tmp_path / "fields_t0000043200s.csv").items()}
+    ix = np.searchsorted(ds["x"].values, csv["x"])
+    iy = np.searchsorted(ds["y"].values, csv["y"])
+    for k in ("u", "v", "h", "A", "div", "shear"):
+        assert same(ds[k].isel(time=-1).values[iy, ix], csv[k]), k
+    # the trajectories at the last time equal the point snapshot, point by point (by id)
+    pts = res.to_xarray("particles")
+    assert pts.attrs.get("featureType") == "trajectory"
+    last = res.points(-1, as_frame=False)
+    row = {int(t): k for k, t in enumerate(pts["trajectory"].values)}
+    pick = [row[int(i)] for i in last["id"]]
+    for k in ("x", "y"):
+        assert same(pts[k].isel(time=-1).values[pick], last[k]), k
+    with pytest.raises(ValueError, match="kind"):
+        res.to_xarray("grid")
 
 
 def test_fields_are_read_only_shared_and_of_their_time():

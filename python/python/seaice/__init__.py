@@ -147,12 +147,26 @@ class RunResult:
         """The points of snapshot ``k`` (default the last): the columns of ``particles_*.csv``."""
         return read_csv(self.snapshots[k], as_frame)
 
-    def to_xarray(self):
-        """The run as an ``xarray.Dataset``: comes with the netCDF output of the runs (issue 23);
-        until then the snapshots are CSV and VTK files (``points``, ``snapshots``)."""
-        raise NotImplementedError(
-            "results as an xarray.Dataset come with the runs' netCDF output (issue 23); "
-            "read the CSV snapshots with RunResult.points(k) meanwhile")
+    def to_xarray(self, kind: str = "fields"):
+        """The run as an ``xarray.Dataset`` (xarray installed; the run wrote netCDF:
+        ``output.netcdf = true``). ``kind``: ``"fields"`` opens ``fields.nc`` (``u, v, h, A, div,
+        shear, sxx, syy, sxy, open_water_fraction`` on ``(time, y, x)``, cell centres in m),
+        ``"particles"`` opens ``particles.nc`` (a CF trajectory per point on the snapshot times).
+        Fill values are NaN; ``time`` is decoded from ``seconds since <time.start>``. The file is
+        read into memory and closed."""
+        if kind not in ("fields", "particles"):
+            raise ValueError(f"kind = {kind!r}: one of 'fields', 'particles'")
+        path = self.out / f"{kind}.nc"
+        if not path.exists():
+            raise FileNotFoundError(
+                f"{path}: not written; run the scene with output.netcdf = true "
+                f"(overrides={{'output.netcdf': True}})")
+        try:
+            import xarray as xr
+        except ImportError as e:
+            raise ImportError("RunResult.to_xarray needs xarray (pip install xarray scipy)") from e
+        with xr.open_dataset(path) as ds:
+            return ds.load()
 
 
 def run(scene=None, *, out: str | os.PathLike | None = None, overrides=None,
