@@ -9,8 +9,9 @@
 //! `"viscous-plastic"`,
 //! `youngs_modulus` (Pa) and `poisson_ratio`, or `bulk_modulus` and `shear_modulus` (Pa, the 3D
 //! moduli of the seed's Table 1); `tau_nf`, `tau_sf`, `fc` (Pa), `u0` (m), `s_m` (-), `kappa` (-,
-//! optional: derived from `s_m`; if given it must agree to 1e-6 relative); `flow` = `"dissipative"`
-//! (default) | `"printed"` (the cohesive flow rule, [`crate::material::decohesive::Flow`]).
+//! optional: derived from `s_m`; if given it must agree to 1e-6 relative); `flow` = `"printed"`
+//! (default, the seed's eq 9) | `"dissipative"` (the cohesive flow rule,
+//! [`crate::material::decohesive::Flow`]).
 //!
 //! Viscous-plastic keys (`model = "viscous-plastic"`, or `preset = "hibler"`; defaults those of
 //! [`ViscousPlastic::hibler`]): `p_star` (Pa = N/m2, > 0), `k` (-, >= 0), `eccentricity` (-, > 0),
@@ -263,8 +264,8 @@ impl MaterialSpec {
                     return Err(SpecError::invalid(
                         file,
                         format!(
-                            "decohesive material {} is missing {:?} (or name a `preset` to start from)",
-                            if key.is_empty() { "" } else { key },
+                            "decohesive material {}is missing {:?} (or name a `preset` to start from)",
+                            if key.is_empty() { String::new() } else { format!("{key} ") },
                             missing
                         ),
                     ));
