@@ -8,8 +8,10 @@
 //! - `div = du/dx + dv/dy`, `shear = sqrt((du/dx - dv/dy)^2 + (du/dy + dv/dx)^2)` (1/s): the
 //!   gradient of the bilinear field at the centre, `du/dx = (u_10 + u_11 - u_00 - u_01) / (2 dx)`
 //!   etc., exact for a linear velocity field;
-//! - `h` (m), `A` (1), `sxx, syy, sxy` (Pa): means of the points in the cell weighted by their
-//!   areas `A_p` (m2);
+//! - `A` (1), `sxx, syy, sxy` (Pa): means of the points in the cell weighted by their areas
+//!   `a_p` (m2), so `A` is the cell's ice area over its points' area;
+//! - `h` (m): the mean of the points' thicknesses weighted by their ice areas `A_p a_p`, so that
+//!   `h A` is the cell's ice volume over its points' area (`sum h_p A_p a_p / sum a_p`);
 //! - open-water fraction (1): the open-water area of the points' leads (`sum <u_n> l_p`, as in
 //!   `leads.csv`, [`super::leads`]) over the points' area.
 //!
@@ -150,7 +152,7 @@ pub const FIELDS: [FieldInfo; 10] = [
     FieldInfo {
         name: "h",
         units: "m",
-        long_name: "sea ice thickness (area-weighted mean of the points in the cell)",
+        long_name: "sea ice thickness (ice-area-weighted mean of the points in the cell)",
         standard_name: "sea_ice_thickness",
     },
     FieldInfo {
@@ -205,8 +207,9 @@ impl GriddedFields {
     pub fn compute(grid: &Grid, vel: &NodeVelocity, p: &Particles) -> Self {
         let (nx, ny) = (grid.nx, grid.ny);
         let n = nx * ny;
-        // per cell: area, and area-weighted h, A, sxx, syy, sxy, open-water area
-        let mut acc = vec![[0.0f64; 7]; n];
+        // per cell: area, ice-area-weighted h, area-weighted A, sxx, syy, sxy, open-water area,
+        // ice area
+        let mut acc = vec![[0.0f64; 8]; n];
         for k in 0..p.len() {
             let (i, j, _, _) = locate(grid, p.x[k], p.y[k]);
             let a = p.area[k];
@@ -217,13 +220,15 @@ impl GriddedFields {
                 .map(|c| c.un.max(0.0) * lead_length_in_square(d, c.angle))
                 .sum();
             let c = &mut acc[j * nx + i];
+            let ice = a * p.conc[k];
             c[0] += a;
-            c[1] += a * p.thick[k];
-            c[2] += a * p.conc[k];
+            c[1] += ice * p.thick[k];
+            c[2] += ice;
             c[3] += a * s.xx;
             c[4] += a * s.yy;
             c[5] += a * s.xy;
             c[6] += ow;
+            c[7] += ice;
         }
         let nan = || vec![f64::NAN; n];
         let mut f = GriddedFields {
@@ -251,7 +256,7 @@ impl GriddedFields {
                 if !(a[0] > 0.0) {
                     continue;
                 }
-                f.h[c] = a[1] / a[0];
+                f.h[c] = if a[7] > 0.0 { a[1] / a[7] } else { f64::NAN };
                 f.a[c] = a[2] / a[0];
                 f.sxx[c] = a[3] / a[0];
                 f.syy[c] = a[4] / a[0];
@@ -553,13 +558,17 @@ mod tests {
     }
 
     #[test]
-    fn cell_means_are_area_weighted_and_empty_cells_are_undefined() {
+    fn cell_means_are_ice_area_weighted_and_empty_cells_are_undefined() {
         let g = grid();
         let mut p = points(&g, (2, 1));
         // one crack in the first point of cell (0, 0): normal along x, opening 3 m
         p.n_cracks[0] = 1;
         p.cracks[0][0].un = 3.0;
         p.stress[0].xx = -1000.0;
+        // concentrations that differ from point to point
+        for k in 0..p.len() {
+            p.conc[k] = 0.5 + 0.1 * (k % 5) as f64;
+        }
         let f = GriddedFields::of_points(&g, &p);
         let empty = g.nx + 2;
         assert!(f.h[empty].is_nan() && f.a[empty].is_nan() && f.u[empty].is_nan());
@@ -570,9 +579,14 @@ mod tests {
             .collect();
         assert_eq!(pts.len(), 4);
         let area: f64 = pts.iter().map(|&k| p.area[k]).sum();
-        let h: f64 = pts.iter().map(|&k| p.area[k] * p.thick[k]).sum::<f64>() / area;
-        assert!((f.h[0] - h).abs() < 1e-15 * h && f.h[0] != p.thick[0]);
-        assert!((f.a[0] - 0.9).abs() < 1e-15);
+        let ice: f64 = pts.iter().map(|&k| p.area[k] * p.conc[k]).sum();
+        let vol: f64 = pts.iter().map(|&k| p.area[k] * p.conc[k] * p.thick[k]).sum();
+        // h weighted by the ice areas, A by the areas: h A is the ice volume over the area
+        assert!((f.h[0] - vol / ice).abs() < 1e-15 * f.h[0] && f.h[0] != p.thick[0]);
+        assert!((f.a[0] - ice / area).abs() < 1e-15);
+        assert!((f.h[0] * f.a[0] - vol / area).abs() < 1e-14 * f.h[0]);
+        let plain: f64 = pts.iter().map(|&k| p.area[k] * p.thick[k]).sum::<f64>() / area;
+        assert!((f.h[0] - plain).abs() > 1e-6 * plain, "the weighting matters here");
         assert!((f.sxx[0] + 1000.0 * p.area[0] / area).abs() < 1e-9);
         let ow = 3.0 * p.area[0].sqrt() / area;
         assert!(
