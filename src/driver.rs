@@ -286,7 +286,7 @@ pub enum DriverError {
         source: MaterialError,
     },
     #[error(
-        "leg {leg}, increment {step}: the stress-controlled components did not reach their targets in {iterations} iterations (largest residual {residual:e} Pa) at {at} of the increment, with sub-increments down to the smallest; a stress target beyond what the material can carry (its strength, or the failed point's residual strength) cannot be reached: prescribe strain there instead"
+        "leg {leg}, increment {step}: the stress-controlled components did not reach their targets in {iterations} iterations (largest residual {residual:e} Pa) at {at} of the increment, also with sub-increments 4 to 4^7 times smaller; a stress target beyond what the material can carry (its strength, or the failed point's residual strength) cannot be reached: prescribe strain there instead"
     )]
     MixedControl {
         leg: usize,

@@ -265,7 +265,11 @@ impl MaterialSpec {
                         file,
                         format!(
                             "decohesive material {}is missing {:?} (or name a `preset` to start from)",
-                            if key.is_empty() { String::new() } else { format!("{key} ") },
+                            if key.is_empty() {
+                                String::new()
+                            } else {
+                                format!("{key} ")
+                            },
                             missing
                         ),
                     ));

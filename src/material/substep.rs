@@ -57,6 +57,10 @@ pub struct Substepping {
     pub min_fraction: f64,
     /// Largest number of accepted sub-increments of one increment.
     pub max_substeps: u32,
+    /// Updates that fail in a row (each retried 4 times smaller) after which the increment fails
+    /// at once, before the smallest size: a target the material cannot reach (a stress beyond its
+    /// strength) is reported after a few tries instead of after every size down to `min_fraction`.
+    pub max_failures: u32,
 }
 
 impl Substepping {
@@ -68,6 +72,7 @@ impl Substepping {
         trigger: 0.0,
         min_fraction: 1e-9,
         max_substeps: 1_000_000,
+        max_failures: 8,
     };
 
     /// The MPM's: only increments whose elastic stress increment exceeds 10 % of the material's
@@ -79,6 +84,7 @@ impl Substepping {
         trigger: 0.1,
         min_fraction: 1.0 / 65536.0,
         max_substeps: 4096,
+        max_failures: u32::MAX,
     };
 }
 
@@ -117,6 +123,7 @@ pub fn integrate<S: Clone, E>(
     let mut h = 1.0f64;
     let mut st = Stats::default();
     let hmin = ctl.min_fraction.clamp(f64::MIN_POSITIVE, 1.0);
+    let mut failures = 0u32;
     while a < 1.0 {
         let last = h >= 1.0 - a;
         let b = if last { 1.0 } else { a + h };
@@ -152,11 +159,16 @@ pub fn integrate<S: Clone, E>(
                     }
                 }
             }
-            Err(_) => {
+            Err(e) => {
+                failures += 1;
+                if failures >= ctl.max_failures {
+                    return Err(SubstepError::Update { at: a, error: e });
+                }
                 st.rejected += 1;
                 h = (0.25 * hh).max(hmin);
             }
             Ok((one, two)) => {
+                failures = 0;
                 let err = error(&s, &one, &two, hh);
                 let err = if err.is_nan() { f64::INFINITY } else { err };
                 if err <= ctl.tolerance || smallest {

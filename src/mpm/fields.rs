@@ -580,13 +580,19 @@ mod tests {
         assert_eq!(pts.len(), 4);
         let area: f64 = pts.iter().map(|&k| p.area[k]).sum();
         let ice: f64 = pts.iter().map(|&k| p.area[k] * p.conc[k]).sum();
-        let vol: f64 = pts.iter().map(|&k| p.area[k] * p.conc[k] * p.thick[k]).sum();
+        let vol: f64 = pts
+            .iter()
+            .map(|&k| p.area[k] * p.conc[k] * p.thick[k])
+            .sum();
         // h weighted by the ice areas, A by the areas: h A is the ice volume over the area
         assert!((f.h[0] - vol / ice).abs() < 1e-15 * f.h[0] && f.h[0] != p.thick[0]);
         assert!((f.a[0] - ice / area).abs() < 1e-15);
         assert!((f.h[0] * f.a[0] - vol / area).abs() < 1e-14 * f.h[0]);
         let plain: f64 = pts.iter().map(|&k| p.area[k] * p.thick[k]).sum::<f64>() / area;
-        assert!((f.h[0] - plain).abs() > 1e-6 * plain, "the weighting matters here");
+        assert!(
+            (f.h[0] - plain).abs() > 1e-6 * plain,
+            "the weighting matters here"
+        );
         assert!((f.sxx[0] + 1000.0 * p.area[0] / area).abs() < 1e-9);
         let ow = 3.0 * p.area[0].sqrt() / area;
         assert!(
