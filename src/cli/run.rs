@@ -6,7 +6,7 @@
 
 use anyhow::Context;
 use seaice::mpm::checkpoint::{self, Checkpoint, SceneSource};
-use seaice::mpm::run::{RunControl, RunOptions, run_with};
+use seaice::mpm::run::{RunControl, RunOptions, run_on};
 use seaice::scene::{CALC2_SCENE, CALC2_SCENE_NAME, load_scene_text};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -51,10 +51,44 @@ fn install_handlers() {
     }
 }
 
+/// The MPI world when `seaice run` was started by `mpirun -np N` with N > 1 (feature `mpi`);
+/// `None` for a plain `seaice run`, which does not initialise MPI.
+#[cfg(feature = "mpi")]
+fn mpi_world() -> anyhow::Result<Option<std::sync::Arc<dyn seaice::mpm::dist::Comm>>> {
+    use seaice::mpm::dist_mpi::{MpiComm, launched_by_mpirun};
+    if !launched_by_mpirun() {
+        return Ok(None);
+    }
+    let c = MpiComm::init().ok_or_else(|| anyhow::anyhow!("MPI: initialised twice"))?;
+    if seaice::mpm::dist::Comm::size(&c) == 1 {
+        return Ok(None);
+    }
+    Ok(Some(std::sync::Arc::new(c)))
+}
+
+/// Without the `mpi` feature: a run under `mpirun -np N` (N > 1) would be N copies of one run
+/// writing the same files, so it is refused.
+#[cfg(not(feature = "mpi"))]
+fn mpi_world() -> anyhow::Result<Option<std::sync::Arc<dyn seaice::mpm::dist::Comm>>> {
+    let n = std::env::var("OMPI_COMM_WORLD_SIZE")
+        .or_else(|_| std::env::var("PMI_SIZE"))
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .unwrap_or(1);
+    if n > 1 {
+        anyhow::bail!(
+            "started by mpirun on {n} ranks, but this seaice was built without MPI: build it with `cargo build --release --features mpi` (needs libopenmpi-dev)"
+        );
+    }
+    Ok(None)
+}
+
 pub fn main(a: RunArgs) -> anyhow::Result<()> {
     if a.checkpoint_every == Some(0) {
         anyhow::bail!("--checkpoint-every = 0: must be >= 1 step");
     }
+    let comm = mpi_world()?;
+    let root = comm.as_ref().is_none_or(|c| c.rank() == 0);
     let (source, resume) = match &a.resume {
         Some(dir) => {
             let ck = Checkpoint::read(&dir.join(checkpoint::FILE_NAME))?;
@@ -88,13 +122,20 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
     // an output directory that cannot be created or written fails before any step is taken
     seaice::output::ensure_writable_dir(&out_dir)
         .map_err(|e| anyhow::anyhow!("key `--out` = {}: {e}", out_dir.display()))?;
+    // ranks share the machine's cores: one thread each unless told (the same results)
+    let threads = match &comm {
+        Some(_) => Some(a.threads.unwrap_or(1)),
+        None => a.threads,
+    };
     let opts = RunOptions {
         out_dir: out_dir.clone(),
         progress: !a.quiet,
         write: true,
-        threads: a.threads,
+        threads,
     };
-    warn_more_threads_than_cores(a.threads.unwrap_or(scene.solver.threads));
+    if root {
+        warn_more_threads_than_cores(threads.unwrap_or(scene.solver.threads));
+    }
     install_handlers();
     let ctl = RunControl {
         source: Some(source),
@@ -102,7 +143,7 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
         resume,
         stop: Some(&STOP),
     };
-    let (_, s) = match run_with(&scene, &opts, &ctl) {
+    let (_, s) = match run_on(&scene, &opts, &ctl, comm) {
         Ok(r) => r,
         Err(e @ seaice::mpm::run::RunError::Interrupted { .. }) => {
             eprintln!("error: run of scene {} ({}) {e}", scene.name, scene.file);
@@ -112,9 +153,9 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
             return Err(e).with_context(|| format!("run of scene {} ({})", scene.name, scene.file));
         }
     };
-    if !a.quiet {
+    if !a.quiet && root {
         println!(
-            "{}: {} points, {} steps (dt {:.3}..{:.3} s, mean {:.3} s), {:.0} s simulated in {:.3} s wall ({:.3e} particle-steps/s; {} thread(s), {} of the steps in parallel); max |v| {:.3e} m/s; outputs in {}",
+            "{}: {} points, {} steps (dt {:.3}..{:.3} s, mean {:.3} s), {:.0} s simulated in {:.3} s wall ({:.3e} particle-steps/s; {} rank(s), {} thread(s), {} of the steps in parallel); max |v| {:.3e} m/s; outputs in {}",
             s.scene,
             s.particles,
             s.steps,
@@ -124,6 +165,7 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
             s.simulated_time,
             s.wall_seconds,
             s.particle_steps_per_second,
+            s.ranks,
             s.threads,
             s.parallel_steps,
             s.max_speed,

@@ -174,6 +174,57 @@ impl Bands {
         self.cols = Self::window::<S>(grid, &p.x, hw);
     }
 
+    /// [`Bands::sort`] of one rank's slab of a decomposed run (`mpm::dist`), its points in the
+    /// order of their global positions before the sort: `permute` (the serial sort reorders:
+    /// some point is out of band order over all ranks) applies the serial sort's stable
+    /// permutation (by stencil node every 64th time, else by band), which restricted to a slab
+    /// is the same; then the band offsets (the other ranks' bands empty) and the pieces. The
+    /// column window is the caller's (over all ranks).
+    pub fn sort_slab<S: Shape>(
+        &mut self,
+        grid: &Grid,
+        p: &mut Particles,
+        hw: f64,
+        permute: bool,
+        sorts: &mut u64,
+    ) {
+        let n = p.len();
+        let per_band = (self.band_rows * grid.row_len()) as u32;
+        let nb = self.count();
+        self.keys.clear();
+        for k in 0..n {
+            self.keys
+                .push(Self::stencil_key::<S>(grid, p.x[k], p.y[k], hw));
+        }
+        if permute {
+            self.perm.clear();
+            self.perm.extend(0..n as u32);
+            let keys = &self.keys;
+            if sorts.is_multiple_of(64) {
+                self.perm.sort_by_key(|&k| keys[k as usize]);
+            } else {
+                self.perm.sort_by_key(|&k| keys[k as usize] / per_band);
+            }
+            p.permute(&self.perm, &mut self.scratch);
+            self.scratch.id.clear();
+            self.scratch
+                .id
+                .extend(self.perm.iter().map(|&k| self.keys[k as usize]));
+            std::mem::swap(&mut self.keys, &mut self.scratch.id);
+            *sorts += 1;
+        }
+        let mut q = 0;
+        for b in 0..nb {
+            self.starts[b] = q;
+            let end_key = (b as u32 + 1) * per_band;
+            while q < n && self.keys[q] < end_key {
+                q += 1;
+            }
+        }
+        self.starts[nb] = n;
+        self.cut_pieces();
+    }
+
     /// The column window of points at `x` (m): the storage columns of their stencils' nodes and
     /// [`WINDOW_MARGIN`] more on either side (the whole width for a shape whose walls set the
     /// ghosts).

@@ -281,14 +281,20 @@ impl GriddedFields {
     /// The fields of a model: with its grid velocities if its last step left them at every corner
     /// of every ice cell, else with the points' velocities mapped to the nodes.
     pub fn of_model(m: &Mpm) -> Self {
-        let grid = m.grid();
-        let p = m.particles();
         if m.counters.steps > 0 {
-            let nv = NodeVelocity::of_nodes(grid, m.nodes());
-            let f = Self::compute(grid, &nv, p);
-            if (0..f.u.len()).all(|c| f.h[c].is_nan() || f.u[c].is_finite()) {
-                return f;
-            }
+            Self::of_nodes(m.grid(), m.nodes(), m.particles())
+        } else {
+            Self::of_points(m.grid(), m.particles())
+        }
+    }
+
+    /// The fields of points `p` with the grid velocities of `nodes` after a step of theirs (the
+    /// points alone where those are not finite), as [`GriddedFields::of_model`].
+    pub fn of_nodes(grid: &Grid, nodes: &[Node], p: &Particles) -> Self {
+        let nv = NodeVelocity::of_nodes(grid, nodes);
+        let f = Self::compute(grid, &nv, p);
+        if (0..f.u.len()).all(|c| f.h[c].is_nan() || f.u[c].is_finite()) {
+            return f;
         }
         Self::of_points(grid, p)
     }

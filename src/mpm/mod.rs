@@ -36,6 +36,9 @@ mod bands;
 pub mod checkpoint;
 pub mod config;
 mod constitutive;
+pub mod dist;
+#[cfg(feature = "mpi")]
+pub mod dist_mpi;
 pub mod fields;
 pub mod forcing;
 pub mod forcing_fields;

@@ -2,7 +2,9 @@
 //! checkpoints (written if a later step fails, so no output holds a NaN), progress bar, summary.
 
 use super::checkpoint::{self, Checkpoint, LoopState, SceneSource};
+use super::dist::Comm;
 use super::fields::GriddedFields;
+use super::grid::Node;
 use super::particles::Particles;
 use super::snapshot;
 use super::solver::{Mpm, MpmError, Stepper};
@@ -10,6 +12,7 @@ use crate::output::{ensure_dir, write_atomic};
 use crate::scene::Scene;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -75,6 +78,14 @@ pub struct Summary {
     pub total_mass: f64,
     pub removed_particles: usize,
     pub snapshots: Vec<String>,
+    /// MPI ranks of the run (1: one process), and the balance of their slabs (`mpm::dist`): the
+    /// most loaded rank's point cost over the mean, at the end and the largest of the run; the
+    /// times the slab edges were moved; the wall time (s) of rank 0's exchanges and reductions.
+    pub ranks: usize,
+    pub imbalance: f64,
+    pub imbalance_max: f64,
+    pub rebalances: u64,
+    pub exchange_seconds: f64,
 }
 
 /// Wall time (s) of the phases of the steps ([`super::solver::Counters`]).
@@ -157,14 +168,15 @@ pub fn fill_field_forcing(
         .map_err(|e| MpmError::Setup(e.to_string()))
 }
 
-/// Writes the files of one snapshot of the points `p` at `time` (s); `model`: the model they are
-/// the points of (its grid velocities enter the gridded fields; `None`: the points alone, a last
-/// good state). A regular snapshot (empty `prefix`) is also added to the netCDF files.
+/// Writes the files of one snapshot of the points `p` at `time` (s); `nodes`: the nodes of the
+/// model's last step, if it took one (its grid velocities enter the gridded fields; `None`: the
+/// points alone, as at the start or for a last good state). A regular snapshot (empty `prefix`)
+/// is also added to the netCDF files.
 fn write_snapshot(
     dir: &Path,
     scene: &Scene,
     p: &Particles,
-    model: Option<&Mpm>,
+    nodes: Option<&[Node]>,
     time: f64,
     prefix: &str,
 ) -> std::io::Result<String> {
@@ -185,8 +197,8 @@ fn write_snapshot(
     }
     let regular = prefix.is_empty();
     if o.fields || (o.netcdf && regular) {
-        let f = match model {
-            Some(m) => GriddedFields::of_model(m),
+        let f = match nodes {
+            Some(n) => GriddedFields::of_nodes(&scene.grid, n, p),
             None => GriddedFields::of_points(&scene.grid, p),
         };
         if o.fields {
@@ -237,11 +249,11 @@ fn record_snapshot(
     dir: &Path,
     scene: &Scene,
     p: &Particles,
-    model: Option<&Mpm>,
+    nodes: Option<&[Node]>,
     time: f64,
     snaps: &mut Vec<String>,
 ) -> std::io::Result<()> {
-    snaps.push(write_snapshot(dir, scene, p, model, time, "")?);
+    snaps.push(write_snapshot(dir, scene, p, nodes, time, "")?);
     if scene.output.vtk {
         let series = |stem: &str, ext: &str| -> Vec<(f64, String)> {
             snaps
@@ -496,20 +508,57 @@ pub fn run_with(
     opts: &RunOptions,
     ctl: &RunControl,
 ) -> Result<(Mpm, Summary), RunError> {
+    run_on(scene, opts, ctl, None)
+}
+
+/// [`run_with`] as one rank of a decomposed run over `comm` (`mpm::dist`; `None`: the whole
+/// model here). Every rank calls it; rank 0 writes the outputs, the files of a serial run
+/// (each rank its own checkpoint file), and returns the whole model at the end.
+pub fn run_on(
+    scene: &Scene,
+    opts: &RunOptions,
+    ctl: &RunControl,
+    comm: Option<Arc<dyn Comm>>,
+) -> Result<(Mpm, Summary), RunError> {
     let t_start = Instant::now();
     let mut mpm = build(scene, opts.threads).map_err(|error| RunError::Mpm {
         error,
         last_good: None,
     })?;
-    if opts.write {
+    let resumed = ctl.resume.is_some();
+    if let Some(c) = comm {
+        if resumed {
+            return Err(RunError::Mpm {
+                error: MpmError::Setup(
+                    "MPI: --resume of a decomposed run is not built yet: resume it on one rank (without mpirun) from a checkpoint written by one".into(),
+                ),
+                last_good: None,
+            });
+        }
+        if ctl.checkpoint_every.is_some() {
+            return Err(RunError::Mpm {
+                error: MpmError::Setup(
+                    "MPI: --checkpoint-every is not built yet for a decomposed run".into(),
+                ),
+                last_good: None,
+            });
+        }
+        mpm.distribute(c).map_err(|error| RunError::Mpm {
+            error,
+            last_good: None,
+        })?;
+    }
+    // the files are rank 0's; every rank takes part in gathering what they hold
+    let root = mpm.is_root();
+    let write = opts.write && root;
+    if write {
         ensure_dir(&opts.out_dir)?;
     }
     let times = &scene.output.times;
     let mut next = 0;
     let mut snaps = Vec::new();
     let mut lead_rows = Vec::new();
-    let resumed = ctl.resume.is_some();
-    if opts.write && !resumed {
+    if write && !resumed {
         remove_earlier_outputs(&opts.out_dir)?;
     }
     if let Some(ck) = &ctl.resume {
@@ -555,22 +604,17 @@ pub fn run_with(
         .write(&ckpt_path)
     };
     while !resumed && next < times.len() && times[next] <= 0.0 {
-        if opts.write {
-            record_snapshot(
-                &opts.out_dir,
-                scene,
-                &mpm.particles,
-                Some(&mpm),
-                0.0,
-                &mut snaps,
-            )?;
+        if opts.write
+            && let Some(p) = mpm.all_points(&mpm.particles)
+        {
+            record_snapshot(&opts.out_dir, scene, &p, None, 0.0, &mut snaps)?;
         }
         next += 1;
     }
     let mut ckpt = Particles::default();
     ckpt.copy_from(&mpm.particles);
     let mut ckpt_time = 0.0;
-    let bar = if opts.progress && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+    let bar = if opts.progress && root && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         let b = indicatif::ProgressBar::new(scene.end.ceil() as u64);
         b.set_style(
             indicatif::ProgressStyle::with_template(
@@ -590,8 +634,11 @@ pub fn run_with(
         .unwrap_or(f64::INFINITY);
     let end = scene.end;
     let lead_u0 = decohesive_u0(scene);
-    if lead_u0.is_some() && !resumed {
-        lead_rows.push(super::leads::lead_stats(&mpm.particles, mpm.time));
+    if lead_u0.is_some()
+        && !resumed
+        && let Some(p) = mpm.all_points(&mpm.particles)
+    {
+        lead_rows.push(super::leads::lead_stats(&p, mpm.time));
     }
     let mut clock = SceneClock::new(scene);
     // the steps run one after another with the points unchanged between them: fused where the
@@ -605,13 +652,18 @@ pub fn run_with(
                 if let Some(b) = &bar {
                     b.abandon();
                 }
-                if opts.write
-                    && let Some(u0) = lead_u0
-                {
+                if write && let Some(u0) = lead_u0 {
                     write_leads(&opts.out_dir, &lead_rows, u0)?;
                 }
-                let last_good = if opts.write {
-                    let tg = write_snapshot(&opts.out_dir, scene, &ckpt, None, ckpt_time, "last_good_")?;
+                // every rank is here (a decomposed step fails on all ranks together)
+                let good = if opts.write {
+                    st.all_points(&ckpt)
+                } else {
+                    None
+                };
+                let last_good = if let Some(good) = good {
+                    let tg =
+                        write_snapshot(&opts.out_dir, scene, &good, None, ckpt_time, "last_good_")?;
                     Some(
                         opts.out_dir
                             .join(format!("particles_{tg}.csv"))
@@ -631,8 +683,11 @@ pub fn run_with(
         step_secs += done.seconds;
         let (lands, dt) = (done.landed, done.dt);
         let steps = st.counters.steps;
-        if lead_u0.is_some() && (steps % LEADS_EVERY == 0 || lands) {
-            lead_rows.push(super::leads::lead_stats(&st.particles, st.time));
+        if lead_u0.is_some()
+            && (steps % LEADS_EVERY == 0 || lands)
+            && let Some(p) = st.all_points(&st.particles)
+        {
+            lead_rows.push(super::leads::lead_stats(&p, st.time));
         }
         if steps % scene.output.checkpoint_every == 0 {
             ckpt.copy_from(&st.particles);
@@ -640,14 +695,11 @@ pub fn run_with(
         }
         if lands && next < times.len() && times[next] <= st.time {
             if opts.write {
-                record_snapshot(
-                    &opts.out_dir,
-                    scene,
-                    &st.particles,
-                    Some(&st),
-                    st.time,
-                    &mut snaps,
-                )?;
+                let (p, nodes) = (st.all_points(&st.particles), st.all_nodes());
+                if let (Some(p), Some(nodes)) = (p, nodes) {
+                    let nodes = (st.counters.steps > 0).then_some(&nodes[..]);
+                    record_snapshot(&opts.out_dir, scene, &p, nodes, st.time, &mut snaps)?;
+                }
             }
             next += 1;
         }
@@ -665,12 +717,12 @@ pub fn run_with(
             write_ckpt(&st, next, &snaps, &lead_rows, dt_cfl_min)?;
         }
         if let Some(flag) = ctl.stop
-            && flag.load(Ordering::SeqCst)
+            && st.any_rank(flag.load(Ordering::SeqCst))
         {
             if let Some(b) = &bar {
                 b.abandon();
             }
-            let checkpoint = if opts.write {
+            let checkpoint = if opts.write && st.dist().is_none() {
                 write_ckpt(&st, next, &snaps, &lead_rows, dt_cfl_min)?;
                 Some(ckpt_path.display().to_string())
             } else {
@@ -686,6 +738,8 @@ pub fn run_with(
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
+    // a decomposed run: rank 0's model becomes the whole one
+    let dist = mpm.collect();
     let c = mpm.counters;
     let summary = Summary {
         scene: scene.name.clone(),
@@ -726,13 +780,16 @@ pub fn run_with(
         total_mass: mpm.total_mass(),
         removed_particles: c.removed,
         snapshots: snaps,
+        ranks: dist.as_ref().map_or(1, |d| d.size()),
+        imbalance: dist.as_ref().map_or(1.0, |d| d.imbalance),
+        imbalance_max: dist.as_ref().map_or(1.0, |d| d.imbalance_max),
+        rebalances: dist.as_ref().map_or(0, |d| d.rebalances),
+        exchange_seconds: dist.as_ref().map_or(0.0, |d| d.comm_seconds),
     };
-    if opts.write
-        && let Some(u0) = lead_u0
-    {
+    if write && let Some(u0) = lead_u0 {
         write_leads(&opts.out_dir, &lead_rows, u0)?;
     }
-    if opts.write {
+    if write {
         let js = serde_json::to_string_pretty(&summary).map_err(std::io::Error::other)?;
         write_atomic(&opts.out_dir.join("summary.json"), js.as_bytes())?;
         // the run is complete: a checkpoint of it would only redo its tail

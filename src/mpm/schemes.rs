@@ -16,6 +16,7 @@
 use super::bands::{Bands, NodeRect, over_bands_ordered, over_pieces};
 use super::config::SolverConfig;
 use super::constitutive::{MODEL_DECOHESIVE, MODEL_ELASTIC, Stiff};
+use super::dist::Dist;
 use super::forcing::Forcing;
 use super::g2p::G2pUsl;
 use super::grid::{Grid, Node};
@@ -25,7 +26,7 @@ use super::p2g::P2g;
 use super::points::{BandOut, PView, Reach};
 use super::shape::Shape;
 use super::simd::{Simd, dispatch};
-use super::team::{Ptr, Team, chunks_mut};
+use super::team::{Ptr, Team, chunks_mut, map_reduce};
 use super::velocity_field::{Pass, grid_velocity};
 use crate::material::Material;
 use std::marker::PhantomData;
@@ -101,6 +102,9 @@ pub(crate) struct Phases<'a> {
     /// The end of the P2G and of the grid update (for the phase timers).
     pub t_p2g: Option<Instant>,
     pub t_grid: Option<Instant>,
+    /// This rank's share of a decomposed run (`mpm::dist`): the P2G exchanges its halo rows, the
+    /// grid update solves its slab.
+    pub dist: Option<&'a mut Dist>,
 }
 
 impl<'a> Phases<'a> {
@@ -119,7 +123,9 @@ impl<'a> Phases<'a> {
         let rl = self.grid.row_len();
         clear_rect(self.team, self.nodes, *self.dirty, rl);
         let rows = self.grid.rows();
-        let rows = if S::MIRRORS_GHOSTS {
+        let rows = if let Some(d) = &self.dist {
+            d.slab_rows(self.bands.band_rows, S::N, rows)
+        } else if S::MIRRORS_GHOSTS {
             (0, rows)
         } else {
             self.bands.rows_reached(S::N, rows)
@@ -135,7 +141,7 @@ impl<'a> Phases<'a> {
         let (grid, pv, hw, simd) = (self.grid, self.pv, self.hw, self.simd);
         let starts = &self.bands.starts;
         let nodes = Ptr(self.nodes.as_mut_ptr());
-        ok(over_bands_ordered(self.team, &self.bands.done, |b| {
+        let band = |b: usize| {
             // SAFETY (the kernel's contract): the bands that run at once touch disjoint node rows
             // (band_rows >= stencil width - 1), every point lies in the domain, so its stencil is
             // in storage, and the points are only read
@@ -149,7 +155,26 @@ impl<'a> Phases<'a> {
                 shape: PhantomData,
             };
             dispatch(simd, k)
-        }))
+        };
+        if let Some(d) = self.dist.as_deref_mut() {
+            // the serial order across the slabs' edges: the even bands, the halos' partial sums to
+            // the odd bands' ranks, the odd bands on top, the finished halos back (`mpm::dist`)
+            let nb = self.bands.count();
+            let (br, rl, cols) = (self.bands.band_rows, grid.row_len(), self.bands.cols);
+            let merge = BandOut::merge;
+            let even = map_reduce(
+                self.team,
+                nb.div_ceil(2),
+                BandOut::ID,
+                |k| band(2 * k),
+                merge,
+            );
+            d.halo_after_even(self.nodes, rl, br, S::N, cols);
+            let odd = map_reduce(self.team, nb / 2, BandOut::ID, |k| band(2 * k + 1), merge);
+            d.halo_after_odd(self.nodes, rl, br, S::N, cols);
+            return ok(BandOut::merge(even, odd));
+        }
+        ok(over_bands_ordered(self.team, &self.bands.done, band))
     }
 
     /// The grid update on the nodes the points reach, then (a shape reaching the ghost layer) the

@@ -17,6 +17,7 @@ pub use super::simd::{Simd, simd_level};
 
 use super::bands::{Bands, NodeRect};
 use super::constitutive::{Stiff, model_code};
+use super::dist::Dist;
 use super::forcing::Forcing;
 use super::grid::{Grid, Node};
 use super::grid_update::zeroed_nodes;
@@ -190,6 +191,8 @@ pub struct Mpm {
     keep: Vec<bool>,
     /// The nodes that may hold non-zero values; every other node is zero.
     pub(crate) dirty: NodeRect,
+    /// This model's share of a decomposed run (`mpm::dist`); `None`: the whole model.
+    pub(crate) dist: Option<Dist>,
 }
 
 /// Calls `$f::<S>` with the shape `S` of `$kind` and half-width `$hw` (GIMP with a power-of-two
@@ -297,6 +300,7 @@ impl Mpm {
             parallel_steps: 0,
             keep: Vec::new(),
             dirty: NodeRect::EMPTY,
+            dist: None,
         })
     }
 
@@ -453,7 +457,7 @@ impl Mpm {
     pub fn reference_step(&mut self, dt: f64) -> Result<(Particles, Vec<Node>), MpmError> {
         self.prepare()?;
         if self.needs_sort {
-            with_shape!(self.cfg.shape, self.half_width(), sort_s(self));
+            with_shape!(self.cfg.shape, self.half_width(), sort_s(self))?;
         }
         let mut p = self.particles.clone();
         let nodes = super::reference::step(self, &mut p, &self.p2g_order(), dt)?;
@@ -506,10 +510,29 @@ impl Mpm {
         Ok(())
     }
 
-    /// Sorts the points and sets their bands, pieces and column window ([`Bands::sort`]).
-    pub(crate) fn sort<S: Shape>(&mut self) {
+    /// Sorts the points and sets their bands, pieces and column window ([`Bands::sort`]; in a
+    /// decomposed run `mpm::dist::sort`, which exchanges the points that left their slab).
+    pub(crate) fn sort<S: Shape>(&mut self) -> Result<(), MpmError> {
         let hw = self.half_width();
         let first = self.counters.steps == 0;
+        if let Some(d) = &mut self.dist {
+            // a sort the serial run takes too recomputes the column window; one for the
+            // balance alone keeps it (the window decides when the serial run sorts)
+            let window = self.needs_sort;
+            super::dist::sort::<S>(
+                d,
+                &mut self.bands,
+                &self.grid,
+                &mut self.particles,
+                hw,
+                first,
+                &mut self.counters.sorts,
+                window,
+            )
+            .map_err(MpmError::Setup)?;
+            self.needs_sort = false;
+            return Ok(());
+        }
         self.bands.sort::<S>(
             &self.grid,
             &mut self.particles,
@@ -523,13 +546,14 @@ impl Mpm {
             self.particles.gvy.resize(n, 0.0);
         }
         self.needs_sort = false;
+        Ok(())
     }
 
     /// One step of shape `S`.
     fn step_s<S: Shape>(&mut self, dt: f64) -> Result<(), MpmError> {
         let t0 = std::time::Instant::now();
-        if self.needs_sort {
-            self.sort::<S>();
+        if self.needs_sort || self.dist.as_ref().is_some_and(|d| d.balance_due) {
+            self.sort::<S>()?;
         }
         let t1 = std::time::Instant::now();
         let hw = self.half_width();
@@ -558,6 +582,7 @@ impl Mpm {
             dirty: &mut self.dirty,
             t_p2g: None,
             t_grid: None,
+            dist: self.dist.as_mut(),
         };
         let r = match self.cfg.order {
             UpdateOrder::Usl => schemes::usl::<S>(&mut ph),
@@ -565,6 +590,10 @@ impl Mpm {
             UpdateOrder::Musl => schemes::musl::<S>(&mut ph),
         };
         let (t_p2g, t_grid) = (ph.t_p2g, ph.t_grid);
+        let r = match &mut self.dist {
+            Some(d) => d.agree(r, self.counters.steps + 1)?,
+            None => r,
+        };
         let mut out = r.map_err(|f| self.fault(f))?;
         let t3 = std::time::Instant::now();
         let t_p2g = t_p2g.unwrap_or(t1);
@@ -574,7 +603,8 @@ impl Mpm {
         c.p2g_seconds += (t_p2g - t1).as_secs_f64();
         c.grid_seconds += (t_grid - t_p2g).as_secs_f64();
         c.g2p_seconds += (t3 - t_grid).as_secs_f64();
-        let n = self.particles.len();
+        let n_local = self.particles.len();
+        let n = self.dist.as_ref().map_or(n_local, |d| d.global_len());
         self.time += dt;
         c.steps += 1;
         c.particle_steps += n as u64;
@@ -582,9 +612,20 @@ impl Mpm {
         c.dt_max = c.dt_max.max(dt);
         c.dt_sum += dt;
         if out.n_out > 0 {
+            let removed = self.counters.removed;
             self.remove_outside();
             out.moved = true;
-            if self.particles.is_empty() {
+            if let Some(d) = &mut self.dist {
+                // every rank removes its own; the totals of the exchanges' checks follow
+                let before = d.global_len();
+                d.recount(&self.particles);
+                self.counters.removed = removed + before - d.global_len();
+            }
+            let left = self
+                .dist
+                .as_ref()
+                .map_or(self.particles.len(), |d| d.global_len());
+            if left == 0 {
                 return Err(MpmError::Setup(format!(
                     "every material point has left the grid by step {}",
                     self.counters.steps
@@ -595,10 +636,19 @@ impl Mpm {
         if out.moved {
             self.needs_sort = true;
         }
+        if let Some(d) = &mut self.dist
+            && self
+                .counters
+                .steps
+                .is_multiple_of(super::dist::BALANCE_EVERY)
+        {
+            // the next step checks the slabs' balance
+            d.balance_due = true;
+        }
         if self.parallel {
             self.parallel_steps += 1;
         }
-        self.choose_threads((t3 - t1).as_secs_f64(), n);
+        self.choose_threads((t3 - t1).as_secs_f64(), n_local);
         Ok(())
     }
 
@@ -740,8 +790,8 @@ fn restore_bands<S: Shape>(b: &mut Bands, starts: Vec<usize>, g: &Grid, x: &[f64
 }
 
 /// [`Mpm::sort`] for shape `S`.
-fn sort_s<S: Shape>(m: &mut Mpm) {
-    m.sort::<S>();
+fn sort_s<S: Shape>(m: &mut Mpm) -> Result<(), MpmError> {
+    m.sort::<S>()
 }
 
 /// A step of shape `S` of `m` (`with_shape!`'s form of [`Mpm::step_s`]).
