@@ -381,7 +381,7 @@ impl Dist {
                     return None;
                 }
                 // band b - 1 is rank r - 1's, band b rank r's
-                let (even, odd) = if (b - 1) % 2 == 0 {
+                let (even, odd) = if (b - 1).is_multiple_of(2) {
                     (r - 1, r)
                 } else {
                     (r, r - 1)

@@ -1,0 +1,173 @@
+//! `mpirun -np N seaice run` against the serial run (feature `mpi`; needs OpenMPI's `mpirun`, and
+//! as root `OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1`, which these tests set):
+//! every output file byte for byte the serial run's, `summary.json` in every figure but the wall
+//! times and the decomposition's own record. `.ci/run` runs them.
+#![cfg(feature = "mpi")]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_seaice");
+
+/// A fresh directory under the system's temporary one.
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("seaice-mpi-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `seaice run ARGS --out OUT --quiet` on `np` ranks (`None`: without mpirun, one thread).
+fn run(np: Option<usize>, args: &[&str], out: &Path) -> std::process::Output {
+    let mut c = match np {
+        None => {
+            let mut c = Command::new(BIN);
+            c.args(["run", "--threads", "1"]);
+            c
+        }
+        Some(n) => {
+            let mut c = Command::new("mpirun");
+            c.args(["-np", &n.to_string(), "--oversubscribe", BIN, "run"]);
+            c
+        }
+    };
+    c.args(args)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .env_remove("OMPI_COMM_WORLD_SIZE");
+    c.output().expect("mpirun (apt-get install openmpi-bin)")
+}
+
+/// The summary's figures that depend on the machine or the decomposition, not on the answers.
+const NOT_ANSWERS: [&str; 10] = [
+    "wall_seconds",
+    "step_seconds",
+    "phase_seconds",
+    "particle_steps_per_second",
+    "ranks",
+    "imbalance",
+    "imbalance_max",
+    "rebalances",
+    "exchange_seconds",
+    "parallel_steps",
+];
+
+/// Compares every file of `serial` with `dist`'s: bytes, and `summary.json` without
+/// [`NOT_ANSWERS`]. Returns the number of files compared.
+fn same_outputs(serial: &Path, dist: &Path, what: &str) -> usize {
+    let mut names: Vec<String> = std::fs::read_dir(serial)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    let mut other: Vec<String> = std::fs::read_dir(dist)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    other.sort();
+    assert_eq!(names, other, "{what}: the same files");
+    for n in &names {
+        let (a, b) = (
+            std::fs::read(serial.join(n)).unwrap(),
+            std::fs::read(dist.join(n)).unwrap(),
+        );
+        if n == "summary.json" {
+            let mut a: serde_json::Value = serde_json::from_slice(&a).unwrap();
+            let mut b: serde_json::Value = serde_json::from_slice(&b).unwrap();
+            assert!(b["ranks"].as_u64().unwrap() > 1, "{what}: ran on ranks");
+            assert!(b["imbalance_max"].as_f64().unwrap() >= 1.0);
+            for k in NOT_ANSWERS {
+                a.as_object_mut().unwrap().remove(k);
+                b.as_object_mut().unwrap().remove(k);
+            }
+            assert_eq!(a, b, "{what}: summary.json");
+        } else {
+            assert!(a == b, "{what}: {n} differs from the serial run's");
+        }
+    }
+    names.len()
+}
+
+/// Coarse calc 2 (GIMP, decohesive, shores): 2 and 3 ranks give the serial run's files, with
+/// the netCDF files and gridded fields.
+#[test]
+fn calc2_on_2_and_3_ranks_writes_the_serial_files() {
+    let args = [
+        "--set",
+        "grid.cell=5000",
+        "--set",
+        "time.end=43200",
+        "--set",
+        "output.times=[0,21600,43200]",
+        "--set",
+        "output.netcdf=true",
+    ];
+    let serial = tmp("calc2-serial");
+    let o = run(None, &args, &serial);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for np in [2, 3] {
+        let d = tmp(&format!("calc2-np{np}"));
+        let o = run(Some(np), &args, &d);
+        assert!(
+            o.status.success(),
+            "np {np}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let n = same_outputs(&serial, &d, &format!("calc 2 on {np} ranks"));
+        assert!(n > 20, "{n} files");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+    std::fs::remove_dir_all(&serial).unwrap();
+}
+
+/// Linear shape functions (calc 1's), on 2 ranks.
+#[test]
+fn calc1_linear_on_2_ranks_writes_the_serial_files() {
+    let args = [
+        "mpm/schulkes-calc1.toml",
+        "--set",
+        "grid.cell=5000",
+        "--set",
+        "time.end=21600",
+        "--set",
+        "output.times=[21600]",
+        "--set",
+        "output.figures=false",
+    ];
+    let serial = tmp("calc1-serial");
+    let o = run(None, &args, &serial);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let d = tmp("calc1-np2");
+    let o = run(Some(2), &args, &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    same_outputs(&serial, &d, "calc 1 on 2 ranks");
+    std::fs::remove_dir_all(&d).unwrap();
+    std::fs::remove_dir_all(&serial).unwrap();
+}
+
+/// A scheme that is not decomposed is refused with one line naming the key.
+#[test]
+fn an_undecomposed_scheme_is_refused() {
+    let d = tmp("musl");
+    let o = run(
+        Some(2),
+        &[
+            "--set",
+            "grid.cell=5000",
+            "--set",
+            "time.end=600",
+            "--set",
+            "output.times=[600]",
+            "--set",
+            "solver.update=\"musl\"",
+        ],
+        &d,
+    );
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("solver.update") && e.contains("usl"), "{e}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
