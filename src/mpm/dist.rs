@@ -57,6 +57,10 @@ pub trait Comm: std::fmt::Debug + Send + Sync {
     /// Sends `send[d]` to rank `d` (one buffer per rank, empty for none); returns the buffers
     /// sent to this rank, by source rank.
     fn exchange(&self, send: &[Vec<f64>]) -> Vec<Vec<f64>>;
+    /// Point to point: sends each `(rank, buffer)` of `send` and receives, for each
+    /// `(rank, len)` of `recv`, `len` values from that rank (in `recv`'s order); every message
+    /// has its matching call on the other rank.
+    fn neighbours(&self, send: &[(usize, Vec<f64>)], recv: &[(usize, usize)]) -> Vec<Vec<f64>>;
     /// On rank 0: every rank's `v`, in rank order; `None` on the others.
     fn gather_f64(&self, v: &[f64]) -> Option<Vec<Vec<f64>>>;
 }
@@ -406,7 +410,8 @@ impl Dist {
         let rows = nodes.len() / rl;
         let me = self.rank();
         let bs = self.boundaries(band_rows, n, rows);
-        let mut send = vec![Vec::new(); self.size()];
+        // the halos' sizes are known on both sides: rows times the window's columns
+        let (mut send, mut recv, mut into) = (Vec::new(), Vec::new(), Vec::new());
         for &(_, even, odd, rr) in &bs {
             let (from, to) = if even_to_odd {
                 (even, odd)
@@ -414,19 +419,15 @@ impl Dist {
                 (odd, even)
             };
             if from == me {
-                send[to] = Self::rows_out(nodes, rl, rr, cols);
+                send.push((to, Self::rows_out(nodes, rl, rr, cols)));
+            } else if to == me {
+                recv.push((from, (rr.1 - rr.0) * (cols.1 - cols.0) * 6));
+                into.push(rr);
             }
         }
-        let recv = self.comm.exchange(&send);
-        for &(_, even, odd, rr) in &bs {
-            let (from, to) = if even_to_odd {
-                (even, odd)
-            } else {
-                (odd, even)
-            };
-            if to == me {
-                Self::rows_in(nodes, rl, rr, cols, &recv[from]);
-            }
+        let got = self.comm.neighbours(&send, &recv);
+        for (rr, v) in into.iter().zip(&got) {
+            Self::rows_in(nodes, rl, *rr, cols, v);
         }
         self.halo_exchanges += 1;
         self.comm_seconds += t.elapsed().as_secs_f64();
@@ -473,10 +474,11 @@ impl Dist {
             o.vmax,
             o.moved as u8 as f64,
             if failed { (me + 1) as f64 } else { 0.0 },
+            o.n_out as f64,
         ];
+        // one reduction: whether points left the grid is enough (their count follows from
+        // `recount` after the removal)
         self.max_f64(&mut m);
-        let mut s = [o.n_out as u64];
-        self.sum_u64(&mut s);
         if m[2] > 0.0 && !failed {
             return Err(MpmError::Setup(format!(
                 "MPI: rank {} failed in step {step} (its error is on its standard error); rank {me} stopped with it",
@@ -486,7 +488,7 @@ impl Dist {
         Ok(r.map(|mut o| {
             o.vmax = m[0];
             o.moved = m[1] > 0.0;
-            o.n_out = s[0] as usize;
+            o.n_out = m[3] as usize;
             o
         }))
     }

@@ -120,6 +120,29 @@ impl Comm for MpiComm {
         split(rflat, &rcounts)
     }
 
+    fn neighbours(&self, send: &[(usize, Vec<f64>)], recv: &[(usize, usize)]) -> Vec<Vec<f64>> {
+        let mut out: Vec<Vec<f64>> = recv.iter().map(|&(_, n)| vec![0.0; n]).collect();
+        mpi::request::scope(|scope| {
+            let reqs: Vec<_> = send
+                .iter()
+                .map(|(d, buf)| {
+                    self.world
+                        .process_at_rank(*d as i32)
+                        .immediate_send(scope, &buf[..])
+                })
+                .collect();
+            for (&(s, _), v) in recv.iter().zip(out.iter_mut()) {
+                self.world
+                    .process_at_rank(s as i32)
+                    .receive_into(&mut v[..]);
+            }
+            for r in reqs {
+                r.wait();
+            }
+        });
+        out
+    }
+
     fn gather_f64(&self, v: &[f64]) -> Option<Vec<Vec<f64>>> {
         let root = self.world.process_at_rank(0);
         let n = v.len() as Count;

@@ -277,6 +277,10 @@ fn decohesive_u0(scene: &Scene) -> Option<f64> {
     })
 }
 
+/// A decomposed run agrees on a stop (Ctrl-C) every this many steps (a reduction over the
+/// ranks); a whole model checks after every step.
+const STOP_EVERY: u64 = 16;
+
 /// Steps between two rows of `leads.csv`.
 const LEADS_EVERY: u64 = 50;
 
@@ -717,6 +721,7 @@ pub fn run_on(
             write_ckpt(&st, next, &snaps, &lead_rows, dt_cfl_min)?;
         }
         if let Some(flag) = ctl.stop
+            && (st.dist().is_none() || steps.is_multiple_of(STOP_EVERY))
             && st.any_rank(flag.load(Ordering::SeqCst))
         {
             if let Some(b) = &bar {
