@@ -171,3 +171,81 @@ fn an_undecomposed_scheme_is_refused() {
     assert!(e.contains("solver.update") && e.contains("usl"), "{e}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// Interrupted on 2 ranks (SIGINT to mpirun, which passes it to the ranks: each writes its
+/// checkpoint file and rank 0 the slabs file), resumed on 2 ranks: the serial run's files; a
+/// resume on another number of ranks is refused.
+#[test]
+fn an_interrupted_run_on_2_ranks_resumes_to_the_serial_files() {
+    let args = [
+        "--set",
+        "grid.cell=5000",
+        "--set",
+        "time.end=259200",
+        "--set",
+        "output.times=[0,86400,259200]",
+        "--set",
+        "output.figures=false",
+    ];
+    let d = tmp("resume-np2");
+    let mut c = Command::new("mpirun");
+    c.args(["-np", "2", "--oversubscribe", BIN, "run"])
+        .args(args)
+        .arg("--out")
+        .arg(&d)
+        .arg("--quiet")
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .stderr(std::process::Stdio::null());
+    let mut child = c.spawn().expect("mpirun");
+    // once the run is under way (its first snapshot written), interrupt it
+    let first = d.join("particles_t0000000000s.csv");
+    let t0 = std::time::Instant::now();
+    while !first.exists() && t0.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    // SAFETY: a signal to our own child process
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    let st = child.wait().unwrap();
+    assert!(
+        !st.success(),
+        "the run ended before the interrupt: make it longer"
+    );
+    for f in [
+        "checkpoint.rank0.bin",
+        "checkpoint.rank1.bin",
+        "checkpoint.ranks",
+    ] {
+        assert!(d.join(f).exists(), "{f} written");
+    }
+    let resume = |np: usize| {
+        Command::new("mpirun")
+            .args([
+                "-np",
+                &np.to_string(),
+                "--oversubscribe",
+                BIN,
+                "run",
+                "--resume",
+            ])
+            .arg(&d)
+            .arg("--quiet")
+            .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+            .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+            .output()
+            .unwrap()
+    };
+    let o = resume(3);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("mpirun -np 2"), "{e}");
+    let o = resume(2);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let serial = tmp("resume-serial");
+    let o = run(None, &args, &serial);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    same_outputs(&serial, &d, "resumed on 2 ranks");
+    std::fs::remove_dir_all(&d).unwrap();
+    std::fs::remove_dir_all(&serial).unwrap();
+}

@@ -6,7 +6,7 @@
 
 use anyhow::Context;
 use seaice::mpm::checkpoint::{self, Checkpoint, SceneSource};
-use seaice::mpm::run::{RunControl, RunOptions, run_on};
+use seaice::mpm::run::{Ranks, RunControl, RunOptions, run_on};
 use seaice::scene::{CALC2_SCENE, CALC2_SCENE_NAME, load_scene_text};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -89,9 +89,33 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
     }
     let comm = mpi_world()?;
     let root = comm.as_ref().is_none_or(|c| c.rank() == 0);
+    let distributed = comm.is_some();
+    let mut ranks = comm.map(|comm| Ranks {
+        comm,
+        resume_ranges: None,
+    });
     let (source, resume) = match &a.resume {
         Some(dir) => {
-            let ck = Checkpoint::read(&dir.join(checkpoint::FILE_NAME))?;
+            let file = match &mut ranks {
+                // a decomposed run: this rank's file, and the slabs
+                Some(rk) => {
+                    let f = dir.join(checkpoint::RANKS_FILE);
+                    let text = seaice::error::read_text(&f)?;
+                    let (n, _, ranges) = checkpoint::parse_ranks(&text, &f.display().to_string())
+                        .map_err(|e| anyhow::anyhow!(e))?;
+                    if n != rk.comm.size() {
+                        anyhow::bail!(
+                            "--resume {}: the run was written by {n} ranks, this one has {}: resume it with `mpirun -np {n}`",
+                            dir.display(),
+                            rk.comm.size()
+                        );
+                    }
+                    rk.resume_ranges = Some(ranges);
+                    checkpoint::rank_file_name(rk.comm.rank())
+                }
+                None => checkpoint::FILE_NAME.to_string(),
+            };
+            let ck = Checkpoint::read(&dir.join(file))?;
             (ck.scene.clone(), Some(ck))
         }
         None => match &a.scene {
@@ -123,9 +147,9 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
     seaice::output::ensure_writable_dir(&out_dir)
         .map_err(|e| anyhow::anyhow!("key `--out` = {}: {e}", out_dir.display()))?;
     // ranks share the machine's cores: one thread each unless told (the same results)
-    let threads = match &comm {
-        Some(_) => Some(a.threads.unwrap_or(1)),
-        None => a.threads,
+    let threads = match distributed {
+        true => Some(a.threads.unwrap_or(1)),
+        false => a.threads,
     };
     let opts = RunOptions {
         out_dir: out_dir.clone(),
@@ -143,7 +167,7 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
         resume,
         stop: Some(&STOP),
     };
-    let (_, s) = match run_on(&scene, &opts, &ctl, comm) {
+    let (_, s) = match run_on(&scene, &opts, &ctl, ranks) {
         Ok(r) => r,
         Err(e @ seaice::mpm::run::RunError::Interrupted { .. }) => {
             eprintln!("error: run of scene {} ({}) {e}", scene.name, scene.file);

@@ -25,6 +25,56 @@ use std::path::Path;
 
 /// File name of the checkpoint in a run's output directory.
 pub const FILE_NAME: &str = "checkpoint.bin";
+
+/// The checkpoint file of rank `rank` of a decomposed run (`mpm::dist`): its own points and
+/// state, in [`Checkpoint`]'s format.
+pub fn rank_file_name(rank: usize) -> String {
+    format!("checkpoint.rank{rank}.bin")
+}
+
+/// The slabs of a decomposed run's checkpoint (written by rank 0 with the rank files): the
+/// number of ranks and each rank's first band, as text.
+pub const RANKS_FILE: &str = "checkpoint.ranks";
+
+/// The text of [`RANKS_FILE`] for slab edges `ranges` (first band of each rank, then the band
+/// count) at step `step`.
+pub fn ranks_text(ranges: &[usize], step: u64) -> String {
+    let r: Vec<String> = ranges.iter().map(|b| b.to_string()).collect();
+    format!(
+        "seaice slabs\nranks {}\nstep {step}\nranges {}\n",
+        ranges.len() - 1,
+        r.join(" ")
+    )
+}
+
+/// Parses [`ranks_text`]: `(ranks, step, ranges)`; `file` names it in errors.
+pub fn parse_ranks(text: &str, file: &str) -> Result<(usize, u64, Vec<usize>), String> {
+    let bad = |m: &str| {
+        format!(
+            "{file}: {m} (a seaice slabs file has lines `seaice slabs`, `ranks N`, `step S`, `ranges B0 B1 ...`)"
+        )
+    };
+    let mut l = text.lines();
+    if l.next() != Some("seaice slabs") {
+        return Err(bad("not a seaice slabs file"));
+    }
+    let mut field = |k: &str| -> Result<String, String> {
+        l.next()
+            .and_then(|s| s.strip_prefix(k))
+            .map(|s| s.trim().to_string())
+            .ok_or_else(|| bad(&format!("no `{k}` line")))
+    };
+    let ranks = field("ranks ")?
+        .parse()
+        .map_err(|_| bad("bad rank count"))?;
+    let step = field("step ")?.parse().map_err(|_| bad("bad step"))?;
+    let ranges: Result<Vec<usize>, _> = field("ranges ")?.split(' ').map(str::parse).collect();
+    let ranges = ranges.map_err(|_| bad("bad ranges"))?;
+    if ranges.len() != ranks + 1 || ranges.windows(2).any(|w| w[0] >= w[1]) || ranges[0] != 0 {
+        return Err(bad("ranges are not one increasing first band per rank"));
+    }
+    Ok((ranks, step, ranges))
+}
 const MAGIC: &[u8; 11] = b"SEAICE-CKPT";
 /// Format version: 4 appended the checksum.
 const VERSION: u32 = 4;

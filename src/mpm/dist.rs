@@ -694,6 +694,36 @@ impl Mpm {
         Ok(())
     }
 
+    /// Resumes a decomposed run from this rank's checkpoint (restored into the model) and the
+    /// slab edges of the run's slabs file: checks the ranks' number and that every rank's
+    /// file is of the same step.
+    pub fn resume_slabs(&mut self, ranges: Vec<usize>) -> Result<(), MpmError> {
+        let (steps, nb) = (self.counters.steps, self.bands.count());
+        let Some(d) = self.dist.as_mut() else {
+            return Err(MpmError::Setup("MPI: slabs without ranks".into()));
+        };
+        let n = ranges.len() - 1;
+        if n != d.size() || ranges[n] != nb {
+            return Err(MpmError::Setup(format!(
+                "MPI: the checkpoint is of {n} ranks over {} bands, this run has {} ranks over {nb}: resume with `mpirun -np {n}`",
+                ranges[n],
+                d.size()
+            )));
+        }
+        d.ranges = ranges;
+        d.started = true;
+        d.recount(&self.particles);
+        let mut s = [steps as f64, -(steps as f64)];
+        d.max_f64(&mut s);
+        if s[0] != -s[1] {
+            return Err(MpmError::Setup(format!(
+                "MPI: the ranks' checkpoint files are of different steps ({} to {}): they were not written together",
+                -s[1], s[0]
+            )));
+        }
+        Ok(())
+    }
+
     /// Whether `flag` is set on any rank (a collective call in a decomposed run).
     pub fn any_rank(&self, flag: bool) -> bool {
         match &self.dist {

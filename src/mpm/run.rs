@@ -459,7 +459,15 @@ fn is_run_output(name: &str) -> bool {
             | "particles.pvd"
             | "fields.pvd"
             | checkpoint::FILE_NAME
+            | checkpoint::RANKS_FILE
     ) {
+        return true;
+    }
+    if name
+        .strip_prefix("checkpoint.rank")
+        .and_then(|r| r.strip_suffix(".bin"))
+        .is_some_and(|r| !r.is_empty() && r.bytes().all(|c| c.is_ascii_digit()))
+    {
         return true;
     }
     let snapshot_ext = [".csv", ".vtp", ".vti", ".vtk", ".svg"]
@@ -515,14 +523,23 @@ pub fn run_with(
     run_on(scene, opts, ctl, None)
 }
 
-/// [`run_with`] as one rank of a decomposed run over `comm` (`mpm::dist`; `None`: the whole
-/// model here). Every rank calls it; rank 0 writes the outputs, the files of a serial run
-/// (each rank its own checkpoint file), and returns the whole model at the end.
+/// The ranks of a decomposed run ([`run_on`]).
+#[derive(Clone, Debug)]
+pub struct Ranks {
+    pub comm: Arc<dyn Comm>,
+    /// Resuming: the slab edges of the checkpoint ([`checkpoint::RANKS_FILE`]).
+    pub resume_ranges: Option<Vec<usize>>,
+}
+
+/// [`run_with`] as one rank of a decomposed run (`mpm::dist`; `None`: the whole model here).
+/// Every rank calls it; rank 0 writes the outputs, the files of a serial run, each rank its own
+/// checkpoint file ([`checkpoint::rank_file_name`], and rank 0 [`checkpoint::RANKS_FILE`]);
+/// rank 0 returns the whole model at the end.
 pub fn run_on(
     scene: &Scene,
     opts: &RunOptions,
     ctl: &RunControl,
-    comm: Option<Arc<dyn Comm>>,
+    ranks: Option<Ranks>,
 ) -> Result<(Mpm, Summary), RunError> {
     let t_start = Instant::now();
     let mut mpm = build(scene, opts.threads).map_err(|error| RunError::Mpm {
@@ -530,27 +547,19 @@ pub fn run_on(
         last_good: None,
     })?;
     let resumed = ctl.resume.is_some();
-    if let Some(c) = comm {
-        if resumed {
-            return Err(RunError::Mpm {
-                error: MpmError::Setup(
-                    "MPI: --resume of a decomposed run is not built yet: resume it on one rank (without mpirun) from a checkpoint written by one".into(),
-                ),
-                last_good: None,
-            });
+    let setup = |error| RunError::Mpm {
+        error,
+        last_good: None,
+    };
+    let mut resume_ranges = None;
+    if let Some(rk) = ranks {
+        mpm.distribute(rk.comm).map_err(setup)?;
+        resume_ranges = rk.resume_ranges;
+        if resumed != resume_ranges.is_some() {
+            return Err(setup(MpmError::Setup(
+                "MPI: a decomposed run resumes from its rank files and slabs file together".into(),
+            )));
         }
-        if ctl.checkpoint_every.is_some() {
-            return Err(RunError::Mpm {
-                error: MpmError::Setup(
-                    "MPI: --checkpoint-every is not built yet for a decomposed run".into(),
-                ),
-                last_good: None,
-            });
-        }
-        mpm.distribute(c).map_err(|error| RunError::Mpm {
-            error,
-            last_good: None,
-        })?;
     }
     // the files are rank 0's; every rank takes part in gathering what they hold
     let root = mpm.is_root();
@@ -566,10 +575,10 @@ pub fn run_on(
         remove_earlier_outputs(&opts.out_dir)?;
     }
     if let Some(ck) = &ctl.resume {
-        ck.restore_into(&mut mpm).map_err(|error| RunError::Mpm {
-            error,
-            last_good: None,
-        })?;
+        ck.restore_into(&mut mpm).map_err(setup)?;
+        if let Some(r) = resume_ranges.take() {
+            mpm.resume_slabs(r).map_err(setup)?;
+        }
         next = ck.run.next_snapshot.min(times.len());
         snaps = ck.run.snapshots.clone();
         lead_rows = ck.run.lead_rows.clone();
@@ -588,7 +597,11 @@ pub fn run_on(
             last_good: None,
         });
     }
-    let ckpt_path = opts.out_dir.join(checkpoint::FILE_NAME);
+    let ckpt_path = opts.out_dir.join(match mpm.dist() {
+        Some(d) => checkpoint::rank_file_name(d.rank()),
+        None => checkpoint::FILE_NAME.to_string(),
+    });
+    let ranks_path = opts.out_dir.join(checkpoint::RANKS_FILE);
     let source = ctl.source.clone().unwrap_or_default();
     let write_ckpt = |mpm: &Mpm,
                       next: usize,
@@ -605,7 +618,16 @@ pub fn run_on(
                 dt_cfl_min,
             },
         )
-        .write(&ckpt_path)
+        .write(&ckpt_path)?;
+        if let Some(d) = mpm.dist() {
+            // the slabs, once every rank's file is written (the ranks meet first)
+            mpm.any_rank(false);
+            if d.rank() == 0 {
+                let t = checkpoint::ranks_text(&d.ranges, mpm.counters.steps);
+                write_atomic(&ranks_path, t.as_bytes())?;
+            }
+        }
+        Ok::<(), std::io::Error>(())
     };
     while !resumed && next < times.len() && times[next] <= 0.0 {
         if opts.write
@@ -727,7 +749,7 @@ pub fn run_on(
             if let Some(b) = &bar {
                 b.abandon();
             }
-            let checkpoint = if opts.write && st.dist().is_none() {
+            let checkpoint = if opts.write {
                 write_ckpt(&st, next, &snaps, &lead_rows, dt_cfl_min)?;
                 Some(ckpt_path.display().to_string())
             } else {
@@ -797,9 +819,13 @@ pub fn run_on(
     if write {
         let js = serde_json::to_string_pretty(&summary).map_err(std::io::Error::other)?;
         write_atomic(&opts.out_dir.join("summary.json"), js.as_bytes())?;
+    }
+    if opts.write {
         // the run is complete: a checkpoint of it would only redo its tail
-        if ckpt_path.exists() {
-            std::fs::remove_file(&ckpt_path)?;
+        for p in [&ckpt_path, &ranks_path] {
+            if p.exists() && (root || p == &ckpt_path) {
+                std::fs::remove_file(p)?;
+            }
         }
     }
     Ok((mpm, summary))
