@@ -41,6 +41,31 @@ fn run(np: Option<usize>, args: &[&str], out: &Path) -> std::process::Output {
     c.output().expect("mpirun (apt-get install openmpi-bin)")
 }
 
+/// The processes whose parent is `pid` (Linux `/proc`), running this test's binary.
+fn children(pid: u32) -> Vec<u32> {
+    let mut v = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Some(p) = e.file_name().to_str().and_then(|s| s.parse::<u32>().ok()) else {
+            continue;
+        };
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{p}/stat")) else {
+            continue;
+        };
+        // `pid (comm) state ppid ...`: the fields after the command's closing parenthesis
+        let Some(rest) = stat.rsplit_once(')').map(|r| r.1) else {
+            continue;
+        };
+        let ppid = rest
+            .split_whitespace()
+            .nth(1)
+            .and_then(|s| s.parse::<u32>().ok());
+        if ppid == Some(pid) && stat.contains("(seaice)") {
+            v.push(p);
+        }
+    }
+    v
+}
+
 /// The summary's figures that depend on the machine or the decomposition, not on the answers.
 const NOT_ANSWERS: [&str; 10] = [
     "wall_seconds",
@@ -181,9 +206,9 @@ fn an_interrupted_run_on_2_ranks_resumes_to_the_serial_files() {
         "--set",
         "grid.cell=5000",
         "--set",
-        "time.end=259200",
+        "time.end=864000",
         "--set",
-        "output.times=[0,86400,259200]",
+        "output.times=[0,864000]",
         "--set",
         "output.figures=false",
     ];
@@ -193,20 +218,25 @@ fn an_interrupted_run_on_2_ranks_resumes_to_the_serial_files() {
         .args(args)
         .arg("--out")
         .arg(&d)
-        .arg("--quiet")
+        .args(["--quiet", "--checkpoint-every", "50"])
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
         .stderr(std::process::Stdio::null());
     let mut child = c.spawn().expect("mpirun");
-    // once the run is under way (its first snapshot written), interrupt it
-    let first = d.join("particles_t0000000000s.csv");
+    // once the run is under way (its first checkpoint written), interrupt it
+    let first = d.join("checkpoint.ranks");
     let t0 = std::time::Instant::now();
     while !first.exists() && t0.elapsed().as_secs() < 120 {
-        std::thread::sleep(std::time::Duration::from_millis(20));
+        std::thread::sleep(std::time::Duration::from_millis(5));
     }
-    std::thread::sleep(std::time::Duration::from_millis(300));
-    // SAFETY: a signal to our own child process
-    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    // SIGINT to the ranks themselves (mpirun would follow a signal of its own with SIGKILL
+    // after a few seconds, which a loaded machine may not leave them to write their files)
+    let ranks = children(child.id());
+    assert_eq!(ranks.len(), 2, "the ranks are mpirun's children: {ranks:?}");
+    for pid in ranks {
+        // SAFETY: a signal to a process this test started
+        unsafe { libc::kill(pid as libc::pid_t, libc::SIGINT) };
+    }
     let st = child.wait().unwrap();
     assert!(
         !st.success(),

@@ -84,6 +84,21 @@ fn mpi_world() -> anyhow::Result<Option<std::sync::Arc<dyn seaice::mpm::dist::Co
 }
 
 pub fn main(a: RunArgs) -> anyhow::Result<()> {
+    // a decomposed run that fails on one rank ends every rank: the error is printed and the
+    // process exits without MPI's finalize (which would wait for the others), so mpirun ends the
+    // job instead of leaving ranks waiting in a collective
+    install_handlers();
+    let distributed = cfg!(feature = "mpi") && std::env::var_os("OMPI_COMM_WORLD_SIZE").is_some();
+    match main_inner(a) {
+        Err(e) if distributed => {
+            eprintln!("error: {}", seaice::error::chain_message(e.as_ref()));
+            std::process::exit(1);
+        }
+        r => r,
+    }
+}
+
+fn main_inner(a: RunArgs) -> anyhow::Result<()> {
     if a.checkpoint_every == Some(0) {
         anyhow::bail!("--checkpoint-every = 0: must be >= 1 step");
     }
@@ -160,7 +175,6 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
     if root {
         warn_more_threads_than_cores(threads.unwrap_or(scene.solver.threads));
     }
-    install_handlers();
     let ctl = RunControl {
         source: Some(source),
         checkpoint_every: a.checkpoint_every,
