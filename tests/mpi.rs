@@ -9,6 +9,9 @@ use std::process::Command;
 
 const BIN: &str = env!("CARGO_BIN_EXE_seaice");
 
+/// Seconds a run under mpirun may take before `timeout` ends it (these runs take seconds).
+const WATCHDOG: &str = "300";
+
 /// A fresh directory under the system's temporary one.
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("seaice-mpi-{}-{name}", std::process::id()));
@@ -26,8 +29,17 @@ fn run(np: Option<usize>, args: &[&str], out: &Path) -> std::process::Output {
             c
         }
         Some(n) => {
-            let mut c = Command::new("mpirun");
-            c.args(["-np", &n.to_string(), "--oversubscribe", BIN, "run"]);
+            // a watchdog: a rank left waiting fails the test instead of hanging it
+            let mut c = Command::new("timeout");
+            c.args([
+                WATCHDOG,
+                "mpirun",
+                "-np",
+                &n.to_string(),
+                "--oversubscribe",
+                BIN,
+                "run",
+            ]);
             c
         }
     };
@@ -250,8 +262,10 @@ fn an_interrupted_run_on_2_ranks_resumes_to_the_serial_files() {
         assert!(d.join(f).exists(), "{f} written");
     }
     let resume = |np: usize| {
-        Command::new("mpirun")
+        Command::new("timeout")
             .args([
+                WATCHDOG,
+                "mpirun",
                 "-np",
                 &np.to_string(),
                 "--oversubscribe",
