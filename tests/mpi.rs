@@ -249,7 +249,17 @@ fn an_interrupted_run_on_2_ranks_resumes_to_the_serial_files() {
         // SAFETY: a signal to a process this test started
         unsafe { libc::kill(pid as libc::pid_t, libc::SIGINT) };
     }
-    let st = child.wait().unwrap();
+    let t1 = std::time::Instant::now();
+    let st = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break st;
+        }
+        if t1.elapsed().as_secs() > 300 {
+            let _ = child.kill();
+            panic!("the interrupted ranks did not stop within 300 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
     assert!(
         !st.success(),
         "the run ended before the interrupt: make it longer"
