@@ -65,10 +65,10 @@ pub trait Comm: std::fmt::Debug + Send + Sync {
     fn gather_f64(&self, v: &[f64]) -> Option<Vec<Vec<f64>>>;
 }
 
-/// Cost of a point with cracks relative to an uncracked one in the slabs' balance: the
-/// decohesive return mapping of a cracked point costs several uncracked steps (the thread team's
-/// measurement: over ten times while a crack is being returned, less once it is open).
-pub const CRACKED_COST: u64 = 4;
+/// Cost of a point with cracks relative to an uncracked one in the slabs' balance, the order of
+/// magnitude measured (validation/scaling.md): a cracked point's step (the scalar decohesive
+/// return mapping) about 1.5 us, an uncracked one in the lanes about 0.02-0.03 us.
+pub const CRACKED_COST: u64 = 50;
 
 /// Slab edges are placed again when the most loaded rank's cost exceeds the mean by this factor.
 pub const REBALANCE_ABOVE: f64 = 1.10;
