@@ -11,17 +11,17 @@
 //! Why the sums are the serial ones:
 //! - P2G. A node row of band `b` takes terms from the points of bands `b - 1` and `b` only
 //!   (`band_rows >= N - 1`), and the serial P2G adds the even band's terms first, then the odd
-//!   one's ([`super::bands::over_bands_ordered`]). So the halo rows `H` between two slabs (the first
+//!   one's (`mpm::bands::over_bands_ordered`). So the halo rows `H` between two slabs (the first
 //!   `N - 1` rows of the upper slab's first band) are summed in two stages: after the even bands,
 //!   the rank of the even band next to `H` sends its partial sums of `H` to the rank of the odd
-//!   band, which adds its odd band's terms on top ([`Dist::halo_after_even`]) and returns the
-//!   finished rows ([`Dist::halo_after_odd`]). Every other node of a slab takes terms of its own
+//!   band, which adds its odd band's terms on top (`Dist::halo_after_even`) and returns the
+//!   finished rows (`Dist::halo_after_odd`). Every other node of a slab takes terms of its own
 //!   rank's points only, in the serial order.
 //! - The grid update is node by node: each rank solves its slab and halo rows.
 //! - G2P reads the stencils of a rank's own points, all in its slab and halo.
 //! - The stable step: the largest point speed by a max-reduction (exact), and the column window
 //!   by a min/max-reduction of the positions.
-//! - The sort ([`sort`]): points that leave a slab go to the rank of their new band, the
+//! - The sort (`dist::sort`): points that leave a slab go to the rank of their new band, the
 //!   received points placed in the order of their old global positions (the sending ranks' order),
 //!   then the serial sort's stable permutation, which, restricted to one slab, is the same.
 //!
