@@ -87,10 +87,11 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
     // a decomposed run that fails on one rank ends every rank: the error is printed and the
     // process exits without MPI's finalize (which would wait for the others), so mpirun ends the
     // job instead of leaving ranks waiting in a collective
+    // (the world is held here, so that it outlives every other use of it)
     install_handlers();
-    let distributed = cfg!(feature = "mpi") && std::env::var_os("OMPI_COMM_WORLD_SIZE").is_some();
-    match main_inner(a) {
-        Err(e) if distributed => {
+    let comm = mpi_world()?;
+    match main_inner(a, comm.clone()) {
+        Err(e) if comm.is_some() => {
             eprintln!("error: {}", seaice::error::chain_message(e.as_ref()));
             std::process::exit(1);
         }
@@ -98,11 +99,13 @@ pub fn main(a: RunArgs) -> anyhow::Result<()> {
     }
 }
 
-fn main_inner(a: RunArgs) -> anyhow::Result<()> {
+fn main_inner(
+    a: RunArgs,
+    comm: Option<std::sync::Arc<dyn seaice::mpm::dist::Comm>>,
+) -> anyhow::Result<()> {
     if a.checkpoint_every == Some(0) {
         anyhow::bail!("--checkpoint-every = 0: must be >= 1 step");
     }
-    let comm = mpi_world()?;
     let root = comm.as_ref().is_none_or(|c| c.rank() == 0);
     let distributed = comm.is_some();
     let mut ranks = comm.map(|comm| Ranks {
@@ -159,8 +162,11 @@ fn main_inner(a: RunArgs) -> anyhow::Result<()> {
         .or_else(|| a.resume.clone())
         .unwrap_or_else(|| scene.default_out_dir());
     // an output directory that cannot be created or written fails before any step is taken
-    seaice::output::ensure_writable_dir(&out_dir)
-        .map_err(|e| anyhow::anyhow!("key `--out` = {}: {e}", out_dir.display()))?;
+    // (on rank 0 alone: the ranks would race on the one probe file)
+    if root {
+        seaice::output::ensure_writable_dir(&out_dir)
+            .map_err(|e| anyhow::anyhow!("key `--out` = {}: {e}", out_dir.display()))?;
+    }
     // ranks share the machine's cores: one thread each unless told (the same results)
     let threads = match distributed {
         true => Some(a.threads.unwrap_or(1)),
