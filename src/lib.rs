@@ -5,6 +5,7 @@
 
 pub mod calibrate;
 pub mod driver;
+pub mod elementary;
 pub mod envelope;
 pub mod error;
 pub mod field;
@@ -14,6 +15,7 @@ pub mod lkf;
 pub mod material;
 pub mod mpm;
 pub mod output;
+pub mod plausible;
 pub mod plot;
 pub mod reference;
 pub mod scene;

@@ -9,8 +9,9 @@
 //! `"viscous-plastic"`,
 //! `youngs_modulus` (Pa) and `poisson_ratio`, or `bulk_modulus` and `shear_modulus` (Pa, the 3D
 //! moduli of the seed's Table 1); `tau_nf`, `tau_sf`, `fc` (Pa), `u0` (m), `s_m` (-), `kappa` (-,
-//! optional: derived from `s_m`; if given it must agree to 1e-6 relative); `flow` = `"dissipative"`
-//! (default) | `"printed"` (the cohesive flow rule, [`crate::material::decohesive::Flow`]).
+//! optional: derived from `s_m`; if given it must agree to 1e-6 relative); `flow` = `"printed"`
+//! (default, the seed's eq 9) | `"dissipative"` (the cohesive flow rule,
+//! [`crate::material::decohesive::Flow`]).
 //!
 //! Viscous-plastic keys (`model = "viscous-plastic"`, or `preset = "hibler"`; defaults those of
 //! [`ViscousPlastic::hibler`]): `p_star` (Pa = N/m2, > 0), `k` (-, >= 0), `eccentricity` (-, > 0),
@@ -263,8 +264,12 @@ impl MaterialSpec {
                     return Err(SpecError::invalid(
                         file,
                         format!(
-                            "decohesive material {} is missing {:?} (or name a `preset` to start from)",
-                            if key.is_empty() { "" } else { key },
+                            "decohesive material {}is missing {:?} (or name a `preset` to start from)",
+                            if key.is_empty() {
+                                String::new()
+                            } else {
+                                format!("{key} ")
+                            },
                             missing
                         ),
                     ));
@@ -494,10 +499,19 @@ pub fn load_material_file(path: &Path) -> Result<Material, SpecError> {
     spec.validate(&fname, "")
 }
 
-/// Resolves a material named on the command line: a preset name or a file path.
+/// Resolves a material named on the command line: a preset name, a file path, or an inline TOML
+/// table (`{ preset = "table3", tau_nf = 400.0 }`, the keys of [`MaterialSpec`]).
 pub fn material_from_arg(arg: &str) -> Result<Material, SpecError> {
     if let Some(m) = Material::preset(arg) {
         return Ok(m);
+    }
+    // an inline table, as in scene and path files: `{ preset = "table3", tau_nf = 400.0 }`
+    if arg.trim_start().starts_with('{') {
+        let v = toml::from_str::<toml::Table>(&format!("material = {arg}"))
+            .map_err(|e| SpecError::parse("command line: --material", e))?
+            .remove("material")
+            .unwrap_or(toml::Value::Boolean(false));
+        return resolve_material(&v, Path::new("command line"), "--material");
     }
     let p = Path::new(arg);
     if p.exists() || arg.ends_with(".toml") {

@@ -76,8 +76,8 @@ pub fn parse_ranks(text: &str, file: &str) -> Result<(usize, u64, Vec<usize>), S
     Ok((ranks, step, ranges))
 }
 const MAGIC: &[u8; 11] = b"SEAICE-CKPT";
-/// Format version: 4 appended the checksum.
-const VERSION: u32 = 4;
+/// Format version: 4 appended the checksum; 5 the points' half-widths (GIMP).
+const VERSION: u32 = 5;
 /// Bytes of the trailing checksum.
 const CHECKSUM_LEN: usize = 8;
 
@@ -284,6 +284,8 @@ impl Checkpoint {
         ] {
             w.f64s(a);
         }
+        w.f64s(&p.half_width_x);
+        w.f64s(&p.half_width_y);
         w.u64(p.len() as u64);
         for k in 0..p.len() {
             let st = p.stress[k];
@@ -403,6 +405,11 @@ impl Checkpoint {
             len: r.f64s()?,
             ..Default::default()
         };
+        let (hx, hy) = (r.f64s()?, r.f64s()?);
+        if hx.len() != p.x.len() || hy.len() != p.x.len() {
+            return Err("particle arrays of different lengths".into());
+        }
+        (p.half_width_x, p.half_width_y) = (hx, hy);
         let n = r.len(31 + MAX_CRACKS * 33)?;
         for a in [
             &p.y, &p.vx, &p.vy, &p.mass, &p.area, &p.thick, &p.conc, &p.len,

@@ -38,7 +38,7 @@ use super::bands::Bands;
 use super::grid::{Grid, Node};
 use super::particles::Particles;
 use super::points::BandOut;
-use super::shape::{Bspline2, Gimp, HalfWidth, Linear, Shape, ShapeKind};
+use super::shape::{Bspline2, Gimp, Linear, Shape, ShapeKind};
 use super::solver::{Mpm, MpmError, UpdateOrder};
 use crate::material::{Crack, MAX_CRACKS};
 use crate::tensor::Sym2;
@@ -83,12 +83,22 @@ pub fn point_cost(p: &Particles, k: usize) -> u64 {
 }
 
 /// `f64`s per point in a message ([`encode`]).
-pub const POINT_F64S: usize = 9 + 3 + 1 + 6 * MAX_CRACKS + 2;
+pub const POINT_F64S: usize = 11 + 3 + 1 + 6 * MAX_CRACKS + 2;
 
 /// Appends point `k` of `p` to `out` ([`POINT_F64S`] values; integers are exact in `f64`).
 pub fn encode(p: &Particles, k: usize, out: &mut Vec<f64>) {
     out.extend_from_slice(&[
-        p.x[k], p.y[k], p.vx[k], p.vy[k], p.mass[k], p.area[k], p.thick[k], p.conc[k], p.len[k],
+        p.x[k],
+        p.y[k],
+        p.vx[k],
+        p.vy[k],
+        p.mass[k],
+        p.area[k],
+        p.thick[k],
+        p.conc[k],
+        p.len[k],
+        p.half_width_x[k],
+        p.half_width_y[k],
     ]);
     let s = p.stress[k];
     out.extend_from_slice(&[s.xx, s.yy, s.xy, p.n_cracks[k] as f64]);
@@ -117,15 +127,17 @@ pub fn decode(buf: &[f64], p: &mut Particles) {
         p.thick.push(v[6]);
         p.conc.push(v[7]);
         p.len.push(v[8]);
+        p.half_width_x.push(v[9]);
+        p.half_width_y.push(v[10]);
         p.stress.push(Sym2 {
-            xx: v[9],
-            yy: v[10],
-            xy: v[11],
+            xx: v[11],
+            yy: v[12],
+            xy: v[13],
         });
-        p.n_cracks.push(v[12] as u8);
+        p.n_cracks.push(v[14] as u8);
         let mut cr = [Crack::default(); MAX_CRACKS];
         for (i, c) in cr.iter_mut().enumerate() {
-            let w = &v[13 + 6 * i..19 + 6 * i];
+            let w = &v[15 + 6 * i..21 + 6 * i];
             c.angle = w[0];
             c.un = w[1];
             c.ut = w[2];
@@ -134,7 +146,7 @@ pub fn decode(buf: &[f64], p: &mut Particles) {
             c.uc = w[5];
         }
         p.cracks.push(cr);
-        let t = 13 + 6 * MAX_CRACKS;
+        let t = 15 + 6 * MAX_CRACKS;
         p.mat.push(v[t] as u16);
         p.id.push(v[t + 1] as u32);
     }
@@ -537,7 +549,6 @@ pub(crate) fn sort<S: Shape>(
     bands: &mut Bands,
     grid: &Grid,
     p: &mut Particles,
-    hw: f64,
     first: bool,
     sorts: &mut u64,
     window: bool,
@@ -546,7 +557,8 @@ pub(crate) fn sort<S: Shape>(
     let nb = bands.count();
     let per_band = (bands.band_rows * grid.row_len()) as u32;
     let ranks = d.size();
-    let band_of = |x: f64, y: f64| (Bands::stencil_key::<S>(grid, x, y, hw) / per_band) as usize;
+    let band_of =
+        |p: &Particles, k: usize| (Bands::stencil_key::<S>(grid, p, k) / per_band) as usize;
     if !d.started {
         if nb < ranks {
             return Err(format!(
@@ -556,28 +568,28 @@ pub(crate) fn sort<S: Shape>(
         }
         // every rank holds every point: the serial sort, then each keeps its slab
         d.totals = check_sums(p);
-        bands.sort::<S>(grid, p, hw, first, sorts);
+        bands.sort::<S>(grid, p, first, sorts);
         let mut cost = vec![0u64; nb];
         for k in 0..p.len() {
-            cost[band_of(p.x[k], p.y[k])] += point_cost(p, k);
+            cost[band_of(p, k)] += point_cost(p, k);
         }
         d.ranges = Dist::balance(&cost, ranks);
         d.imbalance = Dist::imbalance_of(&cost, &d.ranges);
         d.imbalance_max = d.imbalance;
         let (b0, b1) = d.my_bands();
         let keep: Vec<bool> = (0..p.len())
-            .map(|k| (b0..b1).contains(&band_of(p.x[k], p.y[k])))
+            .map(|k| (b0..b1).contains(&band_of(p, k)))
             .collect();
         p.retain(&keep);
         d.started = true;
         d.check(p, "the split into slabs")?;
         // this rank's band offsets and pieces (no reordering)
         let mut none = *sorts;
-        bands.sort_slab::<S>(grid, p, hw, false, &mut none);
+        bands.sort_slab::<S>(grid, p, false, &mut none);
     } else {
         let t = std::time::Instant::now();
         let n = p.len();
-        let band: Vec<usize> = (0..n).map(|k| band_of(p.x[k], p.y[k])).collect();
+        let band: Vec<usize> = (0..n).map(|k| band_of(p, k)).collect();
         // the balance, from the points' new bands
         if check_balance {
             let mut cost = vec![0u64; nb];
@@ -646,20 +658,26 @@ pub(crate) fn sort<S: Shape>(
         d.comm_seconds += t.elapsed().as_secs_f64();
         // the serial sort's permutation (stable, by band or by stencil node; the same `sorts`
         // count on every rank), and this rank's band offsets, pieces and window
-        bands.sort_slab::<S>(grid, p, hw, !sorted, sorts);
+        bands.sort_slab::<S>(grid, p, !sorted, sorts);
     }
     if !window {
         return Ok(());
     }
-    // the column window over all ranks' points
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &v in &p.x {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    let mut w = [-lo, hi];
+    // the column window over all ranks' points: the union of the ranks' windows (each edge of
+    // [`Bands::window`] is monotone in the extreme point's column, so this is the window of all)
+    let rl = grid.row_len();
+    let (lo, hi) = if p.is_empty() {
+        (rl, 0)
+    } else {
+        Bands::window::<S>(grid, p)
+    };
+    let mut w = [-(lo as f64), hi as f64];
     d.max_f64(&mut w);
-    bands.cols = column_window::<S>(grid, -w[0], w[1], hw);
+    bands.cols = if -w[0] > w[1] {
+        (0, rl)
+    } else {
+        (-w[0] as usize, w[1] as usize)
+    };
     Ok(())
 }
 
@@ -787,43 +805,20 @@ impl Mpm {
             _ => self.particles = Particles::default(),
         }
         let mut sorts = self.counters.sorts;
-        let hw = self.half_width();
         let (b, g, p) = (&mut self.bands, &self.grid, &mut self.particles);
-        with_shape_slab(self.cfg.shape, b, g, p, hw, &mut sorts);
+        with_shape_slab(self.cfg.shape, b, g, p, &mut sorts);
         self.needs_sort = true;
         d
     }
 }
 
 /// [`Bands::sort_slab`] without a permutation (the band offsets of points in band order).
-fn with_shape_slab(
-    kind: ShapeKind,
-    b: &mut Bands,
-    g: &Grid,
-    p: &mut Particles,
-    hw: f64,
-    sorts: &mut u64,
-) {
+fn with_shape_slab(kind: ShapeKind, b: &mut Bands, g: &Grid, p: &mut Particles, sorts: &mut u64) {
     match kind {
-        ShapeKind::Linear => b.sort_slab::<Linear>(g, p, hw, false, sorts),
-        ShapeKind::Gimp => b.sort_slab::<Gimp>(g, p, hw, false, sorts),
-        ShapeKind::Bspline2 => b.sort_slab::<Bspline2>(g, p, hw, false, sorts),
+        ShapeKind::Linear => b.sort_slab::<Linear>(g, p, false, sorts),
+        ShapeKind::Gimp => b.sort_slab::<Gimp>(g, p, false, sorts),
+        ShapeKind::Bspline2 => b.sort_slab::<Bspline2>(g, p, false, sorts),
     }
-}
-
-/// `Bands::window` of points spanning `[lo, hi]` in x (m).
-fn column_window<S: Shape>(grid: &Grid, lo: f64, hi: f64, hw: f64) -> (usize, usize) {
-    let rl = grid.row_len();
-    if lo > hi || S::MIRRORS_GHOSTS {
-        return (0, rl);
-    }
-    let inv_dx = 1.0 / grid.dx;
-    let hw = HalfWidth::uniform(hw);
-    let col = |v: f64| S::coord((v - grid.x0) * inv_dx, &hw) as usize;
-    (
-        col(lo).saturating_sub(super::bands::WINDOW_MARGIN),
-        (col(hi) + S::N + super::bands::WINDOW_MARGIN).min(rl),
-    )
 }
 
 /// Appends the points of `src` to `acc`.
@@ -832,7 +827,22 @@ fn append(acc: &mut Particles, src: &Particles) {
         ($($f:ident),*) => { $( acc.$f.extend_from_slice(&src.$f); )* };
     }
     ap!(
-        x, y, vx, vy, mass, area, thick, conc, len, stress, n_cracks, cracks, mat, id
+        x,
+        y,
+        vx,
+        vy,
+        mass,
+        area,
+        thick,
+        conc,
+        len,
+        half_width_x,
+        half_width_y,
+        stress,
+        n_cracks,
+        cracks,
+        mat,
+        id
     );
 }
 

@@ -8,8 +8,10 @@
 //! - `div = du/dx + dv/dy`, `shear = sqrt((du/dx - dv/dy)^2 + (du/dy + dv/dx)^2)` (1/s): the
 //!   gradient of the bilinear field at the centre, `du/dx = (u_10 + u_11 - u_00 - u_01) / (2 dx)`
 //!   etc., exact for a linear velocity field;
-//! - `h` (m), `A` (1), `sxx, syy, sxy` (Pa): means of the points in the cell weighted by their
-//!   areas `A_p` (m2);
+//! - `A` (1), `sxx, syy, sxy` (Pa): means of the points in the cell weighted by their areas
+//!   `a_p` (m2), so `A` is the cell's ice area over its points' area;
+//! - `h` (m): the mean of the points' thicknesses weighted by their ice areas `A_p a_p`, so that
+//!   `h A` is the cell's ice volume over its points' area (`sum h_p A_p a_p / sum a_p`);
 //! - open-water fraction (1): the open-water area of the points' leads (`sum <u_n> l_p`, as in
 //!   `leads.csv`, [`super::leads`]) over the points' area.
 //!
@@ -150,7 +152,7 @@ pub const FIELDS: [FieldInfo; 10] = [
     FieldInfo {
         name: "h",
         units: "m",
-        long_name: "sea ice thickness (area-weighted mean of the points in the cell)",
+        long_name: "sea ice thickness (ice-area-weighted mean of the points in the cell)",
         standard_name: "sea_ice_thickness",
     },
     FieldInfo {
@@ -205,8 +207,9 @@ impl GriddedFields {
     pub fn compute(grid: &Grid, vel: &NodeVelocity, p: &Particles) -> Self {
         let (nx, ny) = (grid.nx, grid.ny);
         let n = nx * ny;
-        // per cell: area, and area-weighted h, A, sxx, syy, sxy, open-water area
-        let mut acc = vec![[0.0f64; 7]; n];
+        // per cell: area, ice-area-weighted h, area-weighted A, sxx, syy, sxy, open-water area,
+        // ice area
+        let mut acc = vec![[0.0f64; 8]; n];
         for k in 0..p.len() {
             let (i, j, _, _) = locate(grid, p.x[k], p.y[k]);
             let a = p.area[k];
@@ -217,13 +220,15 @@ impl GriddedFields {
                 .map(|c| c.un.max(0.0) * lead_length_in_square(d, c.angle))
                 .sum();
             let c = &mut acc[j * nx + i];
+            let ice = a * p.conc[k];
             c[0] += a;
-            c[1] += a * p.thick[k];
-            c[2] += a * p.conc[k];
+            c[1] += ice * p.thick[k];
+            c[2] += ice;
             c[3] += a * s.xx;
             c[4] += a * s.yy;
             c[5] += a * s.xy;
             c[6] += ow;
+            c[7] += ice;
         }
         let nan = || vec![f64::NAN; n];
         let mut f = GriddedFields {
@@ -251,7 +256,7 @@ impl GriddedFields {
                 if !(a[0] > 0.0) {
                     continue;
                 }
-                f.h[c] = a[1] / a[0];
+                f.h[c] = if a[7] > 0.0 { a[1] / a[7] } else { f64::NAN };
                 f.a[c] = a[2] / a[0];
                 f.sxx[c] = a[3] / a[0];
                 f.syy[c] = a[4] / a[0];
@@ -428,44 +433,45 @@ impl GriddedFields {
 
 /// Maps of the gridded fields of a snapshot (`tag`, simulated time `time` in s) in `dir`:
 /// `shear_TAG.svg` (the maximum shear rate on a log colour scale, the figure of the LKF papers),
-/// `thickness_TAG.svg` and `concentration_TAG.svg`; cells without ice are left blank.
+/// `thickness_TAG.svg` and `concentration_TAG.svg` (each also as `.png`), filled on the cells with
+/// the `shores` drawn; cells without ice are left blank.
 pub fn write_field_figures(
     dir: &Path,
     tag: &str,
     f: &GriddedFields,
     time: f64,
+    shores: &[crate::plot::Shore],
 ) -> std::io::Result<()> {
-    use crate::plot::MapPlot;
+    use crate::plot::{CellField, FieldMap, Scale};
     let days = time / 86400.0;
-    let view = (
-        f.x0,
-        f.x0 + f.nx as f64 * f.dx,
-        f.y0,
-        f.y0 + f.ny as f64 * f.dx,
-    );
-    // a disc per cell, about as wide as the cell on the 640 px tall plot
-    let px = ((0.6 * 640.0 / f.ny.max(1) as f64).round() as i32).clamp(1, 40);
-    // (file stem, label, values, the value drawn)
-    type Map<'a> = (&'a str, &'a str, &'a [f64], fn(f64) -> f64);
-    let maps: [Map; 3] = [
-        ("shear", "log10 shear rate (1/s)", &f.shear, |v| {
-            if v > 0.0 { v.log10() } else { f64::NAN }
-        }),
-        ("thickness", "thickness h (m)", &f.h, |v| v),
-        ("concentration", "concentration A (1)", &f.a, |v| v),
+    // (file stem, label, values, colour scale)
+    let maps: [(&str, &str, &[f64], Scale); 3] = [
+        ("shear", "shear rate (1/s)", &f.shear, Scale::Log),
+        ("thickness", "thickness h (m)", &f.h, Scale::Linear),
+        ("concentration", "concentration A (1)", &f.a, Scale::Linear),
     ];
-    for (name, label, vals, map) in maps {
-        let mut m = MapPlot::new(format!("{label} at t = {days:.3} d"));
+    for (name, label, vals, scale) in maps {
+        let mut m = FieldMap::new(format!("{label} at t = {days:.3} d"));
         m.value_label = label.into();
-        m.view = Some(view);
-        m.marker_px = px;
-        m.markers = (0..f.ny)
-            .flat_map(|j| (0..f.nx).map(move |i| (i, j)))
-            .map(|(i, j)| (f.x(i), f.y(j), map(vals[j * f.nx + i])))
-            .filter(|m| m.2.is_finite())
-            .collect();
-        if m.markers.is_empty() {
+        m.scale = scale;
+        m.shores = shores.to_vec();
+        let mut c = CellField::new(f.x0, f.y0, f.dx, f.nx, f.ny);
+        for (k, v) in vals.iter().enumerate() {
+            // the log scale leaves out cells without shear; NaN: no ice
+            if v.is_finite() && (scale != Scale::Log || *v > 0.0) {
+                c.values[k] = *v;
+            }
+        }
+        if c.extent().is_none() {
             m.notes.push("no value (no ice, or no shear)".into());
+            m.view = Some((
+                f.x0,
+                f.x0 + f.nx as f64 * f.dx,
+                f.y0,
+                f.y0 + f.ny as f64 * f.dx,
+            ));
+        } else {
+            m.field = Some(c);
         }
         m.save(&dir.join(format!("{name}_{tag}.svg")))?;
     }
@@ -558,13 +564,17 @@ mod tests {
     }
 
     #[test]
-    fn cell_means_are_area_weighted_and_empty_cells_are_undefined() {
+    fn cell_means_are_ice_area_weighted_and_empty_cells_are_undefined() {
         let g = grid();
         let mut p = points(&g, (2, 1));
         // one crack in the first point of cell (0, 0): normal along x, opening 3 m
         p.n_cracks[0] = 1;
         p.cracks[0][0].un = 3.0;
         p.stress[0].xx = -1000.0;
+        // concentrations that differ from point to point
+        for k in 0..p.len() {
+            p.conc[k] = 0.5 + 0.1 * (k % 5) as f64;
+        }
         let f = GriddedFields::of_points(&g, &p);
         let empty = g.nx + 2;
         assert!(f.h[empty].is_nan() && f.a[empty].is_nan() && f.u[empty].is_nan());
@@ -575,9 +585,20 @@ mod tests {
             .collect();
         assert_eq!(pts.len(), 4);
         let area: f64 = pts.iter().map(|&k| p.area[k]).sum();
-        let h: f64 = pts.iter().map(|&k| p.area[k] * p.thick[k]).sum::<f64>() / area;
-        assert!((f.h[0] - h).abs() < 1e-15 * h && f.h[0] != p.thick[0]);
-        assert!((f.a[0] - 0.9).abs() < 1e-15);
+        let ice: f64 = pts.iter().map(|&k| p.area[k] * p.conc[k]).sum();
+        let vol: f64 = pts
+            .iter()
+            .map(|&k| p.area[k] * p.conc[k] * p.thick[k])
+            .sum();
+        // h weighted by the ice areas, A by the areas: h A is the ice volume over the area
+        assert!((f.h[0] - vol / ice).abs() < 1e-15 * f.h[0] && f.h[0] != p.thick[0]);
+        assert!((f.a[0] - ice / area).abs() < 1e-15);
+        assert!((f.h[0] * f.a[0] - vol / area).abs() < 1e-14 * f.h[0]);
+        let plain: f64 = pts.iter().map(|&k| p.area[k] * p.thick[k]).sum::<f64>() / area;
+        assert!(
+            (f.h[0] - plain).abs() > 1e-6 * plain,
+            "the weighting matters here"
+        );
         assert!((f.sxx[0] + 1000.0 * p.area[0] / area).abs() < 1e-9);
         let ow = 3.0 * p.area[0].sqrt() / area;
         assert!(
@@ -627,14 +648,15 @@ mod tests {
         );
         assert!(x.contains("Name=\"vtkGhostType\""));
         assert!(!x.contains("NaN") && !x.contains("nan"));
-        write_field_figures(&dir, "t1s", &f, 1.0).unwrap();
+        write_field_figures(&dir, "t1s", &f, 1.0, &[]).unwrap();
         for n in ["thickness", "concentration"] {
             let svg = std::fs::read_to_string(dir.join(format!("{n}_t1s.svg"))).unwrap();
-            assert!(svg.starts_with("<svg") && svg.contains("circle"), "{n}");
+            assert!(svg.starts_with("<svg") && !svg.contains("no value"), "{n}");
+            assert!(dir.join(format!("{n}_t1s.png")).exists(), "{n}");
         }
         // points at rest: no shear to draw on a log scale
         let svg = std::fs::read_to_string(dir.join("shear_t1s.svg")).unwrap();
-        assert!(svg.contains("no value") && !svg.contains("circle"));
+        assert!(svg.contains("no value"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

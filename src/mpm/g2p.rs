@@ -46,7 +46,6 @@ pub(crate) struct G2pUsl<'a, S, const M: u8> {
     pub cfg: &'a SolverConfig,
     pub mats: &'a [Material],
     pub stiff: &'a [Stiff],
-    pub hw: f64,
     pub shape: PhantomData<S>,
 }
 
@@ -62,30 +61,26 @@ impl<S: Shape, const M: u8> Kernel for G2pUsl<'_, S, M> {
         let mut out = BandOut::ID;
         // the velocity gradient [dvx/dx, dvx/dy, dvy/dx, dvy/dy] of a chunk's points
         let mut lg = [[0.0f64; CHUNK]; 4];
-        let (hw, hw1) = (
-            HalfWidth::<L>::uniform(self.hw),
-            HalfWidth::uniform(self.hw),
-        );
         let nv = self.lo + (self.hi - self.lo) / L::N * L::N;
         let mut c0 = self.lo;
         while c0 < nv {
             let c1 = (c0 + CHUNK).min(nv);
             // SAFETY: the points c0..c1 exist (the struct's contract)
-            unsafe { self.chunk::<L>((c0, c1), &lim, &mut out, &mut lg, (&hw, &hw1)) };
+            unsafe { self.chunk::<L>((c0, c1), &lim, &mut out, &mut lg) };
             c0 = c1;
         }
         if nv < self.hi {
             // the last points, fewer than the lanes
             // SAFETY: as above
-            unsafe { self.chunk::<f64>((nv, self.hi), &lim, &mut out, &mut lg, (&hw1, &hw1)) };
+            unsafe { self.chunk::<f64>((nv, self.hi), &lim, &mut out, &mut lg) };
         }
         out
     }
 }
 
 impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
-    /// The points `c0..c1` (a multiple of `L::N`, at most [`CHUNK`]); `hw`, `hw1`: the half-width
-    /// over `L` and over one lane.
+    /// The points `c0..c1` (a multiple of `L::N`, at most [`CHUNK`]). The shape reads each point's
+    /// half-widths (GIMP) from the points' streams.
     #[inline(always)]
     unsafe fn chunk<L: Lanes>(
         &self,
@@ -93,7 +88,6 @@ impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
         lim: &PointLimits,
         out: &mut BandOut,
         lg: &mut [[f64; CHUNK]; 4],
-        (hw, hw1): (&HalfWidth<L>, &HalfWidth<f64>),
     ) {
         let (g, pv, cfg) = (self.grid, self.pv, self.cfg);
         let m = c1 - c0;
@@ -115,7 +109,8 @@ impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
             // SAFETY: points p..p + N exist and are this call's; their stencils are in storage
             unsafe {
                 let (x, y) = (L::load(at(pv.x, p)), L::load(at(pv.y, p)));
-                let (ux, uy, dux, duy, gr) = self.interpolate::<L>(x, y, hw, inv);
+                let hw = pv.half_widths::<S, L>(p, g.dx);
+                let (ux, uy, dux, duy, gr) = self.interpolate::<L>(x, y, &hw, inv);
                 for (r, v) in gr.into_iter().enumerate() {
                     v.store(lg[r].as_mut_ptr().add(j));
                 }
@@ -167,8 +162,9 @@ impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
                 let done = L::and(fast, L::and(finite, inside));
                 vmax = vmax.max(L::select(done, sp, zero));
                 // the band's rows and the window's columns, in the stencil coordinate
-                let z = S::coord(y.sub(vy0).mul(inv), hw);
-                let zc = S::coord(x.sub(vx0).mul(inv), hw);
+                let [hx, hy] = pv.half_widths::<S, L>(p, g.dx);
+                let z = S::coord(y.sub(vy0).mul(inv), &hy);
+                let zc = S::coord(x.sub(vx0).mul(inv), &hx);
                 let in_band = L::and(L::and(z.ge(zlo), z.lt(zhi)), L::and(zc.ge(clo), zc.lt(chi)));
                 moved |= L::bits(L::and_not(done, in_band));
                 check |= (!L::bits(done) & all) << j;
@@ -195,7 +191,8 @@ impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
                     }
                 }
                 let xv = [pv.x, pv.y, pv.vx, pv.vy].map(|s| *at(s, p));
-                check_point::<S>(out, lim, p, xv, *pv.stress.get().add(p), hw1);
+                let hw = pv.half_widths::<S, f64>(p, g.dx);
+                check_point::<S>(out, lim, p, xv, *pv.stress.get().add(p), &hw);
             }
         }
     }
@@ -210,7 +207,7 @@ impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
         &self,
         x: L,
         y: L,
-        hw: &HalfWidth<L>,
+        [hx, hy]: &[HalfWidth<L>; 2],
         inv: L,
     ) -> (L, L, L, L, [L; 4]) {
         let g = self.grid;
@@ -218,9 +215,9 @@ impl<S: Shape, const M: u8> G2pUsl<'_, S, M> {
         let one = L::splat(1.0);
         let bx = x.sub(L::splat(g.x0)).mul(inv);
         let by = y.sub(L::splat(g.y0)).mul(inv);
-        let (tx, ty) = (S::coord(bx, hw).trunc(), S::coord(by, hw).trunc());
-        let (wx, dwx) = S::weights(bx, tx.sub(one), hw);
-        let (wy, dwy) = S::weights(by, ty.sub(one), hw);
+        let (tx, ty) = (S::coord(bx, hx).trunc(), S::coord(by, hy).trunc());
+        let (wx, dwx) = S::weights(bx, tx.sub(one), hx);
+        let (wy, dwy) = S::weights(by, ty.sub(one), hy);
         let mut idx = [0u32; MAX_LANES];
         let base = ty.mul(L::splat(rl as f64)).add(tx);
         // SAFETY: N indices below 2^31 (the caller checks the grid's size)

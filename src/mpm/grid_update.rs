@@ -18,8 +18,9 @@
 
 use super::bands::NodeRect;
 use super::forcing::{Forcing, WaterDrag};
-use super::grid::{Boundary, Grid, Node};
+use super::grid::{Grid, Node};
 use super::node_data::NodeData;
+use super::shape::Bspline2;
 use super::simd::{Kernel, Lanes, MAX_LANES, Simd, dispatch};
 use super::team::{Team, chunks_mut};
 
@@ -246,66 +247,72 @@ impl Kernel for RowRun<'_> {
     }
 }
 
-/// Ghost-node condition at walls for the quadratic B-spline (whose stencil reaches the ghost layer):
-/// the ghost velocity mirrors the first interior node's, antisymmetric in the normal component (and,
-/// at a no-slip wall, in the tangential one), so that the spline field itself, not only its nodal
-/// values, vanishes on the wall: `N_{-1}(0) = N_1(0)` makes `v(0) = (v_{-1} + v_1)/8 + 3 v_0/4 = 0`.
-/// `get`/`set` read and write a node's velocity by storage index.
-pub(crate) fn mirror_ghosts(
-    grid: &Grid,
-    mut get: impl FnMut(usize) -> [f64; 2],
-    mut set: impl FnMut(usize, [f64; 2]),
-) {
-    let (nx, ny) = (grid.nx as i32, grid.ny as i32);
-    // (side, ghost index, mirror index, normal component) along each wall
-    let sides = [
-        (grid.sides.left, true, -1, 1),
-        (grid.sides.right, true, nx + 1, nx - 1),
-        (grid.sides.bottom, false, -1, 1),
-        (grid.sides.top, false, ny + 1, ny - 1),
-    ];
-    for (b, vertical, ghost, mirror) in sides {
-        let (sn, st) = match b {
-            Boundary::Slip => (-1.0, 1.0),
-            Boundary::NoSlip => (-1.0, -1.0),
-            // a unilateral shore has no fixed mirror condition: its ghosts are left as mapped
-            Boundary::Contact | Boundary::Open => continue,
-        };
-        let len = if vertical { ny + 1 } else { nx + 1 };
-        for k in -1..=len {
-            let (g, m) = if vertical {
-                (grid.index(ghost, k), grid.index(mirror, k))
-            } else {
-                (grid.index(k, ghost), grid.index(k, mirror))
-            };
-            let v = get(m);
-            let w = if vertical {
-                [sn * v[0], st * v[1]]
-            } else {
-                [st * v[0], sn * v[1]]
-            };
-            set(g, w);
+/// The quadratic B-spline's boundary-modified basis at the grid sides ([`Bspline2::fold_edge`]):
+/// the ghost nodes' P2G sums folded into the side and next nodes, mass, area and momentum
+/// (`MOM`) and internal force (`FORCE`); the ghosts are left empty. A node whose folded mass is
+/// not positive (round-off of a sum that is `>= 0`) is emptied, so that the solve skips it. It
+/// replaces a velocity mirror at the walls, whose first interior node lacked the ghost's share of
+/// the internal force (calc 1, nu = 0, 4 points per cell: 6.7% -> 0.31%).
+pub(crate) fn fold_edges<const MOM: bool, const FORCE: bool>(grid: &Grid, nodes: &mut [Node]) {
+    Bspline2::for_each_edge(grid, |g, e, i| {
+        let q = nodes[g];
+        let fold =
+            |q: f64, ne: &mut f64, ni: &mut f64| (*ne, *ni) = Bspline2::fold_edge(q, *ne, *ni);
+        let (mut ne, mut ni) = (nodes[e], nodes[i]);
+        if MOM {
+            fold(q.m, &mut ne.m, &mut ni.m);
+            fold(q.a, &mut ne.a, &mut ni.a);
+            fold(q.px, &mut ne.px, &mut ni.px);
+            fold(q.py, &mut ne.py, &mut ni.py);
         }
-    }
+        if FORCE {
+            fold(q.fx, &mut ne.fx, &mut ni.fx);
+            fold(q.fy, &mut ne.fy, &mut ni.fy);
+        }
+        for nd in [&mut ne, &mut ni] {
+            if !(nd.m > 0.0) {
+                *nd = Node::default();
+            }
+        }
+        nodes[e] = ne;
+        nodes[i] = ni;
+        let gh = &mut nodes[g];
+        if MOM {
+            (gh.m, gh.a, gh.px, gh.py) = (0.0, 0.0, 0.0, 0.0);
+        }
+        if FORCE {
+            (gh.fx, gh.fy) = (0.0, 0.0);
+        }
+    });
 }
 
-/// [`mirror_ghosts`] on the solved nodes: the ghosts' `v^{n+1}` (`px, py`), keeping their
-/// `v^n = px - fx`, so that the FLIP increment stays `v^{n+1} - v^n`.
-pub(crate) fn mirror_solved(grid: &Grid, nodes: &mut [Node]) {
-    let ptr = nodes.as_mut_ptr();
-    // SAFETY: serial; indices from grid.index are in storage
-    mirror_ghosts(
-        grid,
-        |k| unsafe { [(*ptr.add(k)).px, (*ptr.add(k)).py] },
-        |k, w| unsafe {
-            let nd = &mut *ptr.add(k);
-            let vn = [nd.px - nd.fx, nd.py - nd.fy];
-            nd.px = w[0];
-            nd.py = w[1];
-            nd.fx = w[0] - vn[0];
-            nd.fy = w[1] - vn[1];
-        },
-    );
+/// After the solve, the ghosts' coefficients that make the uniform stencil of the G2P read the
+/// boundary-modified field ([`Bspline2::ghost_coefficient`]): of `v^{n+1}` (`px, py`) and of its
+/// increment (`fx, fy`).
+pub(crate) fn extrapolate_edges(grid: &Grid, nodes: &mut [Node]) {
+    Bspline2::for_each_edge(grid, |g, e, i| {
+        let (ne, ni) = (nodes[e], nodes[i]);
+        let gh = &mut nodes[g];
+        gh.px = Bspline2::ghost_coefficient(ne.px, ni.px);
+        gh.py = Bspline2::ghost_coefficient(ne.py, ni.py);
+        gh.fx = Bspline2::ghost_coefficient(ne.fx, ni.fx);
+        gh.fy = Bspline2::ghost_coefficient(ne.fy, ni.fy);
+    });
+}
+
+/// [`fold_edges`] and [`extrapolate_edges`] of a second nodal field (USF, MUSL): `fold` the
+/// re-mapped momentum, or extrapolate the velocity.
+pub(crate) fn edges_g2(grid: &Grid, g2: &mut [[f64; 2]], fold: bool) {
+    Bspline2::for_each_edge(grid, |g, e, i| {
+        for c in 0..2 {
+            if fold {
+                (g2[e][c], g2[i][c]) = Bspline2::fold_edge(g2[g][c], g2[e][c], g2[i][c]);
+                g2[g][c] = 0.0;
+            } else {
+                g2[g][c] = Bspline2::ghost_coefficient(g2[e][c], g2[i][c]);
+            }
+        }
+    });
 }
 
 /// `n` nodes at zero (`Node::default()`), allocated zeroed: the operating system maps the pages

@@ -19,7 +19,8 @@
 //! `cargo doc --document-private-items` renders their documentation.
 //!
 //! The state: [`grid`] (regular square background grid, nodes, boundary conditions), [`shape`]
-//! (linear, GIMP and quadratic B-spline shape functions), [`particles`] (material points,
+//! (linear, GIMP with each point's half-width, and the quadratic B-spline, boundary-modified at
+//! the grid sides), [`particles`] (material points,
 //! struct-of-arrays), [`forcing`] (wind, water drag, Coriolis, tilt, ocean current; implicit nodal
 //! integration), [`node_data`] (per-node boundary conditions and forcing: coasts, forcing files),
 //! [`mask`] (coastlines from a land mask), [`forcing_fields`] (wind and currents from files),
@@ -28,9 +29,11 @@
 //! its area change and leads).
 //!
 //! Around the step: [`run`] (time loop, snapshots, checkpoints, summary), [`snapshot`], [`fields`]
-//! (gridded fields: cell means, divergence and shear), [`nc_output`] (CF netCDF), [`paraview`]
+//! (gridded fields: cell means, divergence and shear), [`energy`] (the kinetic-energy guard: the
+//! work of the forcing), [`nc_output`] (CF netCDF), [`paraview`]
 //! (VTK XML points and `.pvd` series), [`checkpoint`] (bitwise resume), [`leads`] (lead
-//! statistics).
+//! statistics), [`recovery`] (the points' stresses smoothed through the grid, for output and
+//! comparison).
 
 mod bands;
 pub mod checkpoint;
@@ -39,6 +42,7 @@ mod constitutive;
 pub mod dist;
 #[cfg(feature = "mpi")]
 pub mod dist_mpi;
+pub mod energy;
 pub mod fields;
 pub mod forcing;
 pub mod forcing_fields;
@@ -55,8 +59,10 @@ mod p2g;
 pub mod paraview;
 pub mod particles;
 mod points;
+pub mod recovery;
 mod reference;
 pub mod run;
+pub mod run_report;
 mod schemes;
 pub mod shape;
 mod simd;
@@ -72,4 +78,7 @@ pub use forcing::{Forcing, WaterDrag};
 pub use grid::{Boundary, Grid, Node, Sides};
 pub use particles::{NewPoint, Particles};
 pub use shape::ShapeKind;
-pub use solver::{ExitPolicy, Mpm, MpmError, Simd, SolverConfig, Stepper, UpdateOrder, simd_level};
+pub use solver::{
+    ExitPolicy, IceStateMode, Mpm, MpmError, Simd, SolverConfig, Stepper, StressWeight,
+    UpdateOrder, simd_level,
+};

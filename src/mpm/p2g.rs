@@ -1,6 +1,8 @@
 //! Particle to grid (seed "The material-point method", step 1): per node
-//! `m_i = sum_p N_ip m_p`, `(m v)_i = sum_p N_ip m_p v_p`, `a_i = sum_p N_ip A_p` and the internal
-//! force `f_i = -sum_p sigma_p . gradN_ip A_p h_p` (N; the discrete `div(sigma h)` of seed eq 1).
+//! `m_i = sum_p N_ip m_p`, `(m v)_i = sum_p N_ip m_p v_p`, `a_i = sum_p N_ip A_p` (the area the
+//! surface stresses act on; `sum_p N_ip (A_p c_p)` with the points' concentrations `c_p` under
+//! `forcing.stress_weight = "concentration"`) and the internal force
+//! `f_i = -sum_p sigma_p . gradN_ip A_p h_p` (N; the discrete `div(sigma h)` of seed eq 1).
 //!
 //! One kernel for every shape and vector level ([`P2g`]): the per-point terms (weights, momenta,
 //! the stress terms and each stencil node's force increment) are formed `L::N` points at a time,
@@ -13,13 +15,13 @@
 
 use super::grid::{Grid, Node};
 use super::points::{BandOut, Fault, PView};
-use super::shape::{HalfWidth, Shape};
+use super::shape::Shape;
 use super::simd::{Kernel, Lanes, MAX_LANES, Pair, Quad};
 use super::team::Ptr;
 use std::marker::PhantomData;
 
 /// P2G of the points `lo..hi` into `nodes`: mass, momentum and area (`MOM`) and internal force
-/// (`FORCE`). `hw`: the particle half-width (cell units) the shape reads.
+/// (`FORCE`). The shape reads each point's half-widths (GIMP) from the points' streams.
 ///
 /// Safety contract of [`Kernel::run`]: no other thread writes the nodes these points touch, the
 /// points lie in the grid domain, and the particle arrays are not resized meanwhile.
@@ -29,7 +31,8 @@ pub(crate) struct P2g<'a, S, const MOM: bool, const FORCE: bool> {
     pub pv: PView,
     pub lo: usize,
     pub hi: usize,
-    pub hw: f64,
+    /// The node area weighted by the points' concentrations (`a_p c_p`).
+    pub wet: bool,
     pub shape: PhantomData<S>,
 }
 
@@ -39,18 +42,14 @@ impl<S: Shape, const MOM: bool, const FORCE: bool> Kernel for P2g<'_, S, MOM, FO
     fn run<L: Lanes>(self) -> BandOut {
         let mut out = BandOut::ID;
         let mut buf = Terms::default();
-        let (hw, hw1) = (
-            HalfWidth::<L>::uniform(self.hw),
-            HalfWidth::uniform(self.hw),
-        );
         let nv = self.lo + (self.hi - self.lo) / L::N * L::N;
         for p in (self.lo..nv).step_by(L::N) {
             // SAFETY: the points p..p + N exist (the struct's contract)
-            unsafe { self.group::<L>(p, &mut out, &mut buf, &hw) };
+            unsafe { self.group::<L>(p, &mut out, &mut buf) };
         }
         for p in nv..self.hi {
             // SAFETY: as above
-            unsafe { self.group::<f64>(p, &mut out, &mut buf, &hw1) };
+            unsafe { self.group::<f64>(p, &mut out, &mut buf) };
         }
         out
     }
@@ -78,13 +77,7 @@ impl Default for Terms {
 impl<S: Shape, const MOM: bool, const FORCE: bool> P2g<'_, S, MOM, FORCE> {
     /// The points `p0..p0 + L::N`.
     #[inline(always)]
-    unsafe fn group<L: Lanes>(
-        &self,
-        p0: usize,
-        out: &mut BandOut,
-        t: &mut Terms,
-        hw: &HalfWidth<L>,
-    ) {
+    unsafe fn group<L: Lanes>(&self, p0: usize, out: &mut BandOut, t: &mut Terms) {
         let (g, pv) = (self.grid, self.pv);
         let rl = g.row_len();
         let inv_dx = 1.0 / g.dx;
@@ -92,9 +85,11 @@ impl<S: Shape, const MOM: bool, const FORCE: bool> P2g<'_, S, MOM, FORCE> {
         let ld = |s: Ptr<f64>| unsafe { L::load(PView::at(s, p0)) };
         let bx = ld(pv.x).sub(L::splat(g.x0)).mul(inv);
         let by = ld(pv.y).sub(L::splat(g.y0)).mul(inv);
-        let (tx, ty) = (S::coord(bx, hw).trunc(), S::coord(by, hw).trunc());
-        let (wx, dwx) = S::weights(bx, tx.sub(one), hw);
-        let (wy, dwy) = S::weights(by, ty.sub(one), hw);
+        // SAFETY: the points p0..p0 + N exist
+        let [hx, hy] = unsafe { pv.half_widths::<S, L>(p0, g.dx) };
+        let (tx, ty) = (S::coord(bx, &hx).trunc(), S::coord(by, &hy).trunc());
+        let (wx, dwx) = S::weights(bx, tx.sub(one), &hx);
+        let (wy, dwy) = S::weights(by, ty.sub(one), &hy);
         let mut idx = [0u32; MAX_LANES];
         // SAFETY: N indices; (j + 1) rl + (i + 1) as `Grid::index`, below 2^31 (the caller
         // checks the grid's size)
@@ -176,8 +171,14 @@ impl<S: Shape, const MOM: bool, const FORCE: bool> P2g<'_, S, MOM, FORCE> {
             }
         }
         if MOM {
+            // the area of the surface stresses: the point's, or its ice-covered part
+            let sa = if self.wet {
+                area.mul(ld(pv.conc))
+            } else {
+                area
+            };
             // SAFETY: 4N values
-            unsafe { L::store_quads([m, area, mvx, mvy], mam.as_mut_ptr()) };
+            unsafe { L::store_quads([m, sa, mvx, mvy], mam.as_mut_ptr()) };
         }
         // the scatter, point by point in order; a run of points with one stencil is summed in
         // registers

@@ -10,7 +10,7 @@
 //! which the parallel P2G sums them (even bands, then odd ones: [`Mpm::p2g_order`]); any other
 //! order gives the same sums to round-off.
 
-use super::config::{ExitPolicy, MpmError, UpdateOrder};
+use super::config::{ExitPolicy, IceStateMode, MpmError, StressWeight, UpdateOrder};
 use super::constitutive::{advance_state, strain_and_spin};
 use super::grid::{Grid, Node};
 use super::particles::Particles;
@@ -61,7 +61,6 @@ struct Ref<'a, S> {
     m: &'a Mpm,
     g: Grid,
     dt: f64,
-    hw: f64,
     shape: std::marker::PhantomData<S>,
 }
 
@@ -70,21 +69,21 @@ type Stencil = (usize, [f64; 3], [f64; 3], [f64; 3], [f64; 3]);
 
 impl<S: Shape> Ref<'_, S> {
     fn new(m: &Mpm, dt: f64) -> Ref<'_, S> {
-        let hw = m.half_width();
         Ref {
             m,
             g: *m.grid(),
             dt,
-            hw,
             shape: std::marker::PhantomData,
         }
     }
 
-    fn stencil(&self, x: f64, y: f64) -> Stencil {
-        let inv = 1.0 / self.g.dx;
+    /// The stencil of point `k` of `p`, of its own half-widths (GIMP: `h / dx` in cell units).
+    fn stencil(&self, p: &Particles, k: usize) -> Stencil {
+        let (g, inv) = (&self.g, 1.0 / self.g.dx);
+        let (lx, ly) = (p.half_width_x[k] / g.dx, p.half_width_y[k] / g.dx);
         // SAFETY: the points lie in the domain
-        let (bi, wx, dwx) = unsafe { S::eval((x - self.g.x0) * inv, self.hw) };
-        let (bj, wy, dwy) = unsafe { S::eval((y - self.g.y0) * inv, self.hw) };
+        let (bi, wx, dwx) = unsafe { S::eval((p.x[k] - g.x0) * inv, lx) };
+        let (bj, wy, dwy) = unsafe { S::eval((p.y[k] - g.y0) * inv, ly) };
         (self.g.index(bi, bj), wx, dwx, wy, dwy)
     }
 
@@ -125,7 +124,24 @@ impl<S: Shape> Ref<'_, S> {
     fn step(&self, p: &mut Particles, order: &[usize]) -> Result<Vec<Node>, MpmError> {
         let mut nodes = vec![Node::default(); self.g.len()];
         let scheme = self.m.cfg().order;
-        self.p2g(&mut nodes, p, order, true, scheme != UpdateOrder::Usf)?;
+        let evolve = self.m.cfg().ice_state == IceStateMode::Evolve;
+        let (mut area, mut w) = (Vec::new(), Vec::new());
+        if evolve {
+            super::ice_state::before_step(p, &mut area, &mut w);
+        }
+        let usf = scheme == UpdateOrder::Usf;
+        self.p2g(&mut nodes, p, order, true, !usf)?;
+        // the B-spline's boundary-modified basis: the ghosts' sums folded into the sides
+        let fold = |nodes: &mut [Node], mom: bool| {
+            if S::BOUNDARY_MODIFIED {
+                match mom {
+                    true if usf => super::grid_update::fold_edges::<true, false>(&self.g, nodes),
+                    true => super::grid_update::fold_edges::<true, true>(&self.g, nodes),
+                    false => super::grid_update::fold_edges::<false, true>(&self.g, nodes),
+                }
+            }
+        };
+        fold(&mut nodes, true);
         match scheme {
             UpdateOrder::Usl => {
                 self.solve(&mut nodes);
@@ -135,15 +151,19 @@ impl<S: Shape> Ref<'_, S> {
                 let v2 = self.velocity_field(&nodes, None);
                 self.stress(&v2, p, false)?;
                 self.p2g(&mut nodes, p, order, false, true)?;
+                fold(&mut nodes, false);
                 self.solve(&mut nodes);
                 self.moves(&nodes, p)?;
             }
             UpdateOrder::Musl => {
                 self.solve(&mut nodes);
-                let q = self.remap(&nodes, p, order);
-                let v2 = self.velocity_field(&nodes, Some(&q));
+                let mut q = self.remap(&nodes, p, order);
+                let v2 = self.velocity_field(&nodes, Some(&mut q));
                 self.stress(&v2, p, true)?;
             }
+        }
+        if evolve {
+            super::ice_state::after_step(p, self.m.materials(), &area, &w);
         }
         if self.m.cfg().on_exit == ExitPolicy::Remove {
             let keep: Vec<bool> = (0..p.len())
@@ -184,9 +204,16 @@ impl<S: Shape> Ref<'_, S> {
                 ));
             }
         }
+        let wet = self.m.cfg().stress_weight == StressWeight::Concentration;
         for &k in order {
-            let (base, wx, dwx, wy, dwy) = self.stencil(p.x[k], p.y[k]);
+            let (base, wx, dwx, wy, dwy) = self.stencil(p, k);
             let m = p.mass[k];
+            // the area of the surface stresses: the point's, or its ice-covered part
+            let sa = if wet {
+                p.area[k] * p.conc[k]
+            } else {
+                p.area[k]
+            };
             let v = p.area[k] * p.thick[k] * inv;
             let (a, b, c) = (p.stress[k].xx * v, p.stress[k].yy * v, p.stress[k].xy * v);
             for (i, ia, jb) in self.nodes_of(base) {
@@ -194,7 +221,7 @@ impl<S: Shape> Ref<'_, S> {
                 if mom {
                     let w = wx[ia] * wy[jb];
                     nd.m += w * m;
-                    nd.a += w * p.area[k];
+                    nd.a += w * sa;
                     nd.px += w * (m * p.vx[k]);
                     nd.py += w * (m * p.vy[k]);
                 }
@@ -208,8 +235,8 @@ impl<S: Shape> Ref<'_, S> {
         Ok(())
     }
 
-    /// The grid update: `v^{n+1}` into `px, py`, `v^{n+1} - v^n` into `fx, fy`; the B-spline's
-    /// ghosts mirror the walls.
+    /// The grid update: `v^{n+1}` into `px, py`, `v^{n+1} - v^n` into `fx, fy`; then the
+    /// B-spline's ghost coefficients of the boundary-modified basis.
     fn solve(&self, nodes: &mut [Node]) {
         let (g, f) = (&self.g, &self.m.forcing);
         let data = self.m.node_data();
@@ -218,8 +245,8 @@ impl<S: Shape> Ref<'_, S> {
             let all = ((0, g.rows()), (0, g.row_len()));
             let mtol = self.m.mass_guard();
             super::node_data::grid_solve(nodes, all, g, f, data, mtol, self.dt, None);
-            if S::MIRRORS_GHOSTS {
-                super::grid_update::mirror_solved(g, nodes);
+            if S::BOUNDARY_MODIFIED {
+                super::grid_update::extrapolate_edges(g, nodes);
             }
             return;
         }
@@ -250,15 +277,20 @@ impl<S: Shape> Ref<'_, S> {
                 }
             }
         }
-        if S::MIRRORS_GHOSTS {
-            super::grid_update::mirror_solved(g, nodes);
+        if S::BOUNDARY_MODIFIED {
+            super::grid_update::extrapolate_edges(g, nodes);
         }
     }
 
-    /// `(u, du, L)` at a point: velocity, FLIP increment, velocity gradient (1/s).
-    fn interpolate(&self, nodes: &[Node], x: f64, y: f64) -> ([f64; 2], [f64; 2], [f64; 4]) {
+    /// `(u, du, L)` at point `k`: velocity, FLIP increment, velocity gradient (1/s).
+    fn interpolate(
+        &self,
+        nodes: &[Node],
+        p: &Particles,
+        k: usize,
+    ) -> ([f64; 2], [f64; 2], [f64; 4]) {
         let inv = 1.0 / self.g.dx;
-        let (base, wx, dwx, wy, dwy) = self.stencil(x, y);
+        let (base, wx, dwx, wy, dwy) = self.stencil(p, k);
         let (mut u, mut du, mut l) = ([0.0; 2], [0.0; 2], [0.0; 4]);
         if S::LINEAR {
             // weighted differences over the cell (the C reference loop's form)
@@ -345,7 +377,7 @@ impl<S: Shape> Ref<'_, S> {
     /// USL's G2P: move every point, then its constitutive step.
     fn g2p_usl(&self, nodes: &[Node], p: &mut Particles) -> Result<(), MpmError> {
         for k in 0..p.len() {
-            let (u, du, l) = self.interpolate(nodes, p.x[k], p.y[k]);
+            let (u, du, l) = self.interpolate(nodes, p, k);
             p.vx[k] = self.flip(p.vx[k], u[0], du[0]);
             p.vy[k] = self.flip(p.vy[k], u[1], du[1]);
             p.x[k] += self.dt * u[0];
@@ -356,9 +388,16 @@ impl<S: Shape> Ref<'_, S> {
         Ok(())
     }
 
-    /// The nodal velocity of the momentum in `px, py` (`q`: of `q` instead), with the fixity.
-    fn velocity_field(&self, nodes: &[Node], q: Option<&[[f64; 2]]>) -> Vec<[f64; 2]> {
+    /// The nodal velocity of the momentum in `px, py` (`q`: of `q` instead, its ghosts' sums folded
+    /// first for the B-spline), with the fixity.
+    fn velocity_field(&self, nodes: &[Node], q: Option<&mut [[f64; 2]]>) -> Vec<[f64; 2]> {
         let g = &self.g;
+        let q = q.map(|q| {
+            if S::BOUNDARY_MODIFIED {
+                super::grid_update::edges_g2(g, q, true);
+            }
+            &*q
+        });
         let mut v = vec![[0.0; 2]; g.len()];
         for j in -1..=g.ny as i32 + 1 {
             for i in -1..=g.nx as i32 + 1 {
@@ -376,10 +415,8 @@ impl<S: Shape> Ref<'_, S> {
                 }
             }
         }
-        if S::MIRRORS_GHOSTS {
-            // in place: a wall's mirror nodes include the ghosts of the walls before it
-            let cells = std::cell::Cell::from_mut(&mut v[..]).as_slice_of_cells();
-            super::grid_update::mirror_ghosts(g, |k| cells[k].get(), |k, x| cells[k].set(x));
+        if S::BOUNDARY_MODIFIED {
+            super::grid_update::edges_g2(g, &mut v, false);
         }
         v
     }
@@ -389,7 +426,7 @@ impl<S: Shape> Ref<'_, S> {
     fn stress(&self, v2: &[[f64; 2]], p: &mut Particles, moves: bool) -> Result<(), MpmError> {
         let inv = 1.0 / self.g.dx;
         for k in 0..p.len() {
-            let (base, wx, dwx, wy, dwy) = self.stencil(p.x[k], p.y[k]);
+            let (base, wx, dwx, wy, dwy) = self.stencil(p, k);
             let mut l = [0.0; 4];
             for (i, ia, jb) in self.nodes_of(base) {
                 let (gx, gy) = (dwx[ia] * wy[jb] * inv, wx[ia] * dwy[jb] * inv);
@@ -415,7 +452,7 @@ impl<S: Shape> Ref<'_, S> {
     /// USF's move from the solved nodes.
     fn moves(&self, nodes: &[Node], p: &mut Particles) -> Result<(), MpmError> {
         for k in 0..p.len() {
-            let (u, du, _) = self.interpolate(nodes, p.x[k], p.y[k]);
+            let (u, du, _) = self.interpolate(nodes, p, k);
             p.vx[k] = self.flip(p.vx[k], u[0], du[0]);
             p.vy[k] = self.flip(p.vy[k], u[1], du[1]);
             p.x[k] += self.dt * u[0];
@@ -430,11 +467,11 @@ impl<S: Shape> Ref<'_, S> {
     fn remap(&self, nodes: &[Node], p: &mut Particles, order: &[usize]) -> Vec<[f64; 2]> {
         let mut q = vec![[0.0; 2]; self.g.len()];
         for &k in order {
-            let (u, du, _) = self.interpolate(nodes, p.x[k], p.y[k]);
+            let (u, du, _) = self.interpolate(nodes, p, k);
             p.vx[k] = self.flip(p.vx[k], u[0], du[0]);
             p.vy[k] = self.flip(p.vy[k], u[1], du[1]);
             (p.gvx[k], p.gvy[k]) = (u[0], u[1]);
-            let (base, wx, _, wy, _) = self.stencil(p.x[k], p.y[k]);
+            let (base, wx, _, wy, _) = self.stencil(p, k);
             for (i, ia, jb) in self.nodes_of(base) {
                 let w = wx[ia] * wy[jb];
                 q[i] = [

@@ -14,13 +14,13 @@
 //! forcing filled before the grid update.
 
 use super::bands::{Bands, NodeRect, over_bands_ordered, over_pieces};
-use super::config::SolverConfig;
+use super::config::{SolverConfig, StressWeight};
 use super::constitutive::{MODEL_DECOHESIVE, MODEL_ELASTIC, Stiff};
 use super::dist::Dist;
 use super::forcing::Forcing;
 use super::g2p::G2pUsl;
 use super::grid::{Grid, Node};
-use super::grid_update::{clear_rect, grid_solve, mirror_ghosts, mirror_solved};
+use super::grid_update::{clear_rect, edges_g2, extrapolate_edges, fold_edges, grid_solve};
 use super::node_data::NodeData;
 use super::p2g::P2g;
 use super::points::{BandOut, PView, Reach};
@@ -92,8 +92,6 @@ pub(crate) struct Phases<'a> {
     pub cfg: &'a SolverConfig,
     pub mtol: f64,
     pub dt: f64,
-    /// The particle half-width (cell units) the shape reads.
-    pub hw: f64,
     pub team: Option<&'a Team>,
     pub simd: Simd,
     pub bands: &'a Bands,
@@ -118,14 +116,14 @@ impl<'a> Phases<'a> {
 
     /// Clears the grid where the last step wrote it, and sets the nodes this step's points reach:
     /// the rows from their first band's to their last band's stencil and the column window (the
-    /// whole grid for a shape whose walls set the ghosts, which writes along whole walls).
+    /// whole grid for a boundary-modified shape, whose fold writes along whole sides).
     fn clear_grid<S: Shape>(&mut self) {
         let rl = self.grid.row_len();
         clear_rect(self.team, self.nodes, *self.dirty, rl);
         let rows = self.grid.rows();
         let rows = if let Some(d) = &self.dist {
             d.slab_rows(self.bands.band_rows, S::N, rows)
-        } else if S::MIRRORS_GHOSTS {
+        } else if S::BOUNDARY_MODIFIED {
             (0, rows)
         } else {
             self.bands.rows_reached(S::N, rows)
@@ -136,9 +134,11 @@ impl<'a> Phases<'a> {
         };
     }
 
-    /// P2G, coloured: the even bands, then the odd ones ([`over_bands_ordered`]).
+    /// P2G, coloured: the even bands, then the odd ones ([`over_bands_ordered`]); then (a
+    /// boundary-modified shape) the ghosts' sums folded into the sides ([`fold_edges`]).
     fn p2g<S: Shape, const MOM: bool, const FORCE: bool>(&mut self) -> Result<BandOut, Faulted> {
-        let (grid, pv, hw, simd) = (self.grid, self.pv, self.hw, self.simd);
+        let (grid, pv, simd) = (self.grid, self.pv, self.simd);
+        let wet = self.cfg.stress_weight == StressWeight::Concentration;
         let starts = &self.bands.starts;
         let nodes = Ptr(self.nodes.as_mut_ptr());
         let band = |b: usize| {
@@ -151,7 +151,7 @@ impl<'a> Phases<'a> {
                 pv,
                 lo: starts[b],
                 hi: starts[b + 1],
-                hw,
+                wet,
                 shape: PhantomData,
             };
             dispatch(simd, k)
@@ -172,13 +172,18 @@ impl<'a> Phases<'a> {
             d.halo_after_even(self.nodes, rl, br, S::N, cols);
             let odd = map_reduce(self.team, nb / 2, BandOut::ID, |k| band(2 * k + 1), merge);
             d.halo_after_odd(self.nodes, rl, br, S::N, cols);
+            // (no boundary-modified shape is decomposed: `Mpm::distribute`)
             return ok(BandOut::merge(even, odd));
         }
-        ok(over_bands_ordered(self.team, &self.bands.done, band))
+        let out = ok(over_bands_ordered(self.team, &self.bands.done, band));
+        if S::BOUNDARY_MODIFIED && out.is_ok() {
+            fold_edges::<MOM, FORCE>(self.grid, self.nodes);
+        }
+        out
     }
 
-    /// The grid update on the nodes the points reach, then (a shape reaching the ghost layer) the
-    /// walls' ghost velocities.
+    /// The grid update on the nodes the points reach, then (a boundary-modified shape) the ghosts'
+    /// coefficients ([`extrapolate_edges`]).
     fn grid_update<S: Shape>(&mut self) {
         grid_solve(
             self.nodes,
@@ -191,8 +196,8 @@ impl<'a> Phases<'a> {
             self.team,
             self.simd,
         );
-        if S::MIRRORS_GHOSTS {
-            mirror_solved(self.grid, self.nodes);
+        if S::BOUNDARY_MODIFIED {
+            extrapolate_edges(self.grid, self.nodes);
         }
     }
 
@@ -211,7 +216,7 @@ impl<'a> Phases<'a> {
         let nodes = Ptr(self.nodes.as_mut_ptr());
         let (reach, simd, model) = (self.reach(), self.simd, self.model);
         let (grid, pv, dt, cfg) = (self.grid, self.pv, self.dt, self.cfg);
-        let (mats, stiff, hw) = (self.mats, self.stiff, self.hw);
+        let (mats, stiff) = (self.mats, self.stiff);
         over_pieces(self.team, &self.bands.pieces, |b, lo, hi| {
             macro_rules! run {
                 ($m:expr) => {
@@ -230,7 +235,6 @@ impl<'a> Phases<'a> {
                             cfg,
                             mats,
                             stiff,
-                            hw,
                             shape: PhantomData,
                         },
                     )
@@ -250,13 +254,16 @@ impl<'a> Phases<'a> {
             pv: self.pv,
             dt: self.dt,
             cfg: self.cfg,
-            hw: self.hw,
         }
     }
 
     /// The second velocity field: of the mapped momentum (`remapped` false, USF) or of the
-    /// re-mapped one (MUSL), then (a shape reaching the ghost layer) the walls' ghosts.
+    /// re-mapped one (MUSL, whose ghost sums a boundary-modified shape folds first), then (a
+    /// boundary-modified shape) the ghosts' coefficients.
     fn velocity_field<S: Shape>(&mut self, remapped: bool) {
+        if S::BOUNDARY_MODIFIED && remapped {
+            edges_g2(self.grid, self.grid2, true);
+        }
         grid_velocity(
             self.nodes,
             self.grid2,
@@ -265,14 +272,8 @@ impl<'a> Phases<'a> {
             remapped,
             self.team,
         );
-        if S::MIRRORS_GHOSTS {
-            let ptr = self.grid2.as_mut_ptr();
-            // SAFETY: serial; indices from grid.index are in storage
-            mirror_ghosts(
-                self.grid,
-                |k| unsafe { *ptr.add(k) },
-                |k, w| unsafe { *ptr.add(k) = w },
-            );
+        if S::BOUNDARY_MODIFIED {
+            edges_g2(self.grid, self.grid2, false);
         }
     }
 

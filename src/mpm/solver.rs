@@ -11,7 +11,9 @@
 //! ([`Team`]) with the same results, bit for bit, as the plain reference step
 //! (`mpm::reference`).
 
-pub use super::config::{ExitPolicy, MpmError, SolverConfig, UpdateOrder};
+pub use super::config::{
+    ExitPolicy, IceStateMode, MpmError, SolverConfig, StressWeight, UpdateOrder,
+};
 pub use super::constitutive::{advance_state, strain_and_spin};
 pub use super::simd::{Simd, simd_level};
 
@@ -23,9 +25,9 @@ use super::grid::{Grid, Node};
 use super::grid_update::zeroed_nodes;
 use super::node_data::NodeData;
 use super::particles::Particles;
-use super::points::{BandOut, Fault, PView, check_points};
+use super::points::{BandOut, Fault, PView, Widths, check_points, gimp_widths};
 use super::schemes::{self, Phases};
-use super::shape::{Bspline2, Gimp, GimpExact, Linear, Shape, ShapeKind, power_of_two};
+use super::shape::{Bspline2, Gimp, GimpExact, GimpUniform, Linear, Shape, ShapeKind};
 use super::team::Team;
 use crate::material::Material;
 use serde::Serialize;
@@ -189,20 +191,29 @@ pub struct Mpm {
     slow_steps: u32,
     parallel_steps: u64,
     keep: Vec<bool>,
+    /// `solver.ice_state = "evolve"`: the points' areas and lead strains before the step.
+    ice_before: (Vec<f64>, Vec<f64>),
     /// The nodes that may hold non-zero values; every other node is zero.
     pub(crate) dirty: NodeRect,
     /// This model's share of a decomposed run (`mpm::dist`); `None`: the whole model.
     pub(crate) dist: Option<Dist>,
+    /// How GIMP takes the points' half-widths (set with the checks of the points:
+    /// [`gimp_widths`]): each point's ([`Gimp`]), or one per axis as constants ([`GimpUniform`],
+    /// [`GimpExact`]).
+    pub(crate) gimp_widths: Widths,
 }
 
-/// Calls `$f::<S>` with the shape `S` of `$kind` and half-width `$hw` (GIMP with a power-of-two
-/// half-width multiplies by exact reciprocals: [`Gimp`]).
+/// Calls `$f::<S>` with the shape `S` of `$kind`; GIMP in the form of the points' half-widths
+/// `$widths` ([`Mpm::gimp_widths`]: the three forms give the same bits).
 macro_rules! with_shape {
-    ($kind:expr, $hw:expr, $f:ident ( $($a:expr),* )) => {
+    ($kind:expr, $widths:expr, $f:ident ( $($a:expr),* )) => {
         match $kind {
             ShapeKind::Linear => $f::<Linear>($($a),*),
-            ShapeKind::Gimp if power_of_two($hw) => $f::<GimpExact>($($a),*),
-            ShapeKind::Gimp => $f::<Gimp>($($a),*),
+            ShapeKind::Gimp => match $widths {
+                Widths::PerPoint => $f::<Gimp>($($a),*),
+                Widths::Uniform => $f::<GimpUniform>($($a),*),
+                Widths::Exact => $f::<GimpExact>($($a),*),
+            },
             ShapeKind::Bspline2 => $f::<Bspline2>($($a),*),
         }
     };
@@ -220,14 +231,7 @@ impl Mpm {
         forcing: Forcing,
         cfg: SolverConfig,
     ) -> Result<Self, MpmError> {
-        check_points(&grid, &materials, &particles)?;
-        if cfg.shape == ShapeKind::Gimp && !super::shape::GIMP_SIDES.contains(&cfg.gimp_side) {
-            return Err(MpmError::Setup(format!(
-                "GIMP with {} points per cell per axis: built for {:?}",
-                cfg.gimp_side,
-                super::shape::GIMP_SIDES
-            )));
-        }
+        check_points(&grid, &materials, &particles, cfg.shape)?;
         if grid.len() >= u32::MAX as usize {
             return Err(MpmError::Setup("grid too large".into()));
         }
@@ -267,6 +271,7 @@ impl Mpm {
             Simd::Off
         };
         Ok(Mpm {
+            gimp_widths: gimp_widths(&grid, &particles),
             nodes: zeroed_nodes(grid.len()),
             grid2: if needs_grid2 {
                 vec![[0.0; 2]; grid.len()]
@@ -299,6 +304,7 @@ impl Mpm {
             slow_steps: 0,
             parallel_steps: 0,
             keep: Vec::new(),
+            ice_before: (Vec::new(), Vec::new()),
             dirty: NodeRect::EMPTY,
             dist: None,
         })
@@ -443,21 +449,13 @@ impl Mpm {
             .sum()
     }
 
-    /// The particle half-width (cell units) the shape functions read (GIMP's; 0 for the others).
-    pub(crate) fn half_width(&self) -> f64 {
-        match self.cfg.shape {
-            ShapeKind::Gimp => self.cfg.gimp_half_width(),
-            _ => 0.0,
-        }
-    }
-
     /// The plain reference step (`mpm::reference`) of the points as the next step takes them:
     /// checks and sorts them as [`Mpm::step`] would (which then does not sort again), then runs
     /// the reference on a copy. Returns the copy after the step and the nodes as it left them.
     pub fn reference_step(&mut self, dt: f64) -> Result<(Particles, Vec<Node>), MpmError> {
         self.prepare()?;
         if self.needs_sort {
-            with_shape!(self.cfg.shape, self.half_width(), sort_s(self))?;
+            with_shape!(self.cfg.shape, self.gimp_widths, sort_s(self))?;
         }
         let mut p = self.particles.clone();
         let nodes = super::reference::step(self, &mut p, &self.p2g_order(), dt)?;
@@ -488,7 +486,7 @@ impl Mpm {
             )));
         }
         self.prepare()?;
-        let r = with_shape!(self.cfg.shape, self.half_width(), step_s(self, dt));
+        let r = with_shape!(self.cfg.shape, self.gimp_widths, step_s(self, dt));
         if r.is_err() {
             // a step that failed may have moved its points (out of their bands, the window or the
             // grid) without the bookkeeping of a finished step: a step after it checks and sorts
@@ -502,7 +500,8 @@ impl Mpm {
     /// grid; the sort this sets up also sizes MUSL's point streams).
     fn prepare(&mut self) -> Result<(), MpmError> {
         if self.touched {
-            check_points(&self.grid, &self.materials, &self.particles)?;
+            check_points(&self.grid, &self.materials, &self.particles, self.cfg.shape)?;
+            self.gimp_widths = gimp_widths(&self.grid, &self.particles);
             self.vmax = self.speed_now();
             self.touched = false;
             self.needs_sort = true;
@@ -513,7 +512,6 @@ impl Mpm {
     /// Sorts the points and sets their bands, pieces and column window ([`Bands::sort`]; in a
     /// decomposed run `mpm::dist::sort`, which exchanges the points that left their slab).
     pub(crate) fn sort<S: Shape>(&mut self) -> Result<(), MpmError> {
-        let hw = self.half_width();
         let first = self.counters.steps == 0;
         if let Some(d) = &mut self.dist {
             // a sort the serial run takes too recomputes the column window; one for the
@@ -524,7 +522,6 @@ impl Mpm {
                 &mut self.bands,
                 &self.grid,
                 &mut self.particles,
-                hw,
                 first,
                 &mut self.counters.sorts,
                 window,
@@ -536,7 +533,6 @@ impl Mpm {
         self.bands.sort::<S>(
             &self.grid,
             &mut self.particles,
-            hw,
             first,
             &mut self.counters.sorts,
         );
@@ -556,7 +552,11 @@ impl Mpm {
             self.sort::<S>()?;
         }
         let t1 = std::time::Instant::now();
-        let hw = self.half_width();
+        let evolve = self.cfg.ice_state == IceStateMode::Evolve;
+        if evolve {
+            let (a, w) = &mut self.ice_before;
+            super::ice_state::before_step(&self.particles, a, w);
+        }
         let team = if self.parallel {
             self.team.as_ref()
         } else {
@@ -566,7 +566,7 @@ impl Mpm {
             grid: &self.grid,
             nodes: &mut self.nodes,
             grid2: &mut self.grid2,
-            pv: PView::new(&mut self.particles),
+            pv: PView::new(&mut self.particles, &self.grid),
             mats: &self.materials,
             stiff: &self.stiff,
             model: model_code(&self.materials),
@@ -575,7 +575,6 @@ impl Mpm {
             cfg: &self.cfg,
             mtol: self.mtol,
             dt,
-            hw,
             team,
             simd: self.simd,
             bands: &self.bands,
@@ -595,6 +594,11 @@ impl Mpm {
             None => r,
         };
         let mut out = r.map_err(|f| self.fault(f))?;
+        if evolve {
+            // h and A follow the step's area change and cracks (src/mpm/ice_state.rs)
+            let (a, w) = &self.ice_before;
+            super::ice_state::after_step(&mut self.particles, &self.materials, a, w);
+        }
         let t3 = std::time::Instant::now();
         let t_p2g = t_p2g.unwrap_or(t1);
         let t_grid = t_grid.unwrap_or(t_p2g);
@@ -718,7 +722,7 @@ impl Mpm {
                 "checkpoint bands are inconsistent with its points".into(),
             ));
         }
-        check_points(&self.grid, &self.materials, &particles)
+        check_points(&self.grid, &self.materials, &particles, self.cfg.shape)
             .map_err(|e| MpmError::Setup(format!("checkpoint: {e}")))?;
         if self.cfg.order == UpdateOrder::Musl {
             particles.gvx.resize(n, 0.0);
@@ -732,9 +736,13 @@ impl Mpm {
         // the bands are the checkpoint's, but the next step sorts by the points themselves (which
         // reorders nothing when they are in their bands: a resumed run is bit for bit the same)
         self.needs_sort = true;
-        let hw = self.half_width();
-        let (b, g, x) = (&mut self.bands, &self.grid, &self.particles.x);
-        with_shape!(self.cfg.shape, hw, restore_bands(b, st.bands, g, x, hw));
+        self.gimp_widths = gimp_widths(&self.grid, &self.particles);
+        let (b, g, p) = (&mut self.bands, &self.grid, &self.particles);
+        with_shape!(
+            self.cfg.shape,
+            self.gimp_widths,
+            restore_bands(b, st.bands, g, p)
+        );
         Ok(())
     }
 
@@ -785,8 +793,8 @@ impl Mpm {
 }
 
 /// [`Bands::restore`] for shape `S`.
-fn restore_bands<S: Shape>(b: &mut Bands, starts: Vec<usize>, g: &Grid, x: &[f64], hw: f64) {
-    b.restore::<S>(starts, g, x, hw);
+fn restore_bands<S: Shape>(b: &mut Bands, starts: Vec<usize>, g: &Grid, p: &Particles) {
+    b.restore::<S>(starts, g, p);
 }
 
 /// [`Mpm::sort`] for shape `S`.

@@ -9,8 +9,8 @@ use super::g2p::G2pUsl;
 use super::grid::{Boundary, Grid, Node, Sides};
 use super::p2g::P2g;
 use super::particles::{NewPoint, Particles};
-use super::points::{BandOut, PView, Reach};
-use super::shape::{Bspline2, Gimp, GimpExact, Linear, Shape, ShapeKind};
+use super::points::{BandOut, PView, Reach, Widths};
+use super::shape::{Bspline2, Gimp, GimpExact, GimpUniform, Linear, Shape, ShapeKind};
 use super::simd::{Simd, dispatch, simd_level};
 use super::solver::*;
 use super::team::{Ptr, Team};
@@ -310,8 +310,7 @@ fn points_changed_through_particles_mut_are_checked_and_sorted_before_the_next_s
         let s = &m.bands.starts;
         (0..m.bands.count()).all(|b| {
             (s[b]..s[b + 1]).all(|p| {
-                let (x, y) = (m.particles.x[p], m.particles.y[p]);
-                let k = super::bands::Bands::stencil_key::<Linear>(&m.grid, x, y, 0.0);
+                let k = super::bands::Bands::stencil_key::<Linear>(&m.grid, &m.particles, p);
                 (k / per_band) as usize == b
             })
         })
@@ -489,6 +488,8 @@ fn kernel_cloud(grid: &Grid, seed: u64, edges: bool) -> Particles {
         });
         p.vx[k] = u() - 0.5;
         p.vy[k] = u() - 0.5;
+        // GIMP's half-widths differ per point and per axis (0.5 sqrt(A) along x)
+        p.half_width_y[k] *= 0.6 + 0.04 * ((7 * k) % 10) as f64;
         let a = if k % 3 == 0 { 2.5e4 } else { 5e3 };
         if k % 5 != 3 {
             p.stress[k] = Sym2::new(a * (u() - 0.5), a * (u() - 0.5), a * (u() - 0.5));
@@ -518,9 +519,9 @@ fn kernel_grid() -> Grid {
 /// runs it (band 0 of `rows` rows); the BandOut as a string.
 fn run_g2p<S: Shape>(m: &mut Mpm, lo: usize, dt: f64, rows: usize, level: Simd) -> String {
     let stiff: Vec<Stiff> = m.materials.iter().map(Stiff::of).collect();
-    let (grid, cfg, hw) = (m.grid, m.cfg, m.half_width());
+    let (grid, cfg) = (m.grid, m.cfg);
     let nodes = Ptr(m.nodes.as_mut_ptr());
-    let (n, pv) = (m.particles.len(), PView::new(&mut m.particles));
+    let (n, pv) = (m.particles.len(), PView::new(&mut m.particles, &grid));
     let reach = Reach {
         band: 0,
         band_rows: rows,
@@ -541,7 +542,6 @@ fn run_g2p<S: Shape>(m: &mut Mpm, lo: usize, dt: f64, rows: usize, level: Simd) 
                     cfg: &cfg,
                     mats: &m.materials,
                     stiff: &stiff,
-                    hw,
                     shape: PhantomData,
                 },
             )
@@ -564,7 +564,7 @@ fn run_g2p<S: Shape>(m: &mut Mpm, lo: usize, dt: f64, rows: usize, level: Simd) 
 /// The G2P kernel on random nodal fields (velocity gradients of order 1/s, FLIP increments), for
 /// every shape, level and model, against the reference G2P: the points bit for bit, the faults
 /// alike, and the kernels' flags alike at every level.
-fn g2p_on_random_nodes<S: Shape>(shape: ShapeKind) {
+fn g2p_on_random_nodes<S: Shape>(shape: ShapeKind, exact: bool) {
     let grid = kernel_grid();
     let mut u = uniform(0x9e37_79b9_7f4a_7c15u64);
     let mut nodes = vec![Node::default(); grid.len()];
@@ -575,7 +575,10 @@ fn g2p_on_random_nodes<S: Shape>(shape: ShapeKind) {
     for row in nodes.chunks_mut(grid.row_len()) {
         row[grid.nx + 1].px = 0.3 + 0.2 * u();
     }
-    let p0 = kernel_cloud(&grid, 0x9e37_79b9_7f4a_7c15u64, false);
+    let mut p0 = kernel_cloud(&grid, 0x9e37_79b9_7f4a_7c15u64, false);
+    if exact {
+        exact_widths(&mut p0, grid.dx);
+    }
     for (name, objective, flip) in [
         ("elastic", true, 1.0),
         ("elastic", false, 0.95),
@@ -662,29 +665,39 @@ fn g2p_on_random_nodes<S: Shape>(shape: ShapeKind) {
 
 #[test]
 fn the_g2p_kernel_on_random_nodes_matches_the_reference_at_every_level() {
-    g2p_on_random_nodes::<Linear>(ShapeKind::Linear);
-    g2p_on_random_nodes::<Gimp>(ShapeKind::Gimp);
-    g2p_on_random_nodes::<GimpExact>(ShapeKind::Gimp);
-    g2p_on_random_nodes::<Bspline2>(ShapeKind::Bspline2);
+    g2p_on_random_nodes::<Linear>(ShapeKind::Linear, false);
+    g2p_on_random_nodes::<Gimp>(ShapeKind::Gimp, false);
+    g2p_on_random_nodes::<GimpExact>(ShapeKind::Gimp, true);
+    g2p_on_random_nodes::<GimpUniform>(ShapeKind::Gimp, true);
+    g2p_on_random_nodes::<Bspline2>(ShapeKind::Bspline2, false);
 }
 
 /// The P2G kernel (every `MOM`/`FORCE` form, over all points and over a range that starts and
 /// ends inside a run of four) against the reference P2G, and a non-finite point named alike.
-fn p2g_matches<S: Shape>(shape: ShapeKind) {
+fn p2g_matches<S: Shape>(shape: ShapeKind, exact: bool) {
     let mut grid = kernel_grid();
     grid.dx = 0.37;
     let mut p = kernel_cloud(&grid, 0x2545_f491_4f6c_dd1du64, true);
+    if exact {
+        exact_widths(&mut p, grid.dx);
+    }
     let cfg = SolverConfig {
         shape,
         ..Default::default()
     };
     let mat = Material::preset("elastic").unwrap();
     let mut m = Mpm::new(grid, p.clone(), vec![mat], &[900.0], Forcing::NONE, cfg).unwrap();
-    let hw = m.half_width();
+    // the model takes each point's widths, or (exact) one power of two in cells for all
+    let widths = if exact {
+        Widths::Exact
+    } else {
+        Widths::PerPoint
+    };
+    assert!(shape != ShapeKind::Gimp || m.gimp_widths == widths);
     let bits = |v: &[Node]| v.iter().flat_map(node_bits).collect::<Vec<_>>();
     let run = |p: &mut Particles, lo: usize, hi: usize, level: Simd, form: u8| {
         let mut nodes = vec![Node::default(); grid.len()];
-        let (np, pv) = (Ptr(nodes.as_mut_ptr()), PView::new(p));
+        let (np, pv) = (Ptr(nodes.as_mut_ptr()), PView::new(p, &grid));
         macro_rules! k {
             ($mom:expr, $force:expr) => {
                 dispatch(
@@ -695,7 +708,7 @@ fn p2g_matches<S: Shape>(shape: ShapeKind) {
                         pv,
                         lo,
                         hi,
-                        hw,
+                        wet: false,
                         shape: PhantomData,
                     },
                 )
@@ -753,8 +766,16 @@ fn p2g_matches<S: Shape>(shape: ShapeKind) {
 
 #[test]
 fn the_p2g_kernel_matches_the_reference_at_every_level() {
-    p2g_matches::<Linear>(ShapeKind::Linear);
-    p2g_matches::<Gimp>(ShapeKind::Gimp);
-    p2g_matches::<GimpExact>(ShapeKind::Gimp);
-    p2g_matches::<Bspline2>(ShapeKind::Bspline2);
+    p2g_matches::<Linear>(ShapeKind::Linear, false);
+    p2g_matches::<Gimp>(ShapeKind::Gimp, false);
+    p2g_matches::<GimpExact>(ShapeKind::Gimp, true);
+    p2g_matches::<GimpUniform>(ShapeKind::Gimp, true);
+    p2g_matches::<Bspline2>(ShapeKind::Bspline2, false);
+}
+
+/// One power-of-two half-width per axis in cell units (a quarter cell along x, an eighth along
+/// y) for every point, for which GIMP runs as [`GimpExact`] (and may run as [`GimpUniform`]).
+fn exact_widths(p: &mut Particles, dx: f64) {
+    p.half_width_x.iter_mut().for_each(|h| *h = 0.25 * dx);
+    p.half_width_y.iter_mut().for_each(|h| *h = 0.125 * dx);
 }

@@ -55,7 +55,8 @@ pub(crate) fn grid_velocity(
     chunks_mut(team, grid2, rl, row);
 }
 
-/// `(base_i, base_j, wx, dwx, wy, dwy)` of the point at `(x, y)` (m).
+/// `(base_i, base_j, wx, dwx, wy, dwy)` of the point at `(x, y)` (m) of half-widths `hw` (cell
+/// units, read by GIMP).
 ///
 /// # Safety
 /// The point lies in the domain.
@@ -65,11 +66,11 @@ unsafe fn stencil<S: Shape>(
     g: &Grid,
     x: f64,
     y: f64,
-    hw: f64,
+    hw: &[HalfWidth<f64>; 2],
 ) -> (usize, [f64; 3], [f64; 3], [f64; 3], [f64; 3]) {
     let inv_dx = 1.0 / g.dx;
-    let (bi, wx, dwx) = unsafe { S::eval((x - g.x0) * inv_dx, hw) };
-    let (bj, wy, dwy) = unsafe { S::eval((y - g.y0) * inv_dx, hw) };
+    let (bi, wx, dwx) = unsafe { S::eval((x - g.x0) * inv_dx, hw[0].l) };
+    let (bj, wy, dwy) = unsafe { S::eval((y - g.y0) * inv_dx, hw[1].l) };
     (g.index(bi, bj), wx, dwx, wy, dwy)
 }
 
@@ -106,7 +107,6 @@ pub(crate) struct Pass<'a> {
     pub pv: PView,
     pub dt: f64,
     pub cfg: &'a SolverConfig,
-    pub hw: f64,
 }
 
 impl Pass<'_> {
@@ -127,13 +127,13 @@ impl Pass<'_> {
     ) -> BandOut {
         let (g, pv, alpha) = (self.grid, self.pv, self.cfg.flip);
         let lim = self.limits::<S>(reach);
-        let hw = HalfWidth::uniform(self.hw);
         let mut out = BandOut::ID;
         for p in lo..hi {
             // SAFETY: (caller)
             unsafe {
                 let (px, py) = (&mut *pv.x.get().add(p), &mut *pv.y.get().add(p));
-                let (base, wx, _, wy, _) = stencil::<S>(g, *px, *py, self.hw);
+                let hw = pv.half_widths::<S, f64>(p, g.dx);
+                let (base, wx, _, wy, _) = stencil::<S>(g, *px, *py, &hw);
                 let ([ux, uy], [dux, duy]) =
                     velocity::<S>(nodes.get(), base, g.row_len(), &wx, &wy);
                 let (vx, vy) = (&mut *pv.vx.get().add(p), &mut *pv.vy.get().add(p));
@@ -166,8 +166,9 @@ impl Pass<'_> {
         for p in lo..hi {
             // SAFETY: (caller)
             unsafe {
+                let hw = pv.half_widths::<S, f64>(p, g.dx);
                 let (base, wx, _, wy, _) =
-                    stencil::<S>(g, *pv.x.get().add(p), *pv.y.get().add(p), self.hw);
+                    stencil::<S>(g, *pv.x.get().add(p), *pv.y.get().add(p), &hw);
                 let ([ux, uy], [dux, duy]) = velocity::<S>(nodes.get(), base, rl, &wx, &wy);
                 let (vx, vy) = (&mut *pv.vx.get().add(p), &mut *pv.vy.get().add(p));
                 *vx = alpha * (*vx + dux) + (1.0 - alpha) * ux;
@@ -207,13 +208,13 @@ impl Pass<'_> {
         let (g, pv) = (self.grid, self.pv);
         let (rl, inv_dx) = (g.row_len(), 1.0 / g.dx);
         let lim = self.limits::<S>(reach);
-        let hw = HalfWidth::uniform(self.hw);
         let mut out = BandOut::ID;
         for p in lo..hi {
             // SAFETY: (caller)
             unsafe {
                 let (px, py) = (&mut *pv.x.get().add(p), &mut *pv.y.get().add(p));
-                let (base, wx, dwx, wy, dwy) = stencil::<S>(g, *px, *py, self.hw);
+                let hw = pv.half_widths::<S, f64>(p, g.dx);
+                let (base, wx, dwx, wy, dwy) = stencil::<S>(g, *px, *py, &hw);
                 let mut l = [0.0; 4];
                 for jb in 0..S::N {
                     for ia in 0..S::N {

@@ -15,24 +15,31 @@ pub use output::{MAX_TAG_DECIMALS, OutputConfig, snapshot_tag};
 pub use spec::*;
 
 use crate::error::{SpecError, at_most, finite, non_negative, positive};
-use crate::field::ScalarField;
+use crate::field::{ScalarField, VectorField};
 use crate::material::{Material, resolve_material};
 use crate::mpm::forcing::{Forcing, WaterDrag};
+use crate::mpm::forcing_fields::{VelocitySource, WindFile};
 use crate::mpm::grid::{Boundary, Grid, Sides};
 use crate::mpm::particles::{NewPoint, Particles};
 use crate::mpm::shape::ShapeKind;
-use crate::mpm::solver::{ExitPolicy, SolverConfig, UpdateOrder};
+use crate::mpm::solver::{ExitPolicy, IceStateMode, SolverConfig, StressWeight, UpdateOrder};
 use std::path::{Path, PathBuf};
 
 /// The embedded default scene (`seaice run` with no scene): the seed's calculation 1.
 pub const DEFAULT_SCENE: &str = include_str!("../../mpm/schulkes-calc1.toml");
 /// Its name in messages.
 pub const DEFAULT_SCENE_NAME: &str = "<embedded mpm/schulkes-calc1.toml>";
-/// The seed's calculation 2 (leads), embedded: what `seaice run` and `cargo run --release` run
-/// with no scene.
+/// The seed's calculation 2 (leads) with the regularisation length of its points (625 m), embedded:
+/// the base of the hard cases and of the checkpoint tests.
 pub const CALC2_SCENE: &str = include_str!("../../mpm/schulkes-calc2.toml");
 /// Its name in messages.
 pub const CALC2_SCENE_NAME: &str = "<embedded mpm/schulkes-calc2.toml>";
+/// The main job: calc 2 with L = 5 km, the variant in which the seed's principal lead opens and
+/// shears (validation/calc2.md), embedded: what `seaice run` and `cargo run --release` run with no
+/// scene.
+pub const MAIN_SCENE: &str = include_str!("../../mpm/schulkes-calc2-L5km.toml");
+/// Its name in messages.
+pub const MAIN_SCENE_NAME: &str = "<embedded mpm/schulkes-calc2-L5km.toml>";
 
 /// A validated scene.
 #[derive(Clone, Debug)]
@@ -60,6 +67,11 @@ pub struct Scene {
     pub start: crate::io::cf_time::Epoch,
     /// Inputs read from data files: land mask, forcing fields.
     pub files: crate::scene_files::SceneFiles,
+    /// The kinetic energy may reach this multiple of the energy given to the ice (initial energy
+    /// plus the work of the forcing; `solver.energy_limit`, [`crate::mpm::energy`]); 0 = no guard.
+    pub energy_limit: f64,
+    /// Notes on how the input was read (`output.times` past `time.end` dropped), one line each.
+    pub notes: Vec<String>,
 }
 
 fn choose<T: Copy>(
@@ -207,6 +219,22 @@ impl Scene {
             },
             &["error", "remove"],
         )?;
+        let ice_state = choose(
+            f,
+            "solver.ice_state",
+            &sv.ice_state,
+            d.ice_state,
+            IceStateMode::parse,
+            IceStateMode::NAMES,
+        )?;
+        let stress_weight = choose(
+            f,
+            "forcing.stress_weight",
+            &s.forcing.stress_weight,
+            d.stress_weight,
+            StressWeight::parse,
+            StressWeight::NAMES,
+        )?;
         let flip = sv.flip.unwrap_or(d.flip);
         if !(flip.is_finite() && (0.0..=1.0).contains(&flip)) {
             return Err(SpecError::value(
@@ -216,11 +244,11 @@ impl Scene {
                 "must lie in [0, 1]",
             ));
         }
-        // default: 0.5 for linear and GIMP, 0 for the B-spline (see SolverConfig::mass_guard)
-        let default_guard = if shape == ShapeKind::Bspline2 {
-            0.0
-        } else {
+        // default: 0.5 for linear, 0 for GIMP and the B-spline (see SolverConfig::mass_guard)
+        let default_guard = if shape == ShapeKind::Linear {
             d.mass_guard
+        } else {
+            0.0
         };
         let mass_guard = non_negative(
             f,
@@ -244,7 +272,12 @@ impl Scene {
                 "0 (automatic) or a thread count 1..=1024",
             ));
         }
-        let mut solver = SolverConfig {
+        let energy_limit = non_negative(
+            f,
+            "solver.energy_limit",
+            sv.energy_limit.unwrap_or(crate::mpm::energy::DEFAULT_RATIO),
+        )?;
+        let solver = SolverConfig {
             shape,
             order,
             flip,
@@ -254,16 +287,43 @@ impl Scene {
             objective: sv.objective_rate.unwrap_or(true),
             threads: threads as usize,
             on_exit,
-            gimp_side: 2,
+            ice_state,
+            stress_weight,
         };
-        let mut gimp_side: Option<(usize, i64)> = None;
+        // regions of one point per cell: (region, point mass) for the mass-guard check below
+        let mut one_ppc: Vec<(usize, f64)> = Vec::new();
 
         // forcing
         let mut forcing = Forcing::NONE;
         let mut wind_schedule: Vec<(f64, [f64; 2])> = Vec::new();
         let mut wind_ramp = 0.0;
         if let Some(w) = &s.forcing.wind {
-            let v = crate::scene_files::wind_velocity(f, w)?;
+            let field = match &w.field {
+                None => None,
+                Some(x) => {
+                    let other = [
+                        ("velocity", w.velocity.is_some()),
+                        ("file", w.file.is_some()),
+                        ("schedule", w.schedule.is_some()),
+                        ("reverse_at", w.reverse_at.is_some()),
+                    ];
+                    if let Some((k, _)) = other.iter().find(|o| o.1) {
+                        return Err(SpecError::value(
+                            f,
+                            "forcing.wind.field",
+                            x.to_string(),
+                            format!(
+                                "a wind field gives the wind in space and time: not together with forcing.wind.{k}"
+                            ),
+                        ));
+                    }
+                    Some(VectorField::from_toml(f, "forcing.wind.field", x)?)
+                }
+            };
+            let v = match field {
+                Some(VectorField::Uniform(v)) => v,
+                _ => crate::scene_files::wind_velocity(f, w)?,
+            };
             let rho_a = non_negative(f, "forcing.wind.air_density", w.air_density.unwrap_or(1.2))?;
             let c_a = non_negative(
                 f,
@@ -285,6 +345,14 @@ impl Scene {
                 [end, start.0],
                 [c_a, rho_a, alpha],
             )?;
+            if let Some(vf) = field.filter(|v| !v.is_uniform()) {
+                files.forcing.wind = Some(WindFile {
+                    field: VelocitySource::Field(vf),
+                    c_a,
+                    rho_a,
+                    alpha,
+                });
+            }
             if w.reverse_at.is_some() && w.schedule.is_some() {
                 return Err(SpecError::value(
                     f,
@@ -354,14 +422,23 @@ impl Scene {
                     ));
                 }
             });
-            if let Some(c) = w.current {
-                forcing.current = [
-                    finite(f, "forcing.water.current[0]", c[0])?,
-                    finite(f, "forcing.water.current[1]", c[1])?,
-                ];
-            }
+            let current = match &w.current {
+                Some(c) => Some(VectorField::from_toml(f, "forcing.water.current", c)?),
+                None => None,
+            };
             files.forcing.current =
-                crate::scene_files::current_file_of(f, file, w, &grid, [end, start.0])?;
+                crate::scene_files::current_file_of(f, file, w, &grid, [end, start.0])?
+                    .map(VelocitySource::File);
+            match current {
+                Some(VectorField::Uniform(c)) => {
+                    forcing.current = [
+                        finite(f, "forcing.water.current[0]", c[0])?,
+                        finite(f, "forcing.water.current[1]", c[1])?,
+                    ];
+                }
+                Some(vf) => files.forcing.current = Some(VelocitySource::Field(vf)),
+                None => {}
+            }
         }
         if let Some(c) = &s.forcing.coriolis {
             forcing.coriolis = finite(f, "forcing.coriolis.parameter", c.parameter)?;
@@ -371,6 +448,18 @@ impl Scene {
             let gx = finite(f, "forcing.tilt.gradient[0]", t.gradient[0])?;
             let gy = finite(f, "forcing.tilt.gradient[1]", t.gradient[1])?;
             forcing.tilt_accel = [-gr * gx, -gr * gy];
+        }
+        if let Some(c) = &s.forcing.coriolis
+            && c.relative_to_current == Some(true)
+        {
+            // `-m f k x (v - v_w)`: the uniform current's part `m f k x v_w` is a uniform tilt;
+            // a current field's, per node (src/mpm/node_data.rs)
+            let (fc, cw) = (forcing.coriolis, forcing.current);
+            forcing.tilt_accel = [
+                forcing.tilt_accel[0] - fc * cw[1],
+                forcing.tilt_accel[1] + fc * cw[0],
+            ];
+            files.forcing.relative_to_current = true;
         }
 
         // ice
@@ -480,36 +569,6 @@ impl Scene {
                     "a square number of points per cell: 1, 4, 9, ..., 100",
                 ));
             }
-            if solver.shape == ShapeKind::Gimp {
-                // uGIMP's particle half-width is cell / (2 sqrt(ppc)), one value per scene
-                // (src/mpm/shape.rs): every region needs the same point count
-                if !crate::mpm::shape::GIMP_SIDES.contains(&(side as usize)) {
-                    return Err(SpecError::value(
-                        f,
-                        &k("points_per_cell"),
-                        ppc,
-                        "1, 4, 9 or 16 with solver.shape = \"gimp\" (its particle half-width is cell / (2 sqrt(points_per_cell)))",
-                    ));
-                }
-                match gimp_side {
-                    Some((q, first)) if first != side => {
-                        return Err(SpecError::value(
-                            f,
-                            &k("points_per_cell"),
-                            ppc,
-                            format!(
-                                "{} as in ice.{q} (with solver.shape = \"gimp\" every region needs the same points per cell: one particle half-width per scene)",
-                                first * first
-                            ),
-                        ));
-                    }
-                    None => {
-                        gimp_side = Some((r, side));
-                        solver.gimp_side = side as usize;
-                    }
-                    _ => {}
-                }
-            }
             let mat = resolve_material(&ice.material, file, &k("material"))?;
             let mi = match materials
                 .iter()
@@ -572,6 +631,9 @@ impl Scene {
                     ),
                 ));
             }
+            if ppc == 1 {
+                one_ppc.push((r, mass));
+            }
             let (cx, cy) = (0.5 * (rx0 + rx1), 0.5 * (ry0 + ry1));
             particles.reserve(npx * npy);
             // seeded cell row by cell row so the points start nearly sorted
@@ -589,6 +651,8 @@ impl Scene {
                         mat: mi as u16,
                     });
                     let p = particles.len() - 1;
+                    // the point's domain: its share of the seeding lattice (uGIMP)
+                    (particles.half_width_x[p], particles.half_width_y[p]) = (0.5 * hx, 0.5 * hy);
                     if let Some(l) = len_override {
                         particles.len[p] = l;
                     }
@@ -614,6 +678,38 @@ impl Scene {
         }
         if let Some(mask) = &files.mask {
             crate::scene_files::check_ice_on_ocean(f, mask, &grid, &particles, &region_points)?;
+        }
+
+        // One point per cell: the nodes along the free edges of such ice hold half a point's mass
+        // and its corners a quarter (weights 1/2 x 1/2 per axis from the cell-centred points, for
+        // every shape), and a node at or below the mass guard `mass_guard x min_p m_p` gets no
+        // internal force (SolverConfig::mass_guard): the edge of the ice would be loose (calc 1:
+        // 2,959 % error for linear and 4,758 % for GIMP at the guard 0.5). A guard below a quarter
+        // of the region's point mass keeps the corners (calc 1 then within 0.1 %); GIMP and the
+        // B-spline run without a guard by default.
+        let mmin = particles.mass.iter().cloned().fold(f64::INFINITY, f64::min);
+        if let Some(&(r, m)) = one_ppc
+            .iter()
+            .find(|(_, m)| solver.mass_guard * mmin >= 0.25 * m)
+        {
+            return Err(SpecError::value(
+                f,
+                &format!("ice.{r}.points_per_cell"),
+                1,
+                format!(
+                    "needs 4 or more with solver.shape = \"{}\" at solver.mass_guard = {} (with one point per cell the corner nodes of the ice hold a quarter of a point's mass, {:e} kg, not above the guard {:e} kg: its free edges would get no internal force), or a mass guard below {:.3}{}",
+                    solver.shape.name(),
+                    solver.mass_guard,
+                    0.25 * m,
+                    solver.mass_guard * mmin,
+                    0.25 * m / mmin,
+                    if solver.shape == ShapeKind::Linear {
+                        " (0.2 keeps linear cell crossings stable)"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
         }
 
         // pre-existing leads
@@ -729,6 +825,8 @@ impl Scene {
         // output
         let o = &s.output;
         let mut times = o.times.clone().unwrap_or_else(|| vec![end]);
+        let mut notes = Vec::new();
+        notes.extend(output::clip_times(f, &mut times, end));
         for (i, t) in times.iter().enumerate() {
             if !(t.is_finite() && *t >= 0.0 && *t <= end) {
                 return Err(SpecError::value(
@@ -790,6 +888,8 @@ impl Scene {
             wind_ramp,
             start,
             files,
+            energy_limit,
+            notes,
         })
     }
 
