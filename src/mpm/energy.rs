@@ -34,14 +34,43 @@ pub fn forcing_power(f: &Forcing, p: &Particles) -> f64 {
 
 /// [`forcing_power`] of a model: with forcing from files ([`super::node_data`]) each point takes
 /// the wind stress and current of its nearest node.
+/// In a decomposed run (`mpm::dist`) the sum over all ranks' points (a collective call).
 pub fn model_power(m: &Mpm) -> f64 {
     let nd = m.node_data();
-    if !nd.has_forcing() {
-        return forcing_power(&m.forcing, &m.particles);
+    let w = if !nd.has_forcing() {
+        forcing_power(&m.forcing, &m.particles)
+    } else {
+        let (g, p) = (m.grid(), &m.particles);
+        (0..p.len())
+            .map(|k| point_power(&nd.forcing_near(g, &m.forcing, p.x[k], p.y[k]), p, k))
+            .sum()
+    };
+    over_ranks(m, [w])[0]
+}
+
+/// The sums `v` of this model's points over all ranks of a decomposed run (a collective call;
+/// added in rank order, so every rank gets the same values); `v` itself for a whole model or
+/// before the points were split (every rank holds all).
+fn over_ranks<const N: usize>(m: &Mpm, v: [f64; N]) -> [f64; N] {
+    match m.dist() {
+        Some(d) if d.started => {
+            let all = d.comm.exchange(&vec![v.to_vec(); d.size()]);
+            let mut s = [0.0; N];
+            for r in &all {
+                for (a, b) in s.iter_mut().zip(r) {
+                    *a += b;
+                }
+            }
+            s
+        }
+        _ => v,
     }
-    let (g, p) = (m.grid(), &m.particles);
+}
+
+/// The kinetic energy of the points `p` (J).
+fn kinetic_of(p: &Particles) -> f64 {
     (0..p.len())
-        .map(|k| point_power(&nd.forcing_near(g, &m.forcing, p.x[k], p.y[k]), p, k))
+        .map(|k| 0.5 * p.mass[k] * (p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k]))
         .sum()
 }
 
@@ -108,13 +137,19 @@ impl EnergyGuard {
     }
 
     /// The guard of a model's current state.
+    /// The guard of a model's current state (in a decomposed run over all ranks' points: a
+    /// collective call).
     pub fn of_model(ratio: f64, m: &Mpm) -> Self {
-        Self::new(
+        let power = model_power(m);
+        let mass: f64 = m.particles.mass.iter().sum();
+        let [energy, mass] = over_ranks(m, [m.kinetic_energy() + m.elastic_energy(), mass]);
+        EnergyGuard {
             ratio,
-            m.kinetic_energy() + m.elastic_energy(),
-            model_power(m),
-            &m.particles,
-        )
+            start: energy,
+            work: 0.0,
+            floor: 0.5 * mass * FLOOR_SPEED * FLOOR_SPEED,
+            power,
+        }
     }
 
     /// The bound on the kinetic energy now (J).
@@ -126,14 +161,16 @@ impl EnergyGuard {
     /// the step's forcing (before any change of it): adds the step's work and checks the kinetic
     /// energy.
     pub fn after_step(&mut self, dt: f64, p1: f64, p: &Particles) -> Result<(), Exceeded> {
+        self.after_step_of(dt, p1, kinetic_of(p))
+    }
+
+    /// [`EnergyGuard::after_step`] with the points' kinetic energy `kinetic` (J).
+    fn after_step_of(&mut self, dt: f64, p1: f64, kinetic: f64) -> Result<(), Exceeded> {
         if self.ratio <= 0.0 {
             return Ok(());
         }
         self.work += 0.5 * (self.power + p1) * dt;
         self.power = p1;
-        let kinetic: f64 = (0..p.len())
-            .map(|k| 0.5 * p.mass[k] * (p.vx[k] * p.vx[k] + p.vy[k] * p.vy[k]))
-            .sum();
         let bound = self.bound();
         if kinetic > bound || !kinetic.is_finite() {
             return Err(Exceeded { kinetic, bound });
@@ -141,12 +178,15 @@ impl EnergyGuard {
         Ok(())
     }
 
-    /// [`EnergyGuard::after_step`] of a model's step.
+    /// [`EnergyGuard::after_step`] of a model's step (in a decomposed run over all ranks'
+    /// points: a collective call, the same answer on every rank).
     pub fn after_model_step(&mut self, dt: f64, m: &Mpm) -> Result<(), Exceeded> {
         if self.ratio <= 0.0 {
             return Ok(());
         }
-        self.after_step(dt, model_power(m), &m.particles)
+        let p1 = model_power(m);
+        let kinetic = over_ranks(m, [kinetic_of(&m.particles)])[0];
+        self.after_step_of(dt, p1, kinetic)
     }
 
     /// The forcing changed (wind schedule, spin-up, forcing files): the power at its start is

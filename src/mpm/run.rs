@@ -3,15 +3,18 @@
 //! ([`super::energy`]), progress bar or lines, summary ([`super::run_report`]).
 
 use super::checkpoint::{self, Checkpoint, LoopState, SceneSource};
+use super::dist::Comm;
 use super::fields::GriddedFields;
+use super::grid::Node;
 use super::particles::Particles;
 use super::run_report::{LoopTally, ProgressLines, summary_of, write_leads, write_summary};
 pub use super::run_report::{PhaseSeconds, Summary};
 use super::snapshot;
 use super::solver::{Mpm, MpmError, Stepper};
-use crate::output::ensure_dir;
+use crate::output::{ensure_dir, write_atomic};
 use crate::scene::Scene;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -127,14 +130,15 @@ pub fn fill_field_forcing(
         .map_err(|e| MpmError::Setup(e.to_string()))
 }
 
-/// Writes the files of one snapshot of the points `p` at `time` (s); `model`: the model they are
-/// the points of (its grid velocities enter the gridded fields; `None`: the points alone, a last
-/// good state). A regular snapshot (empty `prefix`) is also added to the netCDF files.
+/// Writes the files of one snapshot of the points `p` at `time` (s); `nodes`: the nodes of the
+/// model's last step, if it took one (its grid velocities enter the gridded fields; `None`: the
+/// points alone, as at the start or for a last good state). A regular snapshot (empty `prefix`)
+/// is also added to the netCDF files.
 fn write_snapshot(
     dir: &Path,
     scene: &Scene,
     p: &Particles,
-    model: Option<&Mpm>,
+    nodes: Option<&[Node]>,
     time: f64,
     prefix: &str,
 ) -> std::io::Result<String> {
@@ -155,8 +159,8 @@ fn write_snapshot(
     }
     let regular = prefix.is_empty();
     if o.fields || (o.netcdf && regular) {
-        let f = match model {
-            Some(m) => GriddedFields::of_model(m),
+        let f = match nodes {
+            Some(n) => GriddedFields::of_nodes(&scene.grid, n, p),
             None => GriddedFields::of_points(&scene.grid, p),
         };
         if o.fields {
@@ -220,11 +224,11 @@ fn record_snapshot(
     dir: &Path,
     scene: &Scene,
     p: &Particles,
-    model: Option<&Mpm>,
+    nodes: Option<&[Node]>,
     time: f64,
     snaps: &mut Vec<String>,
 ) -> std::io::Result<()> {
-    snaps.push(write_snapshot(dir, scene, p, model, time, "")?);
+    snaps.push(write_snapshot(dir, scene, p, nodes, time, "")?);
     if scene.output.vtk {
         let series = |stem: &str, ext: &str| -> Vec<(f64, String)> {
             snaps
@@ -247,6 +251,10 @@ fn decohesive_u0(scene: &Scene) -> Option<f64> {
         _ => None,
     })
 }
+
+/// A decomposed run agrees on a stop (Ctrl-C) every this many steps (a reduction over the
+/// ranks); a whole model checks after every step.
+const STOP_EVERY: u64 = 16;
 
 /// Steps between two rows of `leads.csv`.
 const LEADS_EVERY: u64 = 50;
@@ -391,7 +399,15 @@ fn is_run_output(name: &str) -> bool {
             | "particles.pvd"
             | "fields.pvd"
             | checkpoint::FILE_NAME
+            | checkpoint::RANKS_FILE
     ) {
+        return true;
+    }
+    if name
+        .strip_prefix("checkpoint.rank")
+        .and_then(|r| r.strip_suffix(".bin"))
+        .is_some_and(|r| !r.is_empty() && r.bytes().all(|c| c.is_ascii_digit()))
+    {
         return true;
     }
     let snapshot_ext = [".csv", ".vtp", ".vti", ".vtk", ".svg", ".png"]
@@ -444,27 +460,65 @@ pub fn run_with(
     opts: &RunOptions,
     ctl: &RunControl,
 ) -> Result<(Mpm, Summary), RunError> {
+    run_on(scene, opts, ctl, None)
+}
+
+/// The ranks of a decomposed run ([`run_on`]).
+#[derive(Clone, Debug)]
+pub struct Ranks {
+    pub comm: Arc<dyn Comm>,
+    /// Resuming: the slab edges of the checkpoint ([`checkpoint::RANKS_FILE`]).
+    pub resume_ranges: Option<Vec<usize>>,
+}
+
+/// [`run_with`] as one rank of a decomposed run (`mpm::dist`; `None`: the whole model here).
+/// Every rank calls it; rank 0 writes the outputs, the files of a serial run, each rank its own
+/// checkpoint file ([`checkpoint::rank_file_name`], and rank 0 [`checkpoint::RANKS_FILE`]);
+/// rank 0 returns the whole model at the end.
+pub fn run_on(
+    scene: &Scene,
+    opts: &RunOptions,
+    ctl: &RunControl,
+    ranks: Option<Ranks>,
+) -> Result<(Mpm, Summary), RunError> {
     let t_start = Instant::now();
     let mut mpm = build(scene, opts.threads).map_err(|error| RunError::Mpm {
         error,
         last_good: None,
     })?;
-    if opts.write {
+    let resumed = ctl.resume.is_some();
+    let setup = |error| RunError::Mpm {
+        error,
+        last_good: None,
+    };
+    let mut resume_ranges = None;
+    if let Some(rk) = ranks {
+        mpm.distribute(rk.comm).map_err(setup)?;
+        resume_ranges = rk.resume_ranges;
+        if resumed != resume_ranges.is_some() {
+            return Err(setup(MpmError::Setup(
+                "MPI: a decomposed run resumes from its rank files and slabs file together".into(),
+            )));
+        }
+    }
+    // the files are rank 0's; every rank takes part in gathering what they hold
+    let root = mpm.is_root();
+    let write = opts.write && root;
+    if write {
         ensure_dir(&opts.out_dir)?;
     }
     let times = &scene.output.times;
     let mut next = 0;
     let mut snaps = Vec::new();
     let mut lead_rows = Vec::new();
-    let resumed = ctl.resume.is_some();
-    if opts.write && !resumed {
+    if write && !resumed {
         remove_earlier_outputs(&opts.out_dir)?;
     }
     if let Some(ck) = &ctl.resume {
-        ck.restore_into(&mut mpm).map_err(|error| RunError::Mpm {
-            error,
-            last_good: None,
-        })?;
+        ck.restore_into(&mut mpm).map_err(setup)?;
+        if let Some(r) = resume_ranges.take() {
+            mpm.resume_slabs(r).map_err(setup)?;
+        }
         next = ck.run.next_snapshot.min(times.len());
         snaps = ck.run.snapshots.clone();
         lead_rows = ck.run.lead_rows.clone();
@@ -483,7 +537,11 @@ pub fn run_with(
             last_good: None,
         });
     }
-    let ckpt_path = opts.out_dir.join(checkpoint::FILE_NAME);
+    let ckpt_path = opts.out_dir.join(match mpm.dist() {
+        Some(d) => checkpoint::rank_file_name(d.rank()),
+        None => checkpoint::FILE_NAME.to_string(),
+    });
+    let ranks_path = opts.out_dir.join(checkpoint::RANKS_FILE);
     let source = ctl.source.clone().unwrap_or_default();
     let write_ckpt = |mpm: &Mpm,
                       next: usize,
@@ -500,18 +558,22 @@ pub fn run_with(
                 dt_cfl_min,
             },
         )
-        .write(&ckpt_path)
+        .write(&ckpt_path)?;
+        if let Some(d) = mpm.dist() {
+            // the slabs, once every rank's file is written (the ranks meet first)
+            mpm.any_rank(false);
+            if d.rank() == 0 {
+                let t = checkpoint::ranks_text(&d.ranges, mpm.counters.steps);
+                write_atomic(&ranks_path, t.as_bytes())?;
+            }
+        }
+        Ok::<(), std::io::Error>(())
     };
     while !resumed && next < times.len() && times[next] <= 0.0 {
-        if opts.write {
-            record_snapshot(
-                &opts.out_dir,
-                scene,
-                &mpm.particles,
-                Some(&mpm),
-                0.0,
-                &mut snaps,
-            )?;
+        if opts.write
+            && let Some(p) = mpm.all_points(&mpm.particles)
+        {
+            record_snapshot(&opts.out_dir, scene, &p, None, 0.0, &mut snaps)?;
         }
         next += 1;
     }
@@ -519,7 +581,7 @@ pub fn run_with(
     ckpt.copy_from(&mpm.particles);
     let mut ckpt_time = 0.0;
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let bar = if opts.progress && terminal {
+    let bar = if opts.progress && root && terminal {
         // hidden until the first step has set its position and message (no empty first frame)
         let b = indicatif::ProgressBar::with_draw_target(
             Some(scene.end.ceil() as u64),
@@ -548,8 +610,11 @@ pub fn run_with(
         .unwrap_or(f64::INFINITY);
     let end = scene.end;
     let lead_u0 = decohesive_u0(scene);
-    if lead_u0.is_some() && !resumed {
-        lead_rows.push(super::leads::lead_stats(&mpm.particles, mpm.time));
+    if lead_u0.is_some()
+        && !resumed
+        && let Some(p) = mpm.all_points(&mpm.particles)
+    {
+        lead_rows.push(super::leads::lead_stats(&p, mpm.time));
     }
     let mut clock = SceneClock::new(scene);
     // the steps run one after another with the points unchanged between them: fused where the
@@ -563,14 +628,18 @@ pub fn run_with(
                 if let Some(b) = &bar {
                     b.abandon();
                 }
-                if opts.write
-                    && let Some(u0) = lead_u0
-                {
+                if write && let Some(u0) = lead_u0 {
                     write_leads(&opts.out_dir, &lead_rows, u0)?;
                 }
-                let last_good = if opts.write {
+                // every rank is here (a decomposed step fails on all ranks together)
+                let good = if opts.write {
+                    st.all_points(&ckpt)
+                } else {
+                    None
+                };
+                let last_good = if let Some(good) = good {
                     let tg =
-                        write_snapshot(&opts.out_dir, scene, &ckpt, None, ckpt_time, "last_good_")?;
+                        write_snapshot(&opts.out_dir, scene, &good, None, ckpt_time, "last_good_")?;
                     Some(
                         opts.out_dir
                             .join(format!("particles_{tg}.csv"))
@@ -584,7 +653,7 @@ pub fn run_with(
                     error: source,
                     last_good,
                 };
-                if opts.write {
+                if write {
                     let tally = LoopTally {
                         t_start,
                         step_secs,
@@ -609,8 +678,10 @@ pub fn run_with(
             if let Some(b) = &bar {
                 b.abandon();
             }
-            let (k, speed) = super::energy::fastest(&st.particles).unwrap_or((0, 0.0));
-            let p = &st.particles;
+            // every rank is here (the guard's sums are over all ranks); the fastest point of all
+            let all = st.all_points(&st.particles);
+            let p = all.as_deref().unwrap_or(&st.particles);
+            let (k, speed) = super::energy::fastest(p).unwrap_or((0, 0.0));
             let (id, x0, y0) = if p.is_empty() {
                 (0, 0.0, 0.0)
             } else {
@@ -621,7 +692,9 @@ pub fn run_with(
                 if let Some(u0) = lead_u0 {
                     write_leads(&opts.out_dir, &lead_rows, u0)?;
                 }
-                write_snapshot(&opts.out_dir, scene, &ckpt, None, ckpt_time, "last_good_")?;
+                if let Some(good) = st.all_points(&ckpt) {
+                    write_snapshot(&opts.out_dir, scene, &good, None, ckpt_time, "last_good_")?;
+                }
                 Some(ckpt_path.display().to_string())
             } else {
                 None
@@ -639,7 +712,7 @@ pub fn run_with(
                 speed,
                 checkpoint,
             };
-            if opts.write {
+            if write {
                 let tally = LoopTally {
                     t_start,
                     step_secs,
@@ -660,8 +733,11 @@ pub fn run_with(
         if let Some(l) = &mut lines {
             l.report(st.time, end, steps, dt, t_start.elapsed().as_secs_f64());
         }
-        if lead_u0.is_some() && (steps % LEADS_EVERY == 0 || lands) {
-            lead_rows.push(super::leads::lead_stats(&st.particles, st.time));
+        if lead_u0.is_some()
+            && (steps % LEADS_EVERY == 0 || lands)
+            && let Some(p) = st.all_points(&st.particles)
+        {
+            lead_rows.push(super::leads::lead_stats(&p, st.time));
         }
         if steps % scene.output.checkpoint_every == 0 {
             ckpt.copy_from(&st.particles);
@@ -669,14 +745,11 @@ pub fn run_with(
         }
         if lands && next < times.len() && times[next] <= st.time {
             if opts.write {
-                record_snapshot(
-                    &opts.out_dir,
-                    scene,
-                    &st.particles,
-                    Some(&st),
-                    st.time,
-                    &mut snaps,
-                )?;
+                let (p, nodes) = (st.all_points(&st.particles), st.all_nodes());
+                if let (Some(p), Some(nodes)) = (p, nodes) {
+                    let nodes = (st.counters.steps > 0).then_some(&nodes[..]);
+                    record_snapshot(&opts.out_dir, scene, &p, nodes, st.time, &mut snaps)?;
+                }
             }
             next += 1;
         }
@@ -697,7 +770,8 @@ pub fn run_with(
             write_ckpt(&st, next, &snaps, &lead_rows, dt_cfl_min)?;
         }
         if let Some(flag) = ctl.stop
-            && flag.load(Ordering::SeqCst)
+            && (st.dist().is_none() || steps.is_multiple_of(STOP_EVERY))
+            && st.any_rank(flag.load(Ordering::SeqCst))
         {
             if let Some(b) = &bar {
                 b.abandon();
@@ -713,7 +787,7 @@ pub fn run_with(
                 time: st.time,
                 checkpoint,
             };
-            if opts.write {
+            if write {
                 let tally = LoopTally {
                     t_start,
                     step_secs,
@@ -731,7 +805,9 @@ pub fn run_with(
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let summary = summary_of(
+    // a decomposed run: rank 0's model becomes the whole one
+    let dist = mpm.collect();
+    let mut summary = summary_of(
         scene,
         &mpm,
         &LoopTally {
@@ -742,16 +818,19 @@ pub fn run_with(
         },
         None,
     );
-    if opts.write
-        && let Some(u0) = lead_u0
-    {
+    summary.set_ranks(dist.as_ref());
+    if write && let Some(u0) = lead_u0 {
         write_leads(&opts.out_dir, &lead_rows, u0)?;
     }
-    if opts.write {
+    if write {
         write_summary(&opts.out_dir, &summary)?;
+    }
+    if opts.write {
         // the run is complete: a checkpoint of it would only redo its tail
-        if ckpt_path.exists() {
-            std::fs::remove_file(&ckpt_path)?;
+        for p in [&ckpt_path, &ranks_path] {
+            if p.exists() && (root || p == &ckpt_path) {
+                std::fs::remove_file(p)?;
+            }
         }
     }
     Ok((mpm, summary))

@@ -49,6 +49,27 @@ pub struct Summary {
     pub snapshots: Vec<String>,
     /// Why the run stopped before its end (the error's message); `null` for a completed run.
     pub failure: Option<String>,
+    /// MPI ranks of the run (1: one process), and the balance of their slabs (`mpm::dist`): the
+    /// most loaded rank's point cost over the mean, at the end and the largest of the run; the
+    /// times the slab edges were moved; the wall time (s) of rank 0's exchanges and reductions.
+    pub ranks: usize,
+    pub imbalance: f64,
+    pub imbalance_max: f64,
+    pub rebalances: u64,
+    pub exchange_seconds: f64,
+}
+
+impl Summary {
+    /// The ranks' fields of a decomposed run's record `d` (`None`: one process).
+    pub fn set_ranks(&mut self, d: Option<&super::dist::Dist>) {
+        if let Some(d) = d {
+            self.ranks = d.size();
+            self.imbalance = d.imbalance;
+            self.imbalance_max = d.imbalance_max;
+            self.rebalances = d.rebalances;
+            self.exchange_seconds = d.comm_seconds;
+        }
+    }
 }
 
 /// Wall time (s) of the phases of the steps ([`super::solver::Counters`]).
@@ -78,7 +99,7 @@ pub(crate) fn summary_of(
 ) -> Summary {
     let c = mpm.counters;
     let step_secs = t.step_secs;
-    Summary {
+    let mut s = Summary {
         scene: scene.name.clone(),
         particles: mpm.particles.len(),
         grid_cells: [scene.grid.nx, scene.grid.ny],
@@ -118,7 +139,14 @@ pub(crate) fn summary_of(
         removed_particles: c.removed,
         snapshots: t.snaps.to_vec(),
         failure,
-    }
+        ranks: 1,
+        imbalance: 1.0,
+        imbalance_max: 1.0,
+        rebalances: 0,
+        exchange_seconds: 0.0,
+    };
+    s.set_ranks(mpm.dist());
+    s
 }
 
 /// JSON has no NaN or inf: a failed run's energies are written as 0 when they are not finite
