@@ -1,5 +1,5 @@
-//! The Mehlmann et al. (2021) box test (issue 22): runs `mpm/box-test.toml` (decohesive ice) and
-//! `mpm/box-test-vp.toml` (Hibler's viscous-plastic ice) for 2 days at each cell size asked for,
+//! The Mehlmann et al. (2021) box test (issue 22): runs `mpm/mehlmann-box.toml` (decohesive ice) and
+//! `mpm/mehlmann-box-vp.toml` (Hibler's viscous-plastic ice) for 2 days at each cell size asked for,
 //! reads every snapshot's gridded fields (`fields_t...s.csv`; day 2: `fields_t0000172800s.csv`)
 //! with `seaice::lkf` and prints their measures: the top-10 % shear share, the connected
 //! features of total deformation above 0.1/day and their lengths, mean and largest speed, mean
@@ -8,7 +8,7 @@
 //! files in `<out>/<scene>-<cell>m/`. The point cracks and leads of the decohesive runs are in
 //! their `leads.csv`.
 //!
-//! `cargo run --release --example box_test -- [--cells 8000,4000] [--scenes box-test,box-test-vp]
+//! `cargo run --release --example box_test -- [--cells 8000,4000] [--scenes mehlmann-box,mehlmann-box-vp]
 //! [--end SECONDS] [--set KEY=VALUE ...] [--out out/box-test]`
 //! (cells in m; `--end` shortens the runs, e.g. for a smoke test; `--set` overrides a key of every
 //! scene, as `seaice run --set`; e.g. `--set 'output.times=[0.0, 10800.0, ...]'`). A run that stops
@@ -34,7 +34,7 @@ fn main() -> anyhow::Result<()> {
         let is_value = i > 0 && FLAGS.contains(&args[i - 1].as_str());
         if !flag && !is_value {
             bail!(
-                "unknown argument {a:?}; usage: box_test [--cells 8000,4000] [--scenes box-test,box-test-vp] [--end SECONDS] [--set KEY=VALUE ...] [--out DIR]"
+                "unknown argument {a:?}; usage: box_test [--cells 8000,4000] [--scenes mehlmann-box,mehlmann-box-vp] [--end SECONDS] [--set KEY=VALUE ...] [--out DIR]"
             );
         }
         if is_value && args[i - 1] == "--set" {
@@ -53,7 +53,7 @@ fn main() -> anyhow::Result<()> {
         })
         .collect::<anyhow::Result<_>>()?;
     let scenes: Vec<&str> = value(&args, "--scenes")
-        .unwrap_or("box-test,box-test-vp")
+        .unwrap_or("mehlmann-box,mehlmann-box-vp")
         .split(',')
         .collect();
     let end: Option<f64> = match value(&args, "--end") {

@@ -1,7 +1,7 @@
 //! The Mehlmann et al. (2021) box test's forcing and ice state (issue 22): analytic wind and
 //! current fields reach the nodes as `src/mpm/surface_stress.rs` computes them; through that
 //! per-node path a strengthless block reaches the analytic free drift (`seaice::mpm::free_drift`);
-//! the box scenes (`mpm/box-test.toml`, `mpm/box-test-vp.toml`) at 32 km run a few steps with
+//! the box scenes (`mpm/mehlmann-box.toml`, `mpm/mehlmann-box-vp.toml`) at 32 km run a few steps with
 //! finite states, `F <= 1e-10` at every decohesive point, mass and ice volume conserved.
 mod common;
 use common::*;
@@ -17,10 +17,10 @@ use std::path::Path;
 fn box_scene(which: &str, sets: &[&str]) -> Scene {
     let (text, file) = match which {
         "vp" => (
-            include_str!("../mpm/box-test-vp.toml"),
-            "mpm/box-test-vp.toml",
+            include_str!("../mpm/mehlmann-box-vp.toml"),
+            "mpm/mehlmann-box-vp.toml",
         ),
-        _ => (include_str!("../mpm/box-test.toml"), "mpm/box-test.toml"),
+        _ => (include_str!("../mpm/mehlmann-box.toml"), "mpm/mehlmann-box.toml"),
     };
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     load_scene_text(text, Path::new(file), &sets).unwrap_or_else(|e| panic!("{e}"))
@@ -266,7 +266,7 @@ fn bad_field_forcing_keys_are_named() {
     let err = |sets: &[&str]| {
         let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
         match load_scene_text(
-            include_str!("../mpm/box-test.toml"),
+            include_str!("../mpm/mehlmann-box.toml"),
             Path::new("box.toml"),
             &sets,
         ) {

@@ -416,7 +416,7 @@ proptest! {
     }
 }
 
-/// A cracked point of the 8 km box test (`mpm/box-test.toml`, point 16184 at t = 36,650 s) whose
+/// A cracked point of the 8 km box test (`mpm/mehlmann-box.toml`, point 16184 at t = 36,650 s) whose
 /// update once ended in a NaN (`|F| = NaN` after 5000 iterations): two cracks, the first fully
 /// open with large jumps, the second cohesive near full opening, L = 4 km, the box test's fitted
 /// strengths. The update must succeed with every crack admissible and a finite state.
