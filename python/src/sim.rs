@@ -10,7 +10,7 @@ use seaice::material::MAX_CRACKS;
 use seaice::mpm::Mpm;
 use seaice::mpm::checkpoint::{self, Checkpoint, SceneSource};
 use seaice::mpm::run::{RunControl, RunError, RunOptions, SceneClock, build, run_with, wind_at};
-use seaice::scene::{CALC2_SCENE, CALC2_SCENE_NAME, Scene, load_scene_text};
+use seaice::scene::{MAIN_SCENE, MAIN_SCENE_NAME, Scene, load_scene_text};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, MutexGuard};
@@ -19,8 +19,8 @@ use std::sync::{Mutex, MutexGuard};
 /// calc 2, as `seaice run` with no scene.
 fn scene_source(scene: Option<&Bound<'_, PyAny>>, overrides: Vec<String>) -> PyResult<SceneSource> {
     let (file, text) = match scene {
-        None => (CALC2_SCENE_NAME.to_string(), CALC2_SCENE.to_string()),
-        Some(s) if s.is_none() => (CALC2_SCENE_NAME.to_string(), CALC2_SCENE.to_string()),
+        None => (MAIN_SCENE_NAME.to_string(), MAIN_SCENE.to_string()),
+        Some(s) if s.is_none() => (MAIN_SCENE_NAME.to_string(), MAIN_SCENE.to_string()),
         Some(s) => match Source::of(s, "scene")? {
             Source::File(p) => (
                 p.display().to_string(),

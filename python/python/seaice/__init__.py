@@ -177,7 +177,7 @@ def run(scene=None, *, out: str | os.PathLike | None = None, overrides=None,
     (default ``out/<scene name>``).
 
     ``scene``: a scene file, TOML text, a dict with the keys of a scene file, or ``None`` for the
-    embedded seed calculation 2. ``overrides``: ``{"grid.cell": 2500.0, ...}`` or
+    main job (calc 2 with L = 5 km, as `seaice run`). ``overrides``: ``{"grid.cell": 2500.0, ...}`` or
     ``["grid.cell=2500", ...]`` as ``--set``. ``threads`` overrides ``solver.threads`` (0
     automatic). ``progress``: a progress bar on a terminal. ``checkpoint_every``: write
     ``checkpoint.bin`` every N steps; ``resume``: continue the run whose checkpoint is in that
