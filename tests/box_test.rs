@@ -20,7 +20,10 @@ fn box_scene(which: &str, sets: &[&str]) -> Scene {
             include_str!("../mpm/mehlmann-box-vp.toml"),
             "mpm/mehlmann-box-vp.toml",
         ),
-        _ => (include_str!("../mpm/mehlmann-box.toml"), "mpm/mehlmann-box.toml"),
+        _ => (
+            include_str!("../mpm/mehlmann-box.toml"),
+            "mpm/mehlmann-box.toml",
+        ),
     };
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     load_scene_text(text, Path::new(file), &sets).unwrap_or_else(|e| panic!("{e}"))
