@@ -185,6 +185,37 @@ fn calc1_linear_on_2_ranks_writes_the_serial_files() {
     std::fs::remove_dir_all(&serial).unwrap();
 }
 
+/// The box test (issue 22) at 32 km for 6 hours, both rheologies: analytic wind and current fields
+/// per node, no-slip walls, evolving thickness and concentration; 2 and 3 ranks write the serial
+/// run's files.
+#[test]
+fn box_test_on_2_and_3_ranks_writes_the_serial_files() {
+    for scene in ["mpm/mehlmann-box.toml", "mpm/mehlmann-box-vp.toml"] {
+        let args = [
+            scene,
+            "--set",
+            "grid.cell=32000",
+            "--set",
+            "time.end=21600",
+            "--set",
+            "output.times=[10800, 21600]",
+            "--set",
+            "output.figures=false",
+        ];
+        let serial = tmp("box-serial");
+        let o = run(None, &args, &serial);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        for np in [2, 3] {
+            let d = tmp(&format!("box-np{np}"));
+            let o = run(Some(np), &args, &d);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            same_outputs(&serial, &d, &format!("{scene} on {np} ranks"));
+            std::fs::remove_dir_all(&d).unwrap();
+        }
+        std::fs::remove_dir_all(&serial).unwrap();
+    }
+}
+
 /// A scheme that is not decomposed is refused with one line naming the key.
 #[test]
 fn an_undecomposed_scheme_is_refused() {
