@@ -147,14 +147,26 @@ impl Bands {
                     self.starts[b] += 1;
                 }
             }
-            p.permute(&self.perm, &mut self.scratch);
-            self.scratch.id.clear();
-            self.scratch
-                .id
-                .extend(self.perm.iter().map(|&k| self.keys[k as usize]));
-            std::mem::swap(&mut self.keys, &mut self.scratch.id);
-            *sorts += 1;
+            self.apply_perm(p, sorts);
         }
+        self.band_starts(n, per_band);
+        self.cols = Self::window::<S>(grid, p);
+    }
+
+    /// Reorders the points `p` and their keys by `self.perm`; counts the sort.
+    fn apply_perm(&mut self, p: &mut Particles, sorts: &mut u64) {
+        p.permute(&self.perm, &mut self.scratch);
+        self.scratch.id.clear();
+        self.scratch
+            .id
+            .extend(self.perm.iter().map(|&k| self.keys[k as usize]));
+        std::mem::swap(&mut self.keys, &mut self.scratch.id);
+        *sorts += 1;
+    }
+
+    /// The bands' first points from the sorted keys of the `n` points, then the pieces.
+    fn band_starts(&mut self, n: usize, per_band: u32) {
+        let nb = self.count();
         let mut q = 0;
         for b in 0..nb {
             self.starts[b] = q;
@@ -165,7 +177,6 @@ impl Bands {
         }
         self.starts[nb] = n;
         self.cut_pieces();
-        self.cols = Self::window::<S>(grid, p);
     }
 
     /// [`Bands::sort`] of one rank's slab of a decomposed run (`mpm::dist`), its points in the
@@ -183,7 +194,6 @@ impl Bands {
     ) {
         let n = p.len();
         let per_band = (self.band_rows * grid.row_len()) as u32;
-        let nb = self.count();
         self.keys.clear();
         for k in 0..n {
             self.keys.push(Self::stencil_key::<S>(grid, p, k));
@@ -197,24 +207,9 @@ impl Bands {
             } else {
                 self.perm.sort_by_key(|&k| keys[k as usize] / per_band);
             }
-            p.permute(&self.perm, &mut self.scratch);
-            self.scratch.id.clear();
-            self.scratch
-                .id
-                .extend(self.perm.iter().map(|&k| self.keys[k as usize]));
-            std::mem::swap(&mut self.keys, &mut self.scratch.id);
-            *sorts += 1;
+            self.apply_perm(p, sorts);
         }
-        let mut q = 0;
-        for b in 0..nb {
-            self.starts[b] = q;
-            let end_key = (b as u32 + 1) * per_band;
-            while q < n && self.keys[q] < end_key {
-                q += 1;
-            }
-        }
-        self.starts[nb] = n;
-        self.cut_pieces();
+        self.band_starts(n, per_band);
     }
 
     /// The column window of the points `p`: the storage columns of their stencils' nodes and
